@@ -1,0 +1,134 @@
+"""Demand generator: the slide velocity and position the CNC interpolator asks for."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import Params, param
+
+RAPID_MM_PER_MIN = 5000.0
+
+
+@dataclass(frozen=True)
+class DemandParams(Params):
+    profile: str = param('trapezoid', choices=('trapezoid', 'sine', 'chirp'),
+                         desc='demand shape (paper Fig. 6 trapezoid, Fig. 7 sine)')
+    peak_velocity: float = param(RAPID_MM_PER_MIN / 60e3, 'm/s', 0.0, 2.0, lo_open=True,
+                                 desc='peak slide speed',
+                                 source='paper: fast traverse 5000 mm/min = 0.0833 m/s')
+    acceleration: float = param(2.0, 'm/s^2', 0.0, 100.0, lo_open=True,
+                                desc='trapezoid acceleration',
+                                source='typical rapid-traverse acceleration 1-5 m/s^2')
+    deceleration: float = param(2.0, 'm/s^2', 0.0, 100.0, lo_open=True,
+                                desc='trapezoid deceleration', source='as acceleration')
+    start_time: float = param(0.01, 's', 0.0, 1e4, desc='time at which the motion starts')
+    cruise_time: float = param(0.3, 's', 0.0, 1e4, desc='trapezoid time at peak velocity')
+    frequency: float = param(2.0, 'Hz', 0.0, 1e3, lo_open=True, desc='sine frequency')
+    chirp_start_frequency: float = param(0.5, 'Hz', 0.0, 1e3, lo_open=True,
+                                         desc='chirp frequency at start_time')
+    chirp_end_frequency: float = param(50.0, 'Hz', 0.0, 1e3, lo_open=True,
+                                       desc='chirp frequency at start_time + chirp_duration')
+    chirp_duration: float = param(2.0, 's', 0.0, 1e4, lo_open=True,
+                                  desc='duration of the linear frequency sweep')
+
+
+class DemandGenerator:
+    """Slide motion demand: position, velocity and acceleration against time.
+
+    ===========  ======  ==========================================
+    output       unit    meaning
+    ===========  ======  ==========================================
+    position     m       demanded slide position x*(t)
+    velocity     m/s     demanded slide speed v*(t)
+    acceleration m/s^2   demanded slide acceleration
+    ===========  ======  ==========================================
+
+    Position is the exact integral of velocity (closed form for trapezoid and sine,
+    composite Simpson on a fine grid for the chirp), so the controller's integrator of
+    eq. 1 sees the true demand, not an accumulated sum.
+    """
+
+    OUTPUTS = (('position', 'm'), ('velocity', 'm/s'), ('acceleration', 'm/s^2'))
+
+    def __init__(self, params: DemandParams):
+        self.p = params
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Demand at times ``t`` (array, s): ``(position, velocity, acceleration)``."""
+        t = np.asarray(t, dtype=float)
+        return getattr(self, '_' + self.p.profile)(t)
+
+    def _trapezoid(self, t):
+        p = self.p
+        v, a1, a2 = p.peak_velocity, p.acceleration, p.deceleration
+        t1 = v / a1
+        t2 = t1 + p.cruise_time
+        t3 = t2 + v / a2
+        tau = t - p.start_time
+        x1, x2 = 0.5 * v * t1, 0.5 * v * t1 + v * p.cruise_time
+        acc = np.select([tau < 0, tau < t1, tau < t2, tau < t3], [0.0, a1, 0.0, -a2], 0.0)
+        d2 = np.clip(tau - t2, 0.0, None)
+        vel = np.select([tau < 0, tau < t1, tau < t2, tau < t3],
+                        [0.0, a1 * tau, v, v - a2 * d2], 0.0)
+        d3 = np.clip(tau - t2, 0.0, t3 - t2)
+        pos = np.select([tau < 0, tau < t1, tau < t2],
+                        [0.0, 0.5 * a1 * tau ** 2, x1 + v * (tau - t1)],
+                        x2 + v * d3 - 0.5 * a2 * d3 ** 2)
+        return pos, vel, acc
+
+    def _sine(self, t):
+        p = self.p
+        w = 2.0 * np.pi * p.frequency
+        tau = np.clip(t - p.start_time, 0.0, None)
+        on = t >= p.start_time
+        vel = np.where(on, p.peak_velocity * np.sin(w * tau), 0.0)
+        acc = np.where(on, p.peak_velocity * w * np.cos(w * tau), 0.0)
+        pos = p.peak_velocity / w * (1.0 - np.cos(w * tau))
+        return pos, vel, acc
+
+    def _chirp_phase(self, tau):
+        p = self.p
+        tau = np.clip(tau, 0.0, p.chirp_duration)
+        rate = (p.chirp_end_frequency - p.chirp_start_frequency) / p.chirp_duration
+        return 2.0 * np.pi * (p.chirp_start_frequency * tau + 0.5 * rate * tau ** 2), rate
+
+    def _chirp(self, t):
+        p = self.p
+        tau = t - p.start_time
+        on = (tau >= 0) & (tau <= p.chirp_duration)
+        phase, rate = self._chirp_phase(tau)
+        freq = p.chirp_start_frequency + rate * np.clip(tau, 0.0, p.chirp_duration)
+        vel = np.where(on, p.peak_velocity * np.sin(phase), 0.0)
+        acc = np.where(on, p.peak_velocity * 2 * np.pi * freq * np.cos(phase), 0.0)
+        return self._chirp_position(t), vel, acc
+
+    def _chirp_position(self, t):
+        # Composite Simpson over a grid 64x finer than the fastest period asks for.
+        p = self.p
+        f_max = max(p.chirp_start_frequency, p.chirp_end_frequency)
+        n = 2 * int(np.ceil(32 * f_max * p.chirp_duration)) + 2
+        grid = np.linspace(0.0, p.chirp_duration, n + 1)
+        v = p.peak_velocity * np.sin(self._chirp_phase(grid)[0])
+        h = grid[1] - grid[0]
+        pairs = h / 3.0 * (v[0:-1:2] + 4 * v[1::2] + v[2::2])
+        cum = np.concatenate([[0.0], np.cumsum(pairs)])
+        even = grid[::2]
+        tau = np.clip(np.asarray(t, dtype=float) - p.start_time, 0.0, p.chirp_duration)
+        i = np.minimum(np.searchsorted(even, tau, side='right') - 1, len(even) - 2)
+        # Between Simpson nodes: Simpson on the partial interval with a midpoint sample.
+        t0 = even[i]
+        mid = 0.5 * (t0 + tau)
+        vs = [p.peak_velocity * np.sin(self._chirp_phase(x)[0]) for x in (t0, mid, tau)]
+        return cum[i] + (tau - t0) / 6.0 * (vs[0] + 4 * vs[1] + vs[2])
+
+    def motion_end_time(self) -> float:
+        """Time at which the demanded motion ends (s)."""
+        p = self.p
+        if p.profile == 'trapezoid':
+            return (p.start_time + p.peak_velocity / p.acceleration + p.cruise_time
+                    + p.peak_velocity / p.deceleration)
+        if p.profile == 'chirp':
+            return p.start_time + p.chirp_duration
+        return float('inf')

@@ -1,0 +1,238 @@
+"""The whole axis: every component's parameters, grouped by the node that hosts them.
+
+The configuration file is a ROS 2 parameters file: ``/**`` holds the run settings every
+node shares, ``/**/<node>`` the parameters of one node, nested by component.  The same
+file feeds ``--ros-args --params-file`` and ``axis-sim``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+from .amplifier import Amplifier, AmplifierParams
+from .ballscrew import Ballscrew, BallscrewParams
+from .bearings import BearingParams, SupportBearings
+from .controller import PositionController, PositionControllerParams
+from .coupling import Coupling, CouplingParams
+from .demand import DemandGenerator, DemandParams
+from .modules import ControllerModule, DriveModule, LoadModule
+from .motor import DCMotor, MotorParams
+from .params import ParameterError, Params, param, unknown_key_hint
+from .preamplifier import Preamplifier, PreamplifierParams
+from .sensors import Encoder, EncoderParams, Tachometer, TachometerParams
+from .slide import Slide, SlideParams
+
+
+@dataclass(frozen=True)
+class RunParams(Params):
+    exchange_period: float = param(1e-3, 's', 0.0, 1.0, lo_open=True,
+                                   desc='lockstep exchange period between the nodes (read-only)')
+    internal_step: float = param(1e-4, 's', 0.0, 1.0, lo_open=True,
+                                 desc='drive sub-step while the amplifier saturates; '
+                                      'exchange_period must be a whole multiple of it')
+    duration: float = param(0.6, 's', 0.0, 1e6, lo_open=True, desc='simulated time')
+
+    def validate(self):
+        ratio = self.exchange_period / self.internal_step
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ParameterError('exchange_period', self.exchange_period,
+                                 f'must be a whole multiple of internal_step = '
+                                 f'{self.internal_step:g} s')
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.exchange_period / self.internal_step))
+
+    @property
+    def steps(self) -> int:
+        """Number of exchange steps in the run (t = k * exchange_period, k = 0..steps)."""
+        return int(math.ceil(self.duration / self.exchange_period - 1e-9))
+
+
+SECTIONS: dict[str, dict[str, type[Params]]] = {
+    'run': {'': RunParams},
+    'controller': {'demand': DemandParams, 'position_controller': PositionControllerParams},
+    'drive': {'preamplifier': PreamplifierParams, 'amplifier': AmplifierParams,
+              'motor': MotorParams, 'tachometer': TachometerParams, 'encoder': EncoderParams},
+    'load': {'coupling': CouplingParams, 'ballscrew': BallscrewParams,
+             'bearings': BearingParams, 'slide': SlideParams},
+}
+"""Node -> component -> parameter class.  ``run`` is the ``/**`` block all nodes share."""
+
+
+class ConfigError(ValueError):
+    """A configuration problem, reported as one line."""
+
+
+def yaml_key(section: str) -> str:
+    return '/**' if section == 'run' else f'/**/{section}'
+
+
+def section_of(key: str) -> str | None:
+    key = str(key)
+    if key == '/**':
+        return 'run'
+    name = key.rsplit('/', 1)[-1]
+    return name if name in SECTIONS and name != 'run' else None
+
+
+@dataclass(frozen=True)
+class Machine:
+    """All parameters of one axis, validated."""
+
+    values: dict[str, dict[str, Params]] = field(default_factory=dict)
+
+    @classmethod
+    def default(cls) -> 'Machine':
+        return cls.from_nested({})
+
+    @classmethod
+    def from_nested(cls, nested: dict[str, dict[str, dict[str, Any]]]) -> 'Machine':
+        """Build from ``{section: {component: {name: value}}}`` (missing = default)."""
+        values = {}
+        for section, components in SECTIONS.items():
+            given = nested.get(section, {})
+            values[section] = {}
+            for comp, klass in components.items():
+                prefix = f'{section}.{comp}' if comp else section
+                try:
+                    values[section][comp] = klass.from_dict(given.get(comp, {}))
+                except ParameterError as err:
+                    raise err.prefixed(prefix) from None
+                except TypeError as err:
+                    raise ConfigError(f'{prefix}: {err}') from None
+        return cls(values)
+
+    def nested(self) -> dict[str, dict[str, dict[str, Any]]]:
+        return {s: {c: p.as_dict() for c, p in comps.items()} for s, comps in self.values.items()}
+
+    def __getitem__(self, dotted: str) -> Params:
+        section, _, comp = dotted.partition('.')
+        return self.values[section][comp]
+
+    @property
+    def run(self) -> RunParams:
+        return self.values['run']['']
+
+    def with_overrides(self, assignments: list[str]) -> 'Machine':
+        """Apply ``section.component.name=value`` strings (value parsed as YAML)."""
+        nested = self.nested()
+        for text in assignments:
+            key, sep, raw = text.partition('=')
+            if not sep:
+                raise ConfigError(f"--set {text!r}: expected section.key=value")
+            parts = key.strip().split('.')
+            section = parts[0]
+            if section not in SECTIONS:
+                raise ParameterError(key, raw, unknown_key_hint(section, SECTIONS)
+                                     .replace('parameter', 'section'))
+            comps = SECTIONS[section]
+            comp, name = ('', parts[1]) if section == 'run' and len(parts) == 2 else (
+                '.'.join(parts[1:-1]), parts[-1])
+            if comp not in comps:
+                raise ParameterError(key, raw, unknown_key_hint(comp, comps)
+                                     .replace('parameter', 'component'))
+            try:
+                value = yaml.safe_load(raw)
+            except yaml.YAMLError:
+                value = raw
+            nested[section][comp][name] = value
+        return Machine.from_nested(nested)
+
+    # Files ---------------------------------------------------------------------------
+    @classmethod
+    def load(cls, path: str) -> 'Machine':
+        """Read a ROS 2 parameters file; every error is one line naming the file."""
+        try:
+            with open(path, encoding='utf-8') as f:
+                doc = yaml.safe_load(f)
+        except OSError as err:
+            raise ConfigError(f'{path}: cannot read: {err.strerror}') from None
+        except yaml.YAMLError as err:
+            mark = getattr(err, 'problem_mark', None)
+            where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+            problem = getattr(err, 'problem', None) or 'invalid YAML'
+            raise ConfigError(f'{path}: malformed YAML{where}: {problem}') from None
+        try:
+            return cls.from_nested(parse_parameter_file(doc))
+        except (ParameterError, ConfigError) as err:
+            raise ConfigError(f'{path}: {err}') from None
+
+    def to_yaml(self) -> str:
+        """The parameters file, with unit, range and source as a comment on each line."""
+        lines = ['# axis_drive_ros default machine: a Beaver-VC35-class X axis, belt-coupled.',
+                 '# Generated by `axis-sim params --yaml`; every value is SI (REP 103).',
+                 '# Comments give unit, allowed range and source of each value.']
+        for section, comps in self.values.items():
+            lines += [f'{yaml_key(section)}:', '  ros__parameters:']
+            for comp, p in comps.items():
+                indent = '    '
+                if comp:
+                    lines.append(f'    {comp}:')
+                    indent = '      '
+                for name, spec in p.specs().items():
+                    value = getattr(p, name)
+                    text = yaml.safe_dump(value, default_flow_style=True).strip()
+                    text = text.removesuffix('\n...').removesuffix('...').strip()
+                    note = f'{spec.range_text()}; {spec.description}'
+                    if spec.source:
+                        note += f' [{spec.source}]'
+                    lines.append(f'{indent}{name}: {text}  # {note}')
+        return '\n'.join(lines) + '\n'
+
+    # Building ------------------------------------------------------------------------
+    def build_modules(self) -> tuple[ControllerModule, DriveModule, LoadModule]:
+        """The three modules, in the order controller, drive, load."""
+        return (self.build_controller(), self.build_drive(), self.build_load())
+
+    def build_controller(self) -> ControllerModule:
+        c = self.values['controller']
+        return ControllerModule(DemandGenerator(c['demand']),
+                                PositionController(c['position_controller']),
+                                self.run.exchange_period)
+
+    def build_drive(self) -> DriveModule:
+        d = self.values['drive']
+        return DriveModule(Preamplifier(d['preamplifier']), Amplifier(d['amplifier']),
+                           DCMotor(d['motor']), Tachometer(d['tachometer']),
+                           Encoder(d['encoder']), self.run.exchange_period, self.run.substeps)
+
+    def build_load(self) -> LoadModule:
+        ld = self.values['load']
+        return LoadModule(Coupling(ld['coupling']), Ballscrew(ld['ballscrew']),
+                          SupportBearings(ld['bearings']), Slide(ld['slide']))
+
+
+def parse_parameter_file(doc: Any) -> dict[str, dict[str, dict[str, Any]]]:
+    """ROS 2 parameters document -> ``{section: {component: {name: value}}}``."""
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise ConfigError('top level must be a mapping of node names')
+    nested: dict[str, dict[str, dict[str, Any]]] = {}
+    for key, block in doc.items():
+        section = section_of(key)
+        if section is None:
+            known = [yaml_key(s) for s in SECTIONS]
+            raise ParameterError(str(key), '...', unknown_key_hint(str(key), known)
+                                 .replace('parameter', 'node'))
+        if not isinstance(block, dict) or set(block) != {'ros__parameters'}:
+            raise ConfigError(f'{key}: expected a single ros__parameters mapping')
+        params = block['ros__parameters'] or {}
+        comps = SECTIONS[section]
+        out = nested.setdefault(section, {})
+        if section == 'run':
+            out[''] = dict(params)
+            continue
+        for comp, values in params.items():
+            if comp not in comps:
+                raise ParameterError(f'{section}.{comp}', values, unknown_key_hint(comp, comps)
+                                     .replace('parameter', 'component'))
+            if not isinstance(values, dict):
+                raise ConfigError(f'{section}.{comp}: expected a mapping of parameters')
+            out[comp] = dict(values)
+    return nested

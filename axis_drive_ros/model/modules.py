@@ -1,0 +1,332 @@
+"""Controller, drive and load modules: the units that run as separate nodes.
+
+Sign convention (Modelica flange style): motion (angle, speed, acceleration) flows
+downstream from the drive to the load, positive in the positive slide direction; torque
+flows back upstream, and a positive reaction torque opposes positive motion.
+
+Exchange schedule (Jacobi): at step ``k`` every module publishes ``y[k] = output(k, x[k])``
+from its own state only, then advances ``x[k+1] = update(k, x[k], u[k])`` where ``u[k]``
+is wired from the other modules' ``y[k]``.  No output depends on the same step's inputs,
+so the modules can run in parallel processes and the result does not depend on the
+order in which messages arrive.
+
+The stable split (MODEL.md, "The coupling problem"): the load is rigidly coupled, so it
+publishes its reflected inertia ``J_L`` and its non-inertial torque ``T(w_ref)`` with the
+slope ``dT/dw`` at the speed ``w_ref`` it was evaluated at.  The drive integrates
+``J_m + J_L`` itself and applies ``T(w_ref) + max(dT/dw, 0) (w[k+1] - w_ref)``
+(linearly implicit in the end-of-step speed).  The load reports its inertial torques
+from the acceleration it is sent.  No root at ``z = -J_L/J_m`` arises, whatever the
+inertia ratio, and stiff friction near zero speed cannot chatter.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .amplifier import Amplifier
+from .ballscrew import Ballscrew
+from .bearings import SupportBearings
+from .controller import PositionController
+from .coupling import Coupling
+from .demand import DemandGenerator
+from .linalg import zoh
+from .motor import DCMotor
+from .preamplifier import Preamplifier
+from .sensors import Encoder, Tachometer
+from .slide import Slide
+
+
+class Module:
+    """A group of components advanced together on the lockstep clock.
+
+    Subclasses declare ``NAME``, ``INPUTS`` and ``OUTPUTS`` (tuples of ``(name, unit)``)
+    and implement :meth:`initial_state`, :meth:`output` and :meth:`update`.
+    """
+
+    NAME = ''
+    INPUTS: tuple[tuple[str, str], ...] = ()
+    OUTPUTS: tuple[tuple[str, str], ...] = ()
+
+    @classmethod
+    def input_names(cls) -> tuple[str, ...]:
+        return tuple(n for n, _ in cls.INPUTS)
+
+    @classmethod
+    def output_names(cls) -> tuple[str, ...]:
+        return tuple(n for n, _ in cls.OUTPUTS)
+
+    def initial_state(self):
+        raise NotImplementedError
+
+    def output(self, k: int, x) -> tuple[float, ...]:
+        raise NotImplementedError
+
+    def update(self, k: int, x, u):
+        raise NotImplementedError
+
+
+class ControllerModule(Module):
+    """CNC block: demand generator and the eq. 1 position controller."""
+
+    NAME = 'controller'
+    INPUTS = (('encoder_count', 'count'), ('encoder_counts_per_rad', 'count/rad'),
+              ('motor_angle_per_metre', 'rad/m'))
+    OUTPUTS = (('command', 'V'), ('demand_position', 'm'), ('demand_velocity', 'm/s'),
+               ('demand_acceleration', 'm/s^2'), ('following_error', 'm'))
+    CHUNK = 4096
+
+    def __init__(self, demand: DemandGenerator, controller: PositionController, dt: float):
+        self.demand, self.controller, self.dt = demand, controller, dt
+        self._chunk = -1
+        self._table = None
+
+    def demand_at(self, k: int) -> tuple[float, float, float]:
+        """Demand (position, velocity, acceleration) at step ``k``, t = k dt exactly."""
+        chunk, i = divmod(k, self.CHUNK)
+        if chunk != self._chunk:
+            steps = np.arange(chunk * self.CHUNK, (chunk + 1) * self.CHUNK)
+            self._table = np.array(self.demand.sample(steps * self.dt)).T.tolist()
+            self._chunk = chunk
+        return self._table[i]
+
+    def initial_state(self):
+        return (0.0, 0.0)
+
+    def output(self, k, x):
+        return (x[0], *self.demand_at(k), x[1])
+
+    def update(self, k, x, u):
+        encoder, counts_per_rad, rad_per_metre = u
+        counts_per_metre = counts_per_rad * rad_per_metre
+        error = self.demand_at(k)[0] * counts_per_metre - encoder
+        return (self.controller.command(error), error / counts_per_metre)
+
+
+class DriveModule(Module):
+    """Axis actuator: preamplifier (eq. 2), current loop (eq. 3), motor (eq. 4), sensors.
+
+    The linear part (preamplifier, current loop, armature, rotor) is discretised exactly
+    with a zero-order hold over the exchange period, so the current loop's 0.15 ms time
+    constant needs no small step.  While the current or voltage limit is active the step
+    is split into ``substeps`` pieces, each held in the saturation mode found at its start
+    (exact within a piece; mode changes resolved to ``dt / substeps``).
+    """
+
+    NAME = 'drive'
+    INPUTS = (('command', 'V'), ('load_torque', 'N*m'), ('load_torque_slope', 'N*m*s/rad'),
+              ('load_reference_speed', 'rad/s'), ('load_inertia', 'kg*m^2'))
+    OUTPUTS = (('angle', 'rad'), ('speed', 'rad/s'), ('acceleration', 'rad/s^2'),
+               ('encoder_count', 'count'), ('encoder_counts_per_rad', 'count/rad'),
+               ('tacho_voltage', 'V'), ('current', 'A'), ('voltage', 'V'),
+               ('motor_torque', 'N*m'), ('current_demand', 'V'), ('load_torque_applied', 'N*m'))
+    STATES = (('p1', 'V*s^2'), ('p2', 'V*s'), ('current', 'A'), ('speed', 'rad/s'),
+              ('angle', 'rad'), ('load_torque_applied', 'N*m'), ('load_inertia', 'kg*m^2'))
+
+    def __init__(self, preamp: Preamplifier, amplifier: Amplifier, motor: DCMotor,
+                 tacho: Tachometer, encoder: Encoder, dt: float, substeps: int = 10):
+        self.preamp, self.amp, self.motor = preamp, amplifier, motor
+        self.tacho, self.encoder = tacho, encoder
+        self.dt, self.substeps = dt, substeps
+        self._k, self._t1 = preamp.p.gain, preamp.p.t1
+        self._k_cs = amplifier.p.current_sense_gain
+        self._v_max = amplifier.p.bridge_voltage
+        self._cache: dict = {}
+
+    # Linear system in each saturation mode ------------------------------------------
+    def linear_system(self, load_inertia: float, mode=(0, 0)):
+        """``z' = A z + B w`` with ``z = [p1, p2, i, w, theta]``, ``w = [u_c, T, 1]``.
+
+        ``mode = (current_limit, voltage_limit)``, each -1, 0 or +1 for clamped low,
+        linear, clamped high.  Assembled from the components' own state-space forms.
+        """
+        ap, bp, cp, _ = self.preamp.state_space()
+        am, bm = self.motor.state_space(load_inertia)
+        a = np.zeros((5, 5))
+        b = np.zeros((5, 3))
+        a[0:2, 0:2] = ap
+        a[0:2, 3] -= bp[:, 0] * self.tacho.p.gain
+        b[0:2, 0] = bp[:, 0]
+        a[2:5, 2:5] = am
+        b[2:5, 1] = bm[:, 1]
+        k_cs = self.amp.p.current_sense_gain
+        cv = np.zeros(5)
+        dv = 0.0
+        if mode[1]:
+            dv = mode[1] * self.amp.p.bridge_voltage
+        else:
+            cv[2] = -self.amp.gain * k_cs
+            if mode[0]:
+                dv = mode[0] * self.amp.gain * self.amp.demand_limit
+            else:
+                cv[0:2] += self.amp.gain * cp[0]
+        a[2:5, :] += np.outer(bm[:, 0], cv)
+        b[2:5, 2] += bm[:, 0] * dv
+        return a, b
+
+    def _discrete(self, load_inertia: float, mode, h: float):
+        key = (load_inertia, mode, h)
+        hit = self._cache.get(key)
+        if hit is None:
+            phi, gamma = zoh(*self.linear_system(load_inertia, mode), h)
+            rows = tuple(tuple(r) for r in np.hstack([phi, gamma]).tolist())
+            hit = (rows, gamma[:, 1].tolist(), float(gamma[3, 1]))
+            self._cache[key] = hit
+        return hit
+
+    def mode(self, p1: float, p2: float, i: float) -> tuple[int, int]:
+        """Saturation mode ``(current, voltage)`` of the amplifier at this state."""
+        amp = self.amp
+        demand = self._k * (p1 + self._t1 * p2)
+        lim = amp.demand_limit
+        m_i = 1 if demand > lim else -1 if demand < -lim else 0
+        v = amp.gain * (amp.clamped_demand(demand) - self._k_cs * i)
+        lim_v = self._v_max
+        return m_i, (1 if v > lim_v else -1 if v < -lim_v else 0)
+
+    @staticmethod
+    def _advance(z, command, t_const, slope, system):
+        # z1 = Phi z + Gamma [u_c, T0 - D w_ref + D w1, 1], implicit in w1 = z1[3].
+        rows, gamma_t, g = system
+        p1, p2, i, w, theta = z
+        # Plain floats: for a 5 x 8 product this beats a numpy call's overhead.
+        pred = [r0 * p1 + r1 * p2 + r2 * i + r3 * w + r4 * theta + r5 * command + r6 * t_const + r7
+                for r0, r1, r2, r3, r4, r5, r6, r7 in rows]
+        w1 = pred[3] / (1.0 - g * slope)
+        d = slope * w1
+        return [p + gt * d for p, gt in zip(pred, gamma_t)], w1
+
+    # Module interface ---------------------------------------------------------------
+    def initial_state(self):
+        return (0.0,) * 7
+
+    def output(self, k, x):
+        p1, p2, i, w, theta, t_applied, load_inertia = x
+        motor, amp = self.motor.p, self.amp
+        demand = self._k * (p1 + self._t1 * p2)
+        torque = motor.torque_constant * i
+        accel = (torque - motor.viscous_friction * w - t_applied) / (
+            motor.rotor_inertia + load_inertia)
+        return (theta, w, accel, self.encoder.count(theta), self.encoder.counts_per_rad,
+                self.tacho.voltage(w), i, amp.voltage(demand, i), torque,
+                amp.clamped_demand(demand), t_applied)
+
+    def _linear(self, p1: float, p2: float, i: float) -> bool:
+        # Inline form of mode(...) == (0, 0), the per-step hot path.
+        demand = self._k * (p1 + self._t1 * p2)
+        return (-self.amp.demand_limit <= demand <= self.amp.demand_limit
+                and -self._v_max <= self.amp.gain * (demand - self._k_cs * i) <= self._v_max)
+
+    def update(self, k, x, u):
+        command, torque, slope, w_ref, load_inertia = u
+        if slope < 0.0:
+            slope = 0.0
+        t_const = torque - slope * w_ref
+        z = x[:5]
+        z1 = None
+        if self._linear(x[0], x[1], x[2]):
+            system = self._cache.get((load_inertia, (0, 0), self.dt))
+            if system is None:
+                system = self._discrete(load_inertia, (0, 0), self.dt)
+            z1, w1 = self._advance(z, command, t_const, slope, system)
+            if not self._linear(z1[0], z1[1], z1[2]):
+                z1 = None
+        if z1 is None:
+            h = self.dt / self.substeps
+            z1 = z
+            for _ in range(self.substeps):
+                system = self._discrete(load_inertia, self.mode(z1[0], z1[1], z1[2]), h)
+                z1, w1 = self._advance(z1, command, t_const, slope, system)
+        return (*z1, t_const + slope * w1, load_inertia)
+
+
+LOAD_TERMS = ('driving_pulley', 'driven_pulley', 'ballscrew_inertia', 'ballscrew_drag',
+              'slide_inertia', 'slideway_friction', 'bearings')
+"""The eq. 5 reaction torque terms, in the order the load reports them."""
+
+
+class LoadModule(Module):
+    """Mechanical system: coupling, ballscrew, support bearings, slide (eq. 5-10).
+
+    Every reaction term is reported as a torque at the motor shaft and as the equivalent
+    force at the slide (the force that, applied at the slide, loads the motor the same).
+    """
+
+    NAME = 'load'
+    INPUTS = (('motor_angle', 'rad'), ('motor_speed', 'rad/s'),
+              ('motor_acceleration', 'rad/s^2'))
+    OUTPUTS = ((('reflected_inertia', 'kg*m^2'), ('load_torque', 'N*m'),
+                ('load_torque_slope', 'N*m*s/rad'), ('reference_speed', 'rad/s'),
+                ('motor_angle_per_metre', 'rad/m'), ('reaction_torque', 'N*m'),
+                ('slide_position', 'm'), ('slide_speed', 'm/s'),
+                ('slide_acceleration', 'm/s^2'), ('slide_force', 'N'))
+               + tuple(('torque_' + t, 'N*m') for t in LOAD_TERMS)
+               + tuple(('force_' + t, 'N') for t in LOAD_TERMS))
+
+    def __init__(self, coupling: Coupling, ballscrew: Ballscrew, bearings: SupportBearings,
+                 slide: Slide):
+        self.coupling, self.ballscrew, self.bearings, self.slide = (
+            coupling, ballscrew, bearings, slide)
+        cp, bs = coupling, ballscrew
+        self.metres_per_rad = cp.speed_b(bs.metres_per_rad)
+
+        def at_motor(screw_torque):
+            return cp.torque_at_a(screw_torque)
+        # The inertial terms are linear in the motor acceleration: their torque per
+        # rad/s^2, each from its component's own equation.
+        unit_a2 = cp.speed_b(1.0)
+        self._inertial = (cp.torque_p1(1.0),
+                          at_motor(cp.torque_p2(unit_a2)),
+                          at_motor(bs.torque_inertia(unit_a2)),
+                          at_motor(bs.torque_for_force(slide.force_inertia(
+                              unit_a2 * bs.metres_per_rad))))
+        self.reflected_inertia = sum(self._inertial)
+        self._screw_to_motor = at_motor(1.0)
+        self._force_to_motor = at_motor(bs.torque_for_force(1.0))
+        # Force at the slide equivalent to one N*m at the motor.
+        self.force_per_torque = 1.0 / self._force_to_motor
+
+    def initial_state(self):
+        return self.update(0, None, (0.0, 0.0, 0.0))
+
+    def output(self, k, x):
+        return x
+
+    def update(self, k, x, u):
+        theta, w, alpha = u
+        w2 = self.coupling.speed_b(w)
+        v = w * self.metres_per_rad
+        friction, dfriction = self.slide.force_friction(v)
+        drag, ddrag = self.ballscrew.torque_drag(w2)
+        bearing, dbearing = self.bearings.torque(w2)
+        c0, c1, c2, c4 = self._inertial
+        to_motor = self._screw_to_motor
+        t0, t1, t2, t4 = c0 * alpha, c1 * alpha, c2 * alpha, c4 * alpha
+        t3 = drag * to_motor
+        t5 = friction * self._force_to_motor
+        t6 = bearing * to_motor
+        non_inertial = t3 + t5 + t6
+        # d/dw of the non-inertial torque: screw-side slopes scale by to_motor / ratio.
+        slope = ((ddrag + dbearing) * to_motor / self.coupling.p.ratio
+                 + dfriction * self._force_to_motor * self.metres_per_rad)
+        f = self.force_per_torque
+        return (self.reflected_inertia, non_inertial, slope, w, 1.0 / self.metres_per_rad,
+                t0 + t1 + t2 + t4 + non_inertial, theta * self.metres_per_rad, v,
+                alpha * self.metres_per_rad, (t4 + t5) * f,
+                t0, t1, t2, t3, t4, t5, t6,
+                t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f)
+
+
+WIRING = (
+    ('drive.encoder_count', 'controller.encoder_count'),
+    ('drive.encoder_counts_per_rad', 'controller.encoder_counts_per_rad'),
+    ('load.motor_angle_per_metre', 'controller.motor_angle_per_metre'),
+    ('controller.command', 'drive.command'),
+    ('load.load_torque', 'drive.load_torque'),
+    ('load.load_torque_slope', 'drive.load_torque_slope'),
+    ('load.reference_speed', 'drive.load_reference_speed'),
+    ('load.reflected_inertia', 'drive.load_inertia'),
+    ('drive.angle', 'load.motor_angle'),
+    ('drive.speed', 'load.motor_speed'),
+    ('drive.acceleration', 'load.motor_acceleration'),
+)
+"""The one wiring table: which module output feeds which module input."""

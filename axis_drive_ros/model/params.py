@@ -1,0 +1,124 @@
+"""Parameter declaration: every field carries its unit, valid range, meaning and source.
+
+Each component has one frozen dataclass of parameters built from :func:`param` fields.
+Construction validates every field, so an out-of-range value never reaches the physics.
+The YAML defaults, ROS parameter descriptors and the README table are generated from
+these declarations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+
+class ParameterError(ValueError):
+    """A parameter value outside its declared type or range; the message is one line."""
+
+    def __init__(self, key: str, value: Any, allowed: str):
+        self.key, self.value, self.allowed = key, value, allowed
+        super().__init__(f'{key} = {value!r}: {allowed}')
+
+    def prefixed(self, prefix: str) -> 'ParameterError':
+        """Return the same error with the key qualified by ``prefix``."""
+        return ParameterError(f'{prefix}.{self.key}', self.value, self.allowed)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Declaration of one parameter."""
+
+    unit: str
+    lo: float | None
+    hi: float | None
+    description: str
+    source: str
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+    integer: bool = False
+
+    def range_text(self) -> str:
+        """Allowed values in interval notation, with the unit."""
+        if self.choices:
+            return 'one of ' + ', '.join(self.choices)
+        lo = '-inf' if self.lo is None else f'{self.lo:g}'
+        hi = 'inf' if self.hi is None else f'{self.hi:g}'
+        text = ('(' if self.lo_open or self.lo is None else '[') + f'{lo}, {hi}'
+        text += ')' if self.hi_open or self.hi is None else ']'
+        return f'{text} {self.unit}'.rstrip()
+
+    def check(self, name: str, value: Any) -> Any:
+        """Return ``value`` converted to the declared type, or raise ParameterError."""
+        if self.choices:
+            if value not in self.choices:
+                raise ParameterError(name, value, f'must be {self.range_text()}')
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            kind = 'an integer' if self.integer else 'a number'
+            raise ParameterError(name, value, f'must be {kind} in {self.range_text()}')
+        if self.integer:
+            if float(value) != int(value):
+                raise ParameterError(name, value, f'must be an integer in {self.range_text()}')
+            value = int(value)
+        else:
+            value = float(value)
+        if not math.isfinite(value):
+            raise ParameterError(name, value, f'must be finite, in {self.range_text()}')
+        below = self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo)
+        above = self.hi is not None and (value >= self.hi if self.hi_open else value > self.hi)
+        if below or above:
+            raise ParameterError(name, value, f'out of range {self.range_text()}')
+        return value
+
+
+def param(default, unit='', lo=None, hi=None, *, desc, source='', lo_open=False,
+          hi_open=False, choices=(), integer=False):
+    """Declare a dataclass field with its unit, range, description and source."""
+    spec = Spec(unit, lo, hi, desc, source, lo_open, hi_open, tuple(choices), integer)
+    return field(default=default, metadata={'spec': spec})
+
+
+class Params:
+    """Mixin for frozen parameter dataclasses: validation and introspection."""
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = f.metadata['spec'].check(f.name, getattr(self, f.name))
+            object.__setattr__(self, f.name, value)
+        self.validate()
+
+    def validate(self) -> None:
+        """Cross-field checks; override where fields constrain each other."""
+
+    @classmethod
+    def specs(cls) -> dict[str, Spec]:
+        """Declared parameters by name, in declaration order."""
+        return {f.name: f.metadata['spec'] for f in dataclasses.fields(cls)}
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]):
+        """Build from a mapping, refusing unknown names with a closest-name suggestion."""
+        known = cls.specs()
+        for name in values:
+            if name not in known:
+                raise ParameterError(name, values[name], unknown_key_hint(name, known))
+        return cls(**values)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Field values by name."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def replace(self, **changes):
+        """Copy with some fields changed (validated)."""
+        return dataclasses.replace(self, **changes)
+
+
+def unknown_key_hint(name: str, known) -> str:
+    """Text for an unknown key, suggesting the closest known one."""
+    import difflib
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.5)
+    hint = f"; did you mean '{close[0]}'?" if close else ''
+    return 'unknown parameter' + hint

@@ -1,0 +1,37 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'axis_drive_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='axis_drive_ros developers',
+    maintainer_email='axis_drive_ros@example.com',
+    description=(
+        'Modular CNC machine-tool feed-axis simulation (Pislaru, Ford, Freeman) '
+        'as rclpy nodes on a lockstep clock, recorded to MCAP'
+    ),
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'axis-sim = axis_drive_ros.cli:main',
+            'controller = axis_drive_ros.nodes.controller:main',
+            'drive = axis_drive_ros.nodes.drive:main',
+            'load = axis_drive_ros.nodes.load:main',
+            'lockstep_clock = axis_drive_ros.nodes.lockstep_clock:main',
+        ],
+    },
+)
