@@ -291,27 +291,33 @@ class LoadModule(Module):
     def output(self, k, x):
         return x
 
-    def update(self, k, x, u):
-        theta, w, alpha = u
+    def non_inertial_torque(self, w: float) -> tuple[float, float, tuple[float, float, float]]:
+        """Non-inertial reaction torque at the motor for motor speed ``w``.
+
+        Returns ``(torque, slope, (drag, slideway, bearings))``: the total (N*m), its
+        derivative dT/dw (N*m*s/rad) and the three terms it is made of (N*m).
+        """
         w2 = self.coupling.speed_b(w)
-        v = w * self.metres_per_rad
-        friction, dfriction = self.slide.force_friction(v)
+        friction, dfriction = self.slide.force_friction(w * self.metres_per_rad)
         drag, ddrag = self.ballscrew.torque_drag(w2)
         bearing, dbearing = self.bearings.torque(w2)
-        c0, c1, c2, c4 = self._inertial
         to_motor = self._screw_to_motor
-        t0, t1, t2, t4 = c0 * alpha, c1 * alpha, c2 * alpha, c4 * alpha
-        t3 = drag * to_motor
-        t5 = friction * self._force_to_motor
-        t6 = bearing * to_motor
-        non_inertial = t3 + t5 + t6
-        # d/dw of the non-inertial torque: screw-side slopes scale by to_motor / ratio.
+        t3, t5, t6 = drag * to_motor, friction * self._force_to_motor, bearing * to_motor
+        # Screw-side slopes scale by to_motor / ratio, slide-side by the lead as well.
         slope = ((ddrag + dbearing) * to_motor / self.coupling.p.ratio
                  + dfriction * self._force_to_motor * self.metres_per_rad)
+        return t3 + t5 + t6, slope, (t3, t5, t6)
+
+    def update(self, k, x, u):
+        theta, w, alpha = u
+        non_inertial, slope, (t3, t5, t6) = self.non_inertial_torque(w)
+        c0, c1, c2, c4 = self._inertial
+        t0, t1, t2, t4 = c0 * alpha, c1 * alpha, c2 * alpha, c4 * alpha
         f = self.force_per_torque
-        return (self.reflected_inertia, non_inertial, slope, w, 1.0 / self.metres_per_rad,
-                t0 + t1 + t2 + t4 + non_inertial, theta * self.metres_per_rad, v,
-                alpha * self.metres_per_rad, (t4 + t5) * f,
+        mpr = self.metres_per_rad
+        return (self.reflected_inertia, non_inertial, slope, w, 1.0 / mpr,
+                t0 + t1 + t2 + t4 + non_inertial, theta * mpr, w * mpr, alpha * mpr,
+                (t4 + t5) * f,
                 t0, t1, t2, t3, t4, t5, t6,
                 t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f)
 
