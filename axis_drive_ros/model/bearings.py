@@ -29,7 +29,7 @@ class BearingParams(Params):
                               source='typical preload of a 32 mm screw support')
     smoothing_speed: float = param(0.5, 'rad/s', 0.0, 1e3, lo_open=True,
                                    desc='speed scale of tanh(w/ws) standing in for sign(w)')
-    enabled: bool = param(True, choices=(True, False), desc='false: frictionless bearings')
+    enabled: bool = param(True, desc='false: frictionless bearings')
 
 
 class SupportBearings:

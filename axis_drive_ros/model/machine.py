@@ -140,6 +140,11 @@ class Machine:
                 value = yaml.safe_load(raw)
             except yaml.YAMLError:
                 value = raw
+            if isinstance(value, str):
+                try:
+                    value = float(value)  # 'nan', 'inf': let the range check name them
+                except ValueError:
+                    pass
             nested[section][comp][name] = value
         return Machine.from_nested(nested)
 

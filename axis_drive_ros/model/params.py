@@ -39,19 +39,27 @@ class Spec:
     hi_open: bool = False
     choices: tuple[str, ...] = ()
     integer: bool = False
+    boolean: bool = False
 
     def range_text(self) -> str:
         """Allowed values in interval notation, with the unit."""
+        if self.boolean:
+            return 'true or false'
         if self.choices:
             return 'one of ' + ', '.join(self.choices)
         lo = '-inf' if self.lo is None else f'{self.lo:g}'
         hi = 'inf' if self.hi is None else f'{self.hi:g}'
         text = ('(' if self.lo_open or self.lo is None else '[') + f'{lo}, {hi}'
         text += ')' if self.hi_open or self.hi is None else ']'
-        return f'{text} {self.unit}'.rstrip()
+        unit = '' if self.unit in ('', '1') else self.unit
+        return f'{text} {unit}'.rstrip()
 
     def check(self, name: str, value: Any) -> Any:
         """Return ``value`` converted to the declared type, or raise ParameterError."""
+        if self.boolean:
+            if not isinstance(value, bool):
+                raise ParameterError(name, value, 'must be true or false')
+            return value
         if self.choices:
             if value not in self.choices:
                 raise ParameterError(name, value, f'must be {self.range_text()}')
@@ -76,8 +84,12 @@ class Spec:
 
 def param(default, unit='', lo=None, hi=None, *, desc, source='', lo_open=False,
           hi_open=False, choices=(), integer=False):
-    """Declare a dataclass field with its unit, range, description and source."""
-    spec = Spec(unit, lo, hi, desc, source, lo_open, hi_open, tuple(choices), integer)
+    """Declare a dataclass field with its unit, range, description and source.
+
+    A boolean default declares a boolean parameter; ``choices`` a string enumeration.
+    """
+    boolean = isinstance(default, bool)
+    spec = Spec(unit, lo, hi, desc, source, lo_open, hi_open, tuple(choices), integer, boolean)
     return field(default=default, metadata={'spec': spec})
 
 

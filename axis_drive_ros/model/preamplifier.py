@@ -13,11 +13,11 @@ from .params import Params, param
 class PreamplifierParams(Params):
     gain: float = param(1.177e6, 'V/(V*s)', 0.0, 1e12, lo_open=True,
                         desc='K, preamplifier gain',
-                        source='tuning.tune_gains: symmetric optimum')
+                        source='axis-sim tune: symmetric optimum at 50 Hz, a = 3')
     t1: float = param(9.549e-3, 's', 0.0, 10.0, desc='T1, lead time constant of the zero',
-                      source='tuning.tune_gains: T1 = a / wc')
+                      source='axis-sim tune: T1 = a / wc')
     t2: float = param(942.5, '1/s', 0.0, 1e7, desc='T2, first-order denominator coefficient',
-                      source='tuning.tune_gains: filter pole a wc')
+                      source='axis-sim tune: filter pole T2 = a wc')
     t3: float = param(0.0, '1/s^2', 0.0, 1e12,
                       desc='T3, zeroth-order denominator coefficient (0: integral action)')
 

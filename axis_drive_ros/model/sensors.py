@@ -33,8 +33,7 @@ class EncoderParams(Params):
     counts_per_rev: int = param(10000, 'count/rev', 1, 1e9, integer=True,
                                 desc='encoder counts per motor revolution after quadrature',
                                 source='MODEL.md typical 10 000')
-    quantised: bool = param(True, choices=(True, False),
-                            desc='quantise to whole counts (false: ideal continuous encoder)')
+    quantised: bool = param(True, desc='quantise to whole counts (false: ideal continuous encoder)')
 
 
 class Encoder:

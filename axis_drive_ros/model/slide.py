@@ -31,8 +31,7 @@ class SlideParams(Params):
                                     source='v_St / 10')
     viscous_friction: float = param(50.0, 'N*s/m', 0.0, 1e6, desc='f_v, guideway viscous friction',
                                     source='estimate')
-    variable_friction: bool = param(True, choices=(True, False),
-                                    desc='false: the slideway has no friction at all')
+    variable_friction: bool = param(True, desc='false: the slideway has no friction at all')
 
     def validate(self):
         if self.coulomb_velocity > self.stribeck_velocity:

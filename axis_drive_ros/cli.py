@@ -1,0 +1,208 @@
+"""``axis-sim``: run, inspect and tune the simulated axis from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+from .model.machine import ConfigError, Machine
+from .model.params import ParameterError
+
+EXIT_USAGE = 2
+SUMMARY = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'max_following_error_m',
+           'steady_state_error_m', 'peak_current_a', 'peak_torque_nm', 'wall_time_s',
+           'real_time_factor')
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+def load_machine(args) -> Machine:
+    """Configuration file (or built-in default machine) with the command-line overrides."""
+    machine = Machine.load(args.config) if args.config else Machine.default()
+    overrides = list(args.set or [])
+    if getattr(args, 'profile', None):
+        overrides.append(f'controller.demand.profile={args.profile}')
+    if getattr(args, 'duration', None) is not None:
+        overrides.append(f'run.duration={args.duration!r}')
+    return machine.with_overrides(overrides) if overrides else machine
+
+
+def prepare_output(out: str, force: bool) -> str:
+    """Check the output directory can be written; return a fresh staging directory."""
+    out = os.path.abspath(out)
+    if os.path.exists(out) and not force:
+        raise CliError(f'--out {out}: already exists (use --force to replace it)')
+    parent = os.path.dirname(out)
+    try:
+        os.makedirs(parent, exist_ok=True)
+        return tempfile.mkdtemp(prefix=os.path.basename(out) + '.partial-', dir=parent)
+    except OSError as err:
+        raise CliError(f'--out {out}: cannot write: {err.strerror}') from None
+
+
+def publish_output(staging: str, out: str) -> None:
+    """Move a finished staging directory into place (a reader never sees half a run)."""
+    out = os.path.abspath(out)
+    if os.path.exists(out):
+        shutil.rmtree(out)
+    os.replace(staging, out)
+
+
+def progress_bar(total_steps: int, dt: float, enabled: bool):
+    """A tqdm bar showing sim time, steps/s and real-time factor; None when disabled."""
+    if not enabled:
+        return None, lambda: None
+    from tqdm import tqdm
+    bar = tqdm(total=total_steps, unit='step', file=sys.stderr, dynamic_ncols=True,
+               mininterval=0.5)
+    start = time.perf_counter()
+
+    def update(k):
+        bar.update(k - bar.n)
+        wall = time.perf_counter() - start
+        if wall > 0:
+            bar.set_postfix_str(f'sim {k * dt:.2f} s, RTF {k * dt / wall:.1f}x', refresh=False)
+    return update, bar.close
+
+
+def cmd_run(args) -> int:
+    machine = load_machine(args)
+    staging = prepare_output(args.out, args.force)
+    try:
+        from .analysis.metrics import compute_metrics
+        from .analysis.plots import plot_response
+        from .model.scheduler import simulate
+        steps = machine.run.steps
+        show = args.progress or (args.progress is None and steps >= 20000 and sys.stderr.isatty())
+        progress, close = progress_bar(steps, machine.run.exchange_period, show)
+        start = time.perf_counter()
+        trace = simulate(machine, progress=progress)
+        wall = time.perf_counter() - start
+        close()
+        metrics = compute_metrics(trace, machine['controller.demand'], wall)
+        metrics['mode'] = args.mode
+        with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
+            json.dump(metrics, f, indent=2)
+        with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
+            f.write(machine.to_yaml())
+        plot_response(trace, os.path.join(staging, 'response.png'),
+                      f'{machine["controller.demand"].profile} demand, {args.mode} mode')
+        publish_output(staging, args.out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    if not args.quiet:
+        width = max(map(len, SUMMARY))
+        for key in SUMMARY:
+            value = metrics.get(key)
+            text = 'n/a' if value is None else f'{value:.6g}'
+            print(f'{key:<{width}}  {text}')
+        print(f'written: {os.path.abspath(args.out)}/{{metrics.json,response.png,config.yaml}}')
+    return 0
+
+
+def cmd_params(args) -> int:
+    machine = load_machine(args)
+    if args.yaml:
+        sys.stdout.write(machine.to_yaml())
+        return 0
+    rows = []
+    for section, comps in machine.values.items():
+        for comp, p in comps.items():
+            for name, spec in p.specs().items():
+                key = '.'.join(x for x in (section, comp, name) if x)
+                rows.append((key, spec.unit or '-', repr(getattr(p, name)), spec.range_text(),
+                             spec.description, spec.source or '-'))
+    if args.markdown:
+        print('| parameter | unit | value | range | meaning | source |')
+        print('|---|---|---|---|---|---|')
+        for r in rows:
+            print('| ' + ' | '.join(c.replace('|', '\\|') for c in r) + ' |')
+        return 0
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    for r in rows:
+        print('  '.join(c.ljust(w) for c, w in zip(r[:4], widths)) + '  ' + r[4]
+              + (f' [{r[5]}]' if r[5] != '-' else ''))
+    return 0
+
+
+def cmd_tune(args) -> int:
+    from .model.tuning import TuningTargets, tune
+    machine = load_machine(args)
+    targets = TuningTargets(args.crossover_hz, args.a, args.rise_time)
+    r = tune(machine, targets)
+    print(f'velocity loop: symmetric optimum, crossover {targets.velocity_crossover_hz:g} Hz, '
+          f'a = {targets.symmetric_optimum_a:g}, phase margin {r.phase_margin_deg:.1f} deg')
+    print(f'position loop: Kv = {r.position_gain:.4g} 1/s for a 10-90 % rise of '
+          f'{r.rise_time:.4g} s; dominant pole {r.dominant_pole.real:.4g} 1/s')
+    print('overrides:')
+    for o in r.overrides():
+        print(f'  --set {o}')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='axis-sim', description=__doc__)
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    def common(p):
+        p.add_argument('--config', metavar='PATH',
+                       help='ROS 2 parameters file (default: the built-in default machine, '
+                            'identical to config/axis.yaml)')
+        p.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
+                       help='override one parameter, e.g. load.coupling.ratio=2 (repeatable)')
+
+    run = sub.add_parser('run', help='simulate one run and write metrics.json, response.png')
+    common(run)
+    run.add_argument('--mode', choices=('pure',), default='pure',
+                     help='pure: the in-process lockstep scheduler')
+    run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'))
+    run.add_argument('--duration', type=float, metavar='S', help='simulated time (s)')
+    run.add_argument('--out', required=True, metavar='DIR', help='output directory')
+    run.add_argument('--force', action='store_true', help='replace an existing output directory')
+    run.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
+                     help='progress bar (default: on for long runs on a terminal)')
+    run.add_argument('--quiet', action='store_true', help='do not print the metrics')
+    run.set_defaults(func=cmd_run)
+
+    params = sub.add_parser('params', help='list every parameter with unit, value, range, source')
+    common(params)
+    fmt = params.add_mutually_exclusive_group()
+    fmt.add_argument('--yaml', action='store_true', help='print as a ROS 2 parameters file')
+    fmt.add_argument('--markdown', action='store_true', help='print as a Markdown table')
+    params.set_defaults(func=cmd_params)
+
+    tune = sub.add_parser('tune', help='compute the loop gains by the documented method')
+    common(tune)
+    tune.add_argument('--crossover-hz', type=float, default=50.0,
+                      help='velocity loop crossover (Hz, default 50)')
+    tune.add_argument('--a', type=float, default=3.0,
+                      help='symmetric optimum spacing a (default 3: 53 deg phase margin)')
+    tune.add_argument('--rise-time', type=float, default=0.08,
+                      help='target 10-90 %% rise of the slide speed (s, default 0.08)')
+    tune.set_defaults(func=cmd_tune)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, ParameterError, CliError) as err:
+        print(f'axis-sim: error: {err}', file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print('axis-sim: interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())
