@@ -1,0 +1,83 @@
+"""The axis-sim command line: outputs, one-line errors, nothing written on bad input."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from axis_drive_ros.cli import SUMMARY, main
+from axis_drive_ros.model.machine import Machine
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', *args],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_run_pure_writes_metrics_and_plot(tmp_path, capsys):
+    out = tmp_path / 'run'
+    assert main(['run', '--mode', 'pure', '--out', str(out), '--duration', '0.5']) == 0
+    metrics = json.loads((out / 'metrics.json').read_text())
+    for key in SUMMARY:
+        assert key in metrics
+    assert metrics['rise_time_s'] < 0.1 and metrics['real_time_factor'] > 0
+    assert (out / 'response.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert Machine.load(str(out / 'config.yaml')).run.duration == 0.5
+    assert 'rise_time_s' in capsys.readouterr().out
+    assert not [p for p in tmp_path.iterdir() if 'partial' in p.name]
+
+
+def test_existing_output_refused_without_force(tmp_path):
+    out = tmp_path / 'run'
+    out.mkdir()
+    (out / 'keep').write_text('x')
+    r = run_cli('run', '--out', str(out), '--duration', '0.05')
+    assert r.returncode == 2 and '--force' in r.stderr
+    assert (out / 'keep').exists()
+
+
+@pytest.mark.parametrize('setting, expected', [
+    ('load.slide.mass=-5', ['load.slide.mass', '-5', '(0, 100000] kg']),
+    ('load.ballscrew.efficiency=1.2', ['load.ballscrew.efficiency', '1.2', '(0, 1]']),
+    ('load.ballscrew.lead=0', ['load.ballscrew.lead', '0', '(0, 1] m/rev']),
+    ('drive.motor.rotor_inertia=nan', ['drive.motor.rotor_inertia', 'nan', 'finite']),
+    ('load.slide.mas=300', ['load.slide.mas', "did you mean 'mass'"]),
+    ('drive.motr.resistance=1', ['drive.motr', "did you mean 'motor'"]),
+    ('run.internal_step=0.0003', ['run.exchange_period', 'multiple of internal_step']),
+])
+def test_bad_parameter_is_one_line_exit_2_nothing_written(tmp_path, setting, expected):
+    out = tmp_path / 'run'
+    r = run_cli('run', '--out', str(out), '--set', setting)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'Traceback' not in r.stderr
+    for text in expected:
+        assert text in lines[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_bad_config_file_names_the_file(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('/**/load:\n  ros__parameters:\n    slide: {mass: [1, 2}\n')
+    r = run_cli('run', '--config', str(bad), '--out', str(tmp_path / 'o'))
+    assert r.returncode == 2 and str(bad) in r.stderr and 'malformed YAML' in r.stderr
+    r = run_cli('run', '--config', str(tmp_path / 'missing.yaml'), '--out', str(tmp_path / 'o'))
+    assert r.returncode == 2 and 'missing.yaml' in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / 'o').exists()
+
+
+def test_params_lists_every_parameter(capsys):
+    assert main(['params']) == 0
+    text = capsys.readouterr().out
+    machine = Machine.default()
+    n = sum(len(p.specs()) for comps in machine.values.values() for p in comps.values())
+    assert len(text.strip().splitlines()) == n
+    assert 'load.slide.mass' in text and 'kg' in text and 'MODEL.md 200-500 kg' in text
+
+
+def test_tune_prints_the_default_gains(capsys):
+    assert main(['tune']) == 0
+    text = capsys.readouterr().out
+    assert 'symmetric optimum' in text and 'controller.position_controller.pot_setting=5.62' in text
