@@ -9,6 +9,7 @@ Target (issue 2): the pure scheduler >= 100x real time.
 import time
 
 from axis_drive_ros.analysis.reference import simulate_reference
+
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -31,8 +32,9 @@ def main():
     ref_best, _ = best_of(lambda: simulate_reference(machine), 1)
     print(f'default trapezoid, {machine.run.steps} steps of '
           f'{machine.run.exchange_period * 1e3:g} ms ({sim_time:g} s simulated)')
-    print(f'pure scheduler    first run {pure_first * 1e3:8.2f} ms  RTF {sim_time / pure_first:7.1f}x')
-    print(f'pure scheduler    best of 7 {pure_best * 1e3:8.2f} ms  RTF {sim_time / pure_best:7.1f}x')
+    rtf_first, rtf_best = sim_time / pure_first, sim_time / pure_best
+    print(f'pure scheduler    first run {pure_first * 1e3:8.2f} ms  RTF {rtf_first:7.1f}x')
+    print(f'pure scheduler    best of 7 {pure_best * 1e3:8.2f} ms  RTF {rtf_best:7.1f}x')
     print(f'pure scheduler    10 s run  {pure_long * 1e3:8.2f} ms  RTF {10 / pure_long:7.1f}x '
           f'({pure_long / 1e4 * 1e6:.2f} us/step)')
     print(f'monolithic ref.   one run   {ref_best * 1e3:8.2f} ms  RTF {sim_time / ref_best:7.1f}x')

@@ -16,7 +16,7 @@ class PositionControllerParams(Params):
                                desc='G3, D/A interface scaling')
     pot_setting: float = param(5.629, '1', 0.0, 1e4, lo_open=True,
                                desc='A, potentiometer setting (sets the position loop gain Kv)',
-                               source='axis-sim tune: smallest Kv meeting the rise target, real dominant pole')
+                               source='axis-sim tune: smallest Kv meeting the rise target')
     dac_limit: float = param(10.0, 'V', 0.0, 100.0, lo_open=True,
                              desc='D/A output saturation (velocity command range)',
                              source='standard +-10 V analogue velocity command')

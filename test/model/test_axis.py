@@ -45,8 +45,9 @@ def test_following_error_at_cruise_is_v_over_kv(default_run):
     # A type-1 position loop follows a constant speed v with error v / Kv.
     machine, trace, metrics = default_run
     pc = machine['controller.position_controller']
-    kv = (pc.dac_gain * pc.dac_scaling * pc.pot_setting
-          * machine['drive.encoder'].counts_per_rev / (2 * np.pi * machine['drive.tachometer'].gain))
+    counts_per_rev = machine['drive.encoder'].counts_per_rev
+    kv = (pc.dac_gain * pc.dac_scaling * pc.pot_setting * counts_per_rev
+          / (2 * np.pi * machine['drive.tachometer'].gain))
     v = machine['controller.demand'].peak_velocity
     np.testing.assert_allclose(metrics['cruise_following_error_m'], v / kv, rtol=0.02)
 
