@@ -72,20 +72,40 @@ def progress_bar(total_steps: int, dt: float, enabled: bool):
     return update, bar.close
 
 
+def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None):
+    """The run's Trace from the pure scheduler or from the ROS nodes."""
+    if mode == 'pure':
+        from .model.scheduler import simulate
+        return simulate(machine, progress=progress)
+    from . import runner
+    try:
+        if mode == 'processes':
+            return runner.run_processes(machine, workdir, progress=progress)
+        return runner.run_in_process(machine, workdir, progress=progress)
+    except runner.RunFailed as err:
+        raise RunError(str(err)) from None
+
+
+class RunError(Exception):
+    """A run that failed (a node died or did not answer): exit status 1."""
+
+
 def cmd_run(args) -> int:
     machine = load_machine(args)
     staging = prepare_output(args.out, args.force)
     try:
         from .analysis.metrics import compute_metrics
         from .analysis.plots import plot_response
-        from .model.scheduler import simulate
         steps = machine.run.steps
-        show = args.progress or (args.progress is None and steps >= 20000 and sys.stderr.isatty())
+        long_run = steps >= 20000 or args.mode != 'pure' and steps >= 2000
+        show = args.progress or (args.progress is None and long_run and sys.stderr.isatty())
         progress, close = progress_bar(steps, machine.run.exchange_period, show)
         start = time.perf_counter()
-        trace = simulate(machine, progress=progress)
+        try:
+            trace = simulate_in_mode(machine, args.mode, staging, progress)
+        finally:
+            close()
         wall = time.perf_counter() - start
-        close()
         metrics = compute_metrics(trace, machine['controller.demand'], wall)
         metrics['mode'] = args.mode
         with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
@@ -161,8 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser('run', help='simulate one run and write metrics.json, response.png')
     common(run)
-    run.add_argument('--mode', choices=('pure',), default='pure',
-                     help='pure: the in-process lockstep scheduler')
+    run.add_argument('--mode', choices=('processes', 'in-process', 'pure'), default='processes',
+                     help='processes: every node its own process (default); in-process: all '
+                          'nodes on one executor here; pure: the core scheduler, no ROS')
     run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'))
     run.add_argument('--duration', type=float, metavar='S', help='simulated time (s)')
     run.add_argument('--out', required=True, metavar='DIR', help='output directory')
@@ -199,6 +220,9 @@ def main(argv=None) -> int:
     except (ConfigError, ParameterError, CliError) as err:
         print(f'axis-sim: error: {err}', file=sys.stderr)
         return EXIT_USAGE
+    except RunError as err:
+        print(f'axis-sim: error: {err}', file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print('axis-sim: interrupted', file=sys.stderr)
         return 130

@@ -72,6 +72,10 @@ def yaml_key(section: str) -> str:
     return '/**' if section == 'run' else f'/**/{section}'
 
 
+OTHER_NODES = ('lockstep_clock', 'recorder', 'replay')
+"""Nodes whose parameters a run's file may carry but the physics does not use."""
+
+
 def section_of(key: str) -> str | None:
     key = str(key)
     if key == '/**':
@@ -221,6 +225,8 @@ def parse_parameter_file(doc: Any) -> dict[str, dict[str, dict[str, Any]]]:
     nested: dict[str, dict[str, dict[str, Any]]] = {}
     for key, block in doc.items():
         section = section_of(key)
+        if section is None and str(key).rsplit('/', 1)[-1] in OTHER_NODES:
+            continue
         if section is None:
             known = [yaml_key(s) for s in SECTIONS]
             raise ParameterError(str(key), '...', unknown_key_hint(str(key), known)

@@ -1,0 +1,13 @@
+"""The controller node: hosts the core's controller module on the lockstep clock."""
+
+import sys
+
+from .host import main_for
+
+
+def main(args=None) -> int:
+    return main_for('controller', args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,140 @@
+"""One generic rclpy host for any core module on the lockstep clock.
+
+At step ``k`` the host holds the module state ``x[k]`` and has published ``y[k]``.  When
+the clock has announced step ``k + 1`` and the inputs stamped ``k`` have all arrived (in
+any order), it computes ``x[k+1] = update(k, x[k], u[k])``, publishes ``y[k+1]`` stamped
+``t_{k+1}`` and reports done.  That is exactly the pure scheduler's schedule, so a ROS
+run is bit-identical to ``axis-sim run --mode pure``.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from ..model.machine import Machine
+from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, DoneReporter, ros_session, step_nanoseconds
+from .parameters import declare_section, machine_from_node
+from .topics import CLOCK_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
+
+BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
+            'load': Machine.build_load}
+
+
+class ModuleHost(Node):
+    """Hosts the core module ``module`` ('controller', 'drive' or 'load')."""
+
+    def __init__(self, module: str, **kwargs):
+        super().__init__(module, **kwargs)
+        declare_section(self, module)
+        self.declare_parameter('inject_max_delay', 0.0)  # test hook: s of random delay
+        machine = machine_from_node(self, module)
+        self.module = BUILDERS[module](machine)
+        self.dt_ns = step_nanoseconds(machine.run.exchange_period)
+        self.final_step = machine.run.steps
+        self.max_delay = float(self.get_parameter('inject_max_delay').value)
+        self._rng = random.Random(module)
+        names = self.module.output_names()
+        self.outputs = [(c, [names.index(s) for s in c.signals],
+                         self.create_publisher(JointState, c.topic, LOCKSTEP_QOS))
+                        for c in codecs(module)]
+        self.codecs = codec_by_topic()
+        self.sources = input_sources(module)
+        self.input_topics = sorted({t for t, _ in self.sources})
+        self.subs = [self.create_subscription(
+            JointState, topic, lambda msg, topic=topic: self.on_input(topic, msg), LOCKSTEP_QOS)
+            for topic in self.input_topics]
+        self.clock_sub = self.create_subscription(Clock, CLOCK_TOPIC, self.on_clock, CLOCK_QOS)
+        self.done = DoneReporter(self, self.dt_ns)
+        self.finished = Future()
+        self.inbox: dict[int, dict[str, tuple]] = {}
+        self.k = 0
+        self.requested = 0
+        self.x = self.module.initial_state()
+        self.publish_outputs()
+
+    def publish_outputs(self) -> None:
+        if self.max_delay:
+            time.sleep(self._rng.uniform(0.0, self.max_delay))
+        y = self.module.output(self.k, self.x)
+        sec, nanosec = stamp_of(self.k, self.dt_ns)
+        outputs = self.outputs
+        if self.max_delay:  # test hook: also publish the topics in a random order
+            outputs = self._rng.sample(outputs, len(outputs))
+        for codec, indices, pub in outputs:
+            msg = JointState()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+            codec.fill(msg, [y[i] for i in indices])
+            pub.publish(msg)
+        self.done.report(self.k)
+        if self.k >= self.final_step and not self.finished.done():
+            self.finished.set_result(True)
+
+    def on_clock(self, msg: Clock) -> None:
+        step = step_of(msg.clock.sec, msg.clock.nanosec, self.dt_ns)
+        if step > self.requested:
+            self.requested = step
+            self.advance()
+
+    def on_input(self, topic: str, msg: JointState) -> None:
+        codec = self.codecs[topic]
+        step = step_of(msg.header.stamp.sec, msg.header.stamp.nanosec, self.dt_ns)
+        if step < self.k:
+            return  # a duplicate of a step already applied
+        self.inbox.setdefault(step, {})[topic] = codec.values(msg)
+        self.advance()
+
+    def advance(self) -> None:
+        while self.k < self.requested and self.k < self.final_step:
+            box = self.inbox.get(self.k)
+            if box is None or len(box) < len(self.input_topics):
+                return
+            del self.inbox[self.k]
+            u = [box[topic][i] for topic, i in self.sources]
+            self.x = self.module.update(self.k, self.x, u)
+            self.k += 1
+            self.publish_outputs()
+
+
+def spin_until_finished(nodes, futures, executor=None) -> None:
+    """Spin ``nodes`` on one executor until every future is done, then flush publishers."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    executor = executor or EventsExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    for future in futures:
+        while rclpy.ok() and not future.done():
+            executor.spin_until_future_complete(future, timeout_sec=0.5)
+    for node in nodes:
+        for pub in node.publishers:
+            pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
+    for node in nodes:
+        executor.remove_node(node)
+
+
+def main_for(module: str, args=None) -> int:
+    """Entry point body shared by the controller, drive and load executables."""
+    import sys
+
+    from rclpy.executors import ExternalShutdownException
+
+    from ..model.params import ParameterError
+    try:
+        with ros_session(args):
+            try:
+                node = ModuleHost(module)
+            except ParameterError as err:
+                print(f'{module}: error: {err}', file=sys.stderr)
+                return 2
+            spin_until_finished([node], [node.finished])
+            node.destroy_node()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    return 0

@@ -1,0 +1,56 @@
+"""What every lockstep participant shares: QoS, time grid, and the done handshake."""
+
+from __future__ import annotations
+
+import contextlib
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
+
+from ..model.params import ParameterError
+from .topics import DONE_TOPIC, stamp_of
+
+# Reliable and transient-local: a subscriber matched after a message was sent still
+# gets it, so the first messages after discovery cannot be lost.  The depth covers the
+# steps one participant can be ahead of another (one) with a wide margin.
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def step_nanoseconds(exchange_period: float) -> int:
+    """The exchange period as a whole number of nanoseconds (the wire's time unit)."""
+    dt_ns = round(exchange_period * 1e9)
+    if dt_ns < 1 or abs(dt_ns - exchange_period * 1e9) > 1e-6:
+        raise ParameterError('exchange_period', exchange_period,
+                             'must be a whole number of nanoseconds')
+    return dt_ns
+
+
+class DoneReporter:
+    """Publishes ``lockstep/done``: "participant ``name`` has published step k"."""
+
+    def __init__(self, node, dt_ns: int):
+        self.pub = node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS)
+        self.name = node.get_name()
+        self.dt_ns = dt_ns
+
+    def report(self, k: int) -> None:
+        msg = Header()
+        msg.stamp.sec, msg.stamp.nanosec = stamp_of(k, self.dt_ns)
+        msg.frame_id = self.name
+        self.pub.publish(msg)
+
+
+@contextlib.contextmanager
+def ros_session(args=None):
+    """``rclpy.init`` ... ``rclpy.try_shutdown`` (Jazzy's init is no context manager)."""
+    import rclpy
+    rclpy.init(args=args)
+    try:
+        yield
+    finally:
+        rclpy.try_shutdown()

@@ -1,0 +1,126 @@
+"""The lockstep clock: publishes step k on /clock once every participant has done k - 1.
+
+Participants report ``lockstep/done`` (std_msgs/Header: ``frame_id`` = participant name,
+``stamp`` = the step it has published).  The clock starts (publishes step 1) only when
+every configured participant has reported step 0 — the start barrier, which needs no
+sleep: the done reports are transient-local, so none is lost to discovery.  A
+participant that does not report within ``participant_timeout`` of wall time is an error
+naming it and the step; the clock then exits with status 1.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Header
+
+from ..model.machine import Machine
+from ..model.params import ParameterError
+from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
+from .parameters import declare_section, machine_from_node
+from .topics import CLOCK_TOPIC, DONE_TOPIC, step_of
+
+DEFAULT_PARTICIPANTS = ['controller', 'drive', 'load']
+
+
+class LockstepClock(Node):
+    """Advances sim time in whole exchange periods as the participants complete steps."""
+
+    def __init__(self, **kwargs):
+        super().__init__('lockstep_clock', **kwargs)
+        declare_section(self, 'run')
+        ro = ParameterDescriptor(read_only=True)
+        self.declare_parameter('participants', DEFAULT_PARTICIPANTS, ParameterDescriptor(
+            description='node names that must report every step', read_only=True))
+        self.declare_parameter('participant_timeout', 2.0, ParameterDescriptor(
+            description='wall time a participant may take for one step [s]', read_only=True))
+        self.declare_parameter('startup_timeout', 30.0, ParameterDescriptor(
+            description='wall time allowed for every participant to start [s]', read_only=True))
+        del ro
+        machine: Machine = machine_from_node(self, 'run')
+        self.dt_ns = step_nanoseconds(machine.run.exchange_period)
+        self.final_step = machine.run.steps
+        self.participants = list(self.get_parameter('participants').value)
+        self.timeout = float(self.get_parameter('participant_timeout').value)
+        self.startup_timeout = float(self.get_parameter('startup_timeout').value)
+        if self.timeout <= 0 or self.startup_timeout <= 0:
+            raise ParameterError('participant_timeout', self.timeout, 'must be > 0 s')
+        self.pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.sub = self.create_subscription(Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS)
+        self.finished = Future()
+        self.error: str | None = None
+        self.k = 0
+        self.reported: dict[int, set[str]] = {}
+        self.last_progress = time.monotonic()
+        self.started_at = self.last_progress
+        self.wall_start: float | None = None
+        self.watchdog = self.create_timer(0.05, self.check_timeout)
+        self.publish_step()
+
+    def publish_step(self) -> None:
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(self.k * self.dt_ns, 1_000_000_000)
+        self.pub.publish(msg)
+
+    def on_done(self, msg: Header) -> None:
+        try:
+            step = step_of(msg.stamp.sec, msg.stamp.nanosec, self.dt_ns)
+        except ValueError:
+            return
+        if msg.frame_id not in self.participants or step < self.k:
+            return
+        self.reported.setdefault(step, set()).add(msg.frame_id)
+        while len(self.reported.get(self.k, ())) == len(self.participants):
+            del self.reported[self.k]
+            self.last_progress = time.monotonic()
+            if self.k == 0:
+                self.wall_start = self.last_progress
+            if self.k >= self.final_step:
+                if not self.finished.done():
+                    self.finished.set_result(True)
+                return
+            self.k += 1
+            self.publish_step()
+
+    def check_timeout(self) -> None:
+        if self.finished.done():
+            return
+        limit = self.startup_timeout if self.k == 0 else self.timeout
+        if time.monotonic() - self.last_progress <= limit:
+            return
+        missing = [p for p in self.participants if p not in self.reported.get(self.k, ())]
+        what = 'did not start' if self.k == 0 else f'did not complete step {self.k}'
+        self.error = (f"participant {', '.join(repr(m) for m in missing)} {what} "
+                      f'within {limit:g} s of wall time')
+        self.get_logger().error(self.error)
+        self.finished.set_result(False)
+
+
+def main(args=None) -> int:
+    from rclpy.executors import ExternalShutdownException
+
+    from .host import spin_until_finished
+    try:
+        with ros_session(args):
+            try:
+                node = LockstepClock()
+            except ParameterError as err:
+                print(f'lockstep_clock: error: {err}', file=sys.stderr)
+                return 2
+            spin_until_finished([node], [node.finished])
+            ok = node.finished.result()
+            if not ok:
+                print(f'lockstep_clock: error: {node.error}', file=sys.stderr)
+            node.destroy_node()
+            return 0 if ok else 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

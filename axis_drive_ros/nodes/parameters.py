@@ -1,0 +1,70 @@
+"""ROS parameters declared from the core's parameter dataclasses (one source of truth)."""
+
+from __future__ import annotations
+
+import math
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+
+from ..model.machine import SECTIONS, Machine
+from ..model.params import ParameterError, Spec
+
+READ_ONLY_ALWAYS = True
+"""Parameters are fixed for a run: the module is built from them once at start."""
+
+
+def ros_name(component: str, name: str) -> str:
+    return f'{component}.{name}' if component else name
+
+
+def descriptor(name: str, spec: Spec, default) -> ParameterDescriptor:
+    """Descriptor with type, range and a description carrying the unit and source."""
+    text = f'{spec.description} [{spec.range_text()}]'
+    if spec.source:
+        text += f' (source: {spec.source})'
+    d = ParameterDescriptor(name=name, description=text, read_only=READ_ONLY_ALWAYS)
+    if spec.boolean:
+        d.type = ParameterType.PARAMETER_BOOL
+    elif spec.choices:
+        d.type = ParameterType.PARAMETER_STRING
+        d.additional_constraints = spec.range_text()
+    elif spec.integer:
+        d.type = ParameterType.PARAMETER_INTEGER
+        lo = int(spec.lo) if spec.lo is not None else -2 ** 62
+        hi = int(spec.hi) if spec.hi is not None else 2 ** 62
+        d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+    else:
+        d.type = ParameterType.PARAMETER_DOUBLE
+        lo = spec.lo if spec.lo is not None else -math.inf
+        hi = spec.hi if spec.hi is not None else math.inf
+        if math.isfinite(lo) and math.isfinite(hi):
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                         to_value=float(hi), step=0.0)]
+        if spec.lo_open or spec.hi_open:
+            d.additional_constraints = f'allowed {spec.range_text()}'
+    return d
+
+
+def declare_section(node, section: str) -> None:
+    """Declare the shared run parameters and every parameter of ``section``."""
+    default = Machine.default()
+    for sec in dict.fromkeys(('run', section)):
+        for comp, p in default.values[sec].items():
+            for name, spec in p.specs().items():
+                full = ros_name(comp, name)
+                node.declare_parameter(full, getattr(p, name), descriptor(full, spec, None))
+
+
+def machine_from_node(node, section: str) -> Machine:
+    """The Machine built from the node's parameter values (other sections at default)."""
+    nested = {}
+    for sec in dict.fromkeys(('run', section)):
+        nested[sec] = {}
+        for comp, klass in SECTIONS[sec].items():
+            nested[sec][comp] = {name: node.get_parameter(ros_name(comp, name)).value
+                                 for name in klass.specs()}
+    try:
+        return Machine.from_nested(nested)
+    except ParameterError as err:
+        raise ParameterError(f'{node.get_fully_qualified_name()}: {err.key}', err.value,
+                             err.allowed) from None

@@ -1,0 +1,126 @@
+"""Topic table: which module outputs travel on which topic, and in which message field.
+
+Every axis topic is a ``sensor_msgs/JointState`` stamped with the sim time of its step.
+``name`` lists the signals; a signal's value sits in ``velocity`` if it is a speed, in
+``effort`` if it is a torque, force, voltage or current, and in ``position`` otherwise
+(angle, length, count, acceleration, inertia, ratio).  The two other arrays carry NaN
+at that index, so every array has ``len(name)`` entries as JointState requires.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..model.modules import LOAD_TERMS, WIRING, ControllerModule, DriveModule, LoadModule, Module
+
+FIELDS = ('position', 'velocity', 'effort')
+NAN = float('nan')
+
+MODULES: dict[str, type[Module]] = {
+    'controller': ControllerModule, 'drive': DriveModule, 'load': LoadModule}
+
+TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
+    'controller': {
+        'setpoint': (('command', 'effort'),),
+        'demand': (('demand_position', 'position'), ('demand_velocity', 'velocity'),
+                   ('demand_acceleration', 'position'), ('following_error', 'position')),
+    },
+    'drive': {
+        'velocity': (('angle', 'position'), ('speed', 'velocity'), ('acceleration', 'position'),
+                     ('motor_torque', 'effort'), ('encoder_count', 'position'),
+                     ('encoder_counts_per_rad', 'position')),
+        'drive/state': (('tacho_voltage', 'effort'), ('current', 'effort'),
+                        ('voltage', 'effort'), ('current_demand', 'effort'),
+                        ('load_torque_applied', 'effort')),
+    },
+    'load': {
+        'reaction_torque': (('reaction_torque', 'effort'), ('load_torque', 'effort'),
+                            ('load_torque_slope', 'position'), ('reference_speed', 'velocity'),
+                            ('reflected_inertia', 'position'),
+                            ('motor_angle_per_metre', 'position')),
+        'load/torques': (tuple(('torque_' + t, 'effort') for t in LOAD_TERMS)
+                         + tuple(('force_' + t, 'effort') for t in LOAD_TERMS)
+                         + (('slide_position', 'position'), ('slide_speed', 'velocity'),
+                            ('slide_acceleration', 'position'), ('slide_force', 'effort'))),
+    },
+}
+"""module -> topic (relative to the axis namespace) -> ((signal, field), ...)."""
+
+DONE_TOPIC = 'lockstep/done'   # std_msgs/Header: frame_id = participant, stamp = step time
+CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock
+
+
+@dataclass(frozen=True)
+class TopicCodec:
+    """Packs one topic's signals into a JointState and unpacks them."""
+
+    topic: str
+    signals: tuple[str, ...]
+    fields: tuple[str, ...]
+
+    def fill(self, msg, values) -> None:
+        """Write ``values`` (in ``signals`` order) into ``msg``'s arrays."""
+        arrays = {f: [NAN] * len(values) for f in FIELDS}
+        for i, (field, value) in enumerate(zip(self.fields, values)):
+            arrays[field][i] = value
+        msg.name = list(self.signals)
+        msg.position = arrays['position']
+        msg.velocity = arrays['velocity']
+        msg.effort = arrays['effort']
+
+    def values(self, msg) -> tuple[float, ...]:
+        """Signal values from a received JointState (``signals`` order)."""
+        if list(msg.name) != list(self.signals):
+            raise ValueError(f'{self.topic}: unexpected names {list(msg.name)}')
+        return tuple(getattr(msg, f)[i] for i, f in enumerate(self.fields))
+
+
+def codecs(module: str) -> list[TopicCodec]:
+    """The output topics of ``module``, each with its codec; in publishing order."""
+    return [TopicCodec(topic, tuple(s for s, _ in entries), tuple(f for _, f in entries))
+            for topic, entries in TOPICS[module].items()]
+
+
+def codec_by_topic() -> dict[str, TopicCodec]:
+    """Every axis topic's codec, by topic name."""
+    return {c.topic: c for module in MODULES for c in codecs(module)}
+
+
+def topic_of(module: str, signal: str) -> tuple[str, int]:
+    """(topic, index) on which ``module.signal`` is published."""
+    for codec in codecs(module):
+        if signal in codec.signals:
+            return codec.topic, codec.signals.index(signal)
+    raise KeyError(f'{module}.{signal} is on no topic')
+
+
+def input_sources(module: str) -> list[tuple[str, int]]:
+    """For each input of ``module`` (in order), the (topic, index) that carries it."""
+    feeds = {dst: src for src, dst in WIRING}
+    out = []
+    for name in MODULES[module].input_names():
+        src_module, signal = feeds[f'{module}.{name}'].split('.')
+        out.append(topic_of(src_module, signal))
+    return out
+
+
+def check_table() -> None:
+    """Every module output is published exactly once."""
+    for module, klass in MODULES.items():
+        published = [s for c in codecs(module) for s in c.signals]
+        if sorted(published) != sorted(klass.output_names()):
+            raise AssertionError(f'{module}: topics do not cover its outputs exactly once')
+
+
+def step_of(sec: int, nanosec: int, dt_ns: int) -> int:
+    """Step index of a stamp; raises ValueError when it is not on the step grid."""
+    t = sec * 1_000_000_000 + nanosec
+    k, rest = divmod(t, dt_ns)
+    if rest:
+        raise ValueError(f'stamp {t} ns is not a whole step of {dt_ns} ns')
+    return k
+
+
+def stamp_of(k: int, dt_ns: int) -> tuple[int, int]:
+    """(sec, nanosec) of step ``k``: integer arithmetic, no float time."""
+    return divmod(k * dt_ns, 1_000_000_000)

@@ -1,0 +1,164 @@
+"""Run the axis as ROS nodes, in separate processes or all in this one.
+
+``processes`` starts each node as its own process, as ``ros2 launch`` would; ``in-process``
+hosts them all on one executor.  Both give the pure scheduler's numbers bit for bit.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+from .model.machine import Machine
+
+NODES = ('controller', 'drive', 'load', 'lockstep_clock')
+PARTICIPANTS = ['controller', 'drive', 'load', 'recorder']
+DEFAULT_NAMESPACE = '/x_axis'
+
+
+class RunFailed(Exception):
+    """A node failed; the message names it."""
+
+
+def write_params(machine: Machine, path: str, extra: dict | None = None) -> str:
+    """The run's ROS 2 parameters file: the machine plus the clock's participants."""
+    clock = {'participants': PARTICIPANTS, **(extra or {}).get('lockstep_clock', {})}
+    text = machine.to_yaml()
+    text += yaml.safe_dump({'/**/lockstep_clock': {'ros__parameters': clock}},
+                           default_flow_style=None, sort_keys=False)
+    for node, params in (extra or {}).items():
+        if node != 'lockstep_clock':
+            text += yaml.safe_dump({f'/**/{node}': {'ros__parameters': params}},
+                                   default_flow_style=None, sort_keys=False)
+    with open(path, 'w', encoding='utf-8') as f:
+        f.write(text)
+    return path
+
+
+def ros_args(params_file: str, namespace: str) -> list[str]:
+    return ['--ros-args', '--params-file', params_file, '-r', f'__ns:={namespace}']
+
+
+def stop_processes(procs: dict[str, subprocess.Popen], grace: float = 3.0) -> None:
+    """SIGINT every child still running, then SIGKILL what has not exited after ``grace``."""
+    for p in procs.values():
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + grace
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait()
+
+
+def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
+                  progress=None, extra_params: dict | None = None, log_dir: str | None = None):
+    """Start every node as its own process, record the run here; return the Trace."""
+    from .nodes.lockstep import ros_session
+    from .nodes.recorder import Recorder
+    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra_params)
+    args = ros_args(params, namespace)
+    log_dir = log_dir or workdir
+    procs: dict[str, subprocess.Popen] = {}
+    logs = {}
+    try:
+        for name in NODES:
+            logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'w+', encoding='utf-8')
+            procs[name] = subprocess.Popen(
+                [sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
+                stdout=logs[name], stderr=subprocess.STDOUT, start_new_session=True)
+        with ros_session(args):
+            from rclpy.experimental import EventsExecutor
+            recorder = Recorder()
+            executor = EventsExecutor()
+            executor.add_node(recorder)
+            last = -1
+            while not recorder.finished.done():
+                executor.spin_once(timeout_sec=0.05)
+                if progress is not None and recorder.k // 200 != last:
+                    last = recorder.k // 200
+                    progress(recorder.k)
+                failed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
+                if failed:
+                    raise RunFailed(describe_failure(failed[0], procs, logs))
+                if procs['lockstep_clock'].poll() == 0 and not recorder.finished.done():
+                    executor.spin_once(timeout_sec=0.5)
+                    if not recorder.finished.done():
+                        raise RunFailed('recorder: the clock finished before every step '
+                                        'was recorded')
+            if progress is not None:
+                progress(recorder.k)
+            trace = recorder.trace()
+            executor.remove_node(recorder)
+            recorder.destroy_node()
+        for name, p in procs.items():
+            try:
+                code = p.wait(timeout=10.0)
+            except subprocess.TimeoutExpired:
+                raise RunFailed(f'{name}: did not exit after the run') from None
+            if code != 0:
+                raise RunFailed(describe_failure(name, procs, logs))
+        return trace
+    finally:
+        stop_processes(procs)
+        for f in logs.values():
+            f.close()
+
+
+def describe_failure(name: str, procs, logs) -> str:
+    """One line naming the failed node and, for the clock, what it reported."""
+    code = procs[name].poll()
+    f = logs[name]
+    f.flush()
+    f.seek(0)
+    lines = [ln.strip() for ln in f.read().splitlines() if 'error' in ln.lower()]
+    detail = lines[-1] if lines else f'exit status {code}'
+    return f'node {name!r} failed (exit status {code}): {detail}'
+
+
+def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
+                   progress=None, extra_params: dict | None = None):
+    """Host every node in this process on one EventsExecutor; return the Trace."""
+    from rclpy.experimental import EventsExecutor
+
+    from .nodes.host import ModuleHost
+    from .nodes.lockstep import ros_session
+    from .nodes.lockstep_clock import LockstepClock
+    from .nodes.recorder import Recorder
+    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra_params)
+    with ros_session(ros_args(params, namespace)):
+        nodes = [ModuleHost('controller'), ModuleHost('drive'), ModuleHost('load')]
+        recorder = Recorder()
+        clock = LockstepClock()
+        nodes += [recorder, clock]
+        executor = EventsExecutor()
+        for n in nodes:
+            executor.add_node(n)
+        last = -1
+        while not clock.finished.done():
+            executor.spin_once(timeout_sec=0.05)
+            if progress is not None and recorder.k // 200 != last:
+                last = recorder.k // 200
+                progress(recorder.k)
+        if not clock.finished.result():
+            raise RunFailed(f'node {"lockstep_clock"!r} failed: {clock.error}')
+        if progress is not None:
+            progress(recorder.k)
+        trace = recorder.trace()
+        for n in nodes:
+            executor.remove_node(n)
+            n.destroy_node()
+        return trace
