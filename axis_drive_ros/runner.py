@@ -17,7 +17,8 @@ import yaml
 from .model.machine import Machine
 
 NODES = ('controller', 'drive', 'load', 'lockstep_clock')
-PARTICIPANTS = ['controller', 'drive', 'load', 'recorder']
+PARTICIPANTS = ['controller', 'drive', 'load']
+OBSERVERS = ['recorder']
 DEFAULT_NAMESPACE = '/x_axis'
 
 
@@ -27,7 +28,8 @@ class RunFailed(Exception):
 
 def write_params(machine: Machine, path: str, extra: dict | None = None) -> str:
     """The run's ROS 2 parameters file: the machine plus the clock's participants."""
-    clock = {'participants': PARTICIPANTS, **(extra or {}).get('lockstep_clock', {})}
+    clock = {'participants': PARTICIPANTS, 'observers': OBSERVERS,
+             **(extra or {}).get('lockstep_clock', {})}
     text = machine.to_yaml()
     text += yaml.safe_dump({'/**/lockstep_clock': {'ros__parameters': clock}},
                            default_flow_style=None, sort_keys=False)
@@ -85,11 +87,9 @@ def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMES
             recorder = Recorder()
             executor = EventsExecutor()
             executor.add_node(recorder)
-            last = -1
             while not recorder.finished.done():
-                executor.spin_once(timeout_sec=0.05)
-                if progress is not None and recorder.k // 200 != last:
-                    last = recorder.k // 200
+                executor.spin_until_future_complete(recorder.finished, timeout_sec=0.1)
+                if progress is not None:
                     progress(recorder.k)
                 failed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
                 if failed:
@@ -102,6 +102,7 @@ def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMES
             if progress is not None:
                 progress(recorder.k)
             trace = recorder.trace()
+            trace.stepping_wall_time = recorder.stepping_wall_time
             executor.remove_node(recorder)
             recorder.destroy_node()
         for name, p in procs.items():
@@ -147,17 +148,16 @@ def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAME
         executor = EventsExecutor()
         for n in nodes:
             executor.add_node(n)
-        last = -1
         while not clock.finished.done():
-            executor.spin_once(timeout_sec=0.05)
-            if progress is not None and recorder.k // 200 != last:
-                last = recorder.k // 200
+            executor.spin_until_future_complete(clock.finished, timeout_sec=0.1)
+            if progress is not None:
                 progress(recorder.k)
         if not clock.finished.result():
             raise RunFailed(f'node {"lockstep_clock"!r} failed: {clock.error}')
         if progress is not None:
             progress(recorder.k)
         trace = recorder.trace()
+        trace.stepping_wall_time = recorder.stepping_wall_time
         for n in nodes:
             executor.remove_node(n)
             n.destroy_node()

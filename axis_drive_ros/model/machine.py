@@ -35,6 +35,9 @@ class RunParams(Params):
                                  desc='drive sub-step while the amplifier saturates; '
                                       'exchange_period must be a whole multiple of it')
     duration: float = param(0.6, 's', 0.0, 1e6, lo_open=True, desc='simulated time')
+    lockstep_window: int = param(1, 'step', 1, 8, integer=True,
+                                 desc='ROS nodes: steps a node may compute ahead of /clock '
+                                      '(1: strict lockstep; results are identical for any value)')
 
     def validate(self):
         ratio = self.exchange_period / self.internal_step

@@ -1,10 +1,16 @@
 """One generic rclpy host for any core module on the lockstep clock.
 
 At step ``k`` the host holds the module state ``x[k]`` and has published ``y[k]``.  When
-the clock has announced step ``k + 1`` and the inputs stamped ``k`` have all arrived (in
-any order), it computes ``x[k+1] = update(k, x[k], u[k])``, publishes ``y[k+1]`` stamped
-``t_{k+1}`` and reports done.  That is exactly the pure scheduler's schedule, so a ROS
-run is bit-identical to ``axis-sim run --mode pure``.
+the clock allows step ``k + 1`` and the inputs stamped ``k`` have all arrived (in any
+order), it computes ``x[k+1] = update(k, x[k], u[k])`` and publishes ``y[k+1]`` stamped
+``t_{k+1}``; its primary topic, published last, tells the clock the step is done.  That
+is exactly the pure scheduler's schedule, so a ROS run is bit-identical to
+``axis-sim run --mode pure``.
+
+The clock allows step ``k + 1`` once it has announced step ``k + 2 - lockstep_window``:
+with the default window 1 a host waits for ``/clock`` to reach ``k + 1``; a window of 2
+lets it compute as soon as its inputs are in, the data dependencies alone keeping the
+hosts together (one message hop per step instead of two).
 """
 
 from __future__ import annotations
@@ -19,9 +25,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..model.machine import Machine
-from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, DoneReporter, ros_session, step_nanoseconds
+from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
-from .topics import CLOCK_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
+from .topics import CLOCK_TOPIC, PRIMARY, codec_by_topic, codecs, input_sources, stamp_of, step_of
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
@@ -41,9 +47,12 @@ class ModuleHost(Node):
         self.max_delay = float(self.get_parameter('inject_max_delay').value)
         self._rng = random.Random(module)
         names = self.module.output_names()
-        self.outputs = [(c, [names.index(s) for s in c.signals],
+        # The primary topic goes last: its arrival means the whole step is published.
+        order = sorted(codecs(module), key=lambda c: c.topic == PRIMARY[module])
+        self.outputs = [(c, [names.index(s) for s in c.signals], JointState(),
                          self.create_publisher(JointState, c.topic, LOCKSTEP_QOS))
-                        for c in codecs(module)]
+                        for c in order]
+        self.window = machine.run.lockstep_window
         self.codecs = codec_by_topic()
         self.sources = input_sources(module)
         self.input_topics = sorted({t for t, _ in self.sources})
@@ -51,7 +60,6 @@ class ModuleHost(Node):
             JointState, topic, lambda msg, topic=topic: self.on_input(topic, msg), LOCKSTEP_QOS)
             for topic in self.input_topics]
         self.clock_sub = self.create_subscription(Clock, CLOCK_TOPIC, self.on_clock, CLOCK_QOS)
-        self.done = DoneReporter(self, self.dt_ns)
         self.finished = Future()
         self.inbox: dict[int, dict[str, tuple]] = {}
         self.k = 0
@@ -65,14 +73,12 @@ class ModuleHost(Node):
         y = self.module.output(self.k, self.x)
         sec, nanosec = stamp_of(self.k, self.dt_ns)
         outputs = self.outputs
-        if self.max_delay:  # test hook: also publish the topics in a random order
-            outputs = self._rng.sample(outputs, len(outputs))
-        for codec, indices, pub in outputs:
-            msg = JointState()
+        if self.max_delay:  # test hook: also publish the secondary topics in a random order
+            outputs = self._rng.sample(outputs[:-1], len(outputs) - 1) + outputs[-1:]
+        for codec, indices, msg, pub in outputs:
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
             codec.fill(msg, [y[i] for i in indices])
             pub.publish(msg)
-        self.done.report(self.k)
         if self.k >= self.final_step and not self.finished.done():
             self.finished.set_result(True)
 
@@ -91,7 +97,7 @@ class ModuleHost(Node):
         self.advance()
 
     def advance(self) -> None:
-        while self.k < self.requested and self.k < self.final_step:
+        while self.k < self.requested + self.window - 1 and self.k < self.final_step:
             box = self.inbox.get(self.k)
             if box is None or len(box) < len(self.input_topics):
                 return

@@ -1,7 +1,9 @@
 """The lockstep clock: publishes step k on /clock once every participant has done k - 1.
 
-Participants report ``lockstep/done`` (std_msgs/Header: ``frame_id`` = participant name,
-``stamp`` = the step it has published).  The clock starts (publishes step 1) only when
+The module hosts' primary topics (setpoint, velocity, reaction_torque), published last in
+each step, tell the clock that a host has published step k; observers such as the
+recorder report ``lockstep/done`` (std_msgs/Header: ``frame_id`` = participant name,
+``stamp`` = the step completed).  The clock starts (publishes step 1) only when
 every configured participant has reported step 0 — the start barrier, which needs no
 sleep: the done reports are transient-local, so none is lost to discovery.  A
 participant that does not report within ``participant_timeout`` of wall time is an error
@@ -17,15 +19,18 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
-from .topics import CLOCK_TOPIC, DONE_TOPIC, step_of
+from .topics import CLOCK_TOPIC, DONE_TOPIC, PRIMARY, step_of
 
 DEFAULT_PARTICIPANTS = ['controller', 'drive', 'load']
+RECORDER_LAG = 8
+"""Steps an observer (the recorder) may trail the clock: well inside the QoS depth."""
 
 
 class LockstepClock(Node):
@@ -37,6 +42,9 @@ class LockstepClock(Node):
         ro = ParameterDescriptor(read_only=True)
         self.declare_parameter('participants', DEFAULT_PARTICIPANTS, ParameterDescriptor(
             description='node names that must report every step', read_only=True))
+        self.declare_parameter('observers', [''], ParameterDescriptor(
+            description='node names that must report every step but may trail by '
+                        f'{RECORDER_LAG} steps (the recorder)', read_only=True))
         self.declare_parameter('participant_timeout', 2.0, ParameterDescriptor(
             description='wall time a participant may take for one step [s]', read_only=True))
         self.declare_parameter('startup_timeout', 30.0, ParameterDescriptor(
@@ -46,16 +54,20 @@ class LockstepClock(Node):
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
         self.participants = list(self.get_parameter('participants').value)
+        self.observers = [o for o in self.get_parameter('observers').value if o]
+        self.latest = {p: -1 for p in self.participants + self.observers}
         self.timeout = float(self.get_parameter('participant_timeout').value)
         self.startup_timeout = float(self.get_parameter('startup_timeout').value)
         if self.timeout <= 0 or self.startup_timeout <= 0:
             raise ParameterError('participant_timeout', self.timeout, 'must be > 0 s')
         self.pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.sub = self.create_subscription(Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS)
+        self.primary_subs = [self.create_subscription(
+            JointState, PRIMARY[p], lambda msg, p=p: self.on_step(p, msg.header.stamp),
+            LOCKSTEP_QOS) for p in self.participants if p in PRIMARY]
         self.finished = Future()
         self.error: str | None = None
         self.k = 0
-        self.reported: dict[int, set[str]] = {}
         self.last_progress = time.monotonic()
         self.started_at = self.last_progress
         self.wall_start: float | None = None
@@ -68,24 +80,30 @@ class LockstepClock(Node):
         self.pub.publish(msg)
 
     def on_done(self, msg: Header) -> None:
+        if msg.frame_id not in PRIMARY:
+            self.on_step(msg.frame_id, msg.stamp)
+
+    def on_step(self, participant: str, stamp) -> None:
         try:
-            step = step_of(msg.stamp.sec, msg.stamp.nanosec, self.dt_ns)
+            step = step_of(stamp.sec, stamp.nanosec, self.dt_ns)
         except ValueError:
             return
-        if msg.frame_id not in self.participants or step < self.k:
+        if self.latest.get(participant, step) >= step:
             return
-        self.reported.setdefault(step, set()).add(msg.frame_id)
-        while len(self.reported.get(self.k, ())) == len(self.participants):
-            del self.reported[self.k]
+        self.latest[participant] = step
+        while not self.finished.done() and not self.waiting_for():
             self.last_progress = time.monotonic()
-            if self.k == 0:
-                self.wall_start = self.last_progress
             if self.k >= self.final_step:
-                if not self.finished.done():
-                    self.finished.set_result(True)
+                self.finished.set_result(True)
                 return
             self.k += 1
             self.publish_step()
+
+    def waiting_for(self) -> list[str]:
+        """Participants holding back the next step (at start and end observers too)."""
+        lag = 0 if self.k == 0 or self.k >= self.final_step else RECORDER_LAG
+        return ([p for p in self.participants if self.latest[p] < self.k]
+                + [o for o in self.observers if self.latest[o] < self.k - lag])
 
     def check_timeout(self) -> None:
         if self.finished.done():
@@ -93,8 +111,9 @@ class LockstepClock(Node):
         limit = self.startup_timeout if self.k == 0 else self.timeout
         if time.monotonic() - self.last_progress <= limit:
             return
-        missing = [p for p in self.participants if p not in self.reported.get(self.k, ())]
-        what = 'did not start' if self.k == 0 else f'did not complete step {self.k}'
+        missing = self.waiting_for()
+        what = ('did not start' if self.k == 0 else
+                f'did not complete step {min(self.latest[m] for m in missing) + 1}')
         self.error = (f"participant {', '.join(repr(m) for m in missing)} {what} "
                       f'within {limit:g} s of wall time')
         self.get_logger().error(self.error)

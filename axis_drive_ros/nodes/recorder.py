@@ -7,6 +7,8 @@ plots); the values are exactly those the modules published.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from rclpy.node import Node
 from rclpy.task import Future
@@ -34,6 +36,8 @@ class Recorder(Node):
         self.rows: dict[str, list[tuple]] = {t: [] for t in self.topics}
         self.inbox: dict[int, dict[str, tuple]] = {}
         self.k = 0
+        self.stepping_started: float | None = None  # wall time when step 0 was complete
+        self.stepping_wall_time: float | None = None
         self.finished = Future()
         self.done = DoneReporter(self, self.dt_ns)
         self.subs = [self.create_subscription(
@@ -50,7 +54,10 @@ class Recorder(Node):
             for t in self.topics:
                 self.rows[t].append(box[t])
             self.done.report(self.k)
+            if self.k == 0:
+                self.stepping_started = time.perf_counter()
             if self.k >= self.final_step:
+                self.stepping_wall_time = time.perf_counter() - self.stepping_started
                 if not self.finished.done():
                     self.finished.set_result(True)
                 return

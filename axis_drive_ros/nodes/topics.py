@@ -28,10 +28,9 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
     'drive': {
         'velocity': (('angle', 'position'), ('speed', 'velocity'), ('acceleration', 'position'),
                      ('motor_torque', 'effort'), ('encoder_count', 'position'),
-                     ('encoder_counts_per_rad', 'position')),
-        'drive/state': (('tacho_voltage', 'effort'), ('current', 'effort'),
-                        ('voltage', 'effort'), ('current_demand', 'effort'),
-                        ('load_torque_applied', 'effort')),
+                     ('encoder_counts_per_rad', 'position'), ('tacho_voltage', 'effort'),
+                     ('current', 'effort'), ('voltage', 'effort'), ('current_demand', 'effort'),
+                     ('load_torque_applied', 'effort')),
     },
     'load': {
         'reaction_torque': (('reaction_torque', 'effort'), ('load_torque', 'effort'),
@@ -46,6 +45,9 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
 }
 """module -> topic (relative to the axis namespace) -> ((signal, field), ...)."""
 
+PRIMARY = {'controller': 'setpoint', 'drive': 'velocity', 'load': 'reaction_torque'}
+"""The topic each module publishes last in a step: the clock takes it as "step done"."""
+
 DONE_TOPIC = 'lockstep/done'   # std_msgs/Header: frame_id = participant, stamp = step time
 CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock
 
@@ -59,11 +61,12 @@ class TopicCodec:
     fields: tuple[str, ...]
 
     def fill(self, msg, values) -> None:
-        """Write ``values`` (in ``signals`` order) into ``msg``'s arrays."""
+        """Write ``values`` (in ``signals`` order) into ``msg``'s arrays and names."""
         arrays = {f: [NAN] * len(values) for f in FIELDS}
         for i, (field, value) in enumerate(zip(self.fields, values)):
             arrays[field][i] = value
-        msg.name = list(self.signals)
+        if len(msg.name) != len(self.signals):
+            msg.name = list(self.signals)
         msg.position = arrays['position']
         msg.velocity = arrays['velocity']
         msg.effort = arrays['effort']
