@@ -72,16 +72,21 @@ def progress_bar(total_steps: int, dt: float, enabled: bool):
     return update, bar.close
 
 
-def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None):
+def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
+                     node_params=None, namespace=None):
     """The run's Trace from the pure scheduler or from the ROS nodes."""
     if mode == 'pure':
         from .model.scheduler import simulate
         return simulate(machine, progress=progress)
     from . import runner
     try:
-        if mode == 'processes':
-            return runner.run_processes(machine, workdir, progress=progress)
-        return runner.run_in_process(machine, workdir, progress=progress)
+        extra = runner.parse_node_params(node_params)
+    except ValueError as err:
+        raise CliError(str(err)) from None
+    run = runner.run_processes if mode == 'processes' else runner.run_in_process
+    try:
+        return run(machine, workdir, namespace=namespace or runner.DEFAULT_NAMESPACE,
+                   progress=progress, extra_params=extra)
     except runner.RunFailed as err:
         raise RunError(str(err)) from None
 
@@ -102,11 +107,15 @@ def cmd_run(args) -> int:
         progress, close = progress_bar(steps, machine.run.exchange_period, show)
         start = time.perf_counter()
         try:
-            trace = simulate_in_mode(machine, args.mode, staging, progress)
+            trace = simulate_in_mode(machine, args.mode, staging, progress, args.ros_param,
+                                     args.namespace)
         finally:
             close()
         wall = time.perf_counter() - start
-        metrics = compute_metrics(trace, machine['controller.demand'], wall)
+        # Real-time factor of the stepping itself; start-up (processes, discovery) apart.
+        metrics = compute_metrics(trace, machine['controller.demand'],
+                                  trace.stepping_wall_time or wall)
+        metrics['total_wall_time_s'] = wall
         metrics['mode'] = args.mode
         with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
             json.dump(metrics, f, indent=2)
@@ -185,6 +194,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help='processes: every node its own process (default); in-process: all '
                           'nodes on one executor here; pure: the core scheduler, no ROS')
     run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'))
+    run.add_argument('--namespace', metavar='NS', help='axis namespace (default /x_axis)')
+    run.add_argument('--ros-param', action='append', metavar='NODE.NAME=VALUE',
+                     help='extra ROS parameter for one node, e.g. '
+                          'lockstep_clock.participant_timeout=5 (repeatable)')
     run.add_argument('--duration', type=float, metavar='S', help='simulated time (s)')
     run.add_argument('--out', required=True, metavar='DIR', help='output directory')
     run.add_argument('--force', action='store_true', help='replace an existing output directory')

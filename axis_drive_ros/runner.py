@@ -26,6 +26,18 @@ class RunFailed(Exception):
     """A node failed; the message names it."""
 
 
+def parse_node_params(assignments: list[str]) -> dict:
+    """``NODE.NAME=VALUE`` strings -> ``{node: {name: value}}`` (value parsed as YAML)."""
+    out: dict = {}
+    for text in assignments or []:
+        key, sep, raw = text.partition('=')
+        node, dot, name = key.strip().partition('.')
+        if not sep or not dot or not name:
+            raise ValueError(f'--ros-param {text!r}: expected NODE.NAME=VALUE')
+        out.setdefault(node, {})[name] = yaml.safe_load(raw)
+    return out
+
+
 def write_params(machine: Machine, path: str, extra: dict | None = None) -> str:
     """The run's ROS 2 parameters file: the machine plus the clock's participants."""
     clock = {'participants': PARTICIPANTS, 'observers': OBSERVERS,

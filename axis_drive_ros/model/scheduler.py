@@ -43,6 +43,7 @@ class Trace:
 
     dt: float
     outputs: dict[str, dict[str, np.ndarray]]
+    stepping_wall_time: float | None = None  # wall time of the stepping phase, if measured
 
     @property
     def time(self) -> np.ndarray:

@@ -39,12 +39,16 @@ class ModuleHost(Node):
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
         declare_section(self, module)
-        self.declare_parameter('inject_max_delay', 0.0)  # test hook: s of random delay
+        # Test hooks: a random delay before each step's publication, and a node that
+        # stops answering at a given step.
+        self.declare_parameter('inject_max_delay', 0.0)
+        self.declare_parameter('inject_stall_at_step', -1)
         machine = machine_from_node(self, module)
         self.module = BUILDERS[module](machine)
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
         self.max_delay = float(self.get_parameter('inject_max_delay').value)
+        self.stall_at = int(self.get_parameter('inject_stall_at_step').value)
         self._rng = random.Random(module)
         names = self.module.output_names()
         # The primary topic goes last: its arrival means the whole step is published.
@@ -68,6 +72,10 @@ class ModuleHost(Node):
         self.publish_outputs()
 
     def publish_outputs(self) -> None:
+        if self.k == self.stall_at:
+            self.get_logger().warning(f'test hook: not answering from step {self.k} on')
+            self.window = -10 ** 9  # never advance again
+            return
         if self.max_delay:
             time.sleep(self._rng.uniform(0.0, self.max_delay))
         y = self.module.output(self.k, self.x)

@@ -1,0 +1,37 @@
+"""DDS isolation for node tests: a unique domain per test, discovery on localhost only."""
+
+import itertools
+import os
+
+import pytest
+
+_domains = itertools.count(100 + os.getpid() % 50 * 2)
+
+
+@pytest.fixture(autouse=True)
+def isolated_dds(monkeypatch):
+    domain = next(_domains) % 230 + 1
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    yield domain
+    leftovers = processes_in_domain(domain)
+    assert not leftovers, f'processes left running: {leftovers}'
+
+
+def processes_in_domain(domain: int) -> list[int]:
+    """PIDs (other than ours) whose environment has ROS_DOMAIN_ID=domain."""
+    found = []
+    needle = f'ROS_DOMAIN_ID={domain}'.encode()
+    for pid in os.listdir('/proc'):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            with open(f'/proc/{pid}/environ', 'rb') as f:
+                env = f.read().split(b'\0')
+            with open(f'/proc/{pid}/stat', 'rb') as f:
+                zombie = f.read().split(b') ')[-1][:1] == b'Z'
+        except OSError:
+            continue
+        if needle in env and not zombie:
+            found.append(int(pid))
+    return found

@@ -1,0 +1,55 @@
+"""ROS modes against the pure scheduler: same bits, whatever the message arrival order."""
+
+import numpy as np
+import pytest
+
+from axis_drive_ros import runner
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.scheduler import simulate
+
+
+def assert_bit_identical(a, b):
+    assert a.outputs.keys() == b.outputs.keys()
+    for module in a.outputs:
+        assert list(a.outputs[module]) == list(b.outputs[module])
+        for name, x in a.outputs[module].items():
+            y = b.outputs[module][name]
+            assert x.shape == y.shape, f'{module}.{name}'
+            same = np.asarray(x, dtype=np.float64).view(np.uint64) == np.asarray(
+                y, dtype=np.float64).view(np.uint64)
+            assert same.all(), f'{module}.{name} differs first at step {np.argmin(same)}'
+
+
+@pytest.fixture(scope='module')
+def default_pure():
+    machine = Machine.default()
+    return machine, simulate(machine)
+
+
+def test_processes_and_in_process_match_pure_bit_for_bit(tmp_path, default_pure):
+    machine, pure = default_pure
+    procs = runner.run_processes(machine, str(tmp_path))
+    assert_bit_identical(pure, procs)
+    (tmp_path / 'ip').mkdir()
+    inproc = runner.run_in_process(machine, str(tmp_path / 'ip'))
+    assert_bit_identical(pure, inproc)
+    assert procs.stepping_wall_time > 0
+
+
+@pytest.mark.parametrize('window', [1, 3])
+def test_delayed_and_reordered_deliveries_give_the_same_bits(tmp_path, window):
+    machine = Machine.default().with_overrides(['run.duration=0.15',
+                                                f'run.lockstep_window={window}'])
+    pure = simulate(machine)
+    extra = {'drive': {'inject_max_delay': 0.003}, 'load': {'inject_max_delay': 0.002}}
+    trace = runner.run_processes(machine, str(tmp_path), extra_params=extra)
+    assert_bit_identical(pure, trace)
+
+
+def test_stalled_node_is_named_and_nothing_is_left_running(tmp_path):
+    machine = Machine.default().with_overrides(['run.duration=0.2'])
+    extra = {'load': {'inject_stall_at_step': 50},
+             'lockstep_clock': {'participant_timeout': 1.0}}
+    with pytest.raises(runner.RunFailed, match=r"participant 'load' did not complete step 50"):
+        runner.run_processes(machine, str(tmp_path), extra_params=extra)
+    # The isolated_dds fixture then checks that no process of this domain is left.
