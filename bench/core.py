@@ -9,7 +9,6 @@ Target (issue 2): the pure scheduler >= 100x real time.
 import time
 
 from axis_drive_ros.analysis.reference import simulate_reference
-
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
