@@ -127,3 +127,28 @@ def step_of(sec: int, nanosec: int, dt_ns: int) -> int:
 def stamp_of(k: int, dt_ns: int) -> tuple[int, int]:
     """(sec, nanosec) of step ``k``: integer arithmetic, no float time."""
     return divmod(k * dt_ns, 1_000_000_000)
+
+
+def markdown_table(namespace: str = '/x_axis') -> str:
+    """The README's topic table, generated from this module's tables."""
+    units = {(m, n): u for m, k in MODULES.items() for n, u in k.OUTPUTS}
+    readers: dict[str, set[str]] = {}
+    for module in MODULES:
+        for topic, _ in input_sources(module):
+            readers.setdefault(topic, set()).add(module)
+    for module, topic in PRIMARY.items():
+        readers.setdefault(topic, set()).add('lockstep_clock')
+    rows = ['| topic | type | signals: field (unit) | publisher | subscribers |',
+            '|---|---|---|---|---|']
+    for module in MODULES:
+        for codec in codecs(module):
+            signals = ', '.join(f'`{s}`: {f} ({units[(module, s)]})'
+                                for s, f in zip(codec.signals, codec.fields))
+            subs = ', '.join(sorted(readers.get(codec.topic, set()) | {'recorder'}))
+            rows.append(f'| `{namespace}/{codec.topic}` | sensor_msgs/JointState | {signals} '
+                        f'| {module} | {subs} |')
+    rows.append(f'| `{namespace}/{DONE_TOPIC}` | std_msgs/Header | `frame_id`: participant, '
+                '`stamp`: step completed | recorder | lockstep_clock |')
+    rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: sim time t = k dt | '
+                'lockstep_clock | controller, drive, load |')
+    return '\n'.join(rows)
