@@ -3,13 +3,45 @@
 import numpy as np
 
 
-def expm(a: np.ndarray) -> np.ndarray:
-    """Matrix exponential by scaling and squaring with a degree-18 Taylor series.
+def balance(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal similarity ``d^-1 a d`` with row and column norms equalised.
 
-    After scaling ``||a|| <= 0.5`` the truncation error is below 0.5**19/19! ~ 1e-23,
-    so the result is accurate to rounding; the tests compare it with scipy.linalg.expm.
+    Powers-of-two scaling (Parlett and Reinsch, as LAPACK's gebal), so it is exact in
+    floating point.  Returns ``(balanced, d)``.
     """
-    a = np.asarray(a, dtype=float)
+    b = np.array(a, dtype=float)
+    n = b.shape[0]
+    d = np.ones(n)
+    for _ in range(100):
+        converged = True
+        for i in range(n):
+            c = np.linalg.norm(np.delete(b[:, i], i), 1)
+            r = np.linalg.norm(np.delete(b[i, :], i), 1)
+            if c == 0.0 or r == 0.0:
+                continue
+            f = 2.0 ** np.round(np.log2(np.sqrt(r / c)))
+            if f != 1.0 and (c * f + r / f) < 0.95 * (c + r):
+                b[:, i] *= f
+                b[i, :] /= f
+                d[i] *= f
+                converged = False
+        if converged:
+            break
+    return b, d
+
+
+def expm(a: np.ndarray) -> np.ndarray:
+    """Matrix exponential by balancing, scaling and squaring with a degree-18 Taylor series.
+
+    Balancing first keeps the number of squarings (which amplify rounding) small for
+    badly scaled matrices such as the drive's; after scaling ``||a|| <= 0.5`` the
+    truncation error is below 0.5**19/19! ~ 1e-23.  The tests compare with scipy.
+    """
+    bal, d = balance(a)
+    return _expm_taylor(bal) * d[:, None] / d[None, :]
+
+
+def _expm_taylor(a: np.ndarray) -> np.ndarray:
     norm = np.linalg.norm(a, 1)
     squarings = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
     scaled = a / 2.0 ** squarings

@@ -216,7 +216,8 @@ class Machine:
     def build_load(self) -> LoadModule:
         ld = self.values['load']
         return LoadModule(Coupling(ld['coupling']), Ballscrew(ld['ballscrew']),
-                          SupportBearings(ld['bearings']), Slide(ld['slide']))
+                          SupportBearings(ld['bearings']), Slide(ld['slide']),
+                          self.run.exchange_period)
 
 
 def parse_parameter_file(doc: Any) -> dict[str, dict[str, dict[str, Any]]]:
@@ -237,6 +238,8 @@ def parse_parameter_file(doc: Any) -> dict[str, dict[str, dict[str, Any]]]:
         if not isinstance(block, dict) or set(block) != {'ros__parameters'}:
             raise ConfigError(f'{key}: expected a single ros__parameters mapping')
         params = block['ros__parameters'] or {}
+        if not isinstance(params, dict):
+            raise ConfigError(f'{key}: ros__parameters must be a mapping')
         comps = SECTIONS[section]
         out = nested.setdefault(section, {})
         if section == 'run':

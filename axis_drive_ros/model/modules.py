@@ -14,7 +14,10 @@ The stable split (MODEL.md, "The coupling problem"): the load is rigidly coupled
 publishes its reflected inertia ``J_L`` and its non-inertial torque ``T(w_ref)`` with the
 slope ``dT/dw`` at the speed ``w_ref`` it was evaluated at.  The drive integrates
 ``J_m + J_L`` itself and applies ``T(w_ref) + max(dT/dw, 0) (w[k+1] - w_ref)``
-(linearly implicit in the end-of-step speed).  The load reports its inertial torques
+(linearly implicit in the end-of-step speed).  The load receives the motion of step
+``k - 1`` and its torque is applied over ``[t_k, t_{k+1}]``, so it linearises about the
+predicted end-of-step speed ``w_ref = w + 2 dt dw/dt``, which leaves the implicit
+correction only the prediction error to absorb.  The load reports its inertial torques
 from the acceleration it is sent.  No root at ``z = -J_L/J_m`` arises, whatever the
 inertia ratio, and stiff friction near zero speed cannot chatter.
 """
@@ -98,7 +101,9 @@ class ControllerModule(Module):
     def update(self, k, x, u):
         encoder, counts_per_rad, rad_per_metre = u
         counts_per_metre = counts_per_rad * rad_per_metre
-        error = self.demand_at(k)[0] * counts_per_metre - encoder
+        chunk, i = divmod(k, self.CHUNK)
+        position = (self._table[i] if chunk == self._chunk else self.demand_at(k))[0]
+        error = position * counts_per_metre - encoder
         return (self.controller.command(error), error / counts_per_metre)
 
 
@@ -107,9 +112,10 @@ class DriveModule(Module):
 
     The linear part (preamplifier, current loop, armature, rotor) is discretised exactly
     with a zero-order hold over the exchange period, so the current loop's 0.15 ms time
-    constant needs no small step.  While the current or voltage limit is active the step
-    is split into ``substeps`` pieces, each held in the saturation mode found at its start
-    (exact within a piece; mode changes resolved to ``dt / substeps``).
+    constant needs no small step.  Near or at the current or voltage limit the step is
+    split into ``substeps`` pieces, each exact in the saturation mode found at its start;
+    a piece that ends in another mode is halved until the change is located to
+    ``dt / substeps / 2**MAX_HALVINGS``.
     """
 
     NAME = 'drive'
@@ -130,6 +136,9 @@ class DriveModule(Module):
         self._k, self._t1 = preamp.p.gain, preamp.p.t1
         self._k_cs = amplifier.p.current_sense_gain
         self._v_max = amplifier.p.bridge_voltage
+        self._amp_gain = amplifier.gain
+        self._margins = (self.LINEAR_MARGIN * amplifier.demand_limit,
+                         self.LINEAR_MARGIN * amplifier.p.bridge_voltage)
         self._cache: dict = {}
 
     # Linear system in each saturation mode ------------------------------------------
@@ -210,11 +219,32 @@ class DriveModule(Module):
                 self.tacho.voltage(w), i, amp.voltage(demand, i), torque,
                 amp.clamped_demand(demand), t_applied)
 
+    LINEAR_MARGIN = 0.8
+    """A whole step is taken in one piece only while both its ends stay within this
+    fraction of the current and voltage limits, so a limit reached inside a step is
+    still resolved by the sub-steps."""
+
     def _linear(self, p1: float, p2: float, i: float) -> bool:
-        # Inline form of mode(...) == (0, 0), the per-step hot path.
+        # Both limits with margin: the per-step hot path.
         demand = self._k * (p1 + self._t1 * p2)
-        return (-self.amp.demand_limit <= demand <= self.amp.demand_limit
-                and -self._v_max <= self.amp.gain * (demand - self._k_cs * i) <= self._v_max)
+        lim, v_lim = self._margins
+        return -lim <= demand <= lim and -v_lim <= self._amp_gain * (
+            demand - self._k_cs * i) <= v_lim
+
+    MAX_HALVINGS = 8
+    """A sub-step whose end is in another saturation mode than its start is halved, down
+    to ``internal_step / 2**8``, so a mode change is located to within that."""
+
+    def _substep(self, z, command, t_const, slope, load_inertia, h, depth=0):
+        mode = self.mode(z[0], z[1], z[2])
+        z1, w1 = self._advance(z, command, t_const, slope,
+                               self._discrete(load_inertia, mode, h))
+        if depth < self.MAX_HALVINGS and self.mode(z1[0], z1[1], z1[2]) != mode:
+            z_half, _ = self._substep(z, command, t_const, slope, load_inertia, h / 2,
+                                      depth + 1)
+            return self._substep(z_half, command, t_const, slope, load_inertia, h / 2,
+                                 depth + 1)
+        return z1, w1
 
     def update(self, k, x, u):
         command, torque, slope, w_ref, load_inertia = u
@@ -234,8 +264,7 @@ class DriveModule(Module):
             h = self.dt / self.substeps
             z1 = z
             for _ in range(self.substeps):
-                system = self._discrete(load_inertia, self.mode(z1[0], z1[1], z1[2]), h)
-                z1, w1 = self._advance(z1, command, t_const, slope, system)
+                z1, w1 = self._substep(z1, command, t_const, slope, load_inertia, h)
         return (*z1, t_const + slope * w1, load_inertia)
 
 
@@ -263,9 +292,10 @@ class LoadModule(Module):
                + tuple(('force_' + t, 'N') for t in LOAD_TERMS))
 
     def __init__(self, coupling: Coupling, ballscrew: Ballscrew, bearings: SupportBearings,
-                 slide: Slide):
+                 slide: Slide, dt: float):
         self.coupling, self.ballscrew, self.bearings, self.slide = (
             coupling, ballscrew, bearings, slide)
+        self.lookahead = 2.0 * dt  # from the motion sample to the end of the step it loads
         cp, bs = coupling, ballscrew
         self.metres_per_rad = cp.speed_b(bs.metres_per_rad)
 
@@ -284,6 +314,12 @@ class LoadModule(Module):
         self._force_to_motor = at_motor(bs.torque_for_force(1.0))
         # Force at the slide equivalent to one N*m at the motor.
         self.force_per_torque = 1.0 / self._force_to_motor
+        # For the per-step path: the components' methods and the chain-rule factors.
+        self._friction, self._drag = slide.force_friction, bs.torque_drag
+        self._bearing = bearings.torque
+        self._screw_per_motor = cp.speed_b(1.0)
+        self._screw_slope = self._screw_to_motor * self._screw_per_motor
+        self._slide_slope = self._force_to_motor * self.metres_per_rad
 
     def initial_state(self):
         return self.update(0, None, (0.0, 0.0, 0.0))
@@ -297,26 +333,27 @@ class LoadModule(Module):
         Returns ``(torque, slope, (drag, slideway, bearings))``: the total (N*m), its
         derivative dT/dw (N*m*s/rad) and the three terms it is made of (N*m).
         """
-        w2 = self.coupling.speed_b(w)
-        friction, dfriction = self.slide.force_friction(w * self.metres_per_rad)
-        drag, ddrag = self.ballscrew.torque_drag(w2)
-        bearing, dbearing = self.bearings.torque(w2)
-        to_motor = self._screw_to_motor
-        t3, t5, t6 = drag * to_motor, friction * self._force_to_motor, bearing * to_motor
+        w2 = w * self._screw_per_motor
+        friction, dfriction = self._friction(w * self.metres_per_rad)
+        drag, ddrag = self._drag(w2)
+        bearing, dbearing = self._bearing(w2)
+        to_motor, force_to_motor = self._screw_to_motor, self._force_to_motor
+        t3, t5, t6 = drag * to_motor, friction * force_to_motor, bearing * to_motor
         # Screw-side slopes scale by to_motor / ratio, slide-side by the lead as well.
-        slope = ((ddrag + dbearing) * to_motor / self.coupling.p.ratio
-                 + dfriction * self._force_to_motor * self.metres_per_rad)
+        slope = (ddrag + dbearing) * self._screw_slope + dfriction * self._slide_slope
         return t3 + t5 + t6, slope, (t3, t5, t6)
 
     def update(self, k, x, u):
         theta, w, alpha = u
-        non_inertial, slope, (t3, t5, t6) = self.non_inertial_torque(w)
+        _, _, (t3, t5, t6) = self.non_inertial_torque(w)
+        w_ref = w + self.lookahead * alpha
+        non_inertial, slope, _ = self.non_inertial_torque(w_ref)
         c0, c1, c2, c4 = self._inertial
         t0, t1, t2, t4 = c0 * alpha, c1 * alpha, c2 * alpha, c4 * alpha
         f = self.force_per_torque
         mpr = self.metres_per_rad
-        return (self.reflected_inertia, non_inertial, slope, w, 1.0 / mpr,
-                t0 + t1 + t2 + t4 + non_inertial, theta * mpr, w * mpr, alpha * mpr,
+        return (self.reflected_inertia, non_inertial, slope, w_ref, 1.0 / mpr,
+                t0 + t1 + t2 + t4 + t3 + t5 + t6, theta * mpr, w * mpr, alpha * mpr,
                 (t4 + t5) * f,
                 t0, t1, t2, t3, t4, t5, t6,
                 t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f)

@@ -67,14 +67,16 @@ class Spec:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             kind = 'an integer' if self.integer else 'a number'
             raise ParameterError(name, value, f'must be {kind} in {self.range_text()}')
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(name, value, f'must be finite, in {self.range_text()}')
         if self.integer:
-            if float(value) != int(value):
+            if isinstance(value, float) and not value.is_integer():
                 raise ParameterError(name, value, f'must be an integer in {self.range_text()}')
             value = int(value)
         else:
             value = float(value)
-        if not math.isfinite(value):
-            raise ParameterError(name, value, f'must be finite, in {self.range_text()}')
+            if not math.isfinite(value):  # an int too large for a float
+                raise ParameterError(name, value, f'must be finite, in {self.range_text()}')
         below = self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo)
         above = self.hi is not None and (value >= self.hi if self.hi_open else value > self.hi)
         if below or above:

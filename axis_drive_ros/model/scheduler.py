@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import itertools
-import operator
+import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,30 +68,44 @@ class LockstepScheduler:
         ``progress(k)`` is called every ``progress_every`` steps.
         """
         modules = self.modules
-        outputs = [m.output for m in modules]
-        updates = [m.update for m in modules]
-        # Inputs are gathered from the concatenation of all outputs of the step.
-        offsets = np.cumsum([0] + [len(m.OUTPUTS) for m in modules])
-        getters = [operator.itemgetter(*[int(offsets[i] + j) for i, j in src]) if len(src) > 1
-                   else (lambda flat, ix=int(offsets[src[0][0]] + src[0][1]): (flat[ix],))
-                   for src in self.plan]
         states = [m.initial_state() for m in modules]
-        record = []
-        keep = record.append
-        for k in range(steps + 1):
-            ys = [output(k, x) for output, x in zip(outputs, states)]
-            keep(ys)
-            if k == steps:
-                break
-            flat = tuple(itertools.chain.from_iterable(ys))
-            states = [update(k, x, get(flat)) for update, x, get in zip(updates, states, getters)]
-            if progress is not None and (k + 1) % progress_every == 0:
-                progress(k + 1)
-        if progress is not None:
-            progress(steps)
+        record = array.array('d')  # every output of every step, row after row
+        loop = self._compiled_loop()
+        for start in range(0, steps, progress_every):
+            stop = min(steps, start + progress_every)
+            states = loop(start, stop, states, record.extend)
+            if progress is not None:
+                progress(stop)
+        for m, x in zip(modules, states):
+            record.extend(m.output(steps, x))
+        widths = [len(m.OUTPUTS) for m in modules]
+        table = np.frombuffer(record, dtype=float).reshape(steps + 1, sum(widths))
+        edges = np.cumsum([0] + widths)
         return Trace(self.dt, {m.NAME: dict(zip(m.output_names(),
-                                                np.array([r[i] for r in record], dtype=float).T))
+                                                table[:, edges[i]:edges[i + 1]].T.copy()))
                                for i, m in enumerate(modules)})
+
+    def _compiled_loop(self):
+        """The step loop with the wiring written out, generated from the wiring plan.
+
+        A generic loop spends more time gathering inputs than the physics takes; the
+        generated one indexes each wired output directly.  Same arithmetic, same order.
+        """
+        n = len(self.modules)
+        lines = ['def loop(start, stop, states, keep):',
+                 '    ' + ', '.join(f'x{i}' for i in range(n)) + (',' if n == 1 else '')
+                 + ' = states',
+                 '    for k in range(start, stop):']
+        lines += [f'        y{i} = out{i}(k, x{i})' for i in range(n)]
+        lines += [f'        keep(y{i})' for i in range(n)]
+        for i, src in enumerate(self.plan):
+            args = ', '.join(f'y{a}[{b}]' for a, b in src)
+            lines.append(f'        x{i} = upd{i}(k, x{i}, ({args},))')
+        lines.append('    return [' + ', '.join(f'x{i}' for i in range(n)) + ']')
+        env = {f'out{i}': m.output for i, m in enumerate(self.modules)}
+        env.update({f'upd{i}': m.update for i, m in enumerate(self.modules)})
+        exec('\n'.join(lines), env)  # noqa: S102 - code generated from our own wiring plan
+        return env['loop']
 
 
 def simulate(machine, steps: int | None = None, progress=None) -> Trace:

@@ -1,0 +1,209 @@
+"""Monolithic reference: the whole axis as one continuous ODE with the sampled CNC controller.
+
+This is the "physical truth" the modular split is checked against (MODEL.md, "The coupling
+problem").  It is a *hybrid* system:
+
+* the plant -- preamplifier (eq. 2), current loop and bridge (eq. 3), DC motor (eq. 4),
+  tachometer, and the rigidly coupled load (eq. 5-10) -- is one continuous ODE in
+  ``x = [p1, p2, i, w, theta]`` with the load's non-inertial torque ``T(w(t))`` evaluated
+  continuously and its inertia ``J_L`` added to the rotor's, so there is no drive/load
+  split and no exchange delay inside the plant;
+* the CNC position loop (eq. 1) is digital in the real machine, so it stays sampled
+  here too: over ``[t_k, t_k+1]`` the D/A holds
+  ``u_c = clip(G2 G3 A (N_dem(t_k-1) - n_enc(theta(t_k-1))), +-dac_limit)`` (zero for
+  ``k = 0``).  The one-sample computation delay and the zero-order hold belong to the
+  controller, not to the modular split, so a reference without them would measure the
+  wrong thing.
+
+Each sample interval is integrated with :func:`scipy.integrate.solve_ivp` (stiff method,
+Radau by default, analytic Jacobian, tight tolerances).  The equations are the
+components' own methods (:meth:`Preamplifier.derivatives`, :meth:`Amplifier.voltage`,
+:meth:`DCMotor.derivatives`, :meth:`LoadModule.non_inertial_torque`), so the reference and
+the modules integrate the same physics.  Four energy integrals ride along as extra states:
+``int V i dt``, ``int R i^2 dt``, ``int b_m w^2 dt`` and ``int T w dt``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..model.scheduler import Trace
+
+ENERGY_STATES = ('electrical_input', 'resistive_loss', 'motor_viscous_loss', 'load_work')
+"""The integrals carried as states 5..8 (J)."""
+
+
+class _Plant:
+    """Right-hand side and Jacobian of the monolithic ODE (5 physical + 4 energy states)."""
+
+    def __init__(self, drive, load):
+        self.preamp, self.amp, self.motor, self.tacho = (
+            drive.preamp, drive.amp, drive.motor, drive.tacho)
+        self.load = load
+        self.j_load = load.reflected_inertia
+        a_p, b_p, c_p, _ = self.preamp.state_space()
+        self.a_p, self.b_p, self.c_p = a_p, b_p[:, 0], c_p[0]
+        self.a_m, self.b_m = self.motor.state_space(self.j_load)
+
+    def voltage(self, x) -> float:
+        return self.amp.voltage(self.preamp.output(x[0:2]), x[2])
+
+    def rhs(self, t, x, command):
+        m = self.motor.p
+        i, w = x[2], x[3]
+        error = command - self.tacho.voltage(w)
+        dp = self.preamp.derivatives(x[0:2], error)           # eq. 2
+        v = self.voltage(x)                                   # eq. 3
+        torque = self.load.non_inertial_torque(w)[0]          # eq. 5-10, non-inertial
+        dm = self.motor.derivatives(x[2:5], v, torque, self.j_load)   # eq. 4
+        return np.array([dp[0], dp[1], dm[0], dm[1], dm[2], v * i,
+                         m.resistance * i * i, m.viscous_friction * w * w, torque * w])
+
+    def jac(self, t, x, command):
+        m, amp = self.motor.p, self.amp
+        i, w = x[2], x[3]
+        jac = np.zeros((9, 9))
+        jac[0:2, 0:2] = self.a_p
+        jac[0:2, 3] = -self.b_p * self.tacho.p.gain
+        # dV/dx in the amplifier's present saturation mode (eq. 3).
+        demand = self.preamp.output(x[0:2])
+        clamped = amp.clamped_demand(demand)
+        dv = np.zeros(9)
+        v_free = amp.gain * (clamped - amp.p.current_sense_gain * i)
+        if abs(v_free) <= amp.p.bridge_voltage:
+            dv[2] = -amp.gain * amp.p.current_sense_gain
+            if clamped == demand:
+                dv[0:2] = amp.gain * self.c_p
+        v = self.voltage(x)
+        torque, slope, _ = self.load.non_inertial_torque(w)
+        jac[2:5, 2:5] = self.a_m
+        jac[2:5, :] += np.outer(self.b_m[:, 0], dv)
+        jac[2:5, 3] += self.b_m[:, 1] * slope
+        jac[5] = i * dv
+        jac[5, 2] += v
+        jac[6, 2] = 2.0 * m.resistance * i
+        jac[7, 3] = 2.0 * m.viscous_friction * w
+        jac[8, 3] = torque + slope * w
+        return jac
+
+    def acceleration(self, x) -> float:
+        """True shaft acceleration dw/dt at the state ``x`` (rad/s^2)."""
+        torque = self.load.non_inertial_torque(x[3])[0]
+        return float(self.motor.derivatives(x[2:5], self.voltage(x), torque, self.j_load)[1])
+
+
+def default_atol(machine, rtol: float) -> np.ndarray:
+    """Absolute tolerances scaled to each state's typical size, ``rtol * scale``.
+
+    The scales come from the demand: motor speed ``w_s`` at peak slide speed, the current
+    that accelerates the whole inertia to ``w_s`` in 50 ms, the preamplifier states that
+    produce that current demand, and the kinetic energy at ``w_s``.
+
+    Parameters
+    ----------
+    machine : Machine
+        The axis.
+    rtol : float
+        Relative tolerance.
+
+    Returns
+    -------
+    numpy.ndarray
+        Nine absolute tolerances, one per state.
+    """
+    _, drive, load = machine.build_modules()
+    pre, mot = drive.preamp.p, drive.motor.p
+    j = mot.rotor_inertia + load.reflected_inertia
+    w_s = machine['controller.demand'].peak_velocity / load.metres_per_rad
+    i_s = j * w_s / 0.05 / mot.torque_constant + mot.viscous_friction * w_s
+    u_s = drive.amp.p.current_sense_gain * i_s
+    p1 = u_s / pre.gain
+    p2 = u_s / (pre.gain * max(pre.t1, machine.run.exchange_period))
+    e_s = 0.5 * j * w_s ** 2
+    return rtol * np.array([p1, p2, i_s, w_s, w_s, e_s, e_s, e_s, e_s])
+
+
+def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
+                       atol=None, method: str = 'Radau') -> Trace:
+    """Integrate the monolithic hybrid reference; outputs named as the pure scheduler's.
+
+    Parameters
+    ----------
+    machine : Machine
+        The axis to simulate.
+    steps : int, optional
+        Number of controller samples (default: the run's duration).
+    rtol : float
+        Relative tolerance of the stiff solver.
+    atol : float or array_like, optional
+        Absolute tolerance (scalar or nine values); default :func:`default_atol`.
+    method : str
+        A stiff :func:`scipy.integrate.solve_ivp` method, ``'Radau'`` or ``'BDF'``.
+
+    Returns
+    -------
+    Trace
+        ``controller.*``, ``drive.*`` and ``load.*`` at ``t = k dt``, ``k = 0..steps``,
+        with the names of the modules' outputs, plus ``energy.*``: the integrals
+        :data:`ENERGY_STATES` and ``magnetic`` (``La i^2 / 2``) and ``kinetic``
+        (``(J_m + J_L) w^2 / 2``).  Unlike the scheduler's, the ``load.*`` values at
+        index ``k`` are the load at ``t_k`` (no exchange lag), computed with
+        :meth:`LoadModule.update` from the reference state and its true acceleration;
+        ``drive.load_torque_applied`` is ``T(w(t_k))``.  ``controller.*`` follows the
+        controller's own timing: ``command[k]`` is the value held over ``[t_k, t_k+1]``.
+    """
+    controller, drive, load = machine.build_modules()
+    plant = _Plant(drive, load)
+    dt = machine.run.exchange_period
+    steps = machine.run.steps if steps is None else steps
+    atol = default_atol(machine, rtol) if atol is None else atol
+    counts_per_metre = drive.encoder.counts_per_rad / load.metres_per_rad
+    x = np.zeros(9)
+    states = np.empty((steps + 1, 9))
+    commands = np.empty(steps + 1)
+    errors = np.empty(steps + 1)
+    command, error, first_step = 0.0, 0.0, None
+    for k in range(steps + 1):
+        states[k] = x
+        commands[k], errors[k] = command, error
+        if k == steps:
+            break
+        # Eq. 1: this sample's command is held from t_k+1 (one-sample computation delay).
+        counts = controller.demand_at(k)[0] * counts_per_metre - drive.encoder.count(x[4])
+        next_command = controller.controller.command(counts)
+        sol = solve_ivp(plant.rhs, (k * dt, (k + 1) * dt), x, method=method, rtol=rtol,
+                        atol=atol, jac=plant.jac, args=(command,), first_step=first_step)
+        if not sol.success:
+            raise RuntimeError(f'reference solver failed at step {k}: {sol.message}')
+        x = sol.y[:, -1]
+        first_step = min(dt, float(sol.t[-1] - sol.t[-2])) if len(sol.t) > 1 else None
+        command, error = next_command, counts / counts_per_metre
+    return _trace(machine, controller, drive, load, plant, states, commands, errors, dt)
+
+
+def _trace(machine, controller, drive, load, plant, states, commands, errors, dt) -> Trace:
+    mot, amp = drive.motor.p, drive.amp
+    demand = np.array([controller.demand_at(k) for k in range(len(states))])
+    drive_rows, load_rows = [], []
+    for k, x in enumerate(states):
+        p1, p2, i, w, theta = x[:5]
+        u_p = drive.preamp.output(x[0:2])
+        alpha = plant.acceleration(x)
+        drive_rows.append((theta, w, alpha, drive.encoder.count(theta),
+                           drive.encoder.counts_per_rad, drive.tacho.voltage(w), i,
+                           amp.voltage(u_p, i), drive.motor.torque(x[2:5]),
+                           amp.clamped_demand(u_p), load.non_inertial_torque(w)[0]))
+        load_rows.append(load.update(k, None, (theta, w, alpha)))
+    j = mot.rotor_inertia + load.reflected_inertia
+    energy = dict(zip(ENERGY_STATES, states[:, 5:9].T))
+    energy['magnetic'] = 0.5 * mot.inductance * states[:, 2] ** 2
+    energy['kinetic'] = 0.5 * j * states[:, 3] ** 2
+    outputs = {
+        'controller': dict(zip(controller.output_names(),
+                               np.column_stack([commands, demand, errors]).T)),
+        'drive': dict(zip(drive.output_names(), np.array(drive_rows, dtype=float).T)),
+        'load': dict(zip(load.output_names(), np.array(load_rows, dtype=float).T)),
+        'energy': energy,
+    }
+    return Trace(dt, outputs)
