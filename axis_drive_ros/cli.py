@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -89,6 +90,8 @@ def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
                    progress=progress, extra_params=extra)
     except runner.RunFailed as err:
         raise RunError(str(err)) from None
+    except runner.Interrupted as err:
+        raise KeyboardInterrupt if err.signum == signal.SIGINT else Terminated() from None
 
 
 class RunError(Exception):
@@ -225,9 +228,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(Exception):
+    """SIGTERM: stop cleanly, exit status 143."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return args.func(args)
     except (ConfigError, ParameterError, CliError) as err:
@@ -239,6 +251,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print('axis-sim: interrupted', file=sys.stderr)
         return 130
+    except Terminated:
+        print('axis-sim: terminated', file=sys.stderr)
+        return 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == '__main__':

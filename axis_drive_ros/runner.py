@@ -6,6 +6,7 @@ hosts them all on one executor.  Both give the pure scheduler's numbers bit for 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -24,6 +25,33 @@ DEFAULT_NAMESPACE = '/x_axis'
 
 class RunFailed(Exception):
     """A node failed; the message names it."""
+
+
+class Interrupted(Exception):
+    """The run was stopped by a signal (SIGINT or SIGTERM); ``signum`` says which."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class StopRequest:
+    """The last stop signal received.
+
+    Handlers only record it; the spin loops act on it between spins, never inside
+    rclpy's C++ calls (an exception raised there is mangled).
+    """
+
+    signum: int | None = None
+
+    @classmethod
+    def check(cls) -> None:
+        if cls.signum is not None:
+            raise Interrupted(cls.signum)
+
+    @classmethod
+    def handler(cls, signum, frame) -> None:
+        cls.signum = signum
 
 
 def parse_node_params(assignments: list[str]) -> dict:
@@ -78,9 +106,30 @@ def stop_processes(procs: dict[str, subprocess.Popen], grace: float = 3.0) -> No
             p.wait()
 
 
+@contextlib.contextmanager
+def stop_on_signals():
+    """While a ROS run is going on, SIGINT and SIGTERM request a clean stop."""
+    StopRequest.signum = None
+    previous = {s: signal.signal(s, StopRequest.handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
                   progress=None, extra_params: dict | None = None, log_dir: str | None = None):
-    """Start every node as its own process, record the run here; return the Trace."""
+    """Start every node as its own process, record the run here; return the Trace.
+
+    On SIGINT or SIGTERM every child gets SIGINT (then SIGKILL after a grace period) and
+    :class:`Interrupted` is raised.
+    """
+    with stop_on_signals():
+        return _run_processes(machine, workdir, namespace, progress, extra_params, log_dir)
+
+
+def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir):
     from .nodes.lockstep import ros_session
     from .nodes.recorder import Recorder
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra_params)
@@ -94,13 +143,14 @@ def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMES
             procs[name] = subprocess.Popen(
                 [sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
                 stdout=logs[name], stderr=subprocess.STDOUT, start_new_session=True)
-        with ros_session(args):
+        with ros_session(args, signal_handlers=False):
             from rclpy.experimental import EventsExecutor
             recorder = Recorder()
             executor = EventsExecutor()
             executor.add_node(recorder)
             while not recorder.finished.done():
                 executor.spin_until_future_complete(recorder.finished, timeout_sec=0.1)
+                StopRequest.check()
                 if progress is not None:
                     progress(recorder.k)
                 failed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
@@ -145,6 +195,11 @@ def describe_failure(name: str, procs, logs) -> str:
 def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
                    progress=None, extra_params: dict | None = None):
     """Host every node in this process on one EventsExecutor; return the Trace."""
+    with stop_on_signals():
+        return _run_in_process(machine, workdir, namespace, progress, extra_params)
+
+
+def _run_in_process(machine, workdir, namespace, progress, extra_params):
     from rclpy.experimental import EventsExecutor
 
     from .nodes.host import ModuleHost
@@ -152,7 +207,7 @@ def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAME
     from .nodes.lockstep_clock import LockstepClock
     from .nodes.recorder import Recorder
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra_params)
-    with ros_session(ros_args(params, namespace)):
+    with ros_session(ros_args(params, namespace), signal_handlers=False):
         nodes = [ModuleHost('controller'), ModuleHost('drive'), ModuleHost('load')]
         recorder = Recorder()
         clock = LockstepClock()
@@ -162,6 +217,7 @@ def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAME
             executor.add_node(n)
         while not clock.finished.done():
             executor.spin_until_future_complete(clock.finished, timeout_sec=0.1)
+            StopRequest.check()
             if progress is not None:
                 progress(recorder.k)
         if not clock.finished.result():

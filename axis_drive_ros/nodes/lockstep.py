@@ -46,10 +46,16 @@ class DoneReporter:
 
 
 @contextlib.contextmanager
-def ros_session(args=None):
-    """``rclpy.init`` ... ``rclpy.try_shutdown`` (Jazzy's init is no context manager)."""
+def ros_session(args=None, signal_handlers: bool = True):
+    """``rclpy.init`` ... ``rclpy.try_shutdown`` (Jazzy's init is no context manager).
+
+    ``signal_handlers=False`` leaves SIGINT to Python (a KeyboardInterrupt), for a
+    process such as the runner that must stop its children before it exits.
+    """
     import rclpy
-    rclpy.init(args=args)
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=None if signal_handlers
+               else SignalHandlerOptions.NO)
     try:
         yield
     finally:
