@@ -45,9 +45,10 @@ class DemandGenerator:
     acceleration m/s^2   demanded slide acceleration
     ===========  ======  ==========================================
 
-    Position is the exact integral of velocity (closed form for trapezoid and sine,
-    composite Simpson on a fine grid for the chirp), so the controller's integrator of
-    eq. 1 sees the true demand, not an accumulated sum.
+    Position is the integral of velocity, exact for trapezoid and sine (closed form) and
+    by composite Simpson on a fine grid for the chirp (within ~1e-8 m, under a hundredth
+    of an encoder count), so the controller's integrator of eq. 1 sees the true demand,
+    not an accumulated sum.
     """
 
     OUTPUTS = (('position', 'm'), ('velocity', 'm/s'), ('acceleration', 'm/s^2'))

@@ -131,6 +131,8 @@ def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     kv = hi
     poles = np.linalg.eigvals(position_loop(drive, jl, dt, kv)[:, :6]).astype(complex)
     s = np.log(poles[np.argmax(np.abs(poles))]) / dt
+    if abs(s.imag) > 1e-9 * abs(s):
+        raise ValueError(f'tuned position loop is under-damped (dominant pole {s:.4g} 1/s)')
     pc = m['controller.position_controller']
     pot = kv * 2 * math.pi * drive.tacho.p.gain / (
         pc.dac_gain * pc.dac_scaling * drive.encoder.p.counts_per_rev)
