@@ -251,20 +251,24 @@ class DriveModule(Module):
         if slope < 0.0:
             slope = 0.0
         t_const = torque - slope * w_ref
-        z = x[:5]
-        z1 = None
-        if self._linear(x[0], x[1], x[2]):
+        p1, p2, i, w, theta = x[0], x[1], x[2], x[3], x[4]
+        if self._linear(p1, p2, i):
             system = self._cache.get((load_inertia, (0, 0), self.dt))
             if system is None:
                 system = self._discrete(load_inertia, (0, 0), self.dt)
-            z1, w1 = self._advance(z, command, t_const, slope, system)
-            if not self._linear(z1[0], z1[1], z1[2]):
-                z1 = None
-        if z1 is None:
-            h = self.dt / self.substeps
-            z1 = z
-            for _ in range(self.substeps):
-                z1, w1 = self._substep(z1, command, t_const, slope, load_inertia, h)
+            (r0, r1, r2, r3, r4), gamma_t, g = system
+            # _advance written out for the one-piece step, the per-step hot path.
+            z = [a * p1 + b * p2 + c * i + d * w + e * theta + f * command + h * t_const + o
+                 for a, b, c, d, e, f, h, o in (r0, r1, r2, r3, r4)]
+            w1 = z[3] / (1.0 - g * slope)
+            dw = slope * w1
+            z1 = [zj + gj * dw for zj, gj in zip(z, gamma_t)]
+            if self._linear(z1[0], z1[1], z1[2]):
+                return (*z1, t_const + dw, load_inertia)
+        h = self.dt / self.substeps
+        z1 = x[:5]
+        for _ in range(self.substeps):
+            z1, w1 = self._substep(z1, command, t_const, slope, load_inertia, h)
         return (*z1, t_const + slope * w1, load_inertia)
 
 
