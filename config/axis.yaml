@@ -24,6 +24,7 @@
       dac_gain: 0.00030517578125  # (0, 1] V/count; G2, D/A conversion scaling [16-bit DAC, +-10 V full scale]
       dac_scaling: 1.0  # (0, 1000]; G3, D/A interface scaling
       pot_setting: 5.629  # (0, 10000]; A, potentiometer setting (sets the position loop gain Kv) [axis-sim tune: smallest Kv meeting the rise target]
+      following_error_limit: 0.005  # (0, 1] m; following error that raises an ERROR (condition monitoring) [about 1.7 x the 2.9 mm at rapid traverse]
       dac_limit: 10.0  # (0, 100] V; D/A output saturation (velocity command range) [standard +-10 V analogue velocity command]
 /**/drive:
   ros__parameters:

@@ -13,10 +13,15 @@ class PositionControllerParams(Params):
                             desc='G2, D/A conversion scaling',
                             source='16-bit DAC, +-10 V full scale')
     dac_scaling: float = param(1.0, '1', 0.0, 1e3, lo_open=True,
-                               desc='G3, D/A interface scaling')
+                               desc='G3, D/A interface scaling', tunable=True)
     pot_setting: float = param(5.629, '1', 0.0, 1e4, lo_open=True,
                                desc='A, potentiometer setting (sets the position loop gain Kv)',
+                               tunable=True,
                                source='axis-sim tune: smallest Kv meeting the rise target')
+    following_error_limit: float = param(0.005, 'm', 0.0, 1.0, lo_open=True, tunable=True,
+                                         desc='following error that raises an ERROR '
+                                              '(condition monitoring)',
+                                         source='about 1.7 x the 2.9 mm at rapid traverse')
     dac_limit: float = param(10.0, 'V', 0.0, 100.0, lo_open=True,
                              desc='D/A output saturation (velocity command range)',
                              source='standard +-10 V analogue velocity command')

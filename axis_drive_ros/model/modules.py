@@ -58,6 +58,10 @@ class Module:
     def output_names(cls) -> tuple[str, ...]:
         return tuple(n for n, _ in cls.OUTPUTS)
 
+    @classmethod
+    def output_index(cls, name: str) -> int:
+        return cls.output_names().index(name)
+
     def initial_state(self):
         raise NotImplementedError
 
@@ -66,6 +70,21 @@ class Module:
 
     def update(self, k: int, x, u):
         raise NotImplementedError
+
+    TUNABLE: tuple[str, ...] = ()
+    """Components whose parameters may change during a run (loop gains)."""
+
+    def diagnose(self, y) -> list[tuple[str, int, str, dict]]:
+        """Condition-monitoring statuses of the outputs ``y``.
+
+        Each is ``(name, level, message, values)`` with level 0 OK, 1 WARN, 2 ERROR
+        (the diagnostic_msgs levels).
+        """
+        return []
+
+    def retune(self, component: str, params) -> None:
+        """Replace a tunable component's parameters; the state carries over."""
+        raise ValueError(f'{self.NAME}.{component} cannot change during a run')
 
 
 class ControllerModule(Module):
@@ -91,6 +110,21 @@ class ControllerModule(Module):
             self._table = np.array(self.demand.sample(steps * self.dt)).T.tolist()
             self._chunk = chunk
         return self._table[i]
+
+    TUNABLE = ('position_controller',)
+
+    def diagnose(self, y):
+        error = abs(y[self.output_index('following_error')])
+        limit = self.controller.p.following_error_limit
+        level = 2 if error > limit else 0
+        text = f'following error {error * 1e3:.3f} mm (limit {limit * 1e3:g} mm)'
+        return [('following error', level, ('exceeded: ' if level else '') + text,
+                 {'following_error_m': error, 'limit_m': limit})]
+
+    def retune(self, component, params):
+        if component != 'position_controller':
+            super().retune(component, params)
+        self.controller = PositionController(params)
 
     def initial_state(self):
         return (0.0, 0.0)
@@ -205,6 +239,26 @@ class DriveModule(Module):
         return [p + gt * d for p, gt in zip(pred, gamma_t)], w1
 
     # Module interface ---------------------------------------------------------------
+    TUNABLE = ('preamplifier',)
+
+    def diagnose(self, y):
+        i = self.output_index
+        current, voltage = y[i('current')], y[i('voltage')]
+        current_limited = abs(y[i('current_demand')]) >= self.amp.demand_limit
+        voltage_limited = abs(voltage) >= self.amp.p.bridge_voltage
+        limits = [n for n, on in (('current', current_limited), ('voltage', voltage_limited))
+                  if on]
+        return [('amplifier saturation', 1 if limits else 0,
+                 (' and '.join(limits) + ' limit active') if limits else 'linear',
+                 {'current_a': current, 'voltage_v': voltage})]
+
+    def retune(self, component, params):
+        if component != 'preamplifier':
+            super().retune(component, params)
+        self.preamp = Preamplifier(params)
+        self._k, self._t1 = params.gain, params.t1
+        self._cache.clear()
+
     def initial_state(self):
         return (0.0,) * 7
 
@@ -324,6 +378,13 @@ class LoadModule(Module):
         self._screw_per_motor = cp.speed_b(1.0)
         self._screw_slope = self._screw_to_motor * self._screw_per_motor
         self._slide_slope = self._force_to_motor * self.metres_per_rad
+
+    def diagnose(self, y):
+        speed = abs(y[self.output_index('slide_speed')])
+        friction = y[self.output_index('force_slideway_friction')]
+        stick = speed < self.slide.p.stribeck_velocity
+        return [('slideway friction', 0, 'stick (below the Stribeck velocity)' if stick
+                 else 'slip', {'slide_speed_m_per_s': speed, 'friction_force_n': friction})]
 
     def initial_state(self):
         return self.update(0, None, (0.0, 0.0, 0.0))

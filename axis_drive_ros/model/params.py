@@ -40,6 +40,7 @@ class Spec:
     choices: tuple[str, ...] = ()
     integer: bool = False
     boolean: bool = False
+    tunable: bool = False
 
     def range_text(self) -> str:
         """Allowed values in interval notation, with the unit."""
@@ -85,13 +86,16 @@ class Spec:
 
 
 def param(default, unit='', lo=None, hi=None, *, desc, source='', lo_open=False,
-          hi_open=False, choices=(), integer=False):
+          hi_open=False, choices=(), integer=False, tunable=False):
     """Declare a dataclass field with its unit, range, description and source.
 
-    A boolean default declares a boolean parameter; ``choices`` a string enumeration.
+    A boolean default declares a boolean parameter; ``choices`` a string enumeration;
+    ``tunable`` a parameter that may change during a run (a loop gain), applied at a
+    step boundary.
     """
     boolean = isinstance(default, bool)
-    spec = Spec(unit, lo, hi, desc, source, lo_open, hi_open, tuple(choices), integer, boolean)
+    spec = Spec(unit, lo, hi, desc, source, lo_open, hi_open, tuple(choices), integer, boolean,
+                tunable)
     return field(default=default, metadata={'spec': spec})
 
 

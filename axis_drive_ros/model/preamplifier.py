@@ -12,14 +12,17 @@ from .params import Params, param
 @dataclass(frozen=True)
 class PreamplifierParams(Params):
     gain: float = param(1.177e6, 'V/(V*s)', 0.0, 1e12, lo_open=True,
-                        desc='K, preamplifier gain',
+                        desc='K, preamplifier gain', tunable=True,
                         source='axis-sim tune: symmetric optimum at 50 Hz, a = 3')
     t1: float = param(9.549e-3, 's', 0.0, 10.0, desc='T1, lead time constant of the zero',
+                      tunable=True,
                       source='axis-sim tune: T1 = a / wc')
     t2: float = param(942.5, '1/s', 0.0, 1e7, desc='T2, first-order denominator coefficient',
+                      tunable=True,
                       source='axis-sim tune: filter pole T2 = a wc')
     t3: float = param(0.0, '1/s^2', 0.0, 1e12,
-                      desc='T3, zeroth-order denominator coefficient (0: integral action)')
+                      desc='T3, zeroth-order denominator coefficient (0: integral action)',
+                      tunable=True)
 
 
 class Preamplifier:

@@ -62,20 +62,36 @@ class LockstepScheduler:
         self.dt = dt
         self.plan = resolve_wiring(self.modules, wiring)
 
-    def run(self, steps: int, progress=None, progress_every: int = 1000) -> Trace:
+    def run(self, steps: int, progress=None, progress_every: int = 1000,
+            changes=()) -> Trace:
         """Run steps 0..steps; records y[k] of every module for k = 0..steps.
 
-        ``progress(k)`` is called every ``progress_every`` steps.
+        ``progress(k)`` is called every ``progress_every`` steps.  ``changes`` is a
+        sequence of ``(step, module, component, params)``: the module is retuned after
+        publishing ``y[step]`` and before its update of ``step``, so ``y[step + 1]`` is
+        the first output affected (what a ROS node does with a parameter set between
+        two steps).
         """
         modules = self.modules
+        by_name = {m.NAME: m for m in modules}
         states = [m.initial_state() for m in modules]
         record = array.array('d')  # every output of every step, row after row
         loop = self._compiled_loop()
-        for start in range(0, steps, progress_every):
-            stop = min(steps, start + progress_every)
+        # Each change splits the loop: outputs of its step, retune, then that step's update.
+        at = {}
+        for step, module, component, params in changes:
+            if 0 <= step < steps:
+                at.setdefault(step, []).append((by_name[module], component, params))
+        cuts = sorted(set(at) | set(range(0, steps, progress_every)) | {steps})
+        start = 0
+        for stop in cuts:
             states = loop(start, stop, states, record.extend)
+            start = stop
+            if stop in at:
+                states = self._step_with_changes(stop, states, record.extend, at[stop])
+                start = stop + 1
             if progress is not None:
-                progress(stop)
+                progress(start)
         for m, x in zip(modules, states):
             record.extend(m.output(steps, x))
         widths = [len(m.OUTPUTS) for m in modules]
@@ -84,6 +100,16 @@ class LockstepScheduler:
         return Trace(self.dt, {m.NAME: dict(zip(m.output_names(),
                                                 table[:, edges[i]:edges[i + 1]].T.copy()))
                                for i, m in enumerate(modules)})
+
+    def _step_with_changes(self, k, states, keep, changes):
+        """Step ``k`` with the generic gather: outputs, retune, update."""
+        ys = [m.output(k, x) for m, x in zip(self.modules, states)]
+        for y in ys:
+            keep(y)
+        for module, component, params in changes:
+            module.retune(component, params)
+        return [m.update(k, x, tuple(ys[i][j] for i, j in src))
+                for m, x, src in zip(self.modules, states, self.plan)]
 
     def _compiled_loop(self):
         """The step loop with the wiring written out, generated from the wiring plan.
@@ -108,8 +134,20 @@ class LockstepScheduler:
         return env['loop']
 
 
-def simulate(machine, steps: int | None = None, progress=None) -> Trace:
-    """Run a :class:`~axis_drive_ros.model.machine.Machine` with the pure scheduler."""
+def simulate(machine, steps: int | None = None, progress=None, changes=()) -> Trace:
+    """Run a :class:`~axis_drive_ros.model.machine.Machine` with the pure scheduler.
+
+    ``changes``: ``(step, 'section.component.name', value)`` parameter changes, each
+    applied between steps ``step`` and ``step + 1`` (see :meth:`LockstepScheduler.run`).
+    """
     modules = machine.build_modules()
     sched = LockstepScheduler(list(modules), machine.run.exchange_period)
-    return sched.run(machine.run.steps if steps is None else steps, progress)
+    resolved = []
+    current = {}
+    for step, key, value in sorted(changes, key=lambda c: c[0]):
+        section, component, name = key.split('.')
+        params = current.get((section, component), machine[f'{section}.{component}'])
+        params = params.replace(**{name: value})
+        current[(section, component)] = params
+        resolved.append((step, section, component, params))
+    return sched.run(machine.run.steps if steps is None else steps, progress, changes=resolved)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import random
 import time
 
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
@@ -25,6 +26,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..model.machine import Machine
+from ..model.params import ParameterError
+from .diagnostics import DiagnosticsReporter
 from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
 from .topics import CLOCK_TOPIC, PRIMARY, codec_by_topic, codecs, input_sources, stamp_of, step_of
@@ -43,7 +46,11 @@ class ModuleHost(Node):
         # stops answering at a given step.
         self.declare_parameter('inject_max_delay', 0.0)
         self.declare_parameter('inject_stall_at_step', -1)
+        self.declare_parameter('diagnostics_period', 100, ParameterDescriptor(
+            description='steps between two /diagnostics publications [step]',
+            read_only=True, integer_range=[IntegerRange(from_value=1, to_value=10 ** 9, step=1)]))
         machine = machine_from_node(self, module)
+        self.machine = machine
         self.module = BUILDERS[module](machine)
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
@@ -65,6 +72,13 @@ class ModuleHost(Node):
             for topic in self.input_topics]
         self.clock_sub = self.create_subscription(Clock, CLOCK_TOPIC, self.on_clock, CLOCK_QOS)
         self.finished = Future()
+        self.section = module
+        self.pending: list[tuple[str, object]] = []
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.diagnostics = DiagnosticsReporter(
+            self, self.get_namespace().strip('/') or 'axis',
+            int(self.get_parameter('diagnostics_period').value),
+            lambda k: stamp_of(k, self.dt_ns))
         self.inbox: dict[int, dict[str, tuple]] = {}
         self.k = 0
         self.requested = 0
@@ -87,6 +101,7 @@ class ModuleHost(Node):
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
             codec.fill(msg, [y[i] for i in indices])
             pub.publish(msg)
+        self.diagnostics.observe(self.k, self.module.diagnose(y))
         if self.k >= self.final_step and not self.finished.done():
             self.finished.set_result(True)
 
@@ -104,12 +119,40 @@ class ModuleHost(Node):
         self.inbox.setdefault(step, {})[topic] = codec.values(msg)
         self.advance()
 
+    def on_set_parameters(self, params) -> SetParametersResult:
+        """Validate a change of the tunable gains; it is applied at the next step boundary."""
+        module_params = self.machine.values[self.section]
+        staged = {}
+        for p in params:
+            component, _, name = p.name.rpartition('.')
+            if component not in self.module.TUNABLE:
+                continue  # read-only parameters are refused by rclpy itself
+            current = staged.get(component, module_params[component])
+            try:
+                staged[component] = current.replace(**{name: p.value})
+            except (ParameterError, TypeError) as err:
+                return SetParametersResult(successful=False, reason=str(err))
+        for component, new in staged.items():
+            self.pending.append((component, new))
+        return SetParametersResult(successful=True)
+
+    def apply_pending(self) -> None:
+        """Retune the module between two steps (before its update of step ``self.k``)."""
+        for component, params in self.pending:
+            self.module.retune(component, params)
+            self.machine.values[self.section][component] = params
+            self.get_logger().info(f'{self.section}.{component} retuned before the update of '
+                                   f'step {self.k}: {params.as_dict()}')
+        self.pending.clear()
+
     def advance(self) -> None:
         while self.k < self.requested + self.window - 1 and self.k < self.final_step:
             box = self.inbox.get(self.k)
             if box is None or len(box) < len(self.input_topics):
                 return
             del self.inbox[self.k]
+            if self.pending:
+                self.apply_pending()
             u = [box[topic][i] for topic, i in self.sources]
             self.x = self.module.update(self.k, self.x, u)
             self.k += 1
@@ -137,18 +180,24 @@ def main_for(module: str, args=None) -> int:
     """Entry point body shared by the controller, drive and load executables."""
     import sys
 
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
     from rclpy.executors import ExternalShutdownException
-
-    from ..model.params import ParameterError
     try:
         with ros_session(args):
             try:
                 node = ModuleHost(module)
-            except ParameterError as err:
-                print(f'{module}: error: {err}', file=sys.stderr)
+            except (ParameterError, InvalidParameterTypeException,
+                    InvalidParameterValueException) as err:
+                print(f'{module}: error: {one_line(err)}', file=sys.stderr)
                 return 2
             spin_until_finished([node], [node.finished])
             node.destroy_node()
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
     return 0
+
+
+
+def one_line(err: Exception) -> str:
+    """A parameter error as one line (rclpy's own messages carry the range already)."""
+    return ' '.join(str(err).split())

@@ -9,9 +9,6 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from ..model.machine import SECTIONS, Machine
 from ..model.params import ParameterError, Spec
 
-READ_ONLY_ALWAYS = True
-"""Parameters are fixed for a run: the module is built from them once at start."""
-
 
 def ros_name(component: str, name: str) -> str:
     return f'{component}.{name}' if component else name
@@ -22,7 +19,8 @@ def descriptor(name: str, spec: Spec, default) -> ParameterDescriptor:
     text = f'{spec.description} [{spec.range_text()}]'
     if spec.source:
         text += f' (source: {spec.source})'
-    d = ParameterDescriptor(name=name, description=text, read_only=READ_ONLY_ALWAYS)
+    # Only the loop gains may change during a run; everything else builds the module once.
+    d = ParameterDescriptor(name=name, description=text, read_only=not spec.tunable)
     if spec.boolean:
         d.type = ParameterType.PARAMETER_BOOL
     elif spec.choices:
@@ -66,5 +64,4 @@ def machine_from_node(node, section: str) -> Machine:
     try:
         return Machine.from_nested(nested)
     except ParameterError as err:
-        raise ParameterError(f'{node.get_fully_qualified_name()}: {err.key}', err.value,
-                             err.allowed) from None
+        raise ParameterError(err.key, err.value, err.allowed) from None

@@ -1,0 +1,61 @@
+"""/diagnostics for a lockstep node: the module's condition monitoring plus step latency.
+
+Statuses are gathered every step and published every ``period`` steps (sim time, so
+the rate does not depend on how fast the machine runs); each published status is the
+worst one seen in the period, so a short excursion (an ERROR for one step) is never
+lost between two publications.
+"""
+
+from __future__ import annotations
+
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+DIAGNOSTICS_TOPIC = '/diagnostics'
+LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)
+
+
+class DiagnosticsReporter:
+    """Collects ``(name, level, message, values)`` statuses and publishes them."""
+
+    def __init__(self, node, hardware_id: str, period: int, stamp_of):
+        self.node = node
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        self.prefix = node.get_fully_qualified_name().lstrip('/')
+        self.hardware_id = hardware_id
+        self.period = period
+        self.stamp_of = stamp_of
+        self.worst: dict[str, tuple] = {}
+        self.last_wall = time.perf_counter()
+        self.steps = 0
+        self.max_latency = 0.0
+
+    def observe(self, k: int, statuses) -> None:
+        now = time.perf_counter()
+        latency, self.last_wall = now - self.last_wall, now
+        self.steps += 1
+        self.max_latency = max(self.max_latency, latency)
+        for status in statuses:
+            held = self.worst.get(status[0])
+            if held is None or status[1] > held[1]:
+                self.worst[status[0]] = status
+        if k % self.period == 0:
+            self.publish(k)
+
+    def publish(self, k: int) -> None:
+        msg = DiagnosticArray()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = self.stamp_of(k)
+        statuses = list(self.worst.values())
+        statuses.append(('step latency', 0, f'max {self.max_latency * 1e3:.2f} ms per step',
+                         {'max_step_latency_s': self.max_latency, 'steps': self.steps}))
+        for name, level, message, values in statuses:
+            st = DiagnosticStatus(level=LEVELS[level], name=f'{self.prefix}: {name}',
+                                  message=message, hardware_id=self.hardware_id)
+            st.values = [KeyValue(key=key, value=f'{v:.9g}' if isinstance(v, float) else str(v))
+                         for key, v in values.items()]
+            msg.status.append(st)
+        self.pub.publish(msg)
+        self.worst.clear()
+        self.steps = 0
+        self.max_latency = 0.0
