@@ -51,7 +51,8 @@ def floor_role(role: str, steps: int, window: int) -> None:
         return msg
 
     if role == 'clock':
-        pub = node.create_publisher(Clock, '/clock', CLOCK_QOS)
+        pub = node.create_publisher(Clock, 'lockstep/clock', CLOCK_QOS)
+        ros_clock = node.create_publisher(Clock, '/clock', CLOCK_QOS)
         latest = {'controller': -1, 'drive': -1, 'load': -1, 'recorder': -1}
 
         def tick():
@@ -68,6 +69,7 @@ def floor_role(role: str, steps: int, window: int) -> None:
                 msg = Clock()
                 msg.clock.sec, msg.clock.nanosec = divmod((k + 1) * 1_000_000, 10 ** 9)
                 pub.publish(msg)
+                ros_clock.publish(msg)
 
         def seen(name, stamp):
             latest[name] = (stamp.sec * 10 ** 9 + stamp.nanosec) // 1_000_000
@@ -103,7 +105,7 @@ def floor_role(role: str, steps: int, window: int) -> None:
             advance()
         for t in ins:
             node.create_subscription(JointState, t, lambda m, t=t: on_input(t, m), LOCKSTEP_QOS)
-        node.create_subscription(Clock, '/clock', on_clock, CLOCK_QOS)
+        node.create_subscription(Clock, 'lockstep/clock', on_clock, CLOCK_QOS)
         for t, p in pubs:
             p.publish(message(t, 0))
     executor = EventsExecutor()

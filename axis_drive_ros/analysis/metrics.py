@@ -31,7 +31,7 @@ def settling_time(t, v, target, start, until, band=0.02) -> float:
     if idx.size == 0:
         return 0.0
     last = idx[-1]
-    if t[last] >= until:
+    if t[last] >= until or last + 1 >= len(t):
         return math.nan
     return float(t[last + 1] - start)
 

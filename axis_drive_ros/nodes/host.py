@@ -30,7 +30,7 @@ from ..model.params import ParameterError
 from .diagnostics import DiagnosticsReporter
 from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
-from .topics import CLOCK_TOPIC, PRIMARY, codec_by_topic, codecs, input_sources, stamp_of, step_of
+from .topics import PRIMARY, STEP_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
@@ -70,7 +70,7 @@ class ModuleHost(Node):
         self.subs = [self.create_subscription(
             JointState, topic, lambda msg, topic=topic: self.on_input(topic, msg), LOCKSTEP_QOS)
             for topic in self.input_topics]
-        self.clock_sub = self.create_subscription(Clock, CLOCK_TOPIC, self.on_clock, CLOCK_QOS)
+        self.clock_sub = self.create_subscription(Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS)
         self.finished = Future()
         self.section = module
         self.pending: list[tuple[str, object]] = []

@@ -26,7 +26,7 @@ from ..model.machine import Machine
 from ..model.params import ParameterError
 from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
-from .topics import CLOCK_TOPIC, DONE_TOPIC, PRIMARY, step_of
+from .topics import CLOCK_TOPIC, DONE_TOPIC, PRIMARY, STEP_TOPIC, step_of
 
 DEFAULT_PARTICIPANTS = ['controller', 'drive', 'load']
 RECORDER_LAG = 8
@@ -60,7 +60,10 @@ class LockstepClock(Node):
         self.startup_timeout = float(self.get_parameter('startup_timeout').value)
         if self.timeout <= 0 or self.startup_timeout <= 0:
             raise ParameterError('participant_timeout', self.timeout, 'must be > 0 s')
-        self.pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        # The step grant is namespaced, so two axes in one domain cannot drive each other;
+        # /clock carries the same time for ROS tools.
+        self.pub = self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS)
+        self.ros_clock = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.sub = self.create_subscription(Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS)
         self.primary_subs = [self.create_subscription(
             JointState, PRIMARY[p], lambda msg, p=p: self.on_step(p, msg.header.stamp),
@@ -78,6 +81,7 @@ class LockstepClock(Node):
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(self.k * self.dt_ns, 1_000_000_000)
         self.pub.publish(msg)
+        self.ros_clock.publish(msg)
 
     def on_done(self, msg: Header) -> None:
         if msg.frame_id not in PRIMARY:

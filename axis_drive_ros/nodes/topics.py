@@ -49,7 +49,8 @@ PRIMARY = {'controller': 'setpoint', 'drive': 'velocity', 'load': 'reaction_torq
 """The topic each module publishes last in a step: the clock takes it as "step done"."""
 
 DONE_TOPIC = 'lockstep/done'   # std_msgs/Header: frame_id = participant, stamp = step time
-CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock
+CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock: sim time for ROS tools
+STEP_TOPIC = 'lockstep/clock'  # rosgraph_msgs/Clock in the axis namespace: the step grant
 
 
 @dataclass(frozen=True)
@@ -149,6 +150,8 @@ def markdown_table(namespace: str = '/x_axis') -> str:
                         f'| {module} | {subs} |')
     rows.append(f'| `{namespace}/{DONE_TOPIC}` | std_msgs/Header | `frame_id`: participant, '
                 '`stamp`: step completed | recorder | lockstep_clock |')
-    rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: sim time t = k dt | '
-                'lockstep_clock | controller, drive, load |')
+    rows.append(f'| `{namespace}/{STEP_TOPIC}` | rosgraph_msgs/Clock | `clock`: step k as '
+                't = k dt | lockstep_clock | controller, drive, load |')
+    rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
+                'tools (`use_sim_time`) | lockstep_clock | recorder |')
     return '\n'.join(rows)
