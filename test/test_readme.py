@@ -21,3 +21,9 @@ def test_readme_starts_with_the_two_setup_commands():
 
 def test_topic_table_is_the_generated_one():
     assert markdown_table() in readme()
+
+
+def test_parameter_table_is_the_generated_one(capsys):
+    from axis_drive_ros.cli import main
+    assert main(['params', '--markdown']) == 0
+    assert capsys.readouterr().out.strip() in readme()
