@@ -3,6 +3,7 @@
 import itertools
 import os
 
+import numpy as np
 import pytest
 
 _domains = itertools.count(100 + os.getpid() % 50 * 2)
@@ -35,3 +36,21 @@ def processes_in_domain(domain: int) -> list[int]:
         if needle in env and not zombie:
             found.append(int(pid))
     return found
+
+
+@pytest.fixture
+def assert_bit_identical():
+    """Check that two Traces hold the same signals with the same bits at every step."""
+    return _assert_bit_identical
+
+
+def _assert_bit_identical(a, b):
+    assert a.outputs.keys() == b.outputs.keys()
+    for module in a.outputs:
+        assert list(a.outputs[module]) == list(b.outputs[module])
+        for name, x in a.outputs[module].items():
+            y = b.outputs[module][name]
+            assert x.shape == y.shape, f'{module}.{name}'
+            same = np.asarray(x, dtype=np.float64).view(np.uint64) == np.asarray(
+                y, dtype=np.float64).view(np.uint64)
+            assert same.all(), f'{module}.{name} differs first at step {np.argmin(same)}'

@@ -43,6 +43,12 @@ class DiagnosticsReporter:
         if k % self.period == 0:
             self.publish(k)
 
+    def publish_now(self, k: int, statuses) -> None:
+        """Publish at once, with ``statuses`` added (for a fault that ends the run)."""
+        for status in statuses:
+            self.worst[status[0]] = status
+        self.publish(k)
+
     def publish(self, k: int) -> None:
         msg = DiagnosticArray()
         msg.header.stamp.sec, msg.header.stamp.nanosec = self.stamp_of(k)

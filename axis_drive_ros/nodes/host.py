@@ -15,6 +15,7 @@ hosts together (one message hop per step instead of two).
 
 from __future__ import annotations
 
+import math
 import random
 import time
 
@@ -38,6 +39,9 @@ BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive
 
 class ModuleHost(Node):
     """Hosts the core module ``module`` ('controller', 'drive' or 'load')."""
+
+    HISTORY = 256
+    """Applied steps remembered per input topic, to recognise an exact repeat."""
 
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
@@ -80,6 +84,8 @@ class ModuleHost(Node):
             int(self.get_parameter('diagnostics_period').value),
             lambda k: stamp_of(k, self.dt_ns))
         self.inbox: dict[int, dict[str, tuple]] = {}
+        self.applied: dict[tuple[str, int], tuple] = {}
+        self.error: str | None = None
         self.k = 0
         self.requested = 0
         self.x = self.module.initial_state()
@@ -112,12 +118,39 @@ class ModuleHost(Node):
             self.advance()
 
     def on_input(self, topic: str, msg: JointState) -> None:
-        codec = self.codecs[topic]
-        step = step_of(msg.header.stamp.sec, msg.header.stamp.nanosec, self.dt_ns)
+        if self.finished.done():
+            return
+        try:
+            step = step_of(msg.header.stamp.sec, msg.header.stamp.nanosec, self.dt_ns)
+            values = self.codecs[topic].values(msg)
+        except ValueError as err:
+            return self.reject(f'{topic}: {err}')
+        bad = [(n, v) for n, v in zip(self.codecs[topic].signals, values) if not math.isfinite(v)]
+        if bad:
+            return self.reject(f'{topic} step {step}: non-finite {bad[0][0]} = {bad[0][1]!r}')
         if step < self.k:
-            return  # a duplicate of a step already applied
-        self.inbox.setdefault(step, {})[topic] = codec.values(msg)
+            # A valid repeat of a recently applied step is ignored; anything else is not.
+            if self.applied.get((topic, step)) == values:
+                return
+            return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
+                               'repeat what was applied')
+        if step > self.k + 2:
+            return self.reject(f'{topic}: future step {step} while at step {self.k}')
+        box = self.inbox.setdefault(step, {})
+        if topic in box:
+            if box[topic] == values:
+                return
+            return self.reject(f'{topic}: two different messages for step {step}')
+        box[topic] = values
         self.advance()
+
+    def reject(self, problem: str) -> None:
+        """A bad input message: report it, ERROR on /diagnostics, stop this node."""
+        self.error = f'rejected input: {problem}'
+        self.get_logger().error(self.error)
+        self.diagnostics.publish_now(self.k, [('input messages', 2, self.error, {})])
+        if not self.finished.done():
+            self.finished.set_result(False)
 
     def on_set_parameters(self, params) -> SetParametersResult:
         """Validate a change of the tunable gains; it is applied at the next step boundary."""
@@ -153,6 +186,9 @@ class ModuleHost(Node):
             del self.inbox[self.k]
             if self.pending:
                 self.apply_pending()
+            for topic, values in box.items():
+                self.applied[(topic, self.k)] = values
+                self.applied.pop((topic, self.k - self.HISTORY), None)
             u = [box[topic][i] for topic, i in self.sources]
             self.x = self.module.update(self.k, self.x, u)
             self.k += 1
@@ -191,7 +227,11 @@ def main_for(module: str, args=None) -> int:
                 print(f'{module}: error: {one_line(err)}', file=sys.stderr)
                 return 2
             spin_until_finished([node], [node.finished])
+            ok = node.finished.result()
             node.destroy_node()
+            if not ok:
+                print(f'{module}: error: {node.error}', file=sys.stderr)
+                return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
     return 0

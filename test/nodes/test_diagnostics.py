@@ -32,7 +32,8 @@ def listen(statuses, stop):
 
 def test_following_error_over_its_limit_is_an_error(tmp_path):
     machine = Machine.default().with_overrides(
-        ['run.duration=0.6', 'controller.position_controller.following_error_limit=0.001'])
+        ['run.duration=2.5', 'controller.demand.start_time=1.5',  # after discovery
+         'controller.position_controller.following_error_limit=0.001'])
     statuses, stop = [], threading.Event()
     thread = threading.Thread(target=listen, args=(statuses, stop))
     thread.start()

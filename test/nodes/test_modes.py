@@ -1,23 +1,10 @@
 """ROS modes against the pure scheduler: same bits, whatever the message arrival order."""
 
-import numpy as np
 import pytest
 
 from axis_drive_ros import runner
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
-
-
-def assert_bit_identical(a, b):
-    assert a.outputs.keys() == b.outputs.keys()
-    for module in a.outputs:
-        assert list(a.outputs[module]) == list(b.outputs[module])
-        for name, x in a.outputs[module].items():
-            y = b.outputs[module][name]
-            assert x.shape == y.shape, f'{module}.{name}'
-            same = np.asarray(x, dtype=np.float64).view(np.uint64) == np.asarray(
-                y, dtype=np.float64).view(np.uint64)
-            assert same.all(), f'{module}.{name} differs first at step {np.argmin(same)}'
 
 
 @pytest.fixture(scope='module')
@@ -26,7 +13,8 @@ def default_pure():
     return machine, simulate(machine)
 
 
-def test_processes_and_in_process_match_pure_bit_for_bit(tmp_path, default_pure):
+def test_processes_and_in_process_match_pure_bit_for_bit(tmp_path, default_pure,
+                                                         assert_bit_identical):
     machine, pure = default_pure
     procs = runner.run_processes(machine, str(tmp_path))
     assert_bit_identical(pure, procs)
@@ -37,7 +25,8 @@ def test_processes_and_in_process_match_pure_bit_for_bit(tmp_path, default_pure)
 
 
 @pytest.mark.parametrize('window', [1, 3])
-def test_delayed_and_reordered_deliveries_give_the_same_bits(tmp_path, window):
+def test_delayed_and_reordered_deliveries_give_the_same_bits(tmp_path, window,
+                                                             assert_bit_identical):
     machine = Machine.default().with_overrides(['run.duration=0.15',
                                                 f'run.lockstep_window={window}'])
     pure = simulate(machine)

@@ -19,8 +19,6 @@ from axis_drive_ros import runner
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
-from test_modes import assert_bit_identical
-
 
 def run_node(*ros_args):
     return subprocess.run([sys.executable, '-m', 'axis_drive_ros.nodes.drive', '--ros-args',
@@ -67,7 +65,8 @@ def set_gain_during_run(results, after_step, name, value):
         rclpy.try_shutdown(context=ctx)
 
 
-def test_gain_change_mid_run_matches_pure_run_with_the_change_at_that_step(tmp_path):
+def test_gain_change_mid_run_matches_pure_run_with_the_change_at_that_step(
+        tmp_path, assert_bit_identical):
     machine = Machine.default().with_overrides(['run.duration=2.0'])
     gain = machine['drive.preamplifier'].gain * 0.7
     results = {}
