@@ -1,17 +1,24 @@
-"""DDS isolation for node tests: a unique domain per test, discovery on localhost only."""
+"""DDS isolation for every test: its own domain, discovery on localhost only, and a check
+that every process the test started has ended."""
 
 import itertools
 import os
+import random
+import uuid
 
 import numpy as np
 import pytest
 
-_domains = itertools.count(100 + os.getpid() % 50 * 2)
+# Domains 1-101: the range ROS 2 documents as safe on Linux (higher ones collide with the
+# ephemeral ports).  A random start keeps concurrent sessions apart.
+_domains = itertools.count(random.SystemRandom().randrange(101))
+# Every process started by this session inherits the marker, even one orphaned later.
+SESSION = os.environ.setdefault('AXIS_TEST_SESSION', uuid.uuid4().hex)
 
 
 @pytest.fixture(autouse=True)
 def isolated_dds(monkeypatch):
-    domain = next(_domains) % 230 + 1
+    domain = next(_domains) % 101 + 1
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     yield domain
@@ -20,9 +27,10 @@ def isolated_dds(monkeypatch):
 
 
 def processes_in_domain(domain: int) -> list[int]:
-    """PIDs (other than ours) whose environment has ROS_DOMAIN_ID=domain."""
+    """PIDs (other than ours) of this session whose environment has ROS_DOMAIN_ID=domain."""
     found = []
     needle = f'ROS_DOMAIN_ID={domain}'.encode()
+    marker = f'AXIS_TEST_SESSION={SESSION}'.encode()
     for pid in os.listdir('/proc'):
         if not pid.isdigit() or int(pid) == os.getpid():
             continue
@@ -33,7 +41,7 @@ def processes_in_domain(domain: int) -> list[int]:
                 zombie = f.read().split(b') ')[-1][:1] == b'Z'
         except OSError:
             continue
-        if needle in env and not zombie:
+        if needle in env and marker in env and not zombie:
             found.append(int(pid))
     return found
 

@@ -36,6 +36,12 @@ def settling_time(t, v, target, start, until, band=0.02) -> float:
     return float(t[last + 1] - start)
 
 
+def motion_end(demand_params) -> float:
+    """Time at which the demanded motion ends (s); infinite for a sine."""
+    from ..model.demand import DemandGenerator
+    return DemandGenerator(demand_params).motion_end_time()
+
+
 def compute_metrics(trace, demand_params, wall_time: float | None = None) -> dict:
     """Every metric of ``metrics.json`` (SI units; ``*_um`` fields in micrometres)."""
     t = trace.time
@@ -51,7 +57,9 @@ def compute_metrics(trace, demand_params, wall_time: float | None = None) -> dic
         'steps': int(len(t) - 1),
         'exchange_period_s': float(trace.dt),
         'max_following_error_m': float(np.max(np.abs(error))),
-        'steady_state_error_m': float(abs(error[-1])),
+        # The final error is steady-state only once the motion has ended.
+        'steady_state_error_m': (float(abs(error[-1])) if t[-1] >= motion_end(demand_params)
+                                 else math.nan),
         'peak_speed_m_per_s': float(np.max(np.abs(v))),
         'peak_current_a': float(np.max(np.abs(current))),
         'rms_current_a': float(np.sqrt(np.mean(current ** 2))),
@@ -72,8 +80,9 @@ def compute_metrics(trace, demand_params, wall_time: float | None = None) -> dic
         t_decel = t_cruise + p.cruise_time
         overshoot = max(0.0, (float(np.max(v)) - peak) / peak * 100.0)
         settle = settling_time(t, v, peak, p.start_time, t_decel)
-        i = min(int(round(t_decel / trace.dt)), len(t) - 1)
-        cruise_error = float(abs(error[i]))
+        i = int(round(t_decel / trace.dt))
+        if i < len(t):
+            cruise_error = float(abs(error[i]))
     out.update(rise_time_s=rise, overshoot_pct=overshoot, settling_time_s=settle,
                cruise_following_error_m=cruise_error)
     if wall_time is not None:
