@@ -98,6 +98,24 @@ class RunError(Exception):
     """A run that failed (a node died or did not answer): exit status 1."""
 
 
+def write_pure_bag(trace, staging: str, args) -> None:
+    """The bag a recorder would have written for ``trace`` (same bytes as the ROS modes)."""
+    from . import runner
+    from .bag.messages import write_trace
+    from .bag.writer import DEFAULT_CHUNK_STEPS
+    try:
+        recorder = runner.parse_node_params(args.ros_param).get('recorder', {})
+    except ValueError as err:
+        raise CliError(str(err)) from None
+    try:
+        write_trace(trace, os.path.join(staging, runner.BAG),
+                    namespace=args.namespace or runner.DEFAULT_NAMESPACE,
+                    compression=str(recorder.get('compression', 'zstd')),
+                    chunk_steps=int(recorder.get('chunk_steps', DEFAULT_CHUNK_STEPS)))
+    except ValueError as err:
+        raise CliError(f'--ros-param recorder: {err}') from None
+
+
 def cmd_run(args) -> int:
     machine = load_machine(args)
     staging = prepare_output(args.out, args.force)
@@ -115,6 +133,8 @@ def cmd_run(args) -> int:
         finally:
             close()
         wall = time.perf_counter() - start
+        if args.mode == 'pure':  # the ROS modes' recorder wrote STAGING/bag already
+            write_pure_bag(trace, staging, args)
         # Real-time factor of the stepping itself; start-up (processes, discovery) apart.
         metrics = compute_metrics(trace, machine['controller.demand'],
                                   trace.stepping_wall_time or wall)
@@ -136,7 +156,8 @@ def cmd_run(args) -> int:
             value = metrics.get(key)
             text = 'n/a' if value is None else f'{value:.6g}'
             print(f'{key:<{width}}  {text}')
-        print(f'written: {os.path.abspath(args.out)}/{{metrics.json,response.png,config.yaml}}')
+        print(f'written: {os.path.abspath(args.out)}/'
+              '{metrics.json,response.png,config.yaml,bag/}')
     return 0
 
 
@@ -225,6 +246,10 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument('--rise-time', type=float, default=0.08,
                       help='target 10-90 %% rise of the slide speed (s, default 0.08)')
     tune.set_defaults(func=cmd_tune)
+
+    from .analysis.subcommands import add_analyze, add_sweep
+    add_analyze(sub)
+    add_sweep(sub)
     return parser
 
 
@@ -247,6 +272,11 @@ def main(argv=None) -> int:
         return EXIT_USAGE
     except RunError as err:
         print(f'axis-sim: error: {err}', file=sys.stderr)
+        return 1
+    except OSError as err:  # disk full, unwritable output: nothing half-written is left
+        where = f'{err.filename}: ' if err.filename else ''
+        print(f'axis-sim: error: cannot write output: {where}{err.strerror or err}',
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print('axis-sim: interrupted', file=sys.stderr)

@@ -1,12 +1,15 @@
 """Run the axis as ROS nodes, in separate processes or all in this one.
 
 ``processes`` starts each node as its own process, as ``ros2 launch`` would; ``in-process``
-hosts them all on one executor.  Both give the pure scheduler's numbers bit for bit.
+hosts them all on one executor.  Both give the pure scheduler's numbers bit for bit.  In
+both the recorder writes the run's bag to ``WORKDIR/bag``, and the Trace returned is read
+back from that bag: what the run's metrics and plots show is what the bag holds.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import signal
 import subprocess
@@ -17,10 +20,12 @@ import yaml
 
 from .model.machine import Machine
 
-NODES = ('controller', 'drive', 'load', 'lockstep_clock')
+NODES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder')
 PARTICIPANTS = ['controller', 'drive', 'load']
 OBSERVERS = ['recorder']
 DEFAULT_NAMESPACE = '/x_axis'
+BAG = 'bag'
+RECORDER_STATS = 'recorder.stats.json'
 
 
 class RunFailed(Exception):
@@ -120,21 +125,50 @@ def stop_on_signals():
 
 def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
                   progress=None, extra_params: dict | None = None, log_dir: str | None = None):
-    """Start every node as its own process, record the run here; return the Trace.
+    """Start every node (the recorder too) as its own process; return the recorded Trace.
 
-    On SIGINT or SIGTERM every child gets SIGINT (then SIGKILL after a grace period) and
+    The recorder writes ``workdir/bag``; the Trace is read back from it.  On SIGINT or
+    SIGTERM every child gets SIGINT (then SIGKILL after a grace period) and
     :class:`Interrupted` is raised.
     """
     with stop_on_signals():
         return _run_processes(machine, workdir, namespace, progress, extra_params, log_dir)
 
 
+def recorder_params(extra: dict | None, bag_dir: str, stats_file: str = '') -> dict:
+    """``extra`` node parameters with the recorder's output (the run's bag) filled in."""
+    out = {node: dict(params) for node, params in (extra or {}).items()}
+    out.setdefault('recorder', {}).update(output=bag_dir, stats_file=stats_file)
+    return out
+
+
+def trace_from_bag(bag_dir: str):
+    """The Trace of the bag the recorder wrote; RunFailed if the bag is not whole."""
+    from .bag.reader import BagError, read_run
+    try:
+        run = read_run(bag_dir)
+    except BagError as err:
+        raise RunFailed(f'recorder: {err}') from None
+    if not run.complete:
+        raise RunFailed(f'recorder: {run.problem}')
+    return run.trace
+
+
+def read_stats(path: str) -> dict:
+    """The recorder's stats file (steps written so far, stepping wall time at the end)."""
+    try:
+        with open(path, encoding='utf-8') as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return {}
+
+
 def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir):
-    from .nodes.lockstep import ros_session
-    from .nodes.recorder import Recorder
-    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra_params)
-    args = ros_args(params, namespace)
     log_dir = log_dir or workdir
+    stats = os.path.join(log_dir, RECORDER_STATS)
+    extra = recorder_params(extra_params, os.path.join(workdir, BAG), stats)
+    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra)
+    args = ros_args(params, namespace)
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
     try:
@@ -143,42 +177,46 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir)
             procs[name] = subprocess.Popen(
                 [sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
                 stdout=logs[name], stderr=subprocess.STDOUT, start_new_session=True)
-        with ros_session(args, signal_handlers=False):
-            from rclpy.experimental import EventsExecutor
-            recorder = Recorder()
-            executor = EventsExecutor()
-            executor.add_node(recorder)
-            while not recorder.finished.done():
-                executor.spin_until_future_complete(recorder.finished, timeout_sec=0.1)
-                StopRequest.check()
-                if progress is not None:
-                    progress(recorder.k)
-                failed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
-                if failed:
-                    raise RunFailed(describe_failure(failed[0], procs, logs))
-                if procs['lockstep_clock'].poll() == 0 and not recorder.finished.done():
-                    executor.spin_once(timeout_sec=0.5)
-                    if not recorder.finished.done():
-                        raise RunFailed('recorder: the clock finished before every step '
-                                        'was recorded')
-            if progress is not None:
-                progress(recorder.k)
-            trace = recorder.trace()
-            trace.stepping_wall_time = recorder.stepping_wall_time
-            executor.remove_node(recorder)
-            recorder.destroy_node()
-        for name, p in procs.items():
-            try:
-                code = p.wait(timeout=10.0)
-            except subprocess.TimeoutExpired:
-                raise RunFailed(f'{name}: did not exit after the run') from None
-            if code != 0:
-                raise RunFailed(describe_failure(name, procs, logs))
+
+        def wait(timeout):   # the recorder rewrites its stats file at every chunk
+            time.sleep(timeout)
+            steps = read_stats(stats).get('steps') if progress is not None else None
+            if steps:
+                progress(steps - 1)
+
+        wait_for_processes(procs, logs, wait)
+        trace = trace_from_bag(os.path.join(workdir, BAG))
+        trace.stepping_wall_time = read_stats(stats).get('stepping_wall_time')
+        if progress is not None:
+            progress(machine.run.steps)
         return trace
     finally:
         stop_processes(procs)
         for f in logs.values():
             f.close()
+
+
+def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
+    """Until every node has exited 0; RunFailed naming the first node that failed.
+
+    A node's own failure is reported before the clock's (the clock failing is then a
+    consequence: a participant it waited for is gone).
+    """
+    deadline = None
+    while True:
+        StopRequest.check()
+        failed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
+        if failed:
+            name = next((n for n in failed if n != 'lockstep_clock'), failed[0])
+            raise RunFailed(describe_failure(name, procs, logs))
+        running = [n for n, p in procs.items() if p.poll() is None]
+        if not running:
+            return
+        if deadline is None and procs['lockstep_clock'].poll() == 0:
+            deadline = time.monotonic() + exit_timeout
+        if deadline is not None and time.monotonic() > deadline:
+            raise RunFailed(f'{running[0]}: did not exit after the run')
+        wait(0.1)
 
 
 def describe_failure(name: str, procs, logs) -> str:
@@ -188,13 +226,24 @@ def describe_failure(name: str, procs, logs) -> str:
     f.flush()
     f.seek(0)
     lines = [ln.strip() for ln in f.read().splitlines() if 'error' in ln.lower()]
-    detail = lines[-1] if lines else f'exit status {code}'
+    if lines:
+        detail = lines[-1]
+    elif code is not None and code < 0:
+        detail = f'killed by {signal.Signals(-code).name}'
+    elif code is not None and code - 128 in set(signal.Signals):
+        detail = f'stopped by {signal.Signals(code - 128).name}'
+    else:
+        detail = f'exit status {code}'
     return f'node {name!r} failed (exit status {code}): {detail}'
 
 
 def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
                    progress=None, extra_params: dict | None = None):
-    """Host every node in this process on one EventsExecutor; return the Trace."""
+    """Host every node in this process on one EventsExecutor; return the recorded Trace.
+
+    The recorder writes ``workdir/bag`` (closed, with what it holds, if the run fails); the
+    Trace is read back from it.
+    """
     with stop_on_signals():
         return _run_in_process(machine, workdir, namespace, progress, extra_params)
 
@@ -206,7 +255,8 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params):
     from .nodes.lockstep import ros_session
     from .nodes.lockstep_clock import LockstepClock
     from .nodes.recorder import Recorder
-    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra_params)
+    extra = recorder_params(extra_params, os.path.join(workdir, BAG))
+    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra)
     with ros_session(ros_args(params, namespace), signal_handlers=False):
         nodes = [ModuleHost('controller'), ModuleHost('drive'), ModuleHost('load')]
         recorder = Recorder()
@@ -215,16 +265,23 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params):
         executor = EventsExecutor()
         for n in nodes:
             executor.add_node(n)
-        while not clock.finished.done():
-            executor.spin_until_future_complete(clock.finished, timeout_sec=0.1)
-            StopRequest.check()
-            if progress is not None:
-                progress(recorder.k)
-        if not clock.finished.result():
-            raise RunFailed(f'node {"lockstep_clock"!r} failed: {clock.error}')
+        try:
+            while not clock.finished.done():
+                executor.spin_until_future_complete(clock.finished, timeout_sec=0.1)
+                StopRequest.check()
+                if progress is not None:
+                    progress(recorder.k)
+            if not clock.finished.result():
+                raise RunFailed(f'node {"lockstep_clock"!r} failed: {clock.error}')
+        except Interrupted as err:
+            recorder.close(f'interrupted by {err}')
+            raise
+        except BaseException as err:
+            recorder.close(f'run failed: {err}' if isinstance(err, RunFailed) else 'run failed')
+            raise
         if progress is not None:
             progress(recorder.k)
-        trace = recorder.trace()
+        trace = trace_from_bag(recorder.close())
         trace.stepping_wall_time = recorder.stepping_wall_time
         for n in nodes:
             executor.remove_node(n)

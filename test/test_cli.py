@@ -81,3 +81,25 @@ def test_tune_prints_the_default_gains(capsys):
     assert main(['tune']) == 0
     text = capsys.readouterr().out
     assert 'symmetric optimum' in text and 'controller.position_controller.pot_setting=5.62' in text
+
+
+def test_disk_full_is_one_line_and_leaves_no_partial_output(tmp_path, monkeypatch, capsys):
+    import errno
+
+    import axis_drive_ros.analysis.plots as plots
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, 'No space left on device', str(tmp_path / 'run'))
+    monkeypatch.setattr(plots, 'plot_response', full)
+    monkeypatch.setattr('axis_drive_ros.cli.plot_response', full, raising=False)
+    out = tmp_path / 'run'
+    assert main(['run', '--mode', 'pure', '--duration', '0.05', '--out', str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'No space left on device' in err[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_output_is_refused(tmp_path):
+    r = run_cli('run', '--mode', 'pure', '--out', '/proc/axis-run')
+    assert r.returncode == 2 and 'cannot write' in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

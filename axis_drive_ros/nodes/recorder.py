@@ -1,77 +1,224 @@
-"""The recorder: a lockstep participant that receives every axis topic of every step.
+"""The recorder: a lockstep observer writing every axis topic and /clock to a rosbag2 bag.
 
-Because it reports done only once it holds all topics of a step, the clock cannot run
-ahead of it and no step is lost.  Here it keeps the run in memory (for metrics and
-plots); the values are exactly those the modules published.
+It subscribes to the serialized messages (``raw=True``: nothing is deserialized), reads
+the step from the stamp (bytes 4..12 of the CDR), and once it holds every topic of step k
+writes them in the fixed topic order (see :mod:`axis_drive_ros.bag.writer`) and reports
+``lockstep/done`` for k; the clock lets it trail by ``RECORDER_LAG`` steps, never more, so
+no step is lost.  ``/clock`` keeps only its last message (depth 1): if step k's was
+replaced by a later one before it reached the recorder, the recorder writes the message the
+clock sends for step k (a function of k alone) and counts it.
+
+The bag is ``output`` (a directory), written as ``output.partial`` and renamed when
+closed: after the last step, or on SIGINT/SIGTERM (then its metadata says so).  Parameters:
+``output``, ``compression`` (none, lz4, zstd), ``chunk_steps`` (steps per MCAP chunk: what a
+killed recorder can lose at most) and ``stats_file`` (JSON: steps written, rewritten at
+every chunk, and the stepping wall time at the end).
 """
 
 from __future__ import annotations
 
+import json
+import os
+import signal
+import sys
 import time
 
-import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from ..bag.cdr import stamp_nanoseconds
+from ..bag.definitions import CLOCK, bag_topics
+from ..bag.messages import clock_message
+from ..bag.writer import COMPLETE, COMPRESSION, DEFAULT_CHUNK_STEPS, BagExists, BagWriter
 from ..model.machine import Machine
-from ..model.scheduler import Trace
-from .lockstep import LOCKSTEP_QOS, DoneReporter, step_nanoseconds
+from ..model.params import ParameterError
+from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, DoneReporter, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
-from .topics import MODULES, codec_by_topic, codecs, step_of
+
+TYPES = {CLOCK: Clock, 'sensor_msgs/msg/JointState': JointState}
+SUBSCRIPTION_DEPTH = 100
+"""Reader-side queue depth: far more than the steps the recorder may trail."""
+
+
+def _deep(profile: QoSProfile) -> QoSProfile:
+    return QoSProfile(history=profile.history, depth=SUBSCRIPTION_DEPTH,
+                      reliability=profile.reliability, durability=profile.durability)
 
 
 class Recorder(Node):
-    """Collects every axis topic of every step, in step order."""
+    """Writes every axis topic and /clock of every step to a bag, in step order."""
 
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         declare_section(self, 'run')
+        ro = {'read_only': True}
+        self.declare_parameter('output', '', ParameterDescriptor(
+            description='bag directory to write (default: axis_bag_<date-time>)', **ro))
+        self.declare_parameter('compression', 'zstd', ParameterDescriptor(
+            description='MCAP chunk compression', additional_constraints='none, lz4, zstd',
+            **ro))
+        self.declare_parameter('chunk_steps', DEFAULT_CHUNK_STEPS, ParameterDescriptor(
+            description='steps per MCAP chunk, flushed to disk when full [step]', **ro))
+        self.declare_parameter('stats_file', '', ParameterDescriptor(
+            description='JSON file for the stepping wall time and counts (optional)', **ro))
+        # Test hook: the recorder sends itself this signal once it has written this step.
+        self.declare_parameter('inject_signal_at_step', -1)
+        self.declare_parameter('inject_signal', 'SIGKILL')
         machine: Machine = machine_from_node(self, 'run')
-        self.dt = machine.run.exchange_period
-        self.dt_ns = step_nanoseconds(self.dt)
+        self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
-        self.codecs = codec_by_topic()
-        self.topics = list(self.codecs)
-        self.rows: dict[str, list[tuple]] = {t: [] for t in self.topics}
-        self.inbox: dict[int, dict[str, tuple]] = {}
+        compression = str(self.get_parameter('compression').value)
+        if compression not in COMPRESSION:
+            raise ParameterError('compression', compression, 'one of none, lz4, zstd')
+        chunk_steps = int(self.get_parameter('chunk_steps').value)
+        if chunk_steps < 1:
+            raise ParameterError('chunk_steps', chunk_steps, '>= 1')
+        output = str(self.get_parameter('output').value) or time.strftime(
+            'axis_bag_%Y_%m_%d-%H_%M_%S')
+        self.stats_file = str(self.get_parameter('stats_file').value)
+        self.inject_at = int(self.get_parameter('inject_signal_at_step').value)
+        name = str(self.get_parameter('inject_signal').value)
+        if name not in signal.Signals.__members__:
+            raise ParameterError('inject_signal', name, 'a signal name such as SIGKILL')
+        self.inject = signal.Signals[name]
+        self.specs = bag_topics(self.get_namespace())
+        self.bag = BagWriter(output, self.specs, self.dt_ns, self.final_step, compression,
+                             chunk_steps)
         self.k = 0
-        self.stepping_started: float | None = None  # wall time when step 0 was complete
+        self.latest_clock = -1
+        self.clocks_filled = 0
+        self.inbox: dict[int, list] = {}
+        self.stepping_started: float | None = None
         self.stepping_wall_time: float | None = None
         self.finished = Future()
         self.done = DoneReporter(self, self.dt_ns)
         self.subs = [self.create_subscription(
-            JointState, t, lambda msg, t=t: self.on_message(t, msg), LOCKSTEP_QOS)
-            for t in self.topics]
+            TYPES[spec.type], spec.name, lambda data, i=i: self.on_message(i, data),
+            _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS), raw=True)
+            for i, spec in enumerate(self.specs)]
 
-    def on_message(self, topic: str, msg: JointState) -> None:
-        step = step_of(msg.header.stamp.sec, msg.header.stamp.nanosec, self.dt_ns)
-        if step < self.k:
-            return
-        self.inbox.setdefault(step, {})[topic] = self.codecs[topic].values(msg)
-        while len(self.inbox.get(self.k, ())) == len(self.topics):
-            box = self.inbox.pop(self.k)
-            for t in self.topics:
-                self.rows[t].append(box[t])
-            self.done.report(self.k)
+    def on_message(self, i: int, data: bytes) -> None:
+        if len(data) < 12:
+            return  # not even a stamp: nothing any publisher of the axis sends
+        k, rest = divmod(stamp_nanoseconds(data), self.dt_ns)
+        if rest or k < self.k:
+            return  # off the step grid, or a duplicate of a step already written
+        if i == 0:
+            self.latest_clock = max(self.latest_clock, k)
+        box = self.inbox.get(k)
+        if box is None:
+            box = self.inbox[k] = [None] * len(self.specs)
+        if box[i] is None:   # a repeat of a message already held is not recorded twice
+            box[i] = data
+            self.drain()
+
+    def drain(self) -> None:
+        """Write every step now complete, in order, and report each one done."""
+        while not self.finished.done():
+            box = self.inbox.get(self.k)
+            if box is None:
+                return
+            if box[0] is None and self.latest_clock > self.k and None not in box[1:]:
+                box[0] = clock_message(self.k, self.dt_ns)  # superseded on /clock (depth 1)
+                self.clocks_filled += 1
+            if None in box:
+                return
+            del self.inbox[self.k]
+            self.bag.write_step(self.k, box)
+            if self.stats_file and self.bag.steps % self.bag.chunk_steps == 0:
+                self.write_stats(None)  # progress, for whoever watches
             if self.k == 0:
                 self.stepping_started = time.perf_counter()
+            if self.k == self.inject_at:
+                os.kill(os.getpid(), self.inject)
             if self.k >= self.final_step:
                 self.stepping_wall_time = time.perf_counter() - self.stepping_started
-                if not self.finished.done():
-                    self.finished.set_result(True)
+                self.close(COMPLETE)
+                self.done.report(self.k)
+                self.finished.set_result(True)
                 return
+            self.done.report(self.k)
             self.k += 1
 
-    def trace(self) -> Trace:
-        """The recorded run, shaped like the pure scheduler's Trace."""
-        outputs = {}
-        for module in MODULES:
-            outputs[module] = {}
-            for codec in codecs(module):
-                data = np.array(self.rows[codec.topic], dtype=float).reshape(-1, len(codec.signals))
-                for i, name in enumerate(codec.signals):
-                    outputs[module][name] = data[:, i]
-            order = MODULES[module].output_names()
-            outputs[module] = {n: outputs[module][n] for n in order}
-        return Trace(self.dt, outputs)
+    def close(self, end: str = COMPLETE) -> str:
+        """Close the bag (idempotent): footer, metadata.yaml, final name; return its path."""
+        if self.bag.closed:
+            return self.bag.path
+        path = self.bag.close(end)
+        if self.clocks_filled:
+            self.get_logger().info(f'{self.clocks_filled} /clock messages were superseded '
+                                   'before delivery and written from their step')
+        if self.stats_file:
+            self.write_stats(self.bag.metadata(end)['custom_data']['axis_drive_ros.end'])
+        return path
+
+    def write_stats(self, end: str | None) -> None:
+        """``stats_file``: steps and bytes written so far, the stepping wall time at the end."""
+        tmp = self.stats_file + '.tmp'
+        with open(tmp, 'w', encoding='utf-8') as f:
+            json.dump({'steps': self.bag.steps, 'messages': sum(self.bag.counts),
+                       'bytes': self.bag.bytes, 'clocks_filled': self.clocks_filled,
+                       'stepping_wall_time': self.stepping_wall_time, 'end': end,
+                       'bag': self.bag.path}, f)
+        os.replace(tmp, self.stats_file)
+
+
+class _Stop:
+    signum: int | None = None
+
+    @classmethod
+    def handler(cls, signum, frame) -> None:
+        cls.signum = signum
+
+
+def main(args=None) -> int:
+    """Run the recorder until the last step or SIGINT/SIGTERM; the bag is closed either way.
+
+    Signals only set a flag, acted on between spins (never inside an rclpy call or in the
+    middle of writing a step).  Exit status 0 when every step was recorded, 128 + signal
+    number when stopped by one, 2 for a bad parameter or an existing output.
+    """
+    from rclpy.duration import Duration
+    from rclpy.experimental import EventsExecutor
+
+    _Stop.signum = None
+    previous = {s: signal.signal(s, _Stop.handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with ros_session(args, signal_handlers=False):
+            try:
+                node = Recorder()
+            except (ParameterError, BagExists, ValueError) as err:
+                print(f'recorder: error: {err}', file=sys.stderr)
+                return 2
+            executor = EventsExecutor()
+            executor.add_node(node)
+            end = 'recorder failed'
+            try:
+                while not node.finished.done() and _Stop.signum is None:
+                    executor.spin_until_future_complete(node.finished, timeout_sec=0.1)
+                if _Stop.signum is not None and not node.finished.done():
+                    end = f'interrupted by {signal.Signals(_Stop.signum).name}'
+                else:
+                    end = COMPLETE
+            finally:
+                path = node.close(end)
+            print(f'recorder: {path}: {node.bag.steps} steps, {end}', file=sys.stderr)
+            if node.finished.done():
+                node.done.pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
+                code = 0
+            else:
+                code = 128 + _Stop.signum
+            executor.remove_node(node)
+            node.destroy_node()
+            return code
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

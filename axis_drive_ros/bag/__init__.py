@@ -1,0 +1,1 @@
+"""rosbag2 (MCAP) bags of a run: topic definitions, writer, reader."""

@@ -1,0 +1,124 @@
+"""The two CDR facts the recorder relies on: where the stamp is, and which bytes are padding.
+
+A serialized message is a 4-byte encapsulation header (``00 01 00 00`` for little-endian
+CDR) and the body, each field aligned to its size *relative to the body*.  Both recorded
+types start with a ``builtin_interfaces/Time`` (``JointState.header.stamp``,
+``Clock.clock``), so the stamp is always bytes 4..12: int32 ``sec``, uint32 ``nanosec``.
+
+The serializer leaves alignment padding uninitialised (two serializations of one message
+can differ in those bytes), so the bag stores every message in its canonical form, padding
+zeroed.  The values, and what any CDR reader decodes, are unchanged; the bytes of a step
+are then the same in every mode and every run.
+"""
+
+from __future__ import annotations
+
+import struct
+
+from .definitions import CLOCK, JOINT_STATE
+
+LAYOUTS = {
+    CLOCK: ('time',),
+    JOINT_STATE: ('time', 'string', 'string[]', 'float64[]', 'float64[]', 'float64[]'),
+}
+
+
+def stamp_nanoseconds(data: bytes) -> int:
+    """The stamp (header.stamp or clock) of a serialized JointState or Clock, in ns."""
+    sec, nanosec = struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def layout(type_name: str, data: bytes):
+    """(padding, values): byte ranges of alignment padding and of the float64 values.
+
+    None if ``data`` does not parse as ``type_name``.
+    """
+    u32 = struct.Struct('<I' if data[1] == 1 else '>I')
+    size = len(data) - 4
+    pos = 0
+    pads, values = [], []
+
+    def align(n):
+        nonlocal pos
+        new = -(-pos // n) * n
+        if new > pos:
+            pads.append((4 + pos, 4 + new))
+        pos = new
+
+    def count():
+        nonlocal pos
+        align(4)
+        (n,) = u32.unpack_from(data, 4 + pos)
+        pos += 4
+        return n
+
+    try:
+        for field in LAYOUTS[type_name]:
+            if field == 'time':
+                align(4)
+                pos += 8
+            elif field == 'string':
+                n = count()   # (not ``pos += count()``: count() moves pos itself)
+                pos += n
+            elif field == 'string[]':
+                for _ in range(count()):
+                    n = count()
+                    pos += n
+            elif field == 'float64[]':
+                n = count()
+                if n:
+                    align(8)
+                    values.append((4 + pos, 4 + pos + 8 * n))
+                    pos += 8 * n
+    except struct.error:
+        return None
+    if pos > size or size - pos > 7:
+        return None
+    if size > pos:
+        pads.append((4 + pos, 4 + size))   # trailing padding to the body's alignment
+    return pads, values
+
+
+def padding(type_name: str, data: bytes) -> list[tuple[int, int]] | None:
+    """Byte ranges of ``data`` that are alignment padding; None if the layout does not fit."""
+    found = layout(type_name, data)
+    return None if found is None else found[0]
+
+
+def _mask(size: int, ranges) -> int:
+    """An integer (little-endian bytes) with 0xff over ``ranges`` of a ``size``-byte buffer."""
+    out = bytearray(size)
+    for a, b in ranges:
+        out[a:b] = b'\xff' * (b - a)
+    return int.from_bytes(out, 'little')
+
+
+_LAYOUTS: dict[tuple[str, int], list[tuple[int, int, int]]] = {}
+"""(type, size) -> [(check mask, expected bits, keep mask)] of the layouts seen."""
+
+
+def canonical(type_name: str, data) -> bytes:
+    """``data`` with every padding byte zeroed (unchanged if its layout is not recognised).
+
+    A topic's messages share one layout (same names, same array sizes), so the layout is
+    parsed once and reused for any message of the same size whose structure bytes
+    (encapsulation, lengths, counts, strings: all but the stamp, values and padding) are
+    identical; the masks are applied to the message as one integer.
+    """
+    data = bytes(data)
+    size = len(data)
+    value = int.from_bytes(data, 'little')
+    known = _LAYOUTS.setdefault((type_name, size), [])
+    for check, expected, keep in known:
+        if value & check == expected:
+            return (value & keep).to_bytes(size, 'little')
+    found = layout(type_name, data)
+    if found is None:
+        return data
+    pads, values = found
+    keep = _mask(size, [(0, size)]) & ~_mask(size, pads)
+    check = keep & ~_mask(size, values + [(4, 12)])
+    if len(known) < 16:
+        known.append((check, value & check, keep))
+    return (value & keep).to_bytes(size, 'little')

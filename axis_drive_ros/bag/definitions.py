@@ -1,0 +1,176 @@
+"""What a bag says about its topics, from one table: names, types, schemas, QoS, hashes.
+
+Both the MCAP channels (schema text, ``offered_qos_profiles``, ``topic_type_hash``) and
+``metadata.yaml`` are generated from the :class:`TopicSpec` list of :func:`bag_topics`, so
+the two can never disagree (rosbags, reading a bag directory, silently drops a topic whose
+QoS or type differs between them).
+
+The conventions are rosbag2's (Jazzy, ``rosbag2_storage_mcap``):
+
+- schema name ``pkg/msg/Type``, encoding ``ros2msg``, data the complete definition: the
+  type's ``.msg`` file, then every dependency once (depth first, in sorted order), each
+  after a line of 80 ``=`` and ``MSG: pkg/msg/Type`` (``docs/message_definition_encoding.md``);
+- ``topic_type_hash`` / ``type_description_hash``: the RIHS01 hash from the type's
+  ``.json`` type description;
+- ``offered_qos_profiles``: the publishers' QoS as the middleware reports it for a
+  matched endpoint (what ``ros2 bag record`` stores): history ``unknown`` and depth 0
+  (not reported), unspecified durations as infinite, liveliness ``automatic``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import re
+import sys
+from dataclasses import dataclass
+
+import yaml
+
+from ..nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS
+from ..nodes.topics import CLOCK_TOPIC, codec_by_topic
+
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+CLOCK = 'rosgraph_msgs/msg/Clock'
+DELIMITER = '=' * 80 + '\n'
+INFINITE = {'sec': 9223372036, 'nsec': 854775807}   # RMW_DURATION_INFINITE
+PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
+              'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
+FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
+"""rosbag2's ``MSG_FIELD_TYPE_REGEX``: the type at the start of each field line."""
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """One recorded topic, as both the MCAP channel and ``metadata.yaml`` describe it."""
+
+    name: str
+    type: str
+    offered_qos_profiles: tuple[dict, ...]
+
+    @property
+    def type_description_hash(self) -> str:
+        return type_hash(self.type)
+
+    @property
+    def qos_yaml(self) -> str:
+        """``offered_qos_profiles`` as YAML text: the MCAP channel metadata value."""
+        return yaml.safe_dump(list(self.offered_qos_profiles), sort_keys=False,
+                              default_flow_style=False).strip()
+
+    def channel_metadata(self) -> dict[str, str]:
+        return {'offered_qos_profiles': self.qos_yaml,
+                'topic_type_hash': self.type_description_hash}
+
+    def topic_metadata(self) -> dict:
+        """The ``topic_metadata`` entry of ``metadata.yaml`` (rosbag2 version 9)."""
+        return {'name': self.name, 'type': self.type, 'serialization_format': 'cdr',
+                'offered_qos_profiles': [dict(q) for q in self.offered_qos_profiles],
+                'type_description_hash': self.type_description_hash}
+
+
+def _duration(d) -> dict:
+    ns = d.nanoseconds
+    return dict(INFINITE) if ns == 0 else {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
+
+
+def offered_qos(profile) -> dict:
+    """A publisher's rclpy QoSProfile as the rmw reports it for the endpoint (version 9)."""
+    liveliness = profile.liveliness.name.lower()
+    return {'history': 'unknown', 'depth': 0,
+            'reliability': profile.reliability.name.lower(),
+            'durability': profile.durability.name.lower(),
+            'deadline': _duration(profile.deadline),
+            'lifespan': _duration(profile.lifespan),
+            'liveliness': 'automatic' if liveliness == 'system_default' else liveliness,
+            'liveliness_lease_duration': _duration(profile.liveliness_lease_duration),
+            'avoid_ros_namespace_conventions': bool(profile.avoid_ros_namespace_conventions)}
+
+
+def full_name(namespace: str, topic: str) -> str:
+    """``topic`` resolved in ``namespace`` (absolute names stay as they are)."""
+    if topic.startswith('/'):
+        return topic
+    return namespace.rstrip('/') + '/' + topic
+
+
+def bag_topics(namespace: str) -> list[TopicSpec]:
+    """Every recorded topic in the order a step's messages are written: /clock first."""
+    specs = [TopicSpec(CLOCK_TOPIC, CLOCK, (offered_qos(CLOCK_QOS),))]
+    specs += [TopicSpec(full_name(namespace, topic), JOINT_STATE, (offered_qos(LOCKSTEP_QOS),))
+              for topic in codec_by_topic()]
+    return specs
+
+
+def normalize(type_name: str, package: str | None = None) -> str:
+    """``pkg/Type``, ``pkg/msg/Type`` or (inside ``package``) ``Type`` -> ``pkg/msg/Type``."""
+    parts = type_name.split('/')
+    if len(parts) == 1:
+        parts = [package, 'msg', parts[0]]
+    elif len(parts) == 2:
+        parts = [parts[0], 'msg', parts[1]]
+    return '/'.join(parts)
+
+
+@functools.lru_cache(maxsize=None)
+def share_directory(package: str) -> str:
+    """``<prefix>/share/<package>``: from the ament index, else beside the Python package."""
+    candidates = [os.path.join(p, 'share', package)
+                  for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    try:
+        module = __import__(package)
+        site = os.path.dirname(os.path.dirname(os.path.abspath(module.__file__)))
+        # <prefix>/lib/pythonX.Y/site-packages/<package>/__init__.py
+        candidates.append(os.path.join(site, '..', '..', '..', 'share', package))
+    except ImportError:
+        pass
+    candidates.append(os.path.join(sys.prefix, 'share', package))
+    for path in candidates:
+        if os.path.isdir(path):
+            return os.path.normpath(path)
+    raise FileNotFoundError(f'no share directory for ROS package {package!r}')
+
+
+def _interface_file(type_name: str, suffix: str) -> str:
+    package, kind, name = normalize(type_name).split('/')
+    return os.path.join(share_directory(package), kind, name + suffix)
+
+
+@functools.lru_cache(maxsize=None)
+def msg_text(type_name: str) -> str:
+    with open(_interface_file(type_name, '.msg'), encoding='utf-8') as f:
+        return f.read()
+
+
+def dependencies(type_name: str) -> list[str]:
+    """The non-primitive field types of ``type_name``'s .msg, normalised, sorted."""
+    package = type_name.split('/')[0]
+    found = {normalize(t, package) for t in FIELD_TYPE.findall(msg_text(type_name))
+             if t not in PRIMITIVES}
+    return sorted(found)
+
+
+@functools.lru_cache(maxsize=None)
+def message_definition(type_name: str) -> str:
+    """The complete ``ros2msg`` definition of ``type_name`` (rosbag2's schema data)."""
+    seen: set[str] = set()
+
+    def append(name: str) -> str:
+        text = msg_text(name)
+        for dep in dependencies(name):
+            if dep not in seen:
+                seen.add(dep)
+                text += '\n' + DELIMITER + f'MSG: {dep}\n' + append(dep)
+        return text
+
+    return append(normalize(type_name))
+
+
+@functools.lru_cache(maxsize=None)
+def type_hash(type_name: str) -> str:
+    """The RIHS01 type hash of ``type_name`` from its installed type description."""
+    with open(_interface_file(type_name, '.json'), encoding='utf-8') as f:
+        hashes = json.load(f)['type_hashes']
+    name = normalize(type_name)
+    return next(h['hash_string'] for h in hashes if h['type_name'] == name)

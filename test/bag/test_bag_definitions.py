@@ -1,0 +1,98 @@
+"""Schema text, type hashes, QoS and CDR facts the bag is built on, checked independently."""
+
+import struct
+
+import yaml
+from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.rosbag2.metadata import parse_qos
+from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from axis_drive_ros.bag import cdr
+from axis_drive_ros.bag.definitions import (
+    CLOCK,
+    JOINT_STATE,
+    bag_topics,
+    message_definition,
+    msg_text,
+    type_hash,
+)
+from axis_drive_ros.nodes.topics import codec_by_topic
+
+SEPARATOR = '\n' + '=' * 80 + '\n'
+
+
+def joint_state(names, sec=123, nanosec=456_789):
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    msg.name = list(names)
+    msg.position = [float(i) for i in range(len(names))]
+    msg.velocity = [float('nan')] * len(names)
+    msg.effort = [-1.5] * len(names)
+    return msg
+
+
+def test_schema_is_the_msg_files_with_each_dependency_after_a_delimiter():
+    parts = message_definition(JOINT_STATE).split(SEPARATOR)
+    assert parts[0] == msg_text(JOINT_STATE)
+    assert parts[1] == 'MSG: std_msgs/msg/Header\n' + msg_text('std_msgs/msg/Header')
+    assert parts[2] == 'MSG: builtin_interfaces/msg/Time\n' + msg_text('builtin_interfaces/Time')
+    assert len(parts) == 3
+    assert message_definition(CLOCK).split(SEPARATOR) == [
+        msg_text(CLOCK), 'MSG: builtin_interfaces/msg/Time\n' + msg_text('builtin_interfaces/Time')]
+
+
+def test_type_hashes_agree_with_rosbags_own_rihs01():
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for name in (JOINT_STATE, CLOCK):
+        assert type_hash(name) == store.hash_rihs01(name)
+        assert type_hash(name).startswith('RIHS01_')
+
+
+def test_topics_in_a_fixed_order_with_one_qos_source():
+    specs = bag_topics('/x_axis')
+    assert [s.name for s in specs] == ['/clock'] + [f'/x_axis/{t}' for t in codec_by_topic()]
+    assert [s.type for s in specs] == [CLOCK] + [JOINT_STATE] * len(codec_by_topic())
+    for spec in specs:
+        text = spec.channel_metadata()['offered_qos_profiles']
+        listed = spec.topic_metadata()['offered_qos_profiles']
+        assert yaml.safe_load(text) == listed
+        assert parse_qos(text) == parse_qos(listed)   # what rosbags compares
+        assert spec.channel_metadata()['topic_type_hash'] == spec.type_description_hash
+    assert bag_topics('/')[1].name == '/setpoint'
+
+
+def test_the_stamp_is_bytes_4_to_12_after_the_encapsulation_header():
+    data = serialize_message(joint_state(['a', 'bb']))
+    assert data[:4] == b'\x00\x01\x00\x00'  # CDR little-endian
+    assert struct.unpack_from('<iI', data, 4) == (123, 456_789)
+    assert cdr.stamp_nanoseconds(data) == 123_000_456_789
+    clock = Clock()
+    clock.clock.sec, clock.clock.nanosec = 7, 999_999_999
+    assert cdr.stamp_nanoseconds(serialize_message(clock)) == 7_999_999_999
+
+
+def test_canonical_form_zeroes_the_padding_and_nothing_else():
+    names = ['command', 'demand_velocity', 'x', 'encoder_counts_per_rad']
+    seen = set()
+    for _ in range(20):  # the serializer leaves padding uninitialised: it may differ
+        data = serialize_message(joint_state(names))
+        pads = cdr.padding(JOINT_STATE, data)
+        assert pads, 'layout not recognised'
+        out = cdr.canonical(JOINT_STATE, data)
+        in_pad = {i for a, b in pads for i in range(a, b)}
+        assert all(out[i] == 0 for i in in_pad)
+        assert all(out[i] == data[i] for i in range(len(data)) if i not in in_pad)
+        assert cdr.canonical(JOINT_STATE, out) == out
+        back = deserialize_message(out, JointState)
+        assert list(back.name) == names and back.header.stamp.nanosec == 456_789
+        seen.add(out)
+    assert len(seen) == 1
+    # 4-byte alignment after the strings, 8 before the doubles: padding where expected.
+    assert (17, 20) in cdr.padding(JOINT_STATE, serialize_message(joint_state(['a'])))
+
+
+def test_unknown_layout_is_left_untouched():
+    data = serialize_message(joint_state(['a']))
+    assert cdr.canonical(JOINT_STATE, data[:-3]) == data[:-3]

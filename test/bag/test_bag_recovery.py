@@ -1,0 +1,130 @@
+"""Temporary name, early close and a bag cut short: read_run says what it recovered."""
+
+import os
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+
+from axis_drive_ros.bag.definitions import bag_topics
+from axis_drive_ros.bag.messages import TraceMessages
+from axis_drive_ros.bag.reader import BagError, read_run
+from axis_drive_ros.bag.writer import BagExists, BagWriter
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.scheduler import simulate
+
+
+@pytest.fixture(scope='module')
+def messages():
+    trace = simulate(Machine.default().with_overrides(['run.duration=0.2']))
+    return trace, TraceMessages(trace)
+
+
+def record_offsets(data):
+    """(opcode, offset) of every top-level MCAP record."""
+    out, pos = [], 8
+    while pos + 9 <= len(data):
+        out.append((data[pos], pos))
+        pos += 9 + int.from_bytes(data[pos + 1:pos + 9], 'little')
+    return out
+
+
+def start(path, messages, steps, chunk_steps=40):
+    trace, msgs = messages
+    writer = BagWriter(str(path), bag_topics('/x_axis'), msgs.dt_ns, msgs.steps - 1,
+                       chunk_steps=chunk_steps)
+    for k in range(steps):
+        writer.write_step(k, msgs.step(k))
+    return writer
+
+
+def assert_prefix(run, trace, steps):
+    assert run.steps == steps - 1
+    for module, signals in trace.outputs.items():
+        for name, x in signals.items():
+            y = run.trace.outputs[module][name]
+            assert y.shape == (steps,)
+            assert (y.view(np.uint64) == x[:steps].view(np.uint64)).all(), f'{module}.{name}'
+
+
+def test_written_under_a_temporary_name_and_renamed_when_closed(tmp_path, messages):
+    bag = tmp_path / 'bag'
+    writer = start(bag, messages, 201)
+    assert (tmp_path / 'bag.partial' / 'bag_0.mcap').exists() and not bag.exists()
+    assert not (tmp_path / 'bag.partial' / 'metadata.yaml').exists()
+    with pytest.raises(BagExists):
+        start(bag, messages, 0)   # not even over a bag still being written
+    assert writer.close() == str(bag)
+    assert sorted(os.listdir(bag)) == ['bag_0.mcap', 'metadata.yaml']
+    assert not (tmp_path / 'bag.partial').exists()
+    assert read_run(str(tmp_path)).complete
+    with pytest.raises(BagExists):
+        start(bag, messages, 0)
+
+
+def test_a_bag_cut_short_gives_every_chunk_written_before(tmp_path, messages):
+    trace, _ = messages
+    writer = start(tmp_path / 'bag', messages, 130)     # chunks of 40: steps 0..119 on disk
+    try:
+        killed = tmp_path / 'killed'           # the files as a SIGKILL would leave them
+        shutil.copytree(tmp_path / 'bag.partial', killed / 'bag.partial')
+        run = read_run(str(killed))
+        assert not run.complete
+        assert 'temporary name' in run.problem and 'cut short' in run.problem
+        assert 'recovered steps 0..119 of 0..200' in run.problem
+        assert '\n' not in run.problem
+        assert_prefix(run, trace, 120)
+        # Half of the last chunk lost as well: the chunks before it still read.
+        mcap = killed / 'bag.partial' / 'bag_0.mcap'
+        data = mcap.read_bytes()
+        last_chunk = [pos for op, pos in record_offsets(data) if op == 0x06][-1]
+        mcap.write_bytes(data[:last_chunk + 100])
+        run = read_run(str(killed / 'bag'))
+        assert 'recovered steps 0..79 of 0..200' in run.problem
+        assert_prefix(run, trace, 80)
+        # Nothing but the header and the run's grid: no step, no traceback.
+        mcap.write_bytes(data[:300])
+        run = read_run(str(mcap))
+        assert run.steps == -1 and 'no complete step' in run.problem
+        assert run.trace['drive.speed'].shape == (0,)
+    finally:
+        writer.close()
+
+
+def test_a_bag_closed_early_says_how_the_recording_ended(tmp_path, messages):
+    trace, _ = messages
+    writer = start(tmp_path / 'bag', messages, 57)
+    writer.close('interrupted by SIGTERM')
+    run = read_run(str(tmp_path))
+    assert not run.complete
+    assert run.problem == ('recording ended early: interrupted by SIGTERM; '
+                           'recovered steps 0..56 of 0..200 (sim time 0.056 s of 0.2 s)')
+    assert_prefix(run, trace, 57)
+    with open(tmp_path / 'bag' / 'metadata.yaml', encoding='utf-8') as f:
+        info = yaml.safe_load(f)['rosbag2_bagfile_information']
+    assert info['message_count'] == 6 * 57
+    assert info['duration']['nanoseconds'] == 56 * 1_000_000
+    assert info['custom_data']['axis_drive_ros.steps_recorded'] == '57'
+    with Reader(tmp_path / 'bag') as reader:
+        assert [c.msgcount for c in reader.connections] == [57] * 6
+        assert sum(1 for _ in reader.messages()) == 6 * 57
+
+
+def test_metadata_that_does_not_match_the_mcap_is_reported(tmp_path, messages):
+    start(tmp_path / 'bag', messages, 201).close()
+    meta = tmp_path / 'bag' / 'metadata.yaml'
+    meta.write_text(meta.read_text().replace('message_count: 201', 'message_count: 200', 1))
+    run = read_run(str(tmp_path))
+    assert not run.complete and 'does not match' in run.problem
+    meta.unlink()
+    assert 'no metadata.yaml' in read_run(str(tmp_path)).problem
+
+
+def test_no_bag_is_a_one_line_error(tmp_path):
+    with pytest.raises(BagError, match='no bag here'):
+        read_run(str(tmp_path))
+    (tmp_path / 'x.mcap').write_bytes(b'not an mcap file')
+    with pytest.raises(BagError, match='not an MCAP file'):
+        read_run(str(tmp_path / 'x.mcap'))
