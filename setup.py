@@ -32,6 +32,7 @@ setup(
             'drive = axis_drive_ros.nodes.drive:main',
             'load = axis_drive_ros.nodes.load:main',
             'lockstep_clock = axis_drive_ros.nodes.lockstep_clock:main',
+            'replay = axis_drive_ros.nodes.replay:main',
             'recorder = axis_drive_ros.nodes.recorder:main',
         ],
     },

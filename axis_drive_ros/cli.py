@@ -186,6 +186,17 @@ def cmd_params(args) -> int:
     return 0
 
 
+def cmd_replay(args) -> int:
+    from .nodes.replay import main as replay_main
+    if args.rate < 0:
+        raise CliError(f'--rate {args.rate}: must be >= 0')
+    argv = ['replay', args.bag, '--rate', repr(args.rate),
+            '--wait-subscribers', repr(args.wait_subscribers)]
+    if args.topics:
+        argv += ['--topics', *args.topics]
+    return replay_main(argv)
+
+
 def cmd_tune(args) -> int:
     from .model.tuning import TuningTargets, tune
     machine = load_machine(args)
@@ -250,6 +261,16 @@ def build_parser() -> argparse.ArgumentParser:
     from .analysis.subcommands import add_analyze, add_sweep
     add_analyze(sub)
     add_sweep(sub)
+
+    replay = sub.add_parser('replay', help="publish a bag's messages back on their topics, "
+                                           'with /clock (as ros2 bag play --clock)')
+    replay.add_argument('bag', help='run directory, bag directory or .mcap file')
+    replay.add_argument('--rate', type=float, default=1.0,
+                        help='times real time (default 1; 0: as fast as possible)')
+    replay.add_argument('--topics', nargs='+', help='only these topics')
+    replay.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
+                        help='wait up to S seconds for a subscriber on every topic')
+    replay.set_defaults(func=cmd_replay)
     return parser
 
 

@@ -1,0 +1,167 @@
+"""The replay node: publishes a bag's messages back on their topics, as recorded.
+
+What ``ros2 bag play --clock`` does, for users without rosbag2: every message goes out
+on its recorded topic, as the recorded bytes, in log-time order, paced at ``rate`` times
+real time; ``/clock`` comes from the bag's own /clock messages or, for a bag without
+them, from the log times.  Other ROS tools and our own nodes can then consume a
+recorded run (e.g. a controller node re-run against a recorded drive).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+
+import yaml
+from mcap.reader import make_reader
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from .lockstep import ros_session
+from .topics import CLOCK_TOPIC
+
+
+def message_class(type_name: str):
+    """``pkg/msg/Type`` -> the generated Python message class."""
+    package, _, name = type_name.replace('/msg/', '/').partition('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def recorded_qos(channel) -> QoSProfile:
+    """The QoS a channel's publisher offered (rosbag2's ``offered_qos_profiles``)."""
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20)
+    try:
+        profiles = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '')) or []
+    except yaml.YAMLError:
+        profiles = []
+    if profiles:
+        p = profiles[0]
+        qos.reliability = (ReliabilityPolicy.BEST_EFFORT if p.get('reliability') in
+                           (2, 'best_effort') else ReliabilityPolicy.RELIABLE)
+        qos.durability = (DurabilityPolicy.TRANSIENT_LOCAL if p.get('durability') in
+                          (1, 'transient_local') else DurabilityPolicy.VOLATILE)
+        qos.depth = max(int(p.get('depth', 20) or 20), 20)
+    return qos
+
+
+class Replay(Node):
+    """Publishes the messages of one MCAP file."""
+
+    def __init__(self, bag: str, rate: float = 1.0, topics=None, wait_subscribers=0.0,
+                 **kwargs):
+        super().__init__('replay', **kwargs)
+        self.mcap = locate_mcap(bag)
+        self.rate = rate
+        self.wait_subscribers = wait_subscribers
+        self.topics = set(topics) if topics else None
+        self.publishers_by_channel: dict[int, object] = {}
+        self.clock = self.create_publisher(Clock, CLOCK_TOPIC, 10)
+        self.count = 0
+
+    def publisher_for(self, schema, channel):
+        pub = self.publishers_by_channel.get(channel.id)
+        if pub is None:
+            pub = self.create_publisher(message_class(schema.name), channel.topic,
+                                        recorded_qos(channel))
+            self.publishers_by_channel[channel.id] = pub
+        return pub
+
+    def await_subscribers(self) -> None:
+        """Up to ``wait_subscribers`` s for every topic to have a subscriber (polling)."""
+        if self.wait_subscribers > 0 and not _await(list(self.publishers_by_channel.values()),
+                                                    self.wait_subscribers):
+            self.get_logger().warning('not every topic has a subscriber; replaying anyway')
+
+    def play(self) -> int:
+        """Publish everything (paced); return the number of messages published."""
+        with open(self.mcap, 'rb') as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            has_clock = summary is not None and any(
+                c.topic == CLOCK_TOPIC for c in summary.channels.values())
+            if summary is not None:
+                for channel in summary.channels.values():
+                    if self.topics is None or channel.topic in self.topics:
+                        self.publisher_for(summary.schemas[channel.schema_id], channel)
+            self.await_subscribers()
+            start_wall = start_log = None
+            last_clock = None
+            for schema, channel, message in reader.iter_messages(log_time_order=True):
+                if self.topics is not None and channel.topic not in self.topics:
+                    continue
+                if start_wall is None:
+                    start_wall, start_log = time.monotonic(), message.log_time
+                if self.rate > 0:
+                    due = start_wall + (message.log_time - start_log) / 1e9 / self.rate
+                    delay = due - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                if not has_clock and message.log_time != last_clock:
+                    clock = Clock()
+                    clock.clock.sec, clock.clock.nanosec = divmod(message.log_time, 10 ** 9)
+                    self.clock.publish(clock)
+                    last_clock = message.log_time
+                self.publisher_for(schema, channel).publish(message.data)
+                self.count += 1
+        for pub in self.publishers:
+            pub.wait_for_all_acked(timeout=Duration(seconds=5.0))
+        return self.count
+
+
+def _await(pubs, seconds):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if all(p.get_subscription_count() > 0 for p in pubs):
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def locate_mcap(path: str) -> str:
+    """The .mcap file of a run directory, bag directory or file."""
+    import glob
+    import os
+    if os.path.isfile(path):
+        return path
+    for pattern in ('*.mcap', 'bag/*.mcap'):
+        found = sorted(glob.glob(os.path.join(path, pattern)))
+        if found:
+            return found[0]
+    raise FileNotFoundError(f'{path}: no .mcap file (expected a run or bag directory)')
+
+
+def main(args=None) -> int:
+    """``replay BAG [--rate R] [--topics T ...]`` (ROS arguments after ``--ros-args``)."""
+    import argparse
+
+    from rclpy.utilities import remove_ros_args
+    argv = remove_ros_args(sys.argv if args is None else args)[1:]
+    parser = argparse.ArgumentParser(prog='replay', description=__doc__.splitlines()[0])
+    parser.add_argument('bag')
+    parser.add_argument('--rate', type=float, default=1.0,
+                        help='times real time (0: as fast as possible)')
+    parser.add_argument('--topics', nargs='+', help='only these topics')
+    parser.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
+                        help='wait up to S seconds for a subscriber on every topic')
+    opts = parser.parse_args(argv)
+    if opts.rate < 0:
+        parser.error(f'--rate {opts.rate}: must be >= 0')
+    try:
+        with ros_session(args):
+            node = Replay(opts.bag, opts.rate, opts.topics, opts.wait_subscribers)
+            n = node.play()
+            node.get_logger().info(f'replayed {n} messages from {node.mcap}')
+            node.destroy_node()
+    except FileNotFoundError as err:
+        print(f'replay: error: {err}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

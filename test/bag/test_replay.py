@@ -1,0 +1,38 @@
+"""Replay: a bag published back on its topics, recorded again, gives the same messages."""
+
+import subprocess
+import sys
+
+from mcap.reader import make_reader
+
+from axis_drive_ros.nodes.replay import locate_mcap
+
+
+def messages(path):
+    with open(locate_mcap(path), 'rb') as f:
+        return sorted((c.topic, m.log_time, bytes(m.data))
+                      for _, c, m in make_reader(f).iter_messages())
+
+
+def test_replayed_bag_recorded_again_is_the_same(tmp_path):
+    run = tmp_path / 'run'
+    subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
+                    '--duration', '0.3', '--quiet', '--out', str(run)], check=True, timeout=120)
+    again = tmp_path / 'again'
+    recorder = subprocess.Popen(
+        [sys.executable, '-m', 'axis_drive_ros.nodes.recorder', '--ros-args', '--params-file',
+         str(run / 'config.yaml'), '-r', '__ns:=/x_axis', '-p', f'output:={again}'],
+        stderr=subprocess.PIPE, text=True)
+    try:
+        replay = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'replay', str(run),
+                                 '--rate', '2', '--wait-subscribers', '30'],
+                                capture_output=True, text=True, timeout=120)
+        assert replay.returncode == 0, replay.stderr
+        assert recorder.wait(timeout=60) == 0, recorder.stderr.read()
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.wait()
+    original = messages(run)
+    assert len(original) == 301 * 6
+    assert messages(again) == original
