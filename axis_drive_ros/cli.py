@@ -147,6 +147,13 @@ def cmd_run(args) -> int:
         plot_response(trace, os.path.join(staging, 'response.png'),
                       f'{machine["controller.demand"].profile} demand, {args.mode} mode')
         publish_output(staging, args.out)
+    except (RunError, KeyboardInterrupt, Terminated) as err:
+        kept = keep_recorded_steps(staging, args.out, machine, err)
+        if kept and isinstance(err, RunError):
+            raise RunError(f'{err}; the steps recorded are kept in {kept}') from None
+        if kept:
+            err.kept = kept
+        raise
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
@@ -159,6 +166,24 @@ def cmd_run(args) -> int:
         print(f'written: {os.path.abspath(args.out)}/'
               '{metrics.json,response.png,config.yaml,bag/}')
     return 0
+
+
+def keep_recorded_steps(staging: str, out: str, machine: Machine, err) -> str | None:
+    """Keep the bag of a failed or interrupted ROS run as the run directory.
+
+    The bag was closed by the recorder (or cut short, still under its temporary name);
+    the directory is marked INCOMPLETE.  A run with nothing recorded leaves nothing.
+    """
+    if not any(os.path.isdir(os.path.join(staging, b)) for b in ('bag', 'bag.partial')):
+        shutil.rmtree(staging, ignore_errors=True)
+        return None
+    reason = str(err) or type(err).__name__
+    with open(os.path.join(staging, 'INCOMPLETE'), 'w', encoding='utf-8') as f:
+        f.write(f'run did not finish: {reason}\n')
+    with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
+        f.write(machine.to_yaml())
+    publish_output(staging, out)
+    return os.path.abspath(out)
 
 
 def cmd_params(args) -> int:
@@ -274,6 +299,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _kept_note(err) -> str:
+    kept = getattr(err, 'kept', None)
+    return f'; the steps recorded are kept in {kept}' if kept else ''
+
+
 class Terminated(Exception):
     """SIGTERM: stop cleanly, exit status 143."""
 
@@ -299,11 +329,11 @@ def main(argv=None) -> int:
         print(f'axis-sim: error: cannot write output: {where}{err.strerror or err}',
               file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print('axis-sim: interrupted', file=sys.stderr)
+    except KeyboardInterrupt as err:
+        print('axis-sim: interrupted' + _kept_note(err), file=sys.stderr)
         return 130
-    except Terminated:
-        print('axis-sim: terminated', file=sys.stderr)
+    except Terminated as err:
+        print('axis-sim: terminated' + _kept_note(err), file=sys.stderr)
         return 143
     finally:
         signal.signal(signal.SIGTERM, previous)

@@ -1,13 +1,27 @@
 """Ctrl-C and SIGTERM of the runner stop every node it started and leave no output."""
 
 import glob
+import json
 import os
 import signal
 import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
+
+from axis_drive_ros.bag.reader import read_run
+
+
+def recorded_steps(tmp_path) -> int:
+    for path in glob.glob(str(tmp_path / 'run.partial-*' / 'recorder.stats.json')):
+        try:
+            with open(path, encoding='utf-8') as f:
+                return json.load(f)['steps']
+        except (OSError, ValueError):
+            pass
+    return 0
 
 
 @pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -17,11 +31,10 @@ def test_runner_forwards_the_stop_and_exits_with_its_status(tmp_path, sig, code)
                           '--out', str(out)], stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
-        # Interrupt once the node processes are up (their log files exist).
-        while not glob.glob(str(tmp_path / 'run.partial-*' / 'lockstep_clock.log')):
+        # Interrupt once the recorder has written a few hundred steps (its stats file).
+        while recorded_steps(tmp_path) < 400:
             assert time.monotonic() < deadline and p.poll() is None
             time.sleep(0.05)
-        time.sleep(1.0)
         p.send_signal(sig)
         _, err = p.communicate(timeout=30)
     finally:
@@ -30,4 +43,10 @@ def test_runner_forwards_the_stop_and_exits_with_its_status(tmp_path, sig, code)
             p.wait()
     assert p.returncode == code
     assert len(err.strip().splitlines()) == 1 and 'Traceback' not in err
-    assert not out.exists() and not os.listdir(tmp_path)
+    # The recorder closed a valid bag of the steps done; the run is marked incomplete.
+    assert f'kept in {out}' in err
+    assert sorted(os.listdir(tmp_path)) == ['run']
+    assert (out / 'INCOMPLETE').exists() and not (out / 'metrics.json').exists()
+    bag = read_run(str(out))
+    assert bag.steps > 0 and np.isfinite(bag.trace['drive.speed']).all()
+    assert 'interrupted' in (bag.problem or '') or not bag.complete
