@@ -1,6 +1,7 @@
 """Start the axis nodes as ``axis-sim run --mode processes`` does, for a real ROS 2 install.
 
-Usage: ``ros2 launch axis_drive_ros axis.launch.py [namespace:=x_axis] [params_file:=PATH]``.
+Usage: ``ros2 launch axis_drive_ros axis.launch.py [namespace:=x_axis] [params_file:=PATH]
+[bag:=DIR]``: controller, drive, load, the recorder (writing DIR) and the lockstep clock.
 """
 
 import os
@@ -11,7 +12,7 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-NODES = ('controller', 'drive', 'load', 'lockstep_clock')
+NODES = ('controller', 'drive', 'load')
 
 
 def generate_launch_description():
@@ -24,7 +25,15 @@ def generate_launch_description():
                               description='axis namespace of every node and topic'),
         DeclareLaunchArgument('params_file', default_value=default_params,
                               description='ROS 2 parameters file of the machine'),
+        DeclareLaunchArgument('bag', default_value='axis_bag',
+                              description='directory of the rosbag2 MCAP bag the run writes'),
         *[Node(package='axis_drive_ros', executable=name, name=name, namespace=namespace,
                parameters=[params_file], output='screen')
           for name in NODES],
+        Node(package='axis_drive_ros', executable='recorder', name='recorder',
+             namespace=namespace, output='screen',
+             parameters=[params_file, {'output': LaunchConfiguration('bag')}]),
+        Node(package='axis_drive_ros', executable='lockstep_clock', name='lockstep_clock',
+             namespace=namespace, output='screen',
+             parameters=[params_file, {'observers': ['recorder']}]),
     ])

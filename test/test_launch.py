@@ -39,11 +39,17 @@ def test_launch_file_starts_every_node_with_the_config(fake_launch):
         exec(compile(f.read(), 'axis.launch.py', 'exec'), namespace)
     actions = namespace['generate_launch_description']()
     nodes = [a.kwargs for a in actions if 'executable' in a.kwargs]
-    assert [n['executable'] for n in nodes] == ['controller', 'drive', 'load', 'lockstep_clock']
+    assert [n['executable'] for n in nodes] == ['controller', 'drive', 'load', 'recorder',
+                                                'lockstep_clock']
     assert all(n['package'] == 'axis_drive_ros' and n['namespace'] == '$namespace'
-               and n['parameters'] == ['$params_file'] for n in nodes)
+               and n['parameters'][0] == '$params_file' for n in nodes)
+    by_name = {n['executable']: n for n in nodes}
+    assert by_name['recorder']['parameters'][1] == {'output': '$bag'}
+    # The clock waits for the recorder as the runner's clock does.
+    from axis_drive_ros.runner import OBSERVERS
+    assert by_name['lockstep_clock']['parameters'][1] == {'observers': OBSERVERS}
     args = {a.args[0]: a.kwargs['default_value'] for a in actions if a.args}
-    assert args == {'namespace': 'x_axis',
+    assert args == {'namespace': 'x_axis', 'bag': 'axis_bag',
                     'params_file': '/opt/share/axis_drive_ros/config/axis.yaml'}
     # Every launched executable is a console script of the package.
     with open('setup.py', encoding='utf-8') as f:

@@ -16,9 +16,9 @@ from .topics import DONE_TOPIC, stamp_of
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The clock keeps as deep a history, so an observer trailing by a few steps (the
+# recorder) still gets every /clock message.
+CLOCK_QOS = LOCKSTEP_QOS
 
 
 def step_nanoseconds(exchange_period: float) -> int:
