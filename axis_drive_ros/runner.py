@@ -184,7 +184,11 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir)
             if steps:
                 progress(steps - 1)
 
-        wait_for_processes(procs, logs, wait)
+        try:
+            wait_for_processes(procs, logs, wait)
+        except RunFailed as err:
+            stop_processes(procs)  # the recorder closes the bag with every completed step
+            raise RunFailed(f'{err}{recorded_note(workdir)}') from None
         trace = trace_from_bag(os.path.join(workdir, BAG))
         trace.stepping_wall_time = read_stats(stats).get('stepping_wall_time')
         if progress is not None:
@@ -217,6 +221,16 @@ def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
         if deadline is not None and time.monotonic() > deadline:
             raise RunFailed(f'{running[0]}: did not exit after the run')
         wait(0.1)
+
+
+def recorded_note(workdir: str) -> str:
+    """'; steps 0..N recorded' for the bag a failed run left, or '' when there is none."""
+    from .bag.reader import BagError, read_run
+    try:
+        steps = read_run(workdir).steps
+    except (BagError, OSError):
+        return ''
+    return f'; steps 0..{steps} recorded' if steps >= 0 else '; no step recorded'
 
 
 def describe_failure(name: str, procs, logs) -> str:

@@ -16,7 +16,9 @@ hosts together (one message hop per step instead of two).
 from __future__ import annotations
 
 import math
+import os
 import random
+import signal
 import time
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
@@ -50,6 +52,8 @@ class ModuleHost(Node):
         # stops answering at a given step.
         self.declare_parameter('inject_max_delay', 0.0)
         self.declare_parameter('inject_stall_at_step', -1)
+        self.declare_parameter('inject_signal_at_step', -1)
+        self.declare_parameter('inject_signal', 'SIGKILL')
         self.declare_parameter('diagnostics_period', 100, ParameterDescriptor(
             description='steps between two /diagnostics publications [step]',
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=10 ** 9, step=1)]))
@@ -60,6 +64,7 @@ class ModuleHost(Node):
         self.final_step = machine.run.steps
         self.max_delay = float(self.get_parameter('inject_max_delay').value)
         self.stall_at = int(self.get_parameter('inject_stall_at_step').value)
+        self.kill = InjectedSignal(self)
         self._rng = random.Random(module)
         names = self.module.output_names()
         # The primary topic goes last: its arrival means the whole step is published.
@@ -92,6 +97,7 @@ class ModuleHost(Node):
         self.publish_outputs()
 
     def publish_outputs(self) -> None:
+        self.kill.at(self.k)
         if self.k == self.stall_at:
             self.get_logger().warning(f'test hook: not answering from step {self.k} on')
             self.window = -10 ** 9  # never advance again
@@ -241,3 +247,21 @@ def main_for(module: str, args=None) -> int:
 def one_line(err: Exception) -> str:
     """A parameter error as one line (rclpy's own messages carry the range already)."""
     return ' '.join(str(err).split())
+
+
+class InjectedSignal:
+    """Test hook: the node sends itself a signal (SIGKILL by default) at a given step."""
+
+    def __init__(self, node):
+        self.node = node
+        self.step = int(node.get_parameter('inject_signal_at_step').value)
+        name = str(node.get_parameter('inject_signal').value)
+        if name not in signal.Signals.__members__:
+            raise ParameterError('inject_signal', name, 'a signal name such as SIGKILL')
+        self.signal = signal.Signals[name]
+
+    def at(self, k: int) -> None:
+        if k == self.step:
+            print(f'test hook: {self.signal.name} at step {k} (wall {time.time():.6f})',
+                  flush=True)
+            os.kill(os.getpid(), self.signal)

@@ -39,7 +39,6 @@ class LockstepClock(Node):
     def __init__(self, **kwargs):
         super().__init__('lockstep_clock', **kwargs)
         declare_section(self, 'run')
-        ro = ParameterDescriptor(read_only=True)
         self.declare_parameter('participants', DEFAULT_PARTICIPANTS, ParameterDescriptor(
             description='node names that must report every step', read_only=True))
         self.declare_parameter('observers', [''], ParameterDescriptor(
@@ -49,7 +48,10 @@ class LockstepClock(Node):
             description='wall time a participant may take for one step [s]', read_only=True))
         self.declare_parameter('startup_timeout', 30.0, ParameterDescriptor(
             description='wall time allowed for every participant to start [s]', read_only=True))
-        del ro
+        self.declare_parameter('inject_signal_at_step', -1)
+        self.declare_parameter('inject_signal', 'SIGKILL')
+        from .host import InjectedSignal
+        self.kill = InjectedSignal(self)
         machine: Machine = machine_from_node(self, 'run')
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
@@ -78,6 +80,7 @@ class LockstepClock(Node):
         self.publish_step()
 
     def publish_step(self) -> None:
+        self.kill.at(self.k)
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(self.k * self.dt_ns, 1_000_000_000)
         self.pub.publish(msg)
