@@ -1,0 +1,60 @@
+"""Two runs at once on one machine do not disturb each other: other domains, or one domain
+with two axis namespaces.  Two runs of one configuration write the same bytes."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+from mcap.reader import make_reader
+
+from axis_drive_ros.bag.reader import read_run
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.scheduler import simulate
+
+RUNS = {'a': ['load.slide.mass=250.0'], 'b': ['load.slide.mass=450.0']}
+
+
+def start(out, overrides, namespace, domain):
+    args = [sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration', '0.3', '--quiet',
+            '--out', str(out), '--namespace', namespace]
+    for o in overrides:
+        args += ['--set', o]
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    return subprocess.Popen(args, env=env, stderr=subprocess.PIPE, text=True)
+
+
+def payloads(run_dir):
+    with open(run_dir / 'bag' / 'bag_0.mcap', 'rb') as f:
+        return [(c.topic, m.log_time, bytes(m.data)) for _, c, m in make_reader(f).iter_messages()]
+
+
+@pytest.mark.parametrize('same_domain', [True, False], ids=['one domain', 'two domains'])
+def test_concurrent_runs_keep_to_themselves(tmp_path, isolated_dds, assert_bit_identical,
+                                            same_domain):
+    domains = {'a': isolated_dds, 'b': isolated_dds if same_domain else isolated_dds % 101 + 1}
+    procs = {k: start(tmp_path / k, RUNS[k], f'/axis_{k}', domains[k]) for k in RUNS}
+    try:
+        codes = {k: p.wait(timeout=180) for k, p in procs.items()}
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert codes == {'a': 0, 'b': 0}, {k: p.stderr.read() for k, p in procs.items()}
+    for k, overrides in RUNS.items():
+        machine = Machine.default().with_overrides(overrides + ['run.duration=0.3'])
+        bag = read_run(str(tmp_path / k))
+        assert bag.complete
+        assert_bit_identical(simulate(machine), bag.trace)
+        assert all(t.startswith(f'/axis_{k}/') or t == '/clock' for t, _, _ in payloads(
+            tmp_path / k))
+
+
+def test_two_runs_of_one_config_write_the_same_bytes(tmp_path):
+    for name in ('first', 'second'):
+        subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration', '0.2',
+                        '--quiet', '--out', str(tmp_path / name)], check=True, timeout=180)
+    assert payloads(tmp_path / 'first') == payloads(tmp_path / 'second')
+    assert ((tmp_path / 'first/bag/bag_0.mcap').read_bytes()
+            == (tmp_path / 'second/bag/bag_0.mcap').read_bytes())
