@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """``axis-sim``: run, inspect and tune the simulated axis from the command line."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Run the axis as ROS nodes, in separate processes or all in this one.
 
 ``processes`` starts each node as its own process, as ``ros2 launch`` would; ``in-process``

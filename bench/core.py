@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Benchmark of the physics core: pure scheduler against the monolithic stiff solver.
 
 Prints, measured side by side in one run on the default trapezoid (1 kHz exchange):

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Lockstep throughput: processes / in-process / pure modes against a bare rclpy floor.
 
 Everything is measured in this one run, on the default machine, for ``--duration``

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Recorder throughput against a bare mcap writer, and its margin over a 1 kHz run.
 
 Everything is measured in this one run, on the same serialized messages: the default

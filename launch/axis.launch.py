@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Start the axis nodes as ``axis-sim run --mode processes`` does, for a real ROS 2 install.
 
 Usage: ``ros2 launch axis_drive_ros axis.launch.py [namespace:=x_axis] [params_file:=PATH]

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """DDS isolation for every test: its own domain, discovery on localhost only, and a check
 that every process the test started has ended."""
 

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Property: any configuration file with one bad value is refused in one line naming the
 file, the key, the value and the allowed range, with exit status 2 and nothing written."""
 

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The axis-sim command line: outputs, one-line errors, nothing written on bad input."""
 
 import json

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """colcon builds the package into a workspace that ROS tools can use.
 
 The test builds a copy of this repository in a scratch workspace, checks the install

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """launch/axis.launch.py starts the same four node executables with the same parameters.
 
 ``launch`` and ``launch_ros`` are not on PyPI, so this test runs the file against small

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """package.xml is a valid format-3 manifest whose dependencies match the imports."""
 
 import ast

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Analysis of a recorded run: metrics, energy split and plots from its bag.
 
 The bag is read with :func:`axis_drive_ros.bag.reader.read_run` (imported when used).

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Closed-loop frequency response: sine fits, a sine sweep and a chirp estimate.
 
 Paper Fig. 7: the slide is driven by a sine demand at the maximum velocity amplitude and

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Linear model of the axis with python-control, built from the paper's transfer functions.
 
 Built independently of the model's state-space assembly (``DriveModule.linear_system``):

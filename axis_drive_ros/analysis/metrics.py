@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Run metrics from a recorded time series (paper Fig. 6 quantities and more).
 
 The load's outputs at step ``k`` describe the drive motion it was sent at ``k - 1``

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Plots of a run: demand vs slide speed, following error, per-component torque."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """More plots of a run: stacked reaction torques, the electrical side, the Bode diagram."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Monolithic reference: the whole axis as one continuous ODE with the sampled CNC controller.
 
 This is the "physical truth" the modular split is checked against (MODEL.md, "The coupling

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """``axis-sim analyze`` and ``axis-sim sweep``: argparse wiring and the two commands.
 
 ``cli.build_parser`` registers them with :func:`add_analyze` and :func:`add_sweep`; each

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The two CDR facts the recorder relies on: where the stamp is, and which bytes are padding.
 
 A serialized message is a 4-byte encapsulation header (``00 01 00 00`` for little-endian

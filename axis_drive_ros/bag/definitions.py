@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """What a bag says about its topics, from one table: names, types, schemas, QoS, hashes.
 
 Both the MCAP channels (schema text, ``offered_qos_profiles``, ``topic_type_hash``) and

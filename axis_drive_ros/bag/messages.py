@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The messages of a step built from values, exactly as the nodes build them.
 
 Pure mode has no nodes, so its bag is written from the Trace with the hosts' own message

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Read a recorded run back: the Trace, and whether the bag is whole.
 
 :func:`read_run` takes a run directory (holding ``bag/``), a bag directory or an ``.mcap``

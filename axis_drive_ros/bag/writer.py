@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Write a run as a rosbag2 bag directory: ``bag_0.mcap`` and ``metadata.yaml``.
 
 The bag is written as ``<path>.partial`` and renamed to ``<path>`` by :meth:`BagWriter.close`

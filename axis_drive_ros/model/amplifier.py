@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Current loop and power amplifier, eq. 3: V = Kbr Kia (u_p - K_cs i), saturated."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Ballscrew and nut: ideal rotation-to-translation ratio with inertia and drag."""
 
 from __future__ import annotations

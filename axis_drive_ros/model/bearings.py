@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Ballscrew support bearings: Palmgren/Eschmann friction torque, eq. 10."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """CNC position controller, eq. 1: H = G2 G3 A / s on the velocity (count-rate) error."""
 
 from __future__ import annotations

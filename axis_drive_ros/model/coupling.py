@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Motor-to-ballscrew coupling: direct, toothed belt or gear stage."""
 
 from __future__ import annotations

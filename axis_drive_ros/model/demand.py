@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Demand generator: the slide velocity and position the CNC interpolator asks for."""
 
 from __future__ import annotations

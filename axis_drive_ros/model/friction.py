@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Stribeck variable friction (paper Fig. 3, built there from several Simulink blocks)."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Matrix exponential and zero-order-hold discretisation, in numpy alone."""
 
 import numpy as np

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The whole axis: every component's parameters, grouped by the node that hosts them.
 
 The configuration file is a ROS 2 parameters file: ``/**`` holds the run settings every

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Controller, drive and load modules: the units that run as separate nodes.
 
 Sign convention (Modelica flange style): motion (angle, speed, acceleration) flows

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Permanent-magnet DC motor, eq. 4: i = (V - Ke w) / (s La + R), T_m = Kt i."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Parameter declaration: every field carries its unit, valid range, meaning and source.
 
 Each component has one frozen dataclass of parameters built from :func:`param` fields.

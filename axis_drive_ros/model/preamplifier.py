@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Velocity-loop preamplifier, eq. 2: H = K (1 + s T1) / (s^2 + s T2 + T3)."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Pure lockstep scheduler: the module graph in one process, on the nodes' schedule."""
 
 from __future__ import annotations

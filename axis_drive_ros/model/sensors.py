@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Tachometer and quantised incremental encoder on the motor shaft."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Slide (table + workpiece) on its slideway, eq. 9."""
 
 from __future__ import annotations

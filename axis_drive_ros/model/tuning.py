@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Loop tuning on the linear model: how the default gains in config/axis.yaml are found.
 
 1. Velocity loop (preamplifier, eq. 2) by the symmetric optimum (Leonhard, *Control of

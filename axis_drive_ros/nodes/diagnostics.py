@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """/diagnostics for a lockstep node: the module's condition monitoring plus step latency.
 
 Statuses are gathered every step and published every ``period`` steps (sim time, so

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The drive node: hosts the core's drive module on the lockstep clock."""
 
 import sys

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """One generic rclpy host for any core module on the lockstep clock.
 
 At step ``k`` the host holds the module state ``x[k]`` and has published ``y[k]``.  When

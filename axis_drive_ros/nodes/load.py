@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The load node: hosts the core's load module on the lockstep clock."""
 
 import sys

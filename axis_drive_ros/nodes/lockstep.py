@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """What every lockstep participant shares: QoS, time grid, and the done handshake."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The lockstep clock: publishes step k on /clock once every participant has done k - 1.
 
 The module hosts' primary topics (setpoint, velocity, reaction_torque), published last in

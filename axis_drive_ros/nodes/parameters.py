@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """ROS parameters declared from the core's parameter dataclasses (one source of truth)."""
 
 from __future__ import annotations

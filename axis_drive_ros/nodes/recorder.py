@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The recorder: a lockstep observer writing every axis topic and /clock to a rosbag2 bag.
 
 It subscribes to the serialized messages (``raw=True``: nothing is deserialized), reads

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The replay node: publishes a bag's messages back on their topics, as recorded.
 
 What ``ros2 bag play --clock`` does, for users without rosbag2: every message goes out

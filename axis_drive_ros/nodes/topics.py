@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Topic table: which module outputs travel on which topic, and in which message field.
 
 Every axis topic is a ``sensor_msgs/JointState`` stamped with the sim time of its step.

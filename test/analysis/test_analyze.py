@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """axis-sim analyze (analysis/analyze.py): metrics and energy split from a run's bag.
 
 Until the bag reader lands, ``axis_drive_ros.bag.reader`` is replaced by a shim that

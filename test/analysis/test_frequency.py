@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Sine fits, the sine sweep and the chirp estimate (analysis/frequency.py).
 
 Independent truths: closed-form sinusoids for the fit, the python-control model of

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Schema text, type hashes, QoS and CDR facts the bag is built on, checked independently."""
 
 import struct

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """A written bag read back by three independent readers gives the pure run's bits.
 
 The bag is written from the pure scheduler's Trace (the ROS modes are compared with it,

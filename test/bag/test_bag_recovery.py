@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Temporary name, early close and a bag cut short: read_run says what it recovered."""
 
 import os

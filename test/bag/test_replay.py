@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Replay: a bag published back on its topics, recorded again, gives the same messages."""
 
 import subprocess

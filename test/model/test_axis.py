@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Whole-axis behaviour of the default machine: the paper's Fig. 6 claims, coupling swaps."""
 
 import numpy as np

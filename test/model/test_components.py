@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Each component against hand formulas, scipy transfer functions and ODE solutions."""
 
 import math

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """DemandGenerator against hand-written closed forms and numerical integrals."""
 
 import math

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Energy balance at the armature and the shaft, default trapezoid.
 
 ``int V i dt = dE_mag + dE_kin + int R i^2 dt + int b_m w^2 dt + int T w dt`` with

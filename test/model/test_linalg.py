@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """linalg.expm and linalg.zoh against scipy and against closed forms."""
 
 import numpy as np

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The python-control linear model (analysis/linear.py) against the reference and the split.
 
 Independent truths used here: the LoadModule / DriveModule assemblies for the plant

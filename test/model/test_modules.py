@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """LoadModule and DriveModule against hand formulas, scipy expm and a stiff ODE solver."""
 
 import math

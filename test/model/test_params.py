@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Parameter validation: ranges, types, unknown keys, YAML files and overrides."""
 
 import math

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Pure lockstep scheduler against the monolithic hybrid reference (analysis/reference.py).
 
 Alignment: under the Jacobi schedule the load publishes at step k what it computed from the

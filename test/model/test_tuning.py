@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """tune(): the default gains follow from the design rules, checked on a hand-built model."""
 
 import functools

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """A foreign node on an axis topic: NaN, conflicting and repeated messages."""
 
 import threading

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """/diagnostics: every node reports; the following-error limit raises an ERROR."""
 
 import threading

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The nodes are separate OS processes talking over DDS: check the ROS graph."""
 
 import signal

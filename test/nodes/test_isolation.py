@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Two runs at once on one machine do not disturb each other: other domains, or one domain
 with two axis namespaces.  Two runs of one configuration write the same bytes."""
 

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """A participant killed outright at a random step: the run stops at once, names it and the
 step, and the bag holds every step completed before it, bit for bit."""
 

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """ROS modes against the pure scheduler: same bits, whatever the message arrival order."""
 
 import pytest

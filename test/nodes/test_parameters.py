@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """ROS parameters as ROS users expect: descriptors, overrides refused with their range,
 mid-run gain changes applied at a step boundary, bit-identical with the pure scheduler."""
 

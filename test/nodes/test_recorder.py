@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """The recorder node: same bag bytes in every mode, and a bag that survives its recorder."""
 
 import random

@@ -1,3 +1,5 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
 """Ctrl-C and SIGTERM of the runner stop every node it started and leave no output."""
 
 import glob
