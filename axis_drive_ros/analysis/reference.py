@@ -186,7 +186,11 @@ def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
 
 def _trace(machine, controller, drive, load, plant, states, commands, errors, dt) -> Trace:
     mot, amp = drive.motor.p, drive.amp
+    pre = drive.preamp.p
     demand = np.array([controller.demand_at(k) for k in range(len(states))])
+    n = len(states)
+    gains = np.column_stack([np.full(n, controller.controller.gain),
+                             np.full(n, controller.controller.p.following_error_limit)])
     drive_rows, load_rows = [], []
     for k, x in enumerate(states):
         p1, p2, i, w, theta = x[:5]
@@ -195,7 +199,8 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
         drive_rows.append((theta, w, alpha, drive.encoder.count(theta),
                            drive.encoder.counts_per_rad, drive.tacho.voltage(w), i,
                            amp.voltage(u_p, i), drive.motor.torque(x[2:5]),
-                           amp.clamped_demand(u_p), load.non_inertial_torque(w)[0]))
+                           amp.clamped_demand(u_p), load.non_inertial_torque(w)[0],
+                           pre.gain, pre.t1, pre.t2, pre.t3))
         load_rows.append(load.update(k, None, (theta, w, alpha)))
     j = mot.rotor_inertia + load.reflected_inertia
     energy = dict(zip(ENERGY_STATES, states[:, 5:9].T))
@@ -203,7 +208,7 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
     energy['kinetic'] = 0.5 * j * states[:, 3] ** 2
     outputs = {
         'controller': dict(zip(controller.output_names(),
-                               np.column_stack([commands, demand, errors]).T)),
+                               np.column_stack([commands, demand, errors, gains]).T)),
         'drive': dict(zip(drive.output_names(), np.array(drive_rows, dtype=float).T)),
         'load': dict(zip(load.output_names(), np.array(load_rows, dtype=float).T)),
         'energy': energy,

@@ -96,7 +96,9 @@ class ControllerModule(Module):
     INPUTS = (('encoder_count', 'count'), ('encoder_counts_per_rad', 'count/rad'),
               ('motor_angle_per_metre', 'rad/m'))
     OUTPUTS = (('command', 'V'), ('demand_position', 'm'), ('demand_velocity', 'm/s'),
-               ('demand_acceleration', 'm/s^2'), ('following_error', 'm'))
+               ('demand_acceleration', 'm/s^2'), ('following_error', 'm'),
+               ('command_gain', 'V/count'), ('following_error_limit', 'm'))
+    """The tunable gains are outputs too, so a bag records when a change took effect."""
     CHUNK = 4096
 
     def __init__(self, demand: DemandGenerator, controller: PositionController, dt: float):
@@ -132,7 +134,8 @@ class ControllerModule(Module):
         return (0.0, 0.0)
 
     def output(self, k, x):
-        return (x[0], *self.demand_at(k), x[1])
+        return (x[0], *self.demand_at(k), x[1], self.controller.gain,
+                self.controller.p.following_error_limit)
 
     def update(self, k, x, u):
         encoder, counts_per_rad, rad_per_metre = u
@@ -160,7 +163,10 @@ class DriveModule(Module):
     OUTPUTS = (('angle', 'rad'), ('speed', 'rad/s'), ('acceleration', 'rad/s^2'),
                ('encoder_count', 'count'), ('encoder_counts_per_rad', 'count/rad'),
                ('tacho_voltage', 'V'), ('current', 'A'), ('voltage', 'V'),
-               ('motor_torque', 'N*m'), ('current_demand', 'V'), ('load_torque_applied', 'N*m'))
+               ('motor_torque', 'N*m'), ('current_demand', 'V'), ('load_torque_applied', 'N*m'),
+               ('preamp_gain', 'V/(V*s)'), ('preamp_t1', 's'), ('preamp_t2', '1/s'),
+               ('preamp_t3', '1/s^2'))
+    """The preamplifier's (tunable) parameters are outputs, so a bag records changes."""
     STATES = (('p1', 'V*s^2'), ('p2', 'V*s'), ('current', 'A'), ('speed', 'rad/s'),
               ('angle', 'rad'), ('load_torque_applied', 'N*m'), ('load_inertia', 'kg*m^2'))
 
@@ -271,9 +277,10 @@ class DriveModule(Module):
         torque = motor.torque_constant * i
         accel = (torque - motor.viscous_friction * w - t_applied) / (
             motor.rotor_inertia + load_inertia)
+        pre = self.preamp.p
         return (theta, w, accel, self.encoder.count(theta), self.encoder.counts_per_rad,
                 self.tacho.voltage(w), i, amp.voltage(demand, i), torque,
-                amp.clamped_demand(demand), t_applied)
+                amp.clamped_demand(demand), t_applied, pre.gain, pre.t1, pre.t2, pre.t3)
 
     LINEAR_MARGIN = 0.8
     """A whole step is taken in one piece only while both its ends stay within this

@@ -25,14 +25,17 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
     'controller': {
         'setpoint': (('command', 'effort'),),
         'demand': (('demand_position', 'position'), ('demand_velocity', 'velocity'),
-                   ('demand_acceleration', 'position'), ('following_error', 'position')),
+                   ('demand_acceleration', 'position'), ('following_error', 'position'),
+                   ('command_gain', 'position'), ('following_error_limit', 'position')),
     },
     'drive': {
         'velocity': (('angle', 'position'), ('speed', 'velocity'), ('acceleration', 'position'),
                      ('motor_torque', 'effort'), ('encoder_count', 'position'),
                      ('encoder_counts_per_rad', 'position'), ('tacho_voltage', 'effort'),
                      ('current', 'effort'), ('voltage', 'effort'), ('current_demand', 'effort'),
-                     ('load_torque_applied', 'effort')),
+                     ('load_torque_applied', 'effort'), ('preamp_gain', 'position'),
+                     ('preamp_t1', 'position'), ('preamp_t2', 'position'),
+                     ('preamp_t3', 'position')),
     },
     'load': {
         'reaction_torque': (('reaction_torque', 'effort'), ('load_torque', 'effort'),
