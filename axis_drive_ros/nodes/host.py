@@ -33,7 +33,7 @@ from sensor_msgs.msg import JointState
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from .diagnostics import DiagnosticsReporter
-from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
+from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
 from .topics import PRIMARY, STEP_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
 
@@ -236,6 +236,7 @@ def main_for(module: str, args=None) -> int:
                 return 2
             spin_until_finished([node], [node.finished])
             ok = node.finished.result()
+            exit_guard(0 if ok else 1)
             node.destroy_node()
             if not ok:
                 print(f'{module}: error: {node.error}', file=sys.stderr)

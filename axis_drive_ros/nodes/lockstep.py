@@ -62,3 +62,16 @@ def ros_session(args=None, signal_handlers: bool = True):
         yield
     finally:
         rclpy.try_shutdown()
+
+
+def exit_guard(code: int, seconds: float = 5.0) -> None:
+    """Exit with ``code`` within ``seconds`` even if tearing down rclpy hangs.
+
+    Called once a node's work is done and delivered (a hang in teardown was seen rarely
+    under heavy load); a normal exit comes first.
+    """
+    import os
+    import threading
+    timer = threading.Timer(seconds, os._exit, args=(code,))
+    timer.daemon = True
+    timer.start()

@@ -26,7 +26,7 @@ from std_msgs.msg import Header
 
 from ..model.machine import Machine
 from ..model.params import ParameterError
-from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, ros_session, step_nanoseconds
+from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
 from .topics import CLOCK_TOPIC, DONE_TOPIC, PRIMARY, STEP_TOPIC, step_of
 
@@ -142,6 +142,7 @@ def main(args=None) -> int:
                 return 2
             spin_until_finished([node], [node.finished])
             ok = node.finished.result()
+            exit_guard(0 if ok else 1)
             if not ok:
                 print(f'lockstep_clock: error: {node.error}', file=sys.stderr)
             node.destroy_node()

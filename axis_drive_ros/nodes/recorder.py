@@ -38,7 +38,14 @@ from ..bag.messages import clock_message
 from ..bag.writer import COMPLETE, COMPRESSION, DEFAULT_CHUNK_STEPS, BagExists, BagWriter
 from ..model.machine import Machine
 from ..model.params import ParameterError
-from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, DoneReporter, ros_session, step_nanoseconds
+from .lockstep import (
+    CLOCK_QOS,
+    LOCKSTEP_QOS,
+    DoneReporter,
+    exit_guard,
+    ros_session,
+    step_nanoseconds,
+)
 from .parameters import declare_section, machine_from_node
 
 TYPES = {CLOCK: Clock, 'sensor_msgs/msg/JointState': JointState}
@@ -214,6 +221,7 @@ def main(args=None) -> int:
                 code = 0
             else:
                 code = 128 + _Stop.signum
+            exit_guard(code)  # the bag is closed: never hang in rclpy's teardown
             executor.remove_node(node)
             node.destroy_node()
             return code
