@@ -14,17 +14,20 @@ def balance(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     b = np.array(a, dtype=float)
     n = b.shape[0]
     d = np.ones(n)
+    mag = np.abs(b)
     for _ in range(100):
         converged = True
         for i in range(n):
-            c = np.linalg.norm(np.delete(b[:, i], i), 1)
-            r = np.linalg.norm(np.delete(b[i, :], i), 1)
+            c = mag[:, i].sum() - mag[i, i]   # off-diagonal column and row 1-norms
+            r = mag[i, :].sum() - mag[i, i]
             if c == 0.0 or r == 0.0:
                 continue
             f = 2.0 ** np.round(np.log2(np.sqrt(r / c)))
             if f != 1.0 and (c * f + r / f) < 0.95 * (c + r):
                 b[:, i] *= f
                 b[i, :] /= f
+                mag[:, i] *= f
+                mag[i, :] /= f
                 d[i] *= f
                 converged = False
         if converged:

@@ -99,10 +99,11 @@ class ControllerModule(Module):
                ('demand_acceleration', 'm/s^2'), ('following_error', 'm'),
                ('command_gain', 'V/count'), ('following_error_limit', 'm'))
     """The tunable gains are outputs too, so a bag records when a change took effect."""
-    CHUNK = 4096
+    CHUNK = 1024
 
     def __init__(self, demand: DemandGenerator, controller: PositionController, dt: float):
         self.demand, self.controller, self.dt = demand, controller, dt
+        self._gains = (controller.gain, controller.p.following_error_limit)
         self._chunk = -1
         self._table = None
 
@@ -129,13 +130,15 @@ class ControllerModule(Module):
         if component != 'position_controller':
             super().retune(component, params)
         self.controller = PositionController(params)
+        self._gains = (self.controller.gain, params.following_error_limit)
 
     def initial_state(self):
         return (0.0, 0.0)
 
     def output(self, k, x):
-        return (x[0], *self.demand_at(k), x[1], self.controller.gain,
-                self.controller.p.following_error_limit)
+        chunk, i = divmod(k, self.CHUNK)
+        demand = self._table[i] if chunk == self._chunk else self.demand_at(k)
+        return (x[0], *demand, x[1], *self._gains)
 
     def update(self, k, x, u):
         encoder, counts_per_rad, rad_per_metre = u
@@ -176,6 +179,7 @@ class DriveModule(Module):
         self.tacho, self.encoder = tacho, encoder
         self.dt, self.substeps = dt, substeps
         self._k, self._t1 = preamp.p.gain, preamp.p.t1
+        self._preamp_params = (preamp.p.gain, preamp.p.t1, preamp.p.t2, preamp.p.t3)
         self._k_cs = amplifier.p.current_sense_gain
         self._v_max = amplifier.p.bridge_voltage
         self._amp_gain = amplifier.gain
@@ -265,6 +269,7 @@ class DriveModule(Module):
             super().retune(component, params)
         self.preamp = Preamplifier(params)
         self._k, self._t1 = params.gain, params.t1
+        self._preamp_params = (params.gain, params.t1, params.t2, params.t3)
         self._cache.clear()
 
     def initial_state(self):
@@ -277,10 +282,9 @@ class DriveModule(Module):
         torque = motor.torque_constant * i
         accel = (torque - motor.viscous_friction * w - t_applied) / (
             motor.rotor_inertia + load_inertia)
-        pre = self.preamp.p
         return (theta, w, accel, self.encoder.count(theta), self.encoder.counts_per_rad,
                 self.tacho.voltage(w), i, amp.voltage(demand, i), torque,
-                amp.clamped_demand(demand), t_applied, pre.gain, pre.t1, pre.t2, pre.t3)
+                amp.clamped_demand(demand), t_applied, *self._preamp_params)
 
     LINEAR_MARGIN = 0.8
     """A whole step is taken in one piece only while both its ends stay within this
