@@ -37,9 +37,11 @@ class RunParams(Params):
                                  desc='drive sub-step while the amplifier saturates; '
                                       'exchange_period must be a whole multiple of it')
     duration: float = param(0.6, 's', 0.0, 1e6, lo_open=True, desc='simulated time')
-    lockstep_window: int = param(1, 'step', 1, 8, integer=True,
-                                 desc='ROS nodes: steps a node may compute ahead of /clock '
-                                      '(1: strict lockstep; results are identical for any value)')
+    lockstep_window: int = param(2, 'step', 1, 8, integer=True,
+                                 desc='ROS nodes: a node may compute step k once the clock has '
+                                      'granted k + 1 - window (1: wait for every grant; 2: one '
+                                      'message hop per step; results identical for any value)',
+                                 source='bench/lockstep.py: 2 is ~1.4x faster than 1')
 
     def validate(self):
         ratio = self.exchange_period / self.internal_step
