@@ -13,9 +13,15 @@ from __future__ import annotations
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 DIAGNOSTICS_TOPIC = '/diagnostics'
 LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)
+# Transient-local: a monitor that joins late still sees the last 50 reports (an alarm
+# raised before it was discovered is not lost); volatile subscribers are compatible.
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class DiagnosticsReporter:
@@ -23,7 +29,7 @@ class DiagnosticsReporter:
 
     def __init__(self, node, hardware_id: str, period: int, stamp_of):
         self.node = node
-        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.prefix = node.get_fully_qualified_name().lstrip('/')
         self.hardware_id = hardware_id
         self.period = period

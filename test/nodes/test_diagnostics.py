@@ -12,6 +12,7 @@ from rclpy.node import Node
 
 from axis_drive_ros import runner
 from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.nodes.diagnostics import DIAGNOSTICS_QOS
 
 
 def listen(statuses, stop):
@@ -20,7 +21,7 @@ def listen(statuses, stop):
     try:
         node = Node('diagnostics_listener', context=ctx)
         node.create_subscription(DiagnosticArray, '/diagnostics',
-                                 lambda m: statuses.extend(m.status), 100)
+                                 lambda m: statuses.extend(m.status), DIAGNOSTICS_QOS)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
         while not stop.is_set():
@@ -34,7 +35,7 @@ def listen(statuses, stop):
 
 def test_following_error_over_its_limit_is_an_error(tmp_path):
     machine = Machine.default().with_overrides(
-        ['run.duration=2.5', 'controller.demand.start_time=1.5',  # after discovery
+        ['run.duration=3.5', 'controller.demand.start_time=2.5',  # after discovery
          'controller.position_controller.following_error_limit=0.001'])
     statuses, stop = [], threading.Event()
     thread = threading.Thread(target=listen, args=(statuses, stop))

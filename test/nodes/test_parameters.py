@@ -50,8 +50,8 @@ def set_gain_during_run(results, after_step, name, value):
         node.create_subscription(Clock, '/clock', lambda m: seen.__setitem__(
             'step', (m.clock.sec * 10 ** 9 + m.clock.nanosec) // 1_000_000), 10)
         client = node.create_client(SetParameters, '/x_axis/drive/set_parameters')
-        while seen['step'] < after_step:
-            executor.spin_once(timeout_sec=0.1)
+        while not client.service_is_ready() or seen['step'] < after_step:
+            executor.spin_once(timeout_sec=0.05)
         request = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
             type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
         future = client.call_async(request)
@@ -69,7 +69,7 @@ def set_gain_during_run(results, after_step, name, value):
 
 def test_gain_change_mid_run_matches_pure_run_with_the_change_at_that_step(
         tmp_path, assert_bit_identical):
-    machine = Machine.default().with_overrides(['run.duration=2.0'])
+    machine = Machine.default().with_overrides(['run.duration=4.0'])
     gain = machine['drive.preamplifier'].gain * 0.7
     results = {}
     tuner = threading.Thread(target=set_gain_during_run,
