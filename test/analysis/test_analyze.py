@@ -8,7 +8,6 @@ metrics ``axis-sim run`` wrote for the same machine, and closed-form energy inte
 of a synthetic trace.
 """
 
-import argparse
 import json
 import math
 import os
@@ -22,7 +21,6 @@ import pytest
 from axis_drive_ros import cli
 from axis_drive_ros.analysis.analyze import analyze_trace, energy_split
 from axis_drive_ros.analysis.metrics import compute_metrics
-from axis_drive_ros.analysis.subcommands import add_analyze, add_sweep
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import Trace, simulate
 
@@ -31,19 +29,8 @@ NOT_FROM_THE_BAG = {'wall_time_s', 'real_time_factor', 'total_wall_time_s', 'mod
 
 
 @pytest.fixture
-def main(monkeypatch):
-    """cli.main with analyze and sweep registered (until cli.build_parser does it)."""
-    original = cli.build_parser
-
-    def build():
-        parser = original()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if 'analyze' not in sub.choices:
-            add_analyze(sub)
-        if 'sweep' not in sub.choices:
-            add_sweep(sub)
-        return parser
-    monkeypatch.setattr(cli, 'build_parser', build)
+def main():
+    """The axis-sim entry point (analyze and sweep are registered by cli.build_parser)."""
     return cli.main
 
 
@@ -347,13 +334,6 @@ def test_energy_split_of_default_run(default_run):
 # With the real recorder ----------------------------------------------------------------
 
 def test_analyze_real_bag_of_a_ros_run(tmp_path):
-    # Runs once the recorder writes bags and cli.build_parser registers analyze.
-    if real_read_run is None:
-        pytest.skip('axis_drive_ros.bag.reader not there yet')
-    sub = next(a for a in cli.build_parser()._actions
-               if isinstance(a, argparse._SubParsersAction))
-    if 'analyze' not in sub.choices:
-        pytest.skip('analyze is not wired into cli.build_parser yet')
     run = tmp_path / 'run'
     r = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode',
                         'in-process', '--quiet', '--duration', '0.2', '--out', str(run)],

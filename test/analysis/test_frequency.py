@@ -7,7 +7,6 @@ analysis/linear.py for the closed-loop response of the linear machine, and close
 first- and second-order magnitudes for the bandwidth and resonance finders.
 """
 
-import argparse
 import csv
 import json
 import math
@@ -20,7 +19,6 @@ import pytest
 
 from axis_drive_ros import cli
 from axis_drive_ros.analysis import frequency, linear
-from axis_drive_ros.analysis.subcommands import add_analyze, add_sweep
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -30,19 +28,8 @@ def pure(machine, index):
 
 
 @pytest.fixture
-def main(monkeypatch):
-    """cli.main with analyze and sweep registered (until cli.build_parser does it)."""
-    original = cli.build_parser
-
-    def build():
-        parser = original()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if 'analyze' not in sub.choices:
-            add_analyze(sub)
-        if 'sweep' not in sub.choices:
-            add_sweep(sub)
-        return parser
-    monkeypatch.setattr(cli, 'build_parser', build)
+def main():
+    """The axis-sim entry point (analyze and sweep are registered by cli.build_parser)."""
     return cli.main
 
 
