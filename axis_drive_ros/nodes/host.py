@@ -44,8 +44,9 @@ BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive
 class ModuleHost(Node):
     """Hosts the core module ``module`` ('controller', 'drive' or 'load')."""
 
-    HISTORY = 256
-    """Applied steps remembered per input topic, to recognise an exact repeat."""
+    HISTORY = 10000
+    """Applied steps remembered per input topic (10 s at 1 kHz, a few MB), to recognise an
+    exact repeat; an older repeat cannot be checked and is rejected as stale."""
 
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
