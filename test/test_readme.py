@@ -4,7 +4,7 @@
 
 import re
 
-from axis_drive_ros.nodes.topics import markdown_table
+from axis_drive_ros.nodes.topics import check_table, markdown_table
 
 
 def readme():
@@ -22,6 +22,7 @@ def test_readme_starts_with_the_two_setup_commands():
 
 
 def test_topic_table_is_the_generated_one():
+    check_table()   # every module output is on exactly one topic
     assert markdown_table() in readme()
 
 
