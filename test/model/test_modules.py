@@ -490,34 +490,31 @@ def test_drive_default_substeps_full_command_from_rest(over, command):
     _assert_columns_close(xs, _reference(m, command, 0.5, 12), 1e-3)
 
 
-def test_drive_single_substep_voltage_bound():
-    # From rest with |V| <= Kbr the current after h cannot exceed Kbr / R (1 - e^(-h R/La))
-    # (the back-EMF only lowers it).  A drive stepped at h = internal_step with one
-    # substep shows whether the integration kept the bridge within its voltage.
+def _one_substep(command):
+    """A drive stepped once at h = internal_step with one substep, from rest, and the
+    bound Kbr / R (1 - e^(-h R/La)) that |V| <= Kbr puts on its current (the back-EMF
+    only lowers it)."""
     m = _machine([])
     d0 = m.build_drive()
     ap, mp = m['drive.amplifier'], m['drive.motor']
     h = m.run.internal_step
     jl = m.build_load().reflected_inertia
     bound = ap.bridge_voltage / mp.resistance * -math.expm1(-h * mp.resistance / mp.inductance)
-    # a command small enough to stay linear: the bound holds and is not tight
     d = DriveModule(d0.preamp, d0.amp, d0.motor, d0.tacho, d0.encoder, h, 1)
-    x1 = d.update(0, d.initial_state(), (0.5, 0.0, 0.0, 0.0, jl))
+    return d, d.update(0, d.initial_state(), (command, 0.0, 0.0, 0.0, jl)), bound
+
+
+def test_drive_single_substep_voltage_bound():
+    # a command small enough to stay linear: the bound holds and is not tight
+    d, x1, bound = _one_substep(0.5)
     assert d.mode(*x1[:3]) == (0, 0)
     assert 0.0 < x1[2] < bound
 
 
 @pytest.mark.parametrize('command', [10.0, 1e3])
 def test_drive_single_saturating_substep_voltage_bound(command):
-    # i(h) = 5.57 A (10 V) and 557 A (1e3 V) against the bound 4.96 A.
-    m = _machine([])
-    d0 = m.build_drive()
-    ap, mp = m['drive.amplifier'], m['drive.motor']
-    h = m.run.internal_step
-    jl = m.build_load().reflected_inertia
-    bound = ap.bridge_voltage / mp.resistance * -math.expm1(-h * mp.resistance / mp.inductance)
-    d = DriveModule(d0.preamp, d0.amp, d0.motor, d0.tacho, d0.encoder, h, 1)
-    x1 = d.update(0, d.initial_state(), (command, 0.0, 0.0, 0.0, jl))
+    # i(h) = 5.57 A (10 V) and 557 A (1e3 V) against the bound 4.96 A without the clamp.
+    d, x1, bound = _one_substep(command)
     assert d.mode(*x1[:3]) != (0, 0)
     assert x1[2] <= bound
 
