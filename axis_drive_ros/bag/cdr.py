@@ -19,8 +19,12 @@ import struct
 
 from .definitions import CLOCK, JOINT_STATE
 
+HEADER = 'std_msgs/msg/Header'
+"""Not recorded; the lockstep done report (see nodes/wire.py)."""
+
 LAYOUTS = {
     CLOCK: ('time',),
+    HEADER: ('time', 'string'),
     JOINT_STATE: ('time', 'string', 'string[]', 'float64[]', 'float64[]', 'float64[]'),
 }
 

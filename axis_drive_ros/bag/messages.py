@@ -2,30 +2,24 @@
 # SPDX-License-Identifier: Apache-2.0
 """The messages of a step built from values, exactly as the nodes build them.
 
-Pure mode has no nodes, so its bag is written from the Trace with the hosts' own message
-construction (:meth:`~axis_drive_ros.nodes.topics.TopicCodec.fill` into a JointState
-stamped ``k * dt``, ``rclpy.serialization.serialize_message``) and the clock's /clock
-message: the payloads are the bytes the nodes publish.
+Pure mode has no nodes, so its bag is written from the Trace with the hosts' and the
+clock's own serialization (:mod:`axis_drive_ros.nodes.wire`): the payloads are the bytes
+the nodes publish.
 """
 
 from __future__ import annotations
 
-from rclpy.serialization import serialize_message
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-
 from ..model.scheduler import Trace
 from ..nodes.lockstep import step_nanoseconds
 from ..nodes.topics import MODULES, codecs, stamp_of
+from ..nodes.wire import JointStateWire, clock_bytes
 from .definitions import bag_topics
 from .writer import DEFAULT_CHUNK_STEPS, BagWriter
 
 
 def clock_message(k: int, dt_ns: int) -> bytes:
     """The serialized /clock message announcing step ``k`` (what the lockstep clock sends)."""
-    msg = Clock()
-    msg.clock.sec, msg.clock.nanosec = stamp_of(k, dt_ns)
-    return serialize_message(msg)
+    return clock_bytes(*stamp_of(k, dt_ns))
 
 
 class TraceMessages:
@@ -38,16 +32,12 @@ class TraceMessages:
         for module in MODULES:
             for codec in codecs(module):
                 columns = [trace.outputs[module][s].tolist() for s in codec.signals]
-                self.encoders.append((codec, list(zip(*columns)), JointState()))
+                self.encoders.append((JointStateWire(codec), list(zip(*columns))))
 
     def step(self, k: int) -> list[bytes]:
         sec, nanosec = stamp_of(k, self.dt_ns)
-        out = [clock_message(k, self.dt_ns)]
-        for codec, rows, msg in self.encoders:
-            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-            codec.fill(msg, rows[k])
-            out.append(serialize_message(msg))
-        return out
+        return [clock_message(k, self.dt_ns)] + [wire.encode(sec, nanosec, rows[k])
+                                                 for wire, rows in self.encoders]
 
 
 def write_trace(trace: Trace, path: str, namespace: str = '/x_axis', compression: str = 'zstd',

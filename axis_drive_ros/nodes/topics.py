@@ -81,7 +81,11 @@ class TopicCodec:
         """Signal values from a received JointState (``signals`` order)."""
         if list(msg.name) != list(self.signals):
             raise ValueError(f'{self.topic}: unexpected names {list(msg.name)}')
-        return tuple(getattr(msg, f)[i] for i, f in enumerate(self.fields))
+        try:
+            return tuple(float(getattr(msg, f)[i]) for i, f in enumerate(self.fields))
+        except IndexError:
+            raise ValueError(f'{self.topic}: arrays shorter than the {len(self.signals)} '
+                             'names') from None
 
 
 def codecs(module: str) -> list[TopicCodec]:

@@ -1,0 +1,131 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The lockstep topics' messages as serialized bytes, packed and unpacked with one struct call.
+
+A topic's JointState always has the same shape (the same names, arrays of ``len(name)``),
+so from one step to the next its CDR bytes differ only in the stamp and the float64
+values.  The hosts, the clock and the recorder publish and take those bytes (``raw=True``)
+instead of building Python messages for rclpy to convert: that conversion was the largest
+cost of a lockstep step (bench/lockstep.py measures both).  The bytes are rclpy's own
+serialization with the padding zeroed (see :mod:`axis_drive_ros.bag.cdr`), which is what
+the bag stores.  A message in any other form (another publisher's padding, other names,
+big-endian) is deserialized the usual way, so nothing a standard publisher sends is lost.
+"""
+
+from __future__ import annotations
+
+import struct
+
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+from ..bag.cdr import HEADER, canonical, layout
+from ..bag.definitions import JOINT_STATE
+from .topics import FIELDS, NAN, TopicCodec
+
+STAMP = slice(4, 12)
+"""Bytes of ``header.stamp`` (or ``clock``) in a serialized message: int32 sec, uint32 ns."""
+
+
+class JointStateWire:
+    """Serialized JointState of one topic: ``encode`` values, ``decode`` bytes."""
+
+    def __init__(self, codec: TopicCodec):
+        self.codec = codec
+        n = len(codec.signals)
+        msg = JointState()
+        codec.fill(msg, [0.0] * n)
+        template = canonical(JOINT_STATE, serialize_message(msg))
+        _, arrays = layout(JOINT_STATE, template)
+        # The message as constant chunks around the stamp and the three value arrays.
+        cuts = [(STAMP.start, STAMP.stop)] + arrays
+        edges = [0] + [x for cut in cuts for x in cut] + [len(template)]
+        chunks = [template[a:b] for a, b in zip(edges[::2], edges[1::2])]
+        self.struct = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
+            f'{len(c)}s{n}d' for c in chunks[1:-1]) + f'{len(chunks[-1])}s')
+        args: list = [chunks[0], 0, 0]
+        self.constants = [0]
+        for chunk in chunks[1:-1]:
+            self.constants.append(len(args))
+            args += [chunk] + [NAN] * n
+        self.constants.append(len(args))
+        self.args = args + [chunks[-1]]
+        self.expected = [self.args[i] for i in self.constants]
+        # Where each signal's value sits among the struct's arguments.
+        first = self.constants[1] + 1
+        self.slots = [first + FIELDS.index(f) * (n + 1) + i for i, f in enumerate(codec.fields)]
+
+    def encode(self, sec: int, nanosec: int, values) -> bytes:
+        """The serialized message stamped (sec, nanosec), ``values`` in ``signals`` order."""
+        args = self.args.copy()
+        args[1] = sec
+        args[2] = nanosec
+        for slot, value in zip(self.slots, values):
+            args[slot] = value
+        return self.struct.pack(*args)
+
+    def decode(self, data: bytes) -> tuple[int, int, tuple[float, ...]]:
+        """(sec, nanosec, values in ``signals`` order); ValueError if it is not this topic's."""
+        if len(data) == self.struct.size:
+            fields = self.struct.unpack(data)
+            if [fields[i] for i in self.constants] == self.expected:
+                return fields[1], fields[2], tuple(fields[i] for i in self.slots)
+        msg = _deserialize(data, JointState)
+        return msg.header.stamp.sec, msg.header.stamp.nanosec, self.codec.values(msg)
+
+
+_CLOCK = struct.Struct('<4siI')
+_LITTLE_ENDIAN_CDR = b'\x00\x01\x00\x00'
+
+
+def clock_bytes(sec: int, nanosec: int) -> bytes:
+    """A serialized rosgraph_msgs/Clock."""
+    return _CLOCK.pack(_LITTLE_ENDIAN_CDR, sec, nanosec)
+
+
+def clock_stamp(data: bytes) -> tuple[int, int]:
+    """(sec, nanosec) of a serialized Clock; ValueError if it is none."""
+    if len(data) == _CLOCK.size and data[:4] == _LITTLE_ENDIAN_CDR:
+        return _CLOCK.unpack(data)[1:]
+    msg = _deserialize(data, Clock)
+    return msg.clock.sec, msg.clock.nanosec
+
+
+class HeaderWire:
+    """Serialized std_msgs/Header with a fixed ``frame_id`` (the done report)."""
+
+    def __init__(self, frame_id: str):
+        msg = Header()
+        msg.frame_id = frame_id
+        self.frame_id = frame_id
+        self.template = bytearray(canonical(HEADER, serialize_message(msg)))
+        self.tail = bytes(self.template[STAMP.stop:])
+
+    def encode(self, sec: int, nanosec: int) -> bytes:
+        struct.pack_into('<iI', self.template, STAMP.start, sec, nanosec)
+        return bytes(self.template)
+
+    def matches(self, data: bytes) -> bool:
+        return (len(data) == len(self.template) and data[:4] == _LITTLE_ENDIAN_CDR
+                and data[STAMP.stop:] == self.tail)
+
+
+def header_fields(data: bytes, known: tuple[HeaderWire, ...] = ()) -> tuple[str, int, int]:
+    """(frame_id, sec, nanosec) of a serialized Header; ValueError if it is none.
+
+    A message in the form of one of the ``known`` encoders is read without deserializing.
+    """
+    for wire in known:
+        if wire.matches(data):
+            return (wire.frame_id, *_CLOCK.unpack(data[:_CLOCK.size])[1:])
+    msg = _deserialize(data, Header)
+    return msg.frame_id, msg.stamp.sec, msg.stamp.nanosec
+
+
+def _deserialize(data: bytes, msg_type):
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception:  # rclpy's own exception type for a failed deserialization
+        raise ValueError(f'not a serialized {msg_type.__name__} ({len(data)} bytes)') from None

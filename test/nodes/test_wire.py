@@ -1,0 +1,116 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The hand-packed messages against rclpy's serializer and an independent CDR reader."""
+
+import math
+import random
+import struct
+
+import pytest
+from rclpy.serialization import serialize_message
+from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+from axis_drive_ros.bag.cdr import HEADER, canonical
+from axis_drive_ros.bag.definitions import JOINT_STATE
+from axis_drive_ros.nodes.topics import FIELDS, codec_by_topic
+from axis_drive_ros.nodes.wire import (
+    HeaderWire,
+    JointStateWire,
+    clock_bytes,
+    clock_stamp,
+    header_fields,
+)
+
+TOPICS = sorted(codec_by_topic())
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+def bits(values):
+    return [struct.pack('<d', v) for v in values]
+
+
+def sample_values(n, seed):
+    rng = random.Random(seed)
+    special = [0.0, -0.0, math.inf, -math.inf, 5e-324, 1.7976931348623157e308]
+    return [rng.choice(special) if rng.random() < 0.3 else rng.uniform(-1e6, 1e6)
+            for _ in range(n)]
+
+
+def rclpy_message(codec, sec, nanosec, values):
+    msg = JointState()
+    codec.fill(msg, values)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    return msg
+
+
+@pytest.mark.parametrize('topic', TOPICS)
+def test_encode_gives_rclpys_serialization_with_zeroed_padding(topic):
+    codec = codec_by_topic()[topic]
+    for seed in range(20):
+        values = sample_values(len(codec.signals), seed)
+        sec, nanosec = seed * 7, seed * 1_000_000
+        expected = canonical(JOINT_STATE, serialize_message(
+            rclpy_message(codec, sec, nanosec, values)))
+        assert JointStateWire(codec).encode(sec, nanosec, values) == expected
+
+
+@pytest.mark.parametrize('topic', TOPICS)
+def test_an_independent_cdr_reader_reads_back_names_arrays_and_stamp(topic):
+    codec = codec_by_topic()[topic]
+    values = sample_values(len(codec.signals), 1)
+    msg = TYPESTORE.deserialize_cdr(JointStateWire(codec).encode(12, 345, values), JOINT_STATE)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (12, 345)
+    assert list(msg.name) == list(codec.signals)
+    for i, (field, value) in enumerate(zip(codec.fields, values)):
+        for other in FIELDS:
+            got = getattr(msg, other)[i]
+            assert bits([got]) == bits([value]) if other == field else math.isnan(got)
+
+
+@pytest.mark.parametrize('topic', TOPICS)
+def test_decode_reads_both_its_own_bytes_and_rclpys(topic):
+    codec = codec_by_topic()[topic]
+    wire = JointStateWire(codec)
+    values = sample_values(len(codec.signals), 2)
+    for data in (wire.encode(3, 4, values),
+                 serialize_message(rclpy_message(codec, 3, 4, values))):
+        sec, nanosec, got = wire.decode(data)
+        assert (sec, nanosec, bits(got)) == (3, 4, bits(values))
+
+
+def test_decode_refuses_another_topics_message_and_garbage():
+    wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
+    codecs = codec_by_topic()
+    demand = wires['demand'].encode(0, 0, [0.0] * len(codecs['demand'].signals))
+    with pytest.raises(ValueError, match='unexpected names'):
+        wires['setpoint'].decode(demand)
+    with pytest.raises(ValueError, match='not a serialized JointState'):
+        wires['setpoint'].decode(demand[:40])
+    short = JointState(name=list(codecs['setpoint'].signals))
+    with pytest.raises(ValueError, match='arrays shorter'):
+        wires['setpoint'].decode(serialize_message(short))
+
+
+def test_clock_bytes_are_rclpys_and_read_back():
+    msg = Clock()
+    msg.clock.sec, msg.clock.nanosec = 17, 999_999_999
+    assert clock_bytes(17, 999_999_999) == serialize_message(msg)
+    assert clock_stamp(serialize_message(msg)) == (17, 999_999_999)
+    with pytest.raises(ValueError, match='not a serialized Clock'):
+        clock_stamp(b'\x00\x01')
+
+
+@pytest.mark.parametrize('frame_id', ['recorder', 'rec', 'ab', 'observer_2'])
+def test_done_report_header_both_ways(frame_id):
+    msg = Header()
+    msg.frame_id = frame_id
+    msg.stamp.sec, msg.stamp.nanosec = 5, 77
+    wire = HeaderWire(frame_id)
+    assert wire.encode(5, 77) == canonical(HEADER, serialize_message(msg))
+    assert header_fields(wire.encode(5, 77), (wire,)) == (frame_id, 5, 77)
+    assert header_fields(serialize_message(msg)) == (frame_id, 5, 77)
+    other = HeaderWire('someone_else')
+    assert header_fields(other.encode(1, 2), (wire,)) == ('someone_else', 1, 2)
