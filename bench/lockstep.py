@@ -6,7 +6,9 @@ Everything is measured in this one run, on the default machine, for ``--duration
 simulated seconds at the 1 ms exchange period.  Steps/s count the stepping phase only
 (after the start barrier).  The floor is a bare rclpy ping-pong among the same number
 of processes (clock, controller, drive, load, recorder) sending the same message types
-and sizes in the same dependency pattern, with no physics and no bookkeeping.
+and sizes in the same dependency pattern (grants, done reports, the recorder on every
+topic), serialized the same way (nodes/wire.py), with no physics, no bookkeeping and no
+bag.
 
 Targets (issue 3): processes >= 1x real time (1000 steps/s) and within 1.25x of the
 floor; in-process >= 3x real time.
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import struct
 import subprocess
 import sys
 import tempfile
@@ -38,24 +41,23 @@ def floor_role(role: str, steps: int, window: int) -> None:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS
+    from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS, grant_interval
     from axis_drive_ros.nodes.topics import codec_by_topic
+    from axis_drive_ros.nodes.wire import JointStateWire, clock_bytes
 
-    codecs = codec_by_topic()
+    wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
     rclpy.init(args=['--ros-args', '-r', '__ns:=/bench'])
     node = Node(role)
     state = {'k': 0, 'clock': 0, 'inbox': {}, 'done': False}
 
     def message(topic, k):
-        msg = JointState()
-        codecs[topic].fill(msg, [float(k)] * len(codecs[topic].signals))
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 10 ** 9)
-        return msg
+        return wires[topic].encode(*stamp(k), [float(k)] * len(wires[topic].codec.signals))
 
     if role == 'clock':
         pub = node.create_publisher(Clock, 'lockstep/clock', CLOCK_QOS)
         ros_clock = node.create_publisher(Clock, '/clock', CLOCK_QOS)
         latest = {'controller': -1, 'drive': -1, 'load': -1, 'recorder': -1}
+        every = grant_interval(window)
 
         def tick():
             while not state['done']:
@@ -67,26 +69,29 @@ def floor_role(role: str, steps: int, window: int) -> None:
                 if k >= steps:
                     state['done'] = True
                     return
-                state['k'] = k + 1
-                msg = Clock()
-                msg.clock.sec, msg.clock.nanosec = divmod((k + 1) * 1_000_000, 10 ** 9)
-                pub.publish(msg)
-                ros_clock.publish(msg)
+                state['k'] = k = k + 1
+                data = clock_bytes(*stamp(k))
+                if k <= 1 or k % every == 0 or k >= steps:
+                    pub.publish(data)
+                ros_clock.publish(data)
 
-        def seen(name, stamp):
-            latest[name] = (stamp.sec * 10 ** 9 + stamp.nanosec) // 1_000_000
+        def seen(name, data):
+            latest[name] = step_of(data)
             tick()
         for name, (topics, _) in ROLES.items():
-            node.create_subscription(JointState, topics[-1],
-                                     lambda m, n=name: seen(n, m.header.stamp), LOCKSTEP_QOS)
-        node.create_subscription(Header, 'lockstep/done',
-                                 lambda m: seen(m.frame_id, m.stamp), LOCKSTEP_QOS)
+            node.create_subscription(JointState, topics[-1], lambda m, n=name: seen(n, m),
+                                     LOCKSTEP_QOS, raw=True)
+        node.create_subscription(Header, 'lockstep/done', lambda m: seen('recorder', m),
+                                 LOCKSTEP_QOS, raw=True)
+        pub.publish(clock_bytes(*stamp(0)))
+        ros_clock.publish(clock_bytes(*stamp(0)))
     else:
         outs, ins = ROLES[role]
         pubs = [(t, node.create_publisher(JointState, t, LOCKSTEP_QOS)) for t in outs]
 
         def advance():
-            while state['k'] < state['clock'] + window - 1 and state['k'] < steps:
+            limit = min(state['clock'] + window - 1 if state['clock'] else 0, steps)
+            while state['k'] < limit:
                 box = state['inbox'].get(state['k'], set())
                 if len(box) < len(ins):
                     return
@@ -97,17 +102,17 @@ def floor_role(role: str, steps: int, window: int) -> None:
             if state['k'] >= steps:
                 state['done'] = True
 
-        def on_input(topic, msg):
-            k = (msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec) // 1_000_000
-            state['inbox'].setdefault(k, set()).add(topic)
+        def on_input(topic, data):
+            state['inbox'].setdefault(step_of(data), set()).add(topic)
             advance()
 
-        def on_clock(msg):
-            state['clock'] = (msg.clock.sec * 10 ** 9 + msg.clock.nanosec) // 1_000_000
+        def on_clock(data):
+            state['clock'] = max(state['clock'], step_of(data))
             advance()
         for t in ins:
-            node.create_subscription(JointState, t, lambda m, t=t: on_input(t, m), LOCKSTEP_QOS)
-        node.create_subscription(Clock, 'lockstep/clock', on_clock, CLOCK_QOS)
+            node.create_subscription(JointState, t, lambda m, t=t: on_input(t, m), LOCKSTEP_QOS,
+                                     raw=True)
+        node.create_subscription(Clock, 'lockstep/clock', on_clock, CLOCK_QOS, raw=True)
         for t, p in pubs:
             p.publish(message(t, 0))
     executor = EventsExecutor()
@@ -120,49 +125,69 @@ def floor_role(role: str, steps: int, window: int) -> None:
     rclpy.try_shutdown()
 
 
+def stamp(k: int) -> tuple[int, int]:
+    return divmod(k * 1_000_000, 10 ** 9)
+
+
+def step_of(data: bytes) -> int:
+    """The 1 ms step of a serialized JointState, Clock or Header (the stamp comes first)."""
+    sec, nanosec = struct.unpack_from('<iI', data, 4)
+    return (sec * 10 ** 9 + nanosec) // 1_000_000
+
+
 def floor(steps: int, window: int) -> float:
     """Steps/s of the bare ping-pong; this process plays the recorder."""
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
+    from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS, OBSERVER_REPORT_EVERY
     from axis_drive_ros.nodes.topics import codec_by_topic
+    from axis_drive_ros.nodes.wire import HeaderWire
 
     procs = [subprocess.Popen([sys.executable, __file__, '--floor-role', role,
                                '--steps', str(steps), '--window', str(window)])
              for role in ('clock', *ROLES)]
     rclpy.init(args=['--ros-args', '-r', '__ns:=/bench'])
     node = Node('recorder')
-    topics = list(codec_by_topic())
+    topics = [(Clock, '/clock', CLOCK_QOS)] + [(JointState, t, LOCKSTEP_QOS)
+                                               for t in codec_by_topic()]
     done = node.create_publisher(Header, 'lockstep/done', LOCKSTEP_QOS)
+    report = HeaderWire('recorder')
     state = {'k': 0, 'inbox': {}, 't0': None, 't1': None}
 
-    def on_msg(topic, msg):
-        k = (msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec) // 1_000_000
-        state['inbox'].setdefault(k, {})[topic] = tuple(msg.position)
+    def on_msg(topic, data):
+        state['inbox'].setdefault(step_of(data), {})[topic] = data
         while len(state['inbox'].get(state['k'], ())) == len(topics):
             del state['inbox'][state['k']]
-            h = Header()
-            h.frame_id = 'recorder'
-            h.stamp.sec, h.stamp.nanosec = divmod(state['k'] * 1_000_000, 10 ** 9)
-            done.publish(h)
+            if state['k'] % OBSERVER_REPORT_EVERY == 0 or state['k'] == steps:
+                done.publish(report.encode(*stamp(state['k'])))
             if state['k'] == 0:
                 state['t0'] = time.perf_counter()
             if state['k'] == steps:
                 state['t1'] = time.perf_counter()
                 return
             state['k'] += 1
-    for t in topics:
-        node.create_subscription(JointState, t, lambda m, t=t: on_msg(t, m), LOCKSTEP_QOS)
+    for msg_type, t, qos in topics:
+        node.create_subscription(msg_type, t, lambda m, t=t: on_msg(t, m), qos, raw=True)
     executor = EventsExecutor()
     executor.add_node(node)
-    while state['t1'] is None:
-        executor.spin_once(timeout_sec=0.1)
-    for p in procs:
-        p.wait(timeout=30)
+    deadline = time.monotonic() + 30 + steps / 100
+    try:
+        while state['t1'] is None:
+            if time.monotonic() > deadline:
+                raise SystemExit(f'floor: stuck at step {state["k"]}')
+            executor.spin_once(timeout_sec=0.1)
+        for p in procs:
+            p.wait(timeout=30)
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
     node.destroy_node()
     rclpy.try_shutdown()
     return steps / (state['t1'] - state['t0'])

@@ -9,10 +9,15 @@ order), it computes ``x[k+1] = update(k, x[k], u[k])`` and publishes ``y[k+1]`` 
 is exactly the pure scheduler's schedule, so a ROS run is bit-identical to
 ``axis-sim run --mode pure``.
 
-The clock allows step ``k + 1`` once it has announced step ``k + 2 - lockstep_window``:
-with the default window 1 a host waits for ``/clock`` to reach ``k + 1``; a window of 2
-lets it compute as soon as its inputs are in, the data dependencies alone keeping the
-hosts together (one message hop per step instead of two).
+No host computes step 1 before the clock's grant of step 1 (the start barrier: every
+participant and observer is up and has published step 0).  After that the clock allows
+step ``k + 1`` once it has granted step ``k + 2 - lockstep_window`` on ``lockstep/clock``:
+with window 1 a host waits for the grant of ``k + 1``; with a window of 2 or more it
+computes as soon as its inputs are in, the data dependencies alone keeping the hosts
+together (one message hop per step instead of two), and the clock grants only every
+``window - 1`` steps (:func:`~.lockstep.grant_interval`).
+
+Messages travel serialized (``raw=True``), packed and unpacked by :mod:`.wire`.
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ from .diagnostics import DiagnosticsReporter
 from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
 from .topics import PRIMARY, STEP_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
+from .wire import JointStateWire, clock_stamp
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
@@ -72,17 +78,19 @@ class ModuleHost(Node):
         names = self.module.output_names()
         # The primary topic goes last: its arrival means the whole step is published.
         order = sorted(codecs(module), key=lambda c: c.topic == PRIMARY[module])
-        self.outputs = [(c, [names.index(s) for s in c.signals], JointState(),
+        self.outputs = [(JointStateWire(c), [names.index(s) for s in c.signals],
                          self.create_publisher(JointState, c.topic, LOCKSTEP_QOS))
                         for c in order]
         self.window = machine.run.lockstep_window
-        self.codecs = codec_by_topic()
+        self.wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
         self.sources = input_sources(module)
         self.input_topics = sorted({t for t, _ in self.sources})
+        # Serialized messages in and out (raw): see wire.py.
         self.subs = [self.create_subscription(
-            JointState, topic, lambda msg, topic=topic: self.on_input(topic, msg), LOCKSTEP_QOS)
-            for topic in self.input_topics]
-        self.clock_sub = self.create_subscription(Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS)
+            JointState, topic, lambda data, topic=topic: self.on_input(topic, data),
+            LOCKSTEP_QOS, raw=True) for topic in self.input_topics]
+        self.clock_sub = self.create_subscription(Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS,
+                                                  raw=True)
         self.finished = Future()
         self.section = module
         self.pending: list[tuple[str, object]] = []
@@ -112,29 +120,31 @@ class ModuleHost(Node):
         outputs = self.outputs
         if self.max_delay:  # test hook: also publish the secondary topics in a random order
             outputs = self._rng.sample(outputs[:-1], len(outputs) - 1) + outputs[-1:]
-        for codec, indices, msg, pub in outputs:
-            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-            codec.fill(msg, [y[i] for i in indices])
-            pub.publish(msg)
+        for wire, indices, pub in outputs:
+            pub.publish(wire.encode(sec, nanosec, [y[i] for i in indices]))
         self.diagnostics.observe(self.k, self.module.diagnose(y))
         if self.k >= self.final_step and not self.finished.done():
             self.finished.set_result(True)
 
-    def on_clock(self, msg: Clock) -> None:
-        step = step_of(msg.clock.sec, msg.clock.nanosec, self.dt_ns)
+    def on_clock(self, data: bytes) -> None:
+        try:
+            step = step_of(*clock_stamp(data), self.dt_ns)
+        except ValueError as err:
+            return self.reject(f'{STEP_TOPIC}: {err}')
         if step > self.requested:
             self.requested = step
             self.advance()
 
-    def on_input(self, topic: str, msg: JointState) -> None:
+    def on_input(self, topic: str, data: bytes) -> None:
         if self.finished.done():
             return
+        wire = self.wires[topic]
         try:
-            step = step_of(msg.header.stamp.sec, msg.header.stamp.nanosec, self.dt_ns)
-            values = self.codecs[topic].values(msg)
+            sec, nanosec, values = wire.decode(data)
+            step = step_of(sec, nanosec, self.dt_ns)
         except ValueError as err:
             return self.reject(f'{topic}: {err}')
-        bad = [(n, v) for n, v in zip(self.codecs[topic].signals, values) if not math.isfinite(v)]
+        bad = [(n, v) for n, v in zip(wire.codec.signals, values) if not math.isfinite(v)]
         if bad:
             return self.reject(f'{topic} step {step}: non-finite {bad[0][0]} = {bad[0][1]!r}')
         if step < self.k:
@@ -188,7 +198,10 @@ class ModuleHost(Node):
         self.pending.clear()
 
     def advance(self) -> None:
-        while self.k < self.requested + self.window - 1 and self.k < self.final_step:
+        # Nothing before the start barrier (the clock's grant of step 1), then up to
+        # window - 1 steps past the latest grant.
+        limit = min(self.requested + self.window - 1 if self.requested else 0, self.final_step)
+        while self.k < limit:
             box = self.inbox.get(self.k)
             if box is None or len(box) < len(self.input_topics):
                 return

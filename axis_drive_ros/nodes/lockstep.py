@@ -23,6 +23,23 @@ LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
 CLOCK_QOS = LOCKSTEP_QOS
 
 
+def grant_interval(window: int) -> int:
+    """Steps between two step grants on ``lockstep/clock`` for a lockstep window.
+
+    A host may compute step ``k + 1`` once the clock has granted step ``k + 2 - window``.
+    When its inputs of step ``k`` are in, the clock can have granted ``k`` at most, so a
+    grant every ``window - 1`` steps never holds a host back that its data would let go;
+    the grants in between would only cost deliveries.  The clock still announces every
+    step on ``/clock``.
+    """
+    return max(1, window - 1)
+
+
+OBSERVER_REPORT_EVERY = 4
+"""An observer (the recorder) reports ``lockstep/done`` every this many steps, and at the
+first and the last step: the clock lets it trail by RECORDER_LAG steps anyway."""
+
+
 def step_nanoseconds(exchange_period: float) -> int:
     """The exchange period as a whole number of nanoseconds (the wire's time unit)."""
     dt_ns = round(exchange_period * 1e9)
@@ -35,16 +52,16 @@ def step_nanoseconds(exchange_period: float) -> int:
 class DoneReporter:
     """Publishes ``lockstep/done``: "participant ``name`` has published step k"."""
 
-    def __init__(self, node, dt_ns: int):
+    def __init__(self, node, dt_ns: int, final_step: int):
+        from .wire import HeaderWire
         self.pub = node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS)
-        self.name = node.get_name()
+        self.wire = HeaderWire(node.get_name())
         self.dt_ns = dt_ns
+        self.final_step = final_step
 
     def report(self, k: int) -> None:
-        msg = Header()
-        msg.stamp.sec, msg.stamp.nanosec = stamp_of(k, self.dt_ns)
-        msg.frame_id = self.name
-        self.pub.publish(msg)
+        if k % OBSERVER_REPORT_EVERY == 0 or k >= self.final_step:
+            self.pub.publish(self.wire.encode(*stamp_of(k, self.dt_ns)))
 
 
 @contextlib.contextmanager

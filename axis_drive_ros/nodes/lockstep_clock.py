@@ -5,11 +5,14 @@
 The module hosts' primary topics (setpoint, velocity, reaction_torque), published last in
 each step, tell the clock that a host has published step k; observers such as the
 recorder report ``lockstep/done`` (std_msgs/Header: ``frame_id`` = participant name,
-``stamp`` = the step completed).  The clock starts (publishes step 1) only when
-every configured participant has reported step 0 — the start barrier, which needs no
-sleep: the done reports are transient-local, so none is lost to discovery.  A
-participant that does not report within ``participant_timeout`` of wall time is an error
-naming it and the step; the clock then exits with status 1.
+``stamp`` = the step completed) every few steps.  The clock starts (grants step 1) only
+when every configured participant and observer has reported step 0 — the start barrier,
+which needs no sleep: every lockstep topic is transient-local, so nothing is lost to
+discovery.  It announces every step on ``/clock`` and grants steps to the hosts on the
+namespaced ``lockstep/clock`` as often as the lockstep window needs
+(:func:`~.lockstep.grant_interval`).  A participant that does not report within
+``participant_timeout`` of wall time is an error naming it and the step; the clock then
+exits with status 1.
 """
 
 from __future__ import annotations
@@ -26,9 +29,17 @@ from std_msgs.msg import Header
 
 from ..model.machine import Machine
 from ..model.params import ParameterError
-from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, ros_session, step_nanoseconds
+from .lockstep import (
+    CLOCK_QOS,
+    LOCKSTEP_QOS,
+    exit_guard,
+    grant_interval,
+    ros_session,
+    step_nanoseconds,
+)
 from .parameters import declare_section, machine_from_node
-from .topics import CLOCK_TOPIC, DONE_TOPIC, PRIMARY, STEP_TOPIC, step_of
+from .topics import CLOCK_TOPIC, DONE_TOPIC, PRIMARY, STEP_TOPIC, codec_by_topic, step_of
+from .wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 
 DEFAULT_PARTICIPANTS = ['controller', 'drive', 'load']
 RECORDER_LAG = 8
@@ -68,10 +79,16 @@ class LockstepClock(Node):
         # /clock carries the same time for ROS tools.
         self.pub = self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS)
         self.ros_clock = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
-        self.sub = self.create_subscription(Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS)
+        self.sub = self.create_subscription(Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS,
+                                            raw=True)
+        self.done_forms = tuple(HeaderWire(o) for o in self.observers)
+        self.grant_every = grant_interval(machine.run.lockstep_window)
+        # Serialized messages (raw): see wire.py.
+        wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
         self.primary_subs = [self.create_subscription(
-            JointState, PRIMARY[p], lambda msg, p=p: self.on_step(p, msg.header.stamp),
-            LOCKSTEP_QOS) for p in self.participants if p in PRIMARY]
+            JointState, PRIMARY[p], lambda data, p=p, w=wires[PRIMARY[p]]:
+            self.on_primary(p, w, data), LOCKSTEP_QOS, raw=True)
+            for p in self.participants if p in PRIMARY]
         self.finished = Future()
         self.error: str | None = None
         self.k = 0
@@ -83,18 +100,29 @@ class LockstepClock(Node):
 
     def publish_step(self) -> None:
         self.kill.at(self.k)
-        msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = divmod(self.k * self.dt_ns, 1_000_000_000)
-        self.pub.publish(msg)
-        self.ros_clock.publish(msg)
+        data = clock_bytes(*divmod(self.k * self.dt_ns, 1_000_000_000))
+        if self.k <= 1 or self.k % self.grant_every == 0 or self.k >= self.final_step:
+            self.pub.publish(data)
+        self.ros_clock.publish(data)
 
-    def on_done(self, msg: Header) -> None:
-        if msg.frame_id not in PRIMARY:
-            self.on_step(msg.frame_id, msg.stamp)
-
-    def on_step(self, participant: str, stamp) -> None:
+    def on_done(self, data: bytes) -> None:
         try:
-            step = step_of(stamp.sec, stamp.nanosec, self.dt_ns)
+            participant, sec, nanosec = header_fields(data, self.done_forms)
+        except ValueError:
+            return
+        if participant not in PRIMARY:
+            self.on_step(participant, sec, nanosec)
+
+    def on_primary(self, participant: str, wire: JointStateWire, data: bytes) -> None:
+        try:
+            sec, nanosec, _ = wire.decode(data)
+        except ValueError:
+            return  # the hosts reading it report a bad message
+        self.on_step(participant, sec, nanosec)
+
+    def on_step(self, participant: str, sec: int, nanosec: int) -> None:
+        try:
+            step = step_of(sec, nanosec, self.dt_ns)
         except ValueError:
             return
         if self.latest.get(participant, step) >= step:

@@ -104,7 +104,7 @@ class Recorder(Node):
         self.stepping_started: float | None = None
         self.stepping_wall_time: float | None = None
         self.finished = Future()
-        self.done = DoneReporter(self, self.dt_ns)
+        self.done = DoneReporter(self, self.dt_ns, self.final_step)
         self.subs = [self.create_subscription(
             TYPES[spec.type], spec.name, lambda data, i=i: self.on_message(i, data),
             _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS), raw=True)

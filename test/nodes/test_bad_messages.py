@@ -18,7 +18,7 @@ from axis_drive_ros.model.scheduler import simulate
 from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
 
 
-def intruder(action, done, after_step=150):
+def intruder(action, done, acted, after_step=150):
     """Own rclpy context: wait for /clock to pass ``after_step``, then act on the axis."""
     ctx = Context()
     rclpy.init(context=ctx)
@@ -36,6 +36,7 @@ def intruder(action, done, after_step=150):
             executor.spin_once(timeout_sec=0.05)
         if not done.is_set():
             action(pub, seen)
+            acted.set()
             while not done.is_set():
                 executor.spin_once(timeout_sec=0.05)
         node.destroy_node()
@@ -43,16 +44,18 @@ def intruder(action, done, after_step=150):
         rclpy.try_shutdown(context=ctx)
 
 
-def run_with(tmp_path, action, duration=3.0):
+def run_with(tmp_path, action, duration=5.0):
+    """Run the axis with an intruder; the intruder must have acted before the run ended."""
     machine = Machine.default().with_overrides([f'run.duration={duration}'])
-    done = threading.Event()
-    thread = threading.Thread(target=intruder, args=(action, done))
+    done, acted = threading.Event(), threading.Event()
+    thread = threading.Thread(target=intruder, args=(action, done, acted))
     thread.start()
     try:
         return machine, runner.run_processes(machine, str(tmp_path))
     finally:
         done.set()
         thread.join(timeout=30)
+        assert acted.is_set(), 'the run ended before the intruder acted'
 
 
 def nan_setpoint(pub, seen):

@@ -5,6 +5,7 @@
 import pytest
 
 from axis_drive_ros import runner
+from axis_drive_ros.nodes.lockstep import ros_session
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -26,7 +27,7 @@ def test_processes_and_in_process_match_pure_bit_for_bit(tmp_path, default_pure,
     assert procs.stepping_wall_time > 0
 
 
-@pytest.mark.parametrize('window', [1, 3])
+@pytest.mark.parametrize('window', [1, 3, 8])
 def test_delayed_and_reordered_deliveries_give_the_same_bits(tmp_path, window,
                                                              assert_bit_identical):
     machine = Machine.default().with_overrides(['run.duration=0.15',
@@ -44,3 +45,28 @@ def test_stalled_node_is_named_and_nothing_is_left_running(tmp_path):
     with pytest.raises(runner.RunFailed, match=r"participant 'load' did not complete step 50"):
         runner.run_processes(machine, str(tmp_path), extra_params=extra)
     # The isolated_dds fixture then checks that no process of this domain is left.
+
+
+@pytest.mark.parametrize('window', [2, 8])
+def test_no_host_passes_the_start_barrier_while_an_observer_is_missing(tmp_path, window):
+    from rclpy.experimental import EventsExecutor
+
+    from axis_drive_ros.nodes.host import ModuleHost
+    from axis_drive_ros.nodes.lockstep_clock import LockstepClock
+    machine = Machine.default().with_overrides([f'run.lockstep_window={window}'])
+    params = runner.write_params(machine, str(tmp_path / 'params.yaml'),
+                                 {'lockstep_clock': {'startup_timeout': 1.0}})
+    with ros_session(runner.ros_args(params, '/barrier'), signal_handlers=False):
+        hosts = [ModuleHost(m) for m in ('controller', 'drive', 'load')]
+        clock = LockstepClock()   # waits for the recorder, which never comes
+        executor = EventsExecutor()
+        for node in hosts + [clock]:
+            executor.add_node(node)
+        executor.spin_until_future_complete(clock.finished, timeout_sec=10.0)
+        assert clock.finished.done() and not clock.finished.result()
+        assert "'recorder' did not start" in clock.error
+        assert [h.k for h in hosts] == [0, 0, 0]   # each has its step-0 inputs, yet waits
+        assert all(len(h.inbox.get(0, {})) == len(h.input_topics) for h in hosts)
+        for node in hosts + [clock]:
+            executor.remove_node(node)
+            node.destroy_node()
