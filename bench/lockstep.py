@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import struct
 import subprocess
 import sys
@@ -193,27 +194,35 @@ def floor(steps: int, window: int) -> float:
     return steps / (state['t1'] - state['t0'])
 
 
-def axis_modes(duration: float, window: int) -> dict[str, float]:
+MODES = ('floor', 'processes', 'in-process', 'pure')
+
+
+def measure(mode: str, duration: float, window: int) -> float:
+    """Steps/s of one run of ``mode``."""
     from axis_drive_ros import runner
     from axis_drive_ros.model.machine import Machine
     from axis_drive_ros.model.scheduler import simulate
     machine = Machine.default().with_overrides([f'run.duration={duration}',
                                                 f'run.lockstep_window={window}'])
     steps = machine.run.steps
-    out = {}
-    for mode, run in (('processes', runner.run_processes), ('in-process', runner.run_in_process)):
-        with tempfile.TemporaryDirectory() as d:
-            out[mode] = steps / run(machine, d).stepping_wall_time
-    start = time.perf_counter()
-    simulate(machine)
-    out['pure'] = steps / (time.perf_counter() - start)
-    return out
+    if mode == 'floor':
+        return floor(steps, window)
+    if mode == 'pure':
+        start = time.perf_counter()
+        simulate(machine)
+        return steps / (time.perf_counter() - start)
+    run = runner.run_processes if mode == 'processes' else runner.run_in_process
+    with tempfile.TemporaryDirectory() as d:
+        return steps / run(machine, d).stepping_wall_time
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=3.0)
     parser.add_argument('--windows', type=int, nargs='+', default=[1, 2])
+    parser.add_argument('--modes', nargs='+', choices=MODES, default=list(MODES))
+    parser.add_argument('--repeat', type=int, default=3,
+                        help='runs of each mode, interleaved; the median is reported')
     parser.add_argument('--floor-role')
     parser.add_argument('--steps', type=int)
     parser.add_argument('--window', type=int, default=1)
@@ -223,15 +232,22 @@ def main():
     os.environ.setdefault('ROS_DOMAIN_ID', '42')
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     steps = int(round(args.duration / 1e-3))
-    print(f'{steps} steps of 1 ms; steps/s of the stepping phase (1000 = real time)')
+    print(f'{steps} steps of 1 ms; steps/s of the stepping phase (1000 = real time); '
+          f'median of {args.repeat} interleaved runs')
     for window in args.windows:
-        bare = floor(steps, window)
-        modes = axis_modes(args.duration, window)
+        rates: dict[str, list[float]] = {m: [] for m in args.modes}
+        for _ in range(args.repeat):
+            for mode in args.modes:
+                rates[mode].append(measure(mode, args.duration, window))
+        median = {m: statistics.median(r) for m, r in rates.items()}
         print(f'lockstep_window={window}:')
-        print(f'  bare rclpy floor (5 processes) {bare:8.0f} steps/s  {bare / 1000:5.2f}x RT')
-        for mode, rate in modes.items():
-            ratio = f'floor/{mode} = {bare / rate:4.2f}' if mode == 'processes' else ''
-            print(f'  {mode:<30} {rate:8.0f} steps/s  {rate / 1000:5.2f}x RT  {ratio}')
+        for mode, rate in median.items():
+            label = 'bare rclpy floor (5 processes)' if mode == 'floor' else mode
+            spread = f'[{min(rates[mode]):.0f}..{max(rates[mode]):.0f}]'
+            ratio = (f'floor/processes = {median["floor"] / rate:4.2f}'
+                     if mode == 'processes' and 'floor' in median else '')
+            print(f'  {label:<30} {rate:8.0f} steps/s {spread:>13}  {rate / 1000:6.2f}x RT  '
+                  f'{ratio}')
 
 
 if __name__ == '__main__':

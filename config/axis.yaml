@@ -6,7 +6,7 @@
     exchange_period: 0.001  # (0, 1] s; lockstep exchange period between the nodes (read-only)
     internal_step: 0.0001  # (0, 1] s; drive sub-step while the amplifier saturates; exchange_period must be a whole multiple of it
     duration: 0.6  # (0, 1e+06] s; simulated time
-    lockstep_window: 2  # [1, 8] step; ROS nodes: a node may compute step k once the clock has granted k + 1 - window (1: wait for every grant; 2: one message hop per step; results identical for any value) [bench/lockstep.py: 2 is ~1.4x faster than 1]
+    lockstep_window: 5  # [1, 8] step; ROS nodes: a node may compute step k once the clock has granted k + 1 - window (1: wait for every grant; 2 or more: one message hop per step, a grant every window - 1 steps; results identical for any value) [bench/lockstep.py: 2 is ~1.4x faster than 1, 5 ~1.1x faster than 2]
 /**/controller:
   ros__parameters:
     demand:

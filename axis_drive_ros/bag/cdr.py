@@ -100,6 +100,10 @@ def _mask(size: int, ranges) -> int:
     return int.from_bytes(out, 'little')
 
 
+_CANONICAL_FORMS: dict[tuple[str, int], list[list[tuple[int, int, bytes]]]] = {}
+"""(type, size) -> the structure (all but the stamp and the values) of canonical messages
+seen, as byte ranges: a message that has one is canonical as it is."""
+
 _LAYOUTS: dict[tuple[str, int], list[tuple[int, int, int]]] = {}
 """(type, size) -> [(check mask, expected bits, keep mask)] of the layouts seen."""
 
@@ -114,6 +118,9 @@ def canonical(type_name: str, data) -> bytes:
     """
     data = bytes(data)
     size = len(data)
+    for form in _CANONICAL_FORMS.get((type_name, size), ()):
+        if all(data[a:b] == chunk for a, b, chunk in form):
+            return data   # already canonical: its structure bytes, padding zero, are known
     value = int.from_bytes(data, 'little')
     known = _LAYOUTS.setdefault((type_name, size), [])
     for check, expected, keep in known:
@@ -127,4 +134,9 @@ def canonical(type_name: str, data) -> bytes:
     check = keep & ~_mask(size, values + [(4, 12)])
     if len(known) < 16:
         known.append((check, value & check, keep))
-    return (value & keep).to_bytes(size, 'little')
+    out = (value & keep).to_bytes(size, 'little')
+    forms = _CANONICAL_FORMS.setdefault((type_name, size), [])
+    if len(forms) < 16:
+        edges = [0] + [x for r in sorted(values + [(4, 12)]) for x in r] + [size]
+        forms.append([(a, b, out[a:b]) for a, b in zip(edges[::2], edges[1::2]) if b > a])
+    return out

@@ -20,11 +20,10 @@ import yaml
 from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Footer, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
-from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import JointState
 
 from ..model.scheduler import Trace
 from ..nodes.topics import CLOCK_TOPIC, MODULES, codecs
+from ..nodes.wire import JointStateWire
 from .writer import COMPLETE, INFO_RECORD, MCAP_FILE, METADATA_FILE, PARTIAL
 
 
@@ -187,8 +186,12 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float) -> Trace:
                       and name.endswith('/' + codec.topic)), None)
             if i is None and rows:
                 raise BagError(f'no topic .../{codec.topic} in the bag')
-            data = np.array([codec.values(deserialize_message(r[i], JointState)) for r in rows],
-                            dtype=np.float64).reshape(len(rows), len(codec.signals))
+            decode = JointStateWire(codec).decode
+            try:
+                data = np.array([decode(r[i])[2] for r in rows],
+                                dtype=np.float64).reshape(len(rows), len(codec.signals))
+            except ValueError as err:
+                raise BagError(f'.../{codec.topic}: {err}') from None
             for j, name in enumerate(codec.signals):
                 values[name] = data[:, j].copy()
         outputs[module] = {n: values[n] for n in MODULES[module].output_names()}

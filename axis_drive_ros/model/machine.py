@@ -37,11 +37,13 @@ class RunParams(Params):
                                  desc='drive sub-step while the amplifier saturates; '
                                       'exchange_period must be a whole multiple of it')
     duration: float = param(0.6, 's', 0.0, 1e6, lo_open=True, desc='simulated time')
-    lockstep_window: int = param(2, 'step', 1, 8, integer=True,
+    lockstep_window: int = param(5, 'step', 1, 8, integer=True,
                                  desc='ROS nodes: a node may compute step k once the clock has '
-                                      'granted k + 1 - window (1: wait for every grant; 2: one '
-                                      'message hop per step; results identical for any value)',
-                                 source='bench/lockstep.py: 2 is ~1.4x faster than 1')
+                                      'granted k + 1 - window (1: wait for every grant; 2 or '
+                                      'more: one message hop per step, a grant every window - 1 '
+                                      'steps; results identical for any value)',
+                                 source='bench/lockstep.py: 2 is ~1.4x faster than 1, '
+                                        '5 ~1.1x faster than 2')
 
     def validate(self):
         ratio = self.exchange_period / self.internal_step

@@ -26,6 +26,8 @@ inertia ratio, and stiff friction near zero speed cannot chatter.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .amplifier import Amplifier
@@ -61,6 +63,7 @@ class Module:
         return tuple(n for n, _ in cls.OUTPUTS)
 
     @classmethod
+    @functools.cache
     def output_index(cls, name: str) -> int:
         return cls.output_names().index(name)
 

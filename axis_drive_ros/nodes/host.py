@@ -100,7 +100,8 @@ class ModuleHost(Node):
             int(self.get_parameter('diagnostics_period').value),
             lambda k: stamp_of(k, self.dt_ns))
         self.inbox: dict[int, dict[str, tuple]] = {}
-        self.applied: dict[tuple[str, int], tuple] = {}
+        # Per input topic, a ring of the last HISTORY applied (step, values).
+        self.applied = {topic: [None] * self.HISTORY for topic in self.input_topics}
         self.error: str | None = None
         self.k = 0
         self.requested = 0
@@ -144,12 +145,13 @@ class ModuleHost(Node):
             step = step_of(sec, nanosec, self.dt_ns)
         except ValueError as err:
             return self.reject(f'{topic}: {err}')
-        bad = [(n, v) for n, v in zip(wire.codec.signals, values) if not math.isfinite(v)]
-        if bad:
-            return self.reject(f'{topic} step {step}: non-finite {bad[0][0]} = {bad[0][1]!r}')
+        if not all(map(math.isfinite, values)):
+            name, value = next((n, v) for n, v in zip(wire.codec.signals, values)
+                               if not math.isfinite(v))
+            return self.reject(f'{topic} step {step}: non-finite {name} = {value!r}')
         if step < self.k:
             # A valid repeat of a recently applied step is ignored; anything else is not.
-            if self.applied.get((topic, step)) == values:
+            if self.applied[topic][step % self.HISTORY] == (step, values):
                 return
             return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
                                'repeat what was applied')
@@ -209,8 +211,7 @@ class ModuleHost(Node):
             if self.pending:
                 self.apply_pending()
             for topic, values in box.items():
-                self.applied[(topic, self.k)] = values
-                self.applied.pop((topic, self.k - self.HISTORY), None)
+                self.applied[topic][self.k % self.HISTORY] = (self.k, values)
             u = [box[topic][i] for topic, i in self.sources]
             self.x = self.module.update(self.k, self.x, u)
             self.k += 1

@@ -115,7 +115,7 @@ class LockstepClock(Node):
 
     def on_primary(self, participant: str, wire: JointStateWire, data: bytes) -> None:
         try:
-            sec, nanosec, _ = wire.decode(data)
+            sec, nanosec = wire.stamp(data)
         except ValueError:
             return  # the hosts reading it report a bad message
         self.on_step(participant, sec, nanosec)
@@ -128,13 +128,20 @@ class LockstepClock(Node):
         if self.latest.get(participant, step) >= step:
             return
         self.latest[participant] = step
-        while not self.finished.done() and not self.waiting_for():
+        while not self.finished.done() and self.ready():
             self.last_progress = time.monotonic()
             if self.k >= self.final_step:
                 self.finished.set_result(True)
                 return
             self.k += 1
             self.publish_step()
+
+    def ready(self) -> bool:
+        """Nobody holds back the next step (the cheap form of :meth:`waiting_for`)."""
+        latest = self.latest
+        lag = 0 if self.k == 0 or self.k >= self.final_step else RECORDER_LAG
+        return (all(latest[p] >= self.k for p in self.participants)
+                and all(latest[o] >= self.k - lag for o in self.observers))
 
     def waiting_for(self) -> list[str]:
         """Participants holding back the next step (at start and end observers too)."""

@@ -43,6 +43,7 @@ class JointStateWire:
         cuts = [(STAMP.start, STAMP.stop)] + arrays
         edges = [0] + [x for cut in cuts for x in cut] + [len(template)]
         chunks = [template[a:b] for a, b in zip(edges[::2], edges[1::2])]
+        self.form = [(a, b, template[a:b]) for a, b in zip(edges[::2], edges[1::2]) if b > a]
         self.struct = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
             f'{len(c)}s{n}d' for c in chunks[1:-1]) + f'{len(chunks[-1])}s')
         args: list = [chunks[0], 0, 0]
@@ -65,6 +66,12 @@ class JointStateWire:
         for slot, value in zip(self.slots, values):
             args[slot] = value
         return self.struct.pack(*args)
+
+    def stamp(self, data: bytes) -> tuple[int, int]:
+        """(sec, nanosec) alone, as cheaply as the message's form allows."""
+        if len(data) == self.struct.size and all(data[a:b] == c for a, b, c in self.form):
+            return _CLOCK.unpack_from(data)[1:]
+        return self.decode(data)[:2]
 
     def decode(self, data: bytes) -> tuple[int, int, tuple[float, ...]]:
         """(sec, nanosec, values in ``signals`` order); ValueError if it is not this topic's."""

@@ -95,6 +95,16 @@ def test_canonical_form_zeroes_the_padding_and_nothing_else():
     assert (17, 20) in cdr.padding(JOINT_STATE, serialize_message(joint_state(['a'])))
 
 
+def test_padding_is_zeroed_even_once_the_canonical_form_is_known():
+    names = ['command', 'x']
+    out = cdr.canonical(JOINT_STATE, serialize_message(joint_state(names)))
+    assert cdr.canonical(JOINT_STATE, out) == out   # the form is known now
+    dirty = bytearray(out)
+    for a, b in cdr.padding(JOINT_STATE, out):
+        dirty[a:b] = b'\xaa' * (b - a)
+    assert bytes(dirty) != out and cdr.canonical(JOINT_STATE, bytes(dirty)) == out
+
+
 def test_unknown_layout_is_left_untouched():
     data = serialize_message(joint_state(['a']))
     assert cdr.canonical(JOINT_STATE, data[:-3]) == data[:-3]

@@ -35,7 +35,7 @@ def listen(statuses, stop):
 
 def test_following_error_over_its_limit_is_an_error(tmp_path):
     machine = Machine.default().with_overrides(
-        ['run.duration=3.5', 'controller.demand.start_time=2.5',  # after discovery
+        ['run.duration=6.0', 'controller.demand.start_time=5.0',  # well after discovery
          'controller.position_controller.following_error_limit=0.001'])
     statuses, stop = [], threading.Event()
     thread = threading.Thread(target=listen, args=(statuses, stop))

@@ -5,9 +5,9 @@
 import pytest
 
 from axis_drive_ros import runner
-from axis_drive_ros.nodes.lockstep import ros_session
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
+from axis_drive_ros.nodes.lockstep import ros_session
 
 
 @pytest.fixture(scope='module')

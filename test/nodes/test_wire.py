@@ -114,3 +114,14 @@ def test_done_report_header_both_ways(frame_id):
     assert header_fields(serialize_message(msg)) == (frame_id, 5, 77)
     other = HeaderWire('someone_else')
     assert header_fields(other.encode(1, 2), (wire,)) == ('someone_else', 1, 2)
+
+
+@pytest.mark.parametrize('topic', TOPICS)
+def test_stamp_alone_from_either_form(topic):
+    codec = codec_by_topic()[topic]
+    wire = JointStateWire(codec)
+    values = sample_values(len(codec.signals), 3)
+    assert wire.stamp(wire.encode(8, 9, values)) == (8, 9)
+    assert wire.stamp(serialize_message(rclpy_message(codec, 8, 9, values))) == (8, 9)
+    with pytest.raises(ValueError):
+        wire.stamp(b'\x00\x01\x00\x00' + bytes(8))
