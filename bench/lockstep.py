@@ -27,9 +27,9 @@ import time
 
 ROLES = {
     # role: (topics published in order (last = step done), topics it waits for)
-    'controller': (('demand', 'setpoint'), ('velocity', 'reaction_torque')),
+    'controller': (('setpoint', 'demand'), ('velocity', 'reaction_torque')),
     'drive': (('velocity',), ('setpoint', 'reaction_torque')),
-    'load': (('load/torques', 'reaction_torque'), ('velocity',)),
+    'load': (('reaction_torque', 'load/torques'), ('velocity',)),
 }
 
 

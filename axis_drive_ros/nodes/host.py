@@ -5,7 +5,7 @@
 At step ``k`` the host holds the module state ``x[k]`` and has published ``y[k]``.  When
 the clock allows step ``k + 1`` and the inputs stamped ``k`` have all arrived (in any
 order), it computes ``x[k+1] = update(k, x[k], u[k])`` and publishes ``y[k+1]`` stamped
-``t_{k+1}``; its primary topic, published last, tells the clock the step is done.  That
+``t_{k+1}``; its last topic (:data:`~.topics.LAST_TOPIC`) tells the clock the step is done.  That
 is exactly the pure scheduler's schedule, so a ROS run is bit-identical to
 ``axis-sim run --mode pure``.
 
@@ -40,7 +40,7 @@ from ..model.params import ParameterError
 from .diagnostics import DiagnosticsReporter
 from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, ros_session, step_nanoseconds
 from .parameters import declare_section, machine_from_node
-from .topics import PRIMARY, STEP_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
+from .topics import LAST_TOPIC, STEP_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
 from .wire import JointStateWire, clock_stamp
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
@@ -76,8 +76,8 @@ class ModuleHost(Node):
         self.kill = InjectedSignal(self)
         self._rng = random.Random(module)
         names = self.module.output_names()
-        # The primary topic goes last: its arrival means the whole step is published.
-        order = sorted(codecs(module), key=lambda c: c.topic == PRIMARY[module])
+        # The last topic's arrival means the whole step is published.
+        order = sorted(codecs(module), key=lambda c: c.topic == LAST_TOPIC[module])
         self.outputs = [(JointStateWire(c), [names.index(s) for s in c.signals],
                          self.create_publisher(JointState, c.topic, LOCKSTEP_QOS))
                         for c in order]
@@ -119,7 +119,7 @@ class ModuleHost(Node):
         y = self.module.output(self.k, self.x)
         sec, nanosec = stamp_of(self.k, self.dt_ns)
         outputs = self.outputs
-        if self.max_delay:  # test hook: also publish the secondary topics in a random order
+        if self.max_delay:  # test hook: also publish the other topics in a random order
             outputs = self._rng.sample(outputs[:-1], len(outputs) - 1) + outputs[-1:]
         for wire, indices, pub in outputs:
             pub.publish(wire.encode(sec, nanosec, [y[i] for i in indices]))

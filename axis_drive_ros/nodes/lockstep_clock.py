@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The lockstep clock: publishes step k on /clock once every participant has done k - 1.
 
-The module hosts' primary topics (setpoint, velocity, reaction_torque), published last in
-each step, tell the clock that a host has published step k; observers such as the
+The module hosts' last topics (demand, velocity, load/torques: ``LAST_TOPIC``) tell the
+clock that a host has published step k; observers such as the
 recorder report ``lockstep/done`` (std_msgs/Header: ``frame_id`` = participant name,
 ``stamp`` = the step completed) every few steps.  The clock starts (grants step 1) only
 when every configured participant and observer has reported step 0 — the start barrier,
@@ -38,7 +38,7 @@ from .lockstep import (
     step_nanoseconds,
 )
 from .parameters import declare_section, machine_from_node
-from .topics import CLOCK_TOPIC, DONE_TOPIC, PRIMARY, STEP_TOPIC, codec_by_topic, step_of
+from .topics import CLOCK_TOPIC, DONE_TOPIC, LAST_TOPIC, STEP_TOPIC, codec_by_topic, step_of
 from .wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 
 DEFAULT_PARTICIPANTS = ['controller', 'drive', 'load']
@@ -85,10 +85,10 @@ class LockstepClock(Node):
         self.grant_every = grant_interval(machine.run.lockstep_window)
         # Serialized messages (raw): see wire.py.
         wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
-        self.primary_subs = [self.create_subscription(
-            JointState, PRIMARY[p], lambda data, p=p, w=wires[PRIMARY[p]]:
-            self.on_primary(p, w, data), LOCKSTEP_QOS, raw=True)
-            for p in self.participants if p in PRIMARY]
+        self.done_subs = [self.create_subscription(
+            JointState, LAST_TOPIC[p], lambda data, p=p, w=wires[LAST_TOPIC[p]]:
+            self.on_last_topic(p, w, data), LOCKSTEP_QOS, raw=True)
+            for p in self.participants if p in LAST_TOPIC]
         self.finished = Future()
         self.error: str | None = None
         self.k = 0
@@ -110,10 +110,10 @@ class LockstepClock(Node):
             participant, sec, nanosec = header_fields(data, self.done_forms)
         except ValueError:
             return
-        if participant not in PRIMARY:
+        if participant not in LAST_TOPIC:
             self.on_step(participant, sec, nanosec)
 
-    def on_primary(self, participant: str, wire: JointStateWire, data: bytes) -> None:
+    def on_last_topic(self, participant: str, wire: JointStateWire, data: bytes) -> None:
         try:
             sec, nanosec = wire.stamp(data)
         except ValueError:

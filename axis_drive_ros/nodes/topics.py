@@ -50,8 +50,11 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
 }
 """module -> topic (relative to the axis namespace) -> ((signal, field), ...)."""
 
-PRIMARY = {'controller': 'setpoint', 'drive': 'velocity', 'load': 'reaction_torque'}
-"""The topic each module publishes last in a step: the clock takes it as "step done"."""
+LAST_TOPIC = {'controller': 'demand', 'drive': 'velocity', 'load': 'load/torques'}
+"""The topic each module publishes last in a step: the clock takes it as "step done".
+
+The topics other modules read (setpoint, reaction_torque) go out first, so a host's
+recorder-only topic never delays the next module's step."""
 
 DONE_TOPIC = 'lockstep/done'   # std_msgs/Header: frame_id = participant, stamp = step time
 CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock: sim time for ROS tools
@@ -146,7 +149,7 @@ def markdown_table(namespace: str = '/x_axis') -> str:
     for module in MODULES:
         for topic, _ in input_sources(module):
             readers.setdefault(topic, set()).add(module)
-    for module, topic in PRIMARY.items():
+    for module, topic in LAST_TOPIC.items():
         readers.setdefault(topic, set()).add('lockstep_clock')
     rows = ['| topic | type | signals: field (unit) | publisher | subscribers |',
             '|---|---|---|---|---|']
