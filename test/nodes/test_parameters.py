@@ -37,9 +37,10 @@ def test_out_of_range_override_is_refused_with_the_range():
     assert r.returncode == 2 and '(0, 10] kg*m^2' in r.stderr
 
 
-def set_gain_during_run(results, after_step, name, value):
+def set_gain_during_run(results, after_step, name, value, stop):
     """In a thread with its own rclpy context: once /clock passes ``after_step``, set one
-    parameter of /x_axis/drive through its set_parameters service."""
+    parameter of /x_axis/drive through its set_parameters service (unless ``stop`` is set
+    first: the run is over)."""
     ctx = Context()
     rclpy.init(context=ctx)
     try:
@@ -51,6 +52,8 @@ def set_gain_during_run(results, after_step, name, value):
             'step', (m.clock.sec * 10 ** 9 + m.clock.nanosec) // 1_000_000), 10)
         client = node.create_client(SetParameters, '/x_axis/drive/set_parameters')
         while not client.service_is_ready() or seen['step'] < after_step:
+            if stop.is_set():
+                return
             executor.spin_once(timeout_sec=0.05)
         request = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
             type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
@@ -69,16 +72,19 @@ def set_gain_during_run(results, after_step, name, value):
 
 def test_gain_change_mid_run_matches_pure_run_with_the_change_at_that_step(
         tmp_path, assert_bit_identical):
-    machine = Machine.default().with_overrides(['run.duration=4.0'])
+    # Long enough for the tuner to discover the drive's service on a loaded machine.
+    machine = Machine.default().with_overrides(['run.duration=8.0'])
     gain = machine['drive.preamplifier'].gain * 0.7
-    results = {}
+    results, stop = {}, threading.Event()
     tuner = threading.Thread(target=set_gain_during_run,
-                             args=(results, 300, 'preamplifier.gain', gain))
+                             args=(results, 300, 'preamplifier.gain', gain, stop))
     tuner.start()
     try:
         trace = runner.run_processes(machine, str(tmp_path))
     finally:
+        stop.set()
         tuner.join(timeout=60)
+    assert 'result' in results, 'the run ended before the tuner could set the gain'
     assert results['result'].successful
     assert not results['read_only'].successful and 'read-only' in results['read_only'].reason
     log = (tmp_path / 'drive.log').read_text()
