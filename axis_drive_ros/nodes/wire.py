@@ -14,6 +14,7 @@ big-endian) is deserialized the usual way, so nothing a standard publisher sends
 
 from __future__ import annotations
 
+import operator
 import struct
 
 from rclpy.serialization import deserialize_message, serialize_message
@@ -53,19 +54,24 @@ class JointStateWire:
             args += [chunk] + [NAN] * n
         self.constants.append(len(args))
         self.args = args + [chunks[-1]]
-        self.expected = [self.args[i] for i in self.constants]
+        self.expected = tuple(self.args[i] for i in self.constants)
         # Where each signal's value sits among the struct's arguments.
         first = self.constants[1] + 1
-        self.slots = [first + FIELDS.index(f) * (n + 1) + i for i, f in enumerate(codec.fields)]
+        slots = [first + FIELDS.index(f) * (n + 1) + i for i, f in enumerate(codec.fields)]
+        self.constants_of = _picker(self.constants)
+        self.values_of = _picker(slots)
+        # encode() gathers the struct's arguments from [sec, nanosec, *values, *fixed] in
+        # one call: the fixed part holds the chunks and a NaN for the unused slots.
+        fixed = [a for i, a in enumerate(self.args) if i in self.constants] + [NAN]
+        source = {1: 0, 2: 1} | {slot: 2 + j for j, slot in enumerate(slots)}
+        chunk_at = {i: 2 + n + j for j, i in enumerate(self.constants)}
+        self.fixed = fixed
+        self.gather = _picker([source.get(i, chunk_at.get(i, 2 + n + len(fixed) - 1))
+                               for i in range(len(self.args))])
 
     def encode(self, sec: int, nanosec: int, values) -> bytes:
         """The serialized message stamped (sec, nanosec), ``values`` in ``signals`` order."""
-        args = self.args.copy()
-        args[1] = sec
-        args[2] = nanosec
-        for slot, value in zip(self.slots, values):
-            args[slot] = value
-        return self.struct.pack(*args)
+        return self.struct.pack(*self.gather([sec, nanosec, *values, *self.fixed]))
 
     def stamp(self, data: bytes) -> tuple[int, int]:
         """(sec, nanosec) alone, as cheaply as the message's form allows."""
@@ -77,10 +83,18 @@ class JointStateWire:
         """(sec, nanosec, values in ``signals`` order); ValueError if it is not this topic's."""
         if len(data) == self.struct.size:
             fields = self.struct.unpack(data)
-            if [fields[i] for i in self.constants] == self.expected:
-                return fields[1], fields[2], tuple(fields[i] for i in self.slots)
+            if self.constants_of(fields) == self.expected:
+                return fields[1], fields[2], self.values_of(fields)
         msg = _deserialize(data, JointState)
         return msg.header.stamp.sec, msg.header.stamp.nanosec, self.codec.values(msg)
+
+
+def _picker(indices):
+    """A function returning the items at ``indices`` of a sequence, always as a tuple."""
+    if len(indices) == 1:
+        (i,) = indices
+        return lambda seq: (seq[i],)
+    return operator.itemgetter(*indices)
 
 
 _CLOCK = struct.Struct('<4siI')
