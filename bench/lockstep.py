@@ -36,6 +36,7 @@ ROLES = {
 def floor_role(role: str, steps: int, window: int) -> None:
     """One process of the bare ping-pong: publish on clock + inputs, nothing else."""
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
@@ -120,8 +121,8 @@ def floor_role(role: str, steps: int, window: int) -> None:
     executor.add_node(node)
     while not state['done']:
         executor.spin_once(timeout_sec=0.1)
-    for p in node.publishers:
-        p.wait_for_all_acked()
+    for p in node.publishers:   # bounded: a reader that has stopped spinning may not ack
+        p.wait_for_all_acked(Duration(seconds=2))
     node.destroy_node()
     rclpy.try_shutdown()
 
