@@ -79,14 +79,17 @@ def test_every_installed_node_runs_lockstep_steps(workspace):
     args = f'--ros-args --params-file {share}/config/axis.yaml -r __ns:=/ws_axis -p duration:=0.005'
     procs = [in_workspace(workspace, f'exec {lib}/{n} {args}', wait=False)
              for n in ('controller', 'drive', 'load', 'lockstep_clock')]
+    codes = []
     try:
         codes = [p.wait(timeout=60) for p in procs]
+    except subprocess.TimeoutExpired:
+        pass
     finally:
         for p in procs:
             if p.poll() is None:
                 p.kill()
                 p.wait()
-    assert codes == [0, 0, 0, 0], [p.stderr.read() for p in procs]
+    assert codes == [0, 0, 0, 0], [(p.returncode, p.stderr.read()) for p in procs]
     r = in_workspace(workspace, f'{lib}/axis-sim run --mode pure --duration 0.01 --quiet '
                                 f'--out {workspace}/run')
     assert r.returncode == 0, r.stderr

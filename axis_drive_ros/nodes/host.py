@@ -28,7 +28,12 @@ import random
 import signal
 import time
 
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
@@ -66,6 +71,11 @@ class ModuleHost(Node):
         self.declare_parameter('diagnostics_period', 100, ParameterDescriptor(
             description='steps between two /diagnostics publications [step]',
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=10 ** 9, step=1)]))
+        self.declare_parameter('peer_timeout', 10.0, ParameterDescriptor(
+            description='wall time without a step after which the host gives up, naming what '
+                        'it waits for (the clock reports a silent peer sooner) [s]; 30 s more '
+                        'at the start', read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=3600.0)]))
         machine = machine_from_node(self, module)
         self.machine = machine
         self.module = BUILDERS[module](machine)
@@ -106,7 +116,27 @@ class ModuleHost(Node):
         self.k = 0
         self.requested = 0
         self.x = self.module.initial_state()
+        self.peer_timeout = float(self.get_parameter('peer_timeout').value)
+        self.last_step_at = time.monotonic()
+        self.watchdog = self.create_timer(0.5, self.check_progress)
         self.publish_outputs()
+
+    def check_progress(self) -> None:
+        """Give up (exit 1) when no step has been taken for too long.
+
+        A host must not wait for ever on a clock or a peer that has gone.
+        """
+        limit = self.peer_timeout + (30.0 if self.k == 0 else 0.0)
+        if self.finished.done() or time.monotonic() - self.last_step_at <= limit:
+            return
+        box = self.inbox.get(self.k, {})
+        missing = [t for t in self.input_topics if t not in box]
+        waits = (f"inputs {', '.join(missing)}" if missing else
+                 f'the grant of step {self.k + 1} on {STEP_TOPIC}')
+        self.error = (f'no step for {limit:g} s of wall time at step {self.k}: '
+                      f'waiting for {waits}')
+        self.get_logger().error(self.error)
+        self.finished.set_result(False)
 
     def publish_outputs(self) -> None:
         self.kill.at(self.k)
@@ -215,6 +245,7 @@ class ModuleHost(Node):
             u = [box[topic][i] for topic, i in self.sources]
             self.x = self.module.update(self.k, self.x, u)
             self.k += 1
+            self.last_step_at = time.monotonic()
             self.publish_outputs()
 
 

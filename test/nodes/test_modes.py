@@ -70,3 +70,31 @@ def test_no_host_passes_the_start_barrier_while_an_observer_is_missing(tmp_path,
         for node in hosts + [clock]:
             executor.remove_node(node)
             node.destroy_node()
+
+
+def test_hosts_give_up_naming_what_they_wait_for_when_the_clock_is_gone(tmp_path):
+    from rclpy.experimental import EventsExecutor
+
+    from axis_drive_ros.nodes.host import ModuleHost
+    from axis_drive_ros.nodes.lockstep_clock import LockstepClock
+    hosts_ = ('controller', 'drive', 'load')
+    params = runner.write_params(
+        Machine.default(), str(tmp_path / 'params.yaml'),
+        {'lockstep_clock': {'observers': ['']}, **{h: {'peer_timeout': 0.5} for h in hosts_}})
+    with ros_session(runner.ros_args(params, '/orphans'), signal_handlers=False):
+        hosts = [ModuleHost(m) for m in hosts_]
+        clock = LockstepClock()
+        executor = EventsExecutor()
+        for node in hosts + [clock]:
+            executor.add_node(node)
+        while clock.k < 20:
+            executor.spin_once(timeout_sec=1.0)
+        executor.remove_node(clock)   # the clock goes silent mid-run
+        for host in hosts:
+            executor.spin_until_future_complete(host.finished, timeout_sec=10.0)
+        assert all(h.finished.done() and not h.finished.result() for h in hosts)
+        assert all(20 <= h.k < 30 for h in hosts)
+        for host in hosts:
+            assert f'waiting for the grant of step {host.k + 1}' in host.error, host.error
+        for node in hosts + [clock]:
+            node.destroy_node()
