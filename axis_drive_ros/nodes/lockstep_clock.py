@@ -60,7 +60,8 @@ class LockstepClock(Node):
         self.declare_parameter('participant_timeout', 2.0, ParameterDescriptor(
             description='wall time a participant may take for one step [s]', read_only=True))
         self.declare_parameter('startup_timeout', 30.0, ParameterDescriptor(
-            description='wall time allowed for every participant to start [s]', read_only=True))
+            description='wall time allowed for every participant to start and take step 1 [s]',
+            read_only=True))
         self.declare_parameter('inject_signal_at_step', -1)
         self.declare_parameter('inject_signal', 'SIGKILL')
         from .host import InjectedSignal
@@ -152,7 +153,9 @@ class LockstepClock(Node):
     def check_timeout(self) -> None:
         if self.finished.done():
             return
-        limit = self.startup_timeout if self.k == 0 else self.timeout
+        # Step 1 is the first that needs every host to have discovered the others: it gets
+        # the start-up allowance too (discovery can take seconds on a loaded machine).
+        limit = self.startup_timeout if self.k <= 1 else self.timeout
         if time.monotonic() - self.last_progress <= limit:
             return
         missing = self.waiting_for()
