@@ -3,6 +3,7 @@
 """DDS isolation for every test: its own domain, discovery on localhost only, and a check
 that every process the test started has ended."""
 
+import contextlib
 import itertools
 import os
 import random
@@ -46,6 +47,38 @@ def processes_in_domain(domain: int) -> list[int]:
         if needle in env and marker in env and not zombie:
             found.append(int(pid))
     return found
+
+
+@pytest.fixture
+def side_node():
+    """``with side_node(name) as (node, executor, clock_step):`` a node in its own rclpy
+    context and executor, for a test thread that acts beside a run; ``clock_step()`` is the
+    latest step seen on /clock (-1 before the first)."""
+    return _side_node
+
+
+@contextlib.contextmanager
+def _side_node(name):
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        node = Node(name, context=ctx)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        seen = [-1]
+        node.create_subscription(Clock, '/clock', lambda m: seen.__setitem__(
+            0, (m.clock.sec * 10 ** 9 + m.clock.nanosec) // 1_000_000), 10)
+        try:
+            yield node, executor, lambda: seen[0]
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
 
 
 @pytest.fixture

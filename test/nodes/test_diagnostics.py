@@ -4,41 +4,29 @@
 
 import threading
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 
 from axis_drive_ros import runner
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.nodes.diagnostics import DIAGNOSTICS_QOS
 
 
-def listen(statuses, stop):
-    ctx = Context()
-    rclpy.init(context=ctx)
-    try:
-        node = Node('diagnostics_listener', context=ctx)
+def listen(side_node, statuses, stop):
+    with side_node('diagnostics_listener') as (node, executor, _):
         node.create_subscription(DiagnosticArray, '/diagnostics',
                                  lambda m: statuses.extend(m.status), DIAGNOSTICS_QOS)
-        executor = SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
         while not stop.is_set():
             executor.spin_once(timeout_sec=0.05)
         for _ in range(20):
             executor.spin_once(timeout_sec=0.05)
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=ctx)
 
 
-def test_following_error_over_its_limit_is_an_error(tmp_path):
+def test_following_error_over_its_limit_is_an_error(tmp_path, side_node):
     machine = Machine.default().with_overrides(
         ['run.duration=6.0', 'controller.demand.start_time=5.0',  # well after discovery
          'controller.position_controller.following_error_limit=0.001'])
     statuses, stop = [], threading.Event()
-    thread = threading.Thread(target=listen, args=(statuses, stop))
+    thread = threading.Thread(target=listen, args=(side_node, statuses, stop))
     thread.start()
     try:
         runner.run_processes(machine, str(tmp_path))

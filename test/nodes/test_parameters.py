@@ -9,13 +9,8 @@ import sys
 import threading
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 
 from axis_drive_ros import runner
 from axis_drive_ros.model.machine import Machine
@@ -37,21 +32,12 @@ def test_out_of_range_override_is_refused_with_the_range():
     assert r.returncode == 2 and '(0, 10] kg*m^2' in r.stderr
 
 
-def set_gain_during_run(results, after_step, name, value, stop):
-    """In a thread with its own rclpy context: once /clock passes ``after_step``, set one
-    parameter of /x_axis/drive through its set_parameters service (unless ``stop`` is set
-    first: the run is over)."""
-    ctx = Context()
-    rclpy.init(context=ctx)
-    try:
-        node = Node('tuner', context=ctx)
-        executor = SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        seen = {'step': -1}
-        node.create_subscription(Clock, '/clock', lambda m: seen.__setitem__(
-            'step', (m.clock.sec * 10 ** 9 + m.clock.nanosec) // 1_000_000), 10)
+def set_gain_during_run(side_node, results, after_step, name, value, stop):
+    """Once /clock passes ``after_step``, set one parameter of /x_axis/drive through its
+    set_parameters service (unless ``stop`` is set first: the run is over)."""
+    with side_node('tuner') as (node, executor, clock_step):
         client = node.create_client(SetParameters, '/x_axis/drive/set_parameters')
-        while not client.service_is_ready() or seen['step'] < after_step:
+        while not client.service_is_ready() or clock_step() < after_step:
             if stop.is_set():
                 return
             executor.spin_once(timeout_sec=0.05)
@@ -65,19 +51,16 @@ def set_gain_during_run(results, after_step, name, value, stop):
         future = client.call_async(ro)
         executor.spin_until_future_complete(future, timeout_sec=10)
         results['read_only'] = future.result().results[0]
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=ctx)
 
 
 def test_gain_change_mid_run_matches_pure_run_with_the_change_at_that_step(
-        tmp_path, assert_bit_identical):
+        tmp_path, side_node, assert_bit_identical):
     # Long enough for the tuner to discover the drive's service on a loaded machine.
     machine = Machine.default().with_overrides(['run.duration=8.0'])
     gain = machine['drive.preamplifier'].gain * 0.7
     results, stop = {}, threading.Event()
     tuner = threading.Thread(target=set_gain_during_run,
-                             args=(results, 300, 'preamplifier.gain', gain, stop))
+                             args=(side_node, results, 300, 'preamplifier.gain', gain, stop))
     tuner.start()
     try:
         trace = runner.run_processes(machine, str(tmp_path))
