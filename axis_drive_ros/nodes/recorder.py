@@ -6,9 +6,9 @@ It subscribes to the serialized messages (``raw=True``: nothing is deserialized)
 the step from the stamp (bytes 4..12 of the CDR), and once it holds every topic of step k
 writes them in the fixed topic order (see :mod:`axis_drive_ros.bag.writer`) and reports
 ``lockstep/done`` for k; the clock lets it trail by ``RECORDER_LAG`` steps, never more, so
-no step is lost.  ``/clock`` keeps only its last message (depth 1): if step k's was
-replaced by a later one before it reached the recorder, the recorder writes the message the
-clock sends for step k (a function of k alone) and counts it.
+no step is lost.  Should ``/clock``'s history (the lockstep depth) ever have dropped step
+k's message before it reached the recorder, the recorder writes the message the clock
+sends for step k (a function of k alone) and counts it.
 
 The bag is ``output`` (a directory), written as ``output.partial`` and renamed when
 closed: after the last step, or on SIGINT/SIGTERM (then its metadata says so).  Parameters:
@@ -132,7 +132,7 @@ class Recorder(Node):
             if box is None:
                 return
             if box[0] is None and self.latest_clock > self.k and None not in box[1:]:
-                box[0] = clock_message(self.k, self.dt_ns)  # superseded on /clock (depth 1)
+                box[0] = clock_message(self.k, self.dt_ns)  # superseded on /clock
                 self.clocks_filled += 1
             if None in box:
                 return
