@@ -47,27 +47,21 @@ class JointStateWire:
         self.form = [(a, b, template[a:b]) for a, b in zip(edges[::2], edges[1::2]) if b > a]
         self.struct = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
             f'{len(c)}s{n}d' for c in chunks[1:-1]) + f'{len(chunks[-1])}s')
-        args: list = [chunks[0], 0, 0]
-        self.constants = [0]
-        for chunk in chunks[1:-1]:
-            self.constants.append(len(args))
-            args += [chunk] + [NAN] * n
-        self.constants.append(len(args))
-        self.args = args + [chunks[-1]]
-        self.expected = tuple(self.args[i] for i in self.constants)
-        # Where each signal's value sits among the struct's arguments.
-        first = self.constants[1] + 1
-        slots = [first + FIELDS.index(f) * (n + 1) + i for i, f in enumerate(codec.fields)]
-        self.constants_of = _picker(self.constants)
+        # The struct's arguments: chunk 0, sec, nanosec, then for each value array its
+        # leading chunk and its n values, then the last chunk.
+        constants = [0] + [3 + j * (n + 1) for j in range(len(chunks) - 1)]
+        slots = [constants[1] + 1 + FIELDS.index(f) * (n + 1) + i
+                 for i, f in enumerate(codec.fields)]
+        self.expected = tuple(chunks)
+        self.constants_of = _picker(constants)
         self.values_of = _picker(slots)
-        # encode() gathers the struct's arguments from [sec, nanosec, *values, *fixed] in
-        # one call: the fixed part holds the chunks and a NaN for the unused slots.
-        fixed = [a for i, a in enumerate(self.args) if i in self.constants] + [NAN]
-        source = {1: 0, 2: 1} | {slot: 2 + j for j, slot in enumerate(slots)}
-        chunk_at = {i: 2 + n + j for j, i in enumerate(self.constants)}
-        self.fixed = fixed
-        self.gather = _picker([source.get(i, chunk_at.get(i, 2 + n + len(fixed) - 1))
-                               for i in range(len(self.args))])
+        # encode() gathers them from [sec, nanosec, *values, *chunks, NaN] in one call; the
+        # NaN fills the other signals' slots of each array.
+        self.fixed = [*chunks, NAN]
+        where = ({1: 0, 2: 1} | {slot: 2 + j for j, slot in enumerate(slots)}
+                 | {c: 2 + n + j for j, c in enumerate(constants)})
+        nan = 2 + n + len(chunks)
+        self.gather = _picker([where.get(i, nan) for i in range(constants[-1] + 1)])
 
     def encode(self, sec: int, nanosec: int, values) -> bytes:
         """The serialized message stamped (sec, nanosec), ``values`` in ``signals`` order."""
