@@ -43,7 +43,7 @@ def floor_role(role: str, steps: int, window: int) -> None:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS, grant_interval
+    from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, grant_interval
     from axis_drive_ros.nodes.topics import codec_by_topic
     from axis_drive_ros.nodes.wire import JointStateWire, clock_bytes
 
@@ -123,6 +123,8 @@ def floor_role(role: str, steps: int, window: int) -> None:
         executor.spin_once(timeout_sec=0.1)
     for p in node.publishers:   # bounded: a reader that has stopped spinning may not ack
         p.wait_for_all_acked(Duration(seconds=2))
+    exit_guard(0)
+    del executor
     node.destroy_node()
     rclpy.try_shutdown()
 

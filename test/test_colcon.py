@@ -10,6 +10,7 @@ installed node executable for a few lockstep steps.
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -86,9 +87,13 @@ def test_every_installed_node_runs_lockstep_steps(workspace):
         pass
     finally:
         for p in procs:
-            if p.poll() is None:
-                p.kill()
-                p.wait()
+            if p.poll() is None:   # the EventsExecutor enables faulthandler: SIGABRT
+                p.send_signal(signal.SIGABRT)   # prints where the node is stuck
+                try:
+                    p.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
     assert codes == [0, 0, 0, 0], [(p.returncode, p.stderr.read()) for p in procs]
     r = in_workspace(workspace, f'{lib}/axis-sim run --mode pure --duration 0.01 --quiet '
                                 f'--out {workspace}/run')

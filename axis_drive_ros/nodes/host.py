@@ -249,8 +249,12 @@ class ModuleHost(Node):
             self.publish_outputs()
 
 
-def spin_until_finished(nodes, futures, executor=None) -> None:
-    """Spin ``nodes`` on one executor until every future is done, then flush publishers."""
+def spin_until_finished(nodes, futures, executor=None):
+    """Spin ``nodes`` on one executor until every future is done, then flush publishers.
+
+    Returns the executor: the caller arms :func:`~.lockstep.exit_guard` before it lets the
+    executor go, since tearing it down is already part of rclpy's teardown.
+    """
     import rclpy
     from rclpy.experimental import EventsExecutor
     executor = executor or EventsExecutor()
@@ -262,8 +266,7 @@ def spin_until_finished(nodes, futures, executor=None) -> None:
     for node in nodes:
         for pub in node.publishers:
             pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
-    for node in nodes:
-        executor.remove_node(node)
+    return executor
 
 
 def main_for(module: str, args=None) -> int:
@@ -280,17 +283,17 @@ def main_for(module: str, args=None) -> int:
                     InvalidParameterValueException) as err:
                 print(f'{module}: error: {one_line(err)}', file=sys.stderr)
                 return 2
-            spin_until_finished([node], [node.finished])
+            executor = spin_until_finished([node], [node.finished])
             ok = node.finished.result()
             exit_guard(0 if ok else 1)
-            node.destroy_node()
             if not ok:
-                print(f'{module}: error: {node.error}', file=sys.stderr)
-                return 1
+                print(f'{module}: error: {node.error}', file=sys.stderr, flush=True)
+            del executor
+            node.destroy_node()
+            return 0 if ok else 1
     except (KeyboardInterrupt, ExternalShutdownException):
+        exit_guard(130)
         return 130
-    return 0
-
 
 
 def one_line(err: Exception) -> str:

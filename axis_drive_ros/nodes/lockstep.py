@@ -84,11 +84,54 @@ def ros_session(args=None, signal_handlers: bool = True):
 def exit_guard(code: int, seconds: float = 5.0) -> None:
     """Exit with ``code`` within ``seconds`` even if tearing down rclpy hangs.
 
-    Called once a node's work is done and delivered (a hang in teardown was seen rarely
-    under heavy load); a normal exit comes first.
+    Called once a node's work is done and delivered, before any teardown.  Fast DDS 2.14
+    (Jazzy's) can livelock destroying a participant while a peer leaves at the same moment:
+    the main thread spins inside ``rcl_node_fini`` holding the GIL, so a Python timer thread
+    never runs.  The guard is a POSIX timer whose expiry calls ``_exit(code)`` on a thread of
+    the C library's own (see :func:`_native_exit_timer`); where that is unavailable it falls
+    back to a Python timer thread.  A normal exit comes first.
     """
-    import os
-    import threading
-    timer = threading.Timer(seconds, os._exit, args=(code,))
-    timer.daemon = True
-    timer.start()
+    if not _native_exit_timer(code, seconds):
+        import os
+        import threading
+        timer = threading.Timer(seconds, os._exit, args=(code,))
+        timer.daemon = True
+        timer.start()
+
+
+def _native_exit_timer(code: int, seconds: float) -> bool:
+    """Arm ``timer_create(SIGEV_THREAD)`` with ``_exit`` as the notify function.
+
+    glibc calls the notify function with the timer's ``union sigval`` by value, which the
+    x86-64 and AArch64 calling conventions pass in the first integer register, where
+    ``_exit`` reads its status.  No Python runs when it fires.
+    """
+    import ctypes
+    import platform
+    if platform.system() != 'Linux' or platform.machine() not in ('x86_64', 'aarch64'):
+        return False
+
+    class SigEvent(ctypes.Structure):  # struct sigevent (64 bytes on Linux)
+        _fields_ = [('value', ctypes.c_void_p), ('signo', ctypes.c_int),
+                    ('notify', ctypes.c_int), ('function', ctypes.c_void_p),
+                    ('attribute', ctypes.c_void_p), ('pad', ctypes.c_int * 8)]
+
+    class TimeSpec(ctypes.Structure):
+        _fields_ = [('sec', ctypes.c_long), ('nsec', ctypes.c_long)]
+
+    class ITimerSpec(ctypes.Structure):
+        _fields_ = [('interval', TimeSpec), ('value', TimeSpec)]
+
+    sigev_thread, clock_monotonic = 2, 1
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        event = SigEvent(value=code & 0xFF, notify=sigev_thread,
+                         function=ctypes.cast(libc._exit, ctypes.c_void_p).value)
+        timer = ctypes.c_void_p()
+        if libc.timer_create(clock_monotonic, ctypes.byref(event), ctypes.byref(timer)) != 0:
+            return False
+        sec = int(seconds)
+        spec = ITimerSpec(value=TimeSpec(sec, int((seconds - sec) * 1e9)))
+        return libc.timer_settime(timer, 0, ctypes.byref(spec), None) == 0
+    except (AttributeError, OSError):
+        return False

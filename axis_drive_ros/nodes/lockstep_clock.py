@@ -178,14 +178,16 @@ def main(args=None) -> int:
             except ParameterError as err:
                 print(f'lockstep_clock: error: {err}', file=sys.stderr)
                 return 2
-            spin_until_finished([node], [node.finished])
+            executor = spin_until_finished([node], [node.finished])
             ok = node.finished.result()
             exit_guard(0 if ok else 1)
             if not ok:
-                print(f'lockstep_clock: error: {node.error}', file=sys.stderr)
+                print(f'lockstep_clock: error: {node.error}', file=sys.stderr, flush=True)
+            del executor
             node.destroy_node()
             return 0 if ok else 1
     except (KeyboardInterrupt, ExternalShutdownException):
+        exit_guard(130)
         return 130
 
 

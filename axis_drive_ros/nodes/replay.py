@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from .lockstep import ros_session
+from .lockstep import exit_guard, ros_session
 from .topics import CLOCK_TOPIC
 
 
@@ -156,11 +156,13 @@ def main(args=None) -> int:
             node = Replay(opts.bag, opts.rate, opts.topics, opts.wait_subscribers)
             n = node.play()
             node.get_logger().info(f'replayed {n} messages from {node.mcap}')
+            exit_guard(0)
             node.destroy_node()
     except FileNotFoundError as err:
         print(f'replay: error: {err}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        exit_guard(130)
         return 130
     return 0
 
