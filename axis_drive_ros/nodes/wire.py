@@ -117,14 +117,19 @@ class HeaderWire:
         self.frame_id = frame_id
         self.template = bytearray(canonical(HEADER, serialize_message(msg)))
         self.tail = bytes(self.template[STAMP.stop:])
+        # Between processes Fast DDS pads the payload with zeros to a multiple of 4 bytes.
+        padded = self.tail + bytes(-len(self.template) % 4)
+        self.tails = {len(self.template): self.tail, len(self.template) + len(padded)
+                      - len(self.tail): padded}
 
     def encode(self, sec: int, nanosec: int) -> bytes:
         struct.pack_into('<iI', self.template, STAMP.start, sec, nanosec)
         return bytes(self.template)
 
     def matches(self, data: bytes) -> bool:
-        return (len(data) == len(self.template) and data[:4] == _LITTLE_ENDIAN_CDR
-                and data[STAMP.stop:] == self.tail)
+        """``data`` is this report (as sent, or padded to a multiple of 4 bytes)."""
+        return (data[:4] == _LITTLE_ENDIAN_CDR
+                and data[STAMP.stop:] == self.tails.get(len(data)))
 
 
 def header_fields(data: bytes, known: tuple[HeaderWire, ...] = ()) -> tuple[str, int, int]:

@@ -116,6 +116,21 @@ def test_done_report_header_both_ways(frame_id):
     assert header_fields(other.encode(1, 2), (wire,)) == ('someone_else', 1, 2)
 
 
+@pytest.mark.parametrize('frame_id', ['recorder', 'rec', 'ab', 'observer_2'])
+def test_done_report_padded_between_processes_is_the_known_form(frame_id):
+    # Fast DDS delivers the 25-byte 'recorder' report to another process as 28 bytes.
+    wire = HeaderWire(frame_id)
+    sent = wire.encode(5, 77)
+    padded = sent + bytes(-len(sent) % 4)
+    assert wire.matches(sent) and wire.matches(padded)
+    assert header_fields(padded) == (frame_id, 5, 77)   # rclpy reads the same
+    assert header_fields(padded, (wire,)) == (frame_id, 5, 77)
+    assert not wire.matches(padded + bytes(4))
+    if padded != sent:
+        assert not wire.matches(padded[:-1] + b'\x01')
+    assert not HeaderWire(frame_id + 'x').matches(padded)
+
+
 @pytest.mark.parametrize('topic', TOPICS)
 def test_stamp_alone_from_either_form(topic):
     codec = codec_by_topic()[topic]
