@@ -118,9 +118,8 @@ class HeaderWire:
         self.template = bytearray(canonical(HEADER, serialize_message(msg)))
         self.tail = bytes(self.template[STAMP.stop:])
         # Between processes Fast DDS pads the payload with zeros to a multiple of 4 bytes.
-        padded = self.tail + bytes(-len(self.template) % 4)
-        self.tails = {len(self.template): self.tail, len(self.template) + len(padded)
-                      - len(self.tail): padded}
+        n, pad = len(self.template), -len(self.template) % 4
+        self.tails = {n: self.tail, n + pad: self.tail + bytes(pad)}
 
     def encode(self, sec: int, nanosec: int) -> bytes:
         struct.pack_into('<iI', self.template, STAMP.start, sec, nanosec)
