@@ -8,7 +8,8 @@ simulated seconds at the 1 ms exchange period.  Steps/s count the stepping phase
 of processes (clock, controller, drive, load, recorder) sending the same message types
 and sizes in the same dependency pattern (grants, done reports, the recorder on every
 topic), serialized the same way (nodes/wire.py), with no physics, no bookkeeping and no
-bag.
+bag.  Each scheduling policy (``run.batch_scheduling``) is measured for the floor and the
+processes mode alike: the floor's processes run under the policy the nodes use.
 
 Targets (issue 3): processes >= 1x real time (1000 steps/s) and within 1.25x of the
 floor; in-process >= 3x real time.
@@ -17,6 +18,7 @@ floor; in-process >= 3x real time.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import statistics
 import struct
@@ -33,7 +35,7 @@ ROLES = {
 }
 
 
-def floor_role(role: str, steps: int, window: int) -> None:
+def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
     """One process of the bare ping-pong: publish on clock + inputs, nothing else."""
     import rclpy
     from rclpy.duration import Duration
@@ -43,13 +45,20 @@ def floor_role(role: str, steps: int, window: int) -> None:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, grant_interval
+    from axis_drive_ros.nodes.lockstep import (
+        CLOCK_QOS,
+        LOCKSTEP_QOS,
+        exit_guard,
+        grant_interval,
+        use_batch_scheduling,
+    )
     from axis_drive_ros.nodes.topics import codec_by_topic
     from axis_drive_ros.nodes.wire import JointStateWire, clock_bytes
 
     wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
     rclpy.init(args=['--ros-args', '-r', '__ns:=/bench'])
     node = Node(role)
+    use_batch_scheduling(batch)
     state = {'k': 0, 'clock': 0, 'inbox': {}, 'done': False}
 
     def message(topic, k):
@@ -139,7 +148,7 @@ def step_of(data: bytes) -> int:
     return (sec * 10 ** 9 + nanosec) // 1_000_000
 
 
-def floor(steps: int, window: int) -> float:
+def floor(steps: int, window: int, batch: bool) -> float:
     """Steps/s of the bare ping-pong; this process plays the recorder."""
     import rclpy
     from rclpy.experimental import EventsExecutor
@@ -148,15 +157,22 @@ def floor(steps: int, window: int) -> float:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS, OBSERVER_REPORT_EVERY
+    from axis_drive_ros.nodes.lockstep import (
+        CLOCK_QOS,
+        LOCKSTEP_QOS,
+        OBSERVER_REPORT_EVERY,
+        use_batch_scheduling,
+    )
     from axis_drive_ros.nodes.topics import codec_by_topic
     from axis_drive_ros.nodes.wire import HeaderWire
 
     procs = [subprocess.Popen([sys.executable, __file__, '--floor-role', role,
-                               '--steps', str(steps), '--window', str(window)])
+                               '--steps', str(steps), '--window', str(window),
+                               *(['--batch'] if batch else [])])
              for role in ('clock', *ROLES)]
     rclpy.init(args=['--ros-args', '-r', '__ns:=/bench'])
     node = Node('recorder')
+    use_batch_scheduling(batch)   # this process plays the recorder; reset below
     topics = [(Clock, '/clock', CLOCK_QOS)] + [(JointState, t, LOCKSTEP_QOS)
                                                for t in codec_by_topic()]
     done = node.create_publisher(Header, 'lockstep/done', LOCKSTEP_QOS)
@@ -194,22 +210,26 @@ def floor(steps: int, window: int) -> float:
                 p.wait()
     node.destroy_node()
     rclpy.try_shutdown()
+    for tid in os.listdir('/proc/self/task'):   # the nodes started next set their own
+        with contextlib.suppress(OSError):
+            os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
     return steps / (state['t1'] - state['t0'])
 
 
 MODES = ('floor', 'processes', 'in-process', 'pure')
 
 
-def measure(mode: str, duration: float, window: int) -> float:
-    """Steps/s of one run of ``mode``."""
+def measure(mode: str, duration: float, window: int, batch: bool) -> float:
+    """Steps/s of one run of ``mode`` (``batch``: the node processes' scheduling)."""
     from axis_drive_ros import runner
     from axis_drive_ros.model.machine import Machine
     from axis_drive_ros.model.scheduler import simulate
     machine = Machine.default().with_overrides([f'run.duration={duration}',
-                                                f'run.lockstep_window={window}'])
+                                                f'run.lockstep_window={window}',
+                                                f'run.batch_scheduling={batch}'])
     steps = machine.run.steps
     if mode == 'floor':
-        return floor(steps, window)
+        return floor(steps, window, batch)
     if mode == 'pure':
         start = time.perf_counter()
         simulate(machine)
@@ -219,37 +239,51 @@ def measure(mode: str, duration: float, window: int) -> float:
         return steps / run(machine, d).stepping_wall_time
 
 
+POLICIES = {'batch': True, 'default': False}
+POLICY_MODES = ('floor', 'processes')   # the others run in this one process
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=3.0)
-    parser.add_argument('--windows', type=int, nargs='+', default=[1, 2])
+    parser.add_argument('--windows', type=int, nargs='+', default=[5])
     parser.add_argument('--modes', nargs='+', choices=MODES, default=list(MODES))
+    parser.add_argument('--policies', nargs='+', choices=POLICIES, default=list(POLICIES),
+                        help='scheduling of the floor and node processes '
+                             '(run.batch_scheduling true / false)')
     parser.add_argument('--repeat', type=int, default=3,
                         help='runs of each mode, interleaved; the median is reported')
     parser.add_argument('--floor-role')
     parser.add_argument('--steps', type=int)
     parser.add_argument('--window', type=int, default=1)
+    parser.add_argument('--batch', action='store_true')
     args = parser.parse_args()
     if args.floor_role:
-        return floor_role(args.floor_role, args.steps, args.window)
+        return floor_role(args.floor_role, args.steps, args.window, args.batch)
     os.environ.setdefault('ROS_DOMAIN_ID', '42')
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     steps = int(round(args.duration / 1e-3))
     print(f'{steps} steps of 1 ms; steps/s of the stepping phase (1000 = real time); '
           f'median of {args.repeat} interleaved runs')
+    runs = [(p, m) for p in args.policies for m in args.modes if m in POLICY_MODES]
+    runs += [(None, m) for m in args.modes if m not in POLICY_MODES]
     for window in args.windows:
-        rates: dict[str, list[float]] = {m: [] for m in args.modes}
+        rates: dict[tuple, list[float]] = {r: [] for r in runs}
         for _ in range(args.repeat):
-            for mode in args.modes:
-                rates[mode].append(measure(mode, args.duration, window))
-        median = {m: statistics.median(r) for m, r in rates.items()}
+            for policy, mode in runs:
+                batch = POLICIES[policy] if policy else True
+                rates[policy, mode].append(measure(mode, args.duration, window, batch))
+        median = {r: statistics.median(v) for r, v in rates.items()}
         print(f'lockstep_window={window}:')
-        for mode, rate in median.items():
+        for (policy, mode), rate in median.items():
             label = 'bare rclpy floor (5 processes)' if mode == 'floor' else mode
-            spread = f'[{min(rates[mode]):.0f}..{max(rates[mode]):.0f}]'
-            ratio = (f'floor/processes = {median["floor"] / rate:4.2f}'
-                     if mode == 'processes' and 'floor' in median else '')
-            print(f'  {label:<30} {rate:8.0f} steps/s {spread:>13}  {rate / 1000:6.2f}x RT  '
+            if policy:
+                label = f'{label}, {"SCHED_BATCH" if POLICIES[policy] else "default policy"}'
+            spread = f'[{min(rates[policy, mode]):.0f}..{max(rates[policy, mode]):.0f}]'
+            floor_rate = median.get((policy, 'floor'))
+            ratio = (f'floor/processes = {floor_rate / rate:4.2f}'
+                     if mode == 'processes' and floor_rate else '')
+            print(f'  {label:<46} {rate:8.0f} steps/s {spread:>13}  {rate / 1000:6.2f}x RT  '
                   f'{ratio}')
 
 

@@ -44,6 +44,12 @@ class RunParams(Params):
                                       'steps; results identical for any value)',
                                  source='bench/lockstep.py: 2 is ~1.4x faster than 1, '
                                         '5 ~1.1x faster than 2')
+    batch_scheduling: bool = param(True, desc='ROS node processes run under the SCHED_BATCH '
+                                              'policy (Linux, no privilege needed): a node '
+                                              'woken by a message does not preempt the one '
+                                              'that published it (false: the default policy)',
+                                   source='bench/lockstep.py: ~1.3x the steps/s of the '
+                                          'default policy on 2 cores')
 
     def validate(self):
         ratio = self.exchange_period / self.internal_step

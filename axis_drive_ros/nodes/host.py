@@ -43,7 +43,14 @@ from sensor_msgs.msg import JointState
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from .diagnostics import DiagnosticsReporter
-from .lockstep import CLOCK_QOS, LOCKSTEP_QOS, exit_guard, ros_session, step_nanoseconds
+from .lockstep import (
+    CLOCK_QOS,
+    LOCKSTEP_QOS,
+    exit_guard,
+    ros_session,
+    step_nanoseconds,
+    use_batch_scheduling,
+)
 from .parameters import declare_section, machine_from_node
 from .topics import LAST_TOPIC, STEP_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
 from .wire import JointStateWire, clock_stamp
@@ -283,6 +290,7 @@ def main_for(module: str, args=None) -> int:
                     InvalidParameterValueException) as err:
                 print(f'{module}: error: {one_line(err)}', file=sys.stderr)
                 return 2
+            use_batch_scheduling(node.get_parameter('batch_scheduling').value)
             executor = spin_until_finished([node], [node.finished])
             ok = node.finished.result()
             exit_guard(0 if ok else 1)

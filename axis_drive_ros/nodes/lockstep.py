@@ -64,6 +64,22 @@ class DoneReporter:
             self.pub.publish(self.wire.encode(*stamp_of(k, self.dt_ns)))
 
 
+def use_batch_scheduling(enabled: bool) -> None:
+    """Put every thread of this process under SCHED_BATCH (Linux) when ``enabled``.
+
+    The axis's five processes keep two cores busy.  Under the default policy each publish
+    wakes a reader that preempts the publisher at once, a context switch per delivery;
+    SCHED_BATCH threads wait for the running one to block instead.  Called once the node
+    (and so the DDS participant's threads) exists; threads started later inherit it.
+    """
+    import os
+    if not enabled or not hasattr(os, 'SCHED_BATCH'):
+        return
+    for tid in os.listdir('/proc/self/task'):
+        with contextlib.suppress(OSError):   # a thread that has just ended
+            os.sched_setscheduler(int(tid), os.SCHED_BATCH, os.sched_param(0))
+
+
 @contextlib.contextmanager
 def ros_session(args=None, signal_handlers: bool = True):
     """``rclpy.init`` ... ``rclpy.try_shutdown`` (Jazzy's init is no context manager).

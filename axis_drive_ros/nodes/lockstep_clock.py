@@ -36,6 +36,7 @@ from .lockstep import (
     grant_interval,
     ros_session,
     step_nanoseconds,
+    use_batch_scheduling,
 )
 from .parameters import declare_section, machine_from_node
 from .topics import CLOCK_TOPIC, DONE_TOPIC, LAST_TOPIC, STEP_TOPIC, codec_by_topic, step_of
@@ -178,6 +179,7 @@ def main(args=None) -> int:
             except ParameterError as err:
                 print(f'lockstep_clock: error: {err}', file=sys.stderr)
                 return 2
+            use_batch_scheduling(node.get_parameter('batch_scheduling').value)
             executor = spin_until_finished([node], [node.finished])
             ok = node.finished.result()
             exit_guard(0 if ok else 1)

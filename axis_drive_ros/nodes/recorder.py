@@ -45,6 +45,7 @@ from .lockstep import (
     exit_guard,
     ros_session,
     step_nanoseconds,
+    use_batch_scheduling,
 )
 from .parameters import declare_section, machine_from_node
 
@@ -203,6 +204,7 @@ def main(args=None) -> int:
             except (ParameterError, BagExists, ValueError) as err:
                 print(f'recorder: error: {err}', file=sys.stderr)
                 return 2
+            use_batch_scheduling(node.get_parameter('batch_scheduling').value)
             executor = EventsExecutor()
             executor.add_node(node)
             end = 'recorder failed'

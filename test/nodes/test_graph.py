@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The nodes are separate OS processes talking over DDS: check the ROS graph."""
 
+import contextlib
+import os
 import signal
 import subprocess
 import sys
@@ -60,6 +62,48 @@ def test_three_node_processes_with_the_expected_publishers_and_subscribers(tmp_p
         for p in procs:
             p.send_signal(signal.SIGINT)
         for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def thread_policies(pid: int) -> set[int]:
+    policies = set()
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        with contextlib.suppress(OSError):
+            policies.add(os.sched_getscheduler(int(tid)))
+    return policies
+
+
+def test_node_processes_run_under_the_configured_scheduling_policy(tmp_path):
+    # batch_scheduling (default true) puts every thread of a node, DDS threads included,
+    # under SCHED_BATCH; false leaves the default policy.
+    params = runner.write_params(Machine.default(), str(tmp_path / 'params.yaml'))
+    settings = {'controller': ('true', os.SCHED_BATCH), 'drive': ('false', os.SCHED_OTHER),
+                'load': (None, os.SCHED_BATCH)}
+    procs = {}
+    for name, (value, _) in settings.items():
+        extra = ['-p', f'batch_scheduling:={value}'] if value else []
+        procs[name] = subprocess.Popen([sys.executable, '-m', f'axis_drive_ros.nodes.{name}',
+                                        *runner.ros_args(params, NS), *extra],
+                                       start_new_session=True)
+    try:
+        deadline = time.monotonic() + 30
+        seen = {}
+        while time.monotonic() < deadline:
+            # the hosts wait for a clock that never comes: they stay at step 0
+            seen = {name: thread_policies(p.pid) for name, p in procs.items()}
+            if all(s == {settings[n][1]} and len(os.listdir(f'/proc/{procs[n].pid}/task')) > 4
+                   for n, s in seen.items()):
+                break
+            time.sleep(0.2)
+        assert seen == {name: {policy} for name, (_, policy) in settings.items()}
+    finally:
+        for p in procs.values():
+            p.send_signal(signal.SIGINT)
+        for p in procs.values():
             try:
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:
