@@ -100,9 +100,10 @@ def _mask(size: int, ranges) -> int:
     return int.from_bytes(out, 'little')
 
 
-_CANONICAL_FORMS: dict[tuple[str, int], list[list[tuple[int, int, bytes]]]] = {}
+_CANONICAL_FORMS: dict[tuple[str, int], list[tuple[struct.Struct, tuple[bytes, ...]]]] = {}
 """(type, size) -> the structure (all but the stamp and the values) of canonical messages
-seen, as byte ranges: a message that has one is canonical as it is."""
+seen, as a struct reading those bytes and their values: a message that has one is
+canonical as it is."""
 
 _LAYOUTS: dict[tuple[str, int], list[tuple[int, int, int]]] = {}
 """(type, size) -> [(check mask, expected bits, keep mask)] of the layouts seen."""
@@ -118,8 +119,8 @@ def canonical(type_name: str, data) -> bytes:
     """
     data = bytes(data)
     size = len(data)
-    for form in _CANONICAL_FORMS.get((type_name, size), ()):
-        if all(data[a:b] == chunk for a, b, chunk in form):
+    for structure, expected in _CANONICAL_FORMS.get((type_name, size), ()):
+        if structure.unpack(data) == expected:
             return data   # already canonical: its structure bytes, padding zero, are known
     value = int.from_bytes(data, 'little')
     known = _LAYOUTS.setdefault((type_name, size), [])
@@ -137,6 +138,13 @@ def canonical(type_name: str, data) -> bytes:
     out = (value & keep).to_bytes(size, 'little')
     forms = _CANONICAL_FORMS.setdefault((type_name, size), [])
     if len(forms) < 16:
+        # One struct call reads the structure bytes and skips the stamp and the values.
         edges = [0] + [x for r in sorted(values + [(4, 12)]) for x in r] + [size]
-        forms.append([(a, b, out[a:b]) for a, b in zip(edges[::2], edges[1::2]) if b > a])
+        kept = [(a, b) for a, b in zip(edges[::2], edges[1::2]) if b > a]
+        fmt, at = '<', 0
+        for a, b in kept:
+            fmt += f'{a - at}x{b - a}s' if a > at else f'{b - a}s'
+            at = b
+        fmt += f'{size - at}x' if size > at else ''
+        forms.append((struct.Struct(fmt), tuple(out[a:b] for a, b in kept)))
     return out
