@@ -29,8 +29,12 @@ def intruder(side_node, action, done, acted, after_step=150):
                 executor.spin_once(timeout_sec=0.05)
 
 
-def run_with(tmp_path, side_node, action, duration=5.0):
-    """Run the axis with an intruder; the intruder must have acted before the run ended."""
+def run_with(tmp_path, side_node, action, duration=10.0):
+    """Run the axis with an intruder; the intruder must have acted before the run ended.
+
+    10 s of sim time: ~5 s of wall time under SCHED_BATCH, for the intruder (a Python
+    thread on the default executor) to be discovered and to catch up with /clock.
+    """
     machine = Machine.default().with_overrides([f'run.duration={duration}'])
     done, acted = threading.Event(), threading.Event()
     thread = threading.Thread(target=intruder, args=(side_node, action, done, acted))
