@@ -300,7 +300,7 @@ def main_for(module: str, args=None) -> int:
             node.destroy_node()
             return 0 if ok else 1
     except (KeyboardInterrupt, ExternalShutdownException):
-        exit_guard(130)
+        exit_guard(130, seconds=1.0)   # nothing is left to deliver
         return 130
 
 

@@ -189,7 +189,7 @@ def main(args=None) -> int:
             node.destroy_node()
             return 0 if ok else 1
     except (KeyboardInterrupt, ExternalShutdownException):
-        exit_guard(130)
+        exit_guard(130, seconds=1.0)   # nothing is left to deliver
         return 130
 
 

@@ -162,7 +162,7 @@ def main(args=None) -> int:
         print(f'replay: error: {err}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        exit_guard(130)
+        exit_guard(130, seconds=1.0)   # nothing is left to deliver
         return 130
     return 0
 
