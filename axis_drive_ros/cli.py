@@ -221,7 +221,7 @@ def cmd_replay(args) -> int:
             '--wait-subscribers', repr(args.wait_subscribers)]
     if args.topics:
         argv += ['--topics', *args.topics]
-    return replay_main(argv)
+    return replay_main(argv, exit_guarded=False)
 
 
 def cmd_tune(args) -> int:

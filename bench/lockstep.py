@@ -18,7 +18,6 @@ floor; in-process >= 3x real time.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import statistics
 import struct
@@ -210,9 +209,7 @@ def floor(steps: int, window: int, batch: bool) -> float:
                 p.wait()
     node.destroy_node()
     rclpy.try_shutdown()
-    for tid in os.listdir('/proc/self/task'):   # the nodes started next set their own
-        with contextlib.suppress(OSError):
-            os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
+    use_batch_scheduling(False)   # in-process and pure run in this process too
     return steps / (state['t1'] - state['t0'])
 
 

@@ -7,7 +7,7 @@
     internal_step: 0.0001  # (0, 1] s; drive sub-step while the amplifier saturates; exchange_period must be a whole multiple of it
     duration: 0.6  # (0, 1e+06] s; simulated time
     lockstep_window: 5  # [1, 8] step; ROS nodes: a node may compute step k once the clock has granted k + 1 - window (1: wait for every grant; 2 or more: one message hop per step, a grant every window - 1 steps; results identical for any value) [bench/lockstep.py: 2 is ~1.4x faster than 1, 5 ~1.1x faster than 2]
-    batch_scheduling: true  # true or false; ROS node processes run under the SCHED_BATCH policy (Linux, no privilege needed): a node woken by a message does not preempt the one that published it (false: the default policy) [bench/lockstep.py: ~1.3x the steps/s of the default policy on 2 cores]
+    batch_scheduling: true  # true or false; ROS node processes run under the SCHED_BATCH policy (Linux, no privilege needed): a node woken by a message does not preempt the one that published it (false: the default policy) [bench/lockstep.py: ~1.3-1.5x the steps/s of the default policy on 2 cores]
 /**/controller:
   ros__parameters:
     demand:

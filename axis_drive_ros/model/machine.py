@@ -48,7 +48,7 @@ class RunParams(Params):
                                               'policy (Linux, no privilege needed): a node '
                                               'woken by a message does not preempt the one '
                                               'that published it (false: the default policy)',
-                                   source='bench/lockstep.py: ~1.3x the steps/s of the '
+                                   source='bench/lockstep.py: ~1.3-1.5x the steps/s of the '
                                           'default policy on 2 cores')
 
     def validate(self):

@@ -47,6 +47,7 @@ from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
     exit_guard,
+    guard_interruption,
     ros_session,
     step_nanoseconds,
     use_batch_scheduling,
@@ -283,7 +284,7 @@ def main_for(module: str, args=None) -> int:
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
     from rclpy.executors import ExternalShutdownException
     try:
-        with ros_session(args):
+        with ros_session(args), guard_interruption():
             try:
                 node = ModuleHost(module)
             except (ParameterError, InvalidParameterTypeException,
@@ -300,7 +301,6 @@ def main_for(module: str, args=None) -> int:
             node.destroy_node()
             return 0 if ok else 1
     except (KeyboardInterrupt, ExternalShutdownException):
-        exit_guard(130, seconds=1.0)   # nothing is left to deliver
         return 130
 
 

@@ -65,19 +65,42 @@ class DoneReporter:
 
 
 def use_batch_scheduling(enabled: bool) -> None:
-    """Put every thread of this process under SCHED_BATCH (Linux) when ``enabled``.
+    """Put every thread of this process under SCHED_BATCH (Linux), or SCHED_OTHER.
 
-    The axis's five processes keep two cores busy.  Under the default policy each publish
-    wakes a reader that preempts the publisher at once, a context switch per delivery;
-    SCHED_BATCH threads wait for the running one to block instead.  Called once the node
-    (and so the DDS participant's threads) exists; threads started later inherit it.
+    SCHED_OTHER when not ``enabled``, whatever the parent's policy.  The axis's five
+    processes keep two cores busy.  Under the default policy each publish wakes a reader
+    that preempts the publisher at once, a context switch per delivery; SCHED_BATCH
+    threads wait for the running one to block instead.  Called once the node (and so the
+    DDS participant's threads) exists; threads started later inherit it.
     """
     import os
-    if not enabled or not hasattr(os, 'SCHED_BATCH'):
+    if not hasattr(os, 'SCHED_BATCH'):
         return
-    for tid in os.listdir('/proc/self/task'):
-        with contextlib.suppress(OSError):   # a thread that has just ended
-            os.sched_setscheduler(int(tid), os.SCHED_BATCH, os.sched_param(0))
+    policy = os.SCHED_BATCH if enabled else os.SCHED_OTHER
+    done: set[str] = set()
+    while True:   # again until no thread is new: one started meanwhile may not inherit it
+        new = set(os.listdir('/proc/self/task')) - done
+        if not new:
+            return
+        for tid in new:
+            with contextlib.suppress(OSError):   # a thread that has just ended
+                os.sched_setscheduler(int(tid), policy, os.sched_param(0))
+        done |= new
+
+
+@contextlib.contextmanager
+def guard_interruption():
+    """Arm :func:`exit_guard` (status 130, 1 s) as Ctrl-C or a shutdown leaves the block.
+
+    Used inside :func:`ros_session`, so the guard is armed before rclpy's teardown starts;
+    an interrupted node has nothing left to deliver.
+    """
+    from rclpy.executors import ExternalShutdownException
+    try:
+        yield
+    except (KeyboardInterrupt, ExternalShutdownException):
+        exit_guard(130, seconds=1.0)
+        raise
 
 
 @contextlib.contextmanager
@@ -124,7 +147,8 @@ def _native_exit_timer(code: int, seconds: float) -> bool:
     """
     import ctypes
     import platform
-    if platform.system() != 'Linux' or platform.machine() not in ('x86_64', 'aarch64'):
+    if (platform.system() != 'Linux' or platform.machine() not in ('x86_64', 'aarch64')
+            or ctypes.sizeof(ctypes.c_void_p) != 8):
         return False
 
     class SigEvent(ctypes.Structure):  # struct sigevent (64 bytes on Linux)

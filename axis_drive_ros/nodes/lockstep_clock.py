@@ -34,6 +34,7 @@ from .lockstep import (
     LOCKSTEP_QOS,
     exit_guard,
     grant_interval,
+    guard_interruption,
     ros_session,
     step_nanoseconds,
     use_batch_scheduling,
@@ -173,7 +174,7 @@ def main(args=None) -> int:
 
     from .host import spin_until_finished
     try:
-        with ros_session(args):
+        with ros_session(args), guard_interruption():
             try:
                 node = LockstepClock()
             except ParameterError as err:
@@ -189,7 +190,6 @@ def main(args=None) -> int:
             node.destroy_node()
             return 0 if ok else 1
     except (KeyboardInterrupt, ExternalShutdownException):
-        exit_guard(130, seconds=1.0)   # nothing is left to deliver
         return 130
 
 

@@ -11,6 +11,7 @@ recorded run (e.g. a controller node re-run against a recorded drive).
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import sys
 import time
@@ -22,7 +23,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from .lockstep import exit_guard, ros_session
+from .lockstep import exit_guard, guard_interruption, ros_session
 from .topics import CLOCK_TOPIC
 
 
@@ -135,8 +136,12 @@ def locate_mcap(path: str) -> str:
     raise FileNotFoundError(f'{path}: no .mcap file (expected a run or bag directory)')
 
 
-def main(args=None) -> int:
-    """``replay BAG [--rate R] [--topics T ...]`` (ROS arguments after ``--ros-args``)."""
+def main(args=None, exit_guarded: bool = True) -> int:
+    """``replay BAG [--rate R] [--topics T ...]`` (ROS arguments after ``--ros-args``).
+
+    ``exit_guarded``: arm :func:`~.lockstep.exit_guard` before the teardown, as a process of
+    its own does; ``axis-sim replay`` runs this in its process and passes False.
+    """
     import argparse
 
     from rclpy.utilities import remove_ros_args
@@ -152,17 +157,18 @@ def main(args=None) -> int:
     if opts.rate < 0:
         parser.error(f'--rate {opts.rate}: must be >= 0')
     try:
-        with ros_session(args):
+        interrupted = guard_interruption() if exit_guarded else contextlib.nullcontext()
+        with ros_session(args), interrupted:
             node = Replay(opts.bag, opts.rate, opts.topics, opts.wait_subscribers)
             n = node.play()
             node.get_logger().info(f'replayed {n} messages from {node.mcap}')
-            exit_guard(0)
+            if exit_guarded:
+                exit_guard(0)
             node.destroy_node()
     except FileNotFoundError as err:
         print(f'replay: error: {err}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        exit_guard(130, seconds=1.0)   # nothing is left to deliver
         return 130
     return 0
 

@@ -32,7 +32,7 @@ def intruder(side_node, action, done, acted, after_step=150):
 def run_with(tmp_path, side_node, action, duration=10.0):
     """Run the axis with an intruder; the intruder must have acted before the run ended.
 
-    10 s of sim time: ~5 s of wall time under SCHED_BATCH, for the intruder (a Python
+    10 s of sim time: ~6 s of wall time under SCHED_BATCH, for the intruder (a Python
     thread on the default executor) to be discovered and to catch up with /clock.
     """
     machine = Machine.default().with_overrides([f'run.duration={duration}'])

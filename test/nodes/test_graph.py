@@ -77,9 +77,14 @@ def thread_policies(pid: int) -> set[int]:
     return policies
 
 
+def batch_parent():
+    os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+
+
 def test_node_processes_run_under_the_configured_scheduling_policy(tmp_path):
     # batch_scheduling (default true) puts every thread of a node, DDS threads included,
-    # under SCHED_BATCH; false leaves the default policy.
+    # under SCHED_BATCH; false sets the default policy, even when the parent's was batch
+    # (all three start under SCHED_BATCH here).
     params = runner.write_params(Machine.default(), str(tmp_path / 'params.yaml'))
     settings = {'controller': ('true', os.SCHED_BATCH), 'drive': ('false', os.SCHED_OTHER),
                 'load': (None, os.SCHED_BATCH)}
@@ -88,7 +93,7 @@ def test_node_processes_run_under_the_configured_scheduling_policy(tmp_path):
         extra = ['-p', f'batch_scheduling:={value}'] if value else []
         procs[name] = subprocess.Popen([sys.executable, '-m', f'axis_drive_ros.nodes.{name}',
                                         *runner.ros_args(params, NS), *extra],
-                                       start_new_session=True)
+                                       start_new_session=True, preexec_fn=batch_parent)
     try:
         deadline = time.monotonic() + 30
         seen = {}
