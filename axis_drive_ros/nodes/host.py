@@ -138,9 +138,11 @@ class ModuleHost(Node):
         if self.finished.done() or time.monotonic() - self.last_step_at <= limit:
             return
         box = self.inbox.get(self.k, {})
-        missing = [t for t in self.input_topics if t not in box]
+        # How many publishers each is matched with tells a lost message from a missing peer.
+        missing = [f'{t} ({matched(sub)})' for t, sub in zip(self.input_topics, self.subs)
+                   if t not in box]
         waits = (f"inputs {', '.join(missing)}" if missing else
-                 f'the grant of step {self.k + 1} on {STEP_TOPIC}')
+                 f'the grant of step {self.k + 1} on {STEP_TOPIC} ({matched(self.clock_sub)})')
         self.error = (f'no step for {limit:g} s of wall time at step {self.k}: '
                       f'waiting for {waits}')
         self.get_logger().error(self.error)
@@ -302,6 +304,11 @@ def main_for(module: str, args=None) -> int:
             return 0 if ok else 1
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
+
+
+def matched(subscription) -> str:
+    n = subscription.get_publisher_count()
+    return f'{n} matched publisher' + 's' * (n != 1)
 
 
 def one_line(err: Exception) -> str:
