@@ -53,11 +53,24 @@ from .lockstep import (
     use_batch_scheduling,
 )
 from .parameters import declare_section, machine_from_node
-from .topics import LAST_TOPIC, STEP_TOPIC, codec_by_topic, codecs, input_sources, stamp_of, step_of
+from .topics import (
+    LAST_TOPIC,
+    STEP_TOPIC,
+    codec_by_topic,
+    codecs,
+    host_readers,
+    input_sources,
+    stamp_of,
+    step_of,
+)
 from .wire import JointStateWire, clock_stamp
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
+
+
+READERS_TIMEOUT = 5.0
+"""Wall time [s] a finished host waits for its readers to be matched (see spin_until_finished)."""
 
 
 class ModuleHost(Node):
@@ -128,6 +141,12 @@ class ModuleHost(Node):
         self.last_step_at = time.monotonic()
         self.watchdog = self.create_timer(0.5, self.check_progress)
         self.publish_outputs()
+
+    def awaited_readers(self) -> dict:
+        """Publishers -> the host readers they must have reached before a finished host exits."""
+        if not (self.finished.done() and self.finished.result()):
+            return {}
+        return {pub: host_readers(wire.codec.topic) for wire, _, pub in self.outputs}
 
     def check_progress(self) -> None:
         """Give up (exit 1) when no step has been taken for too long.
@@ -273,6 +292,13 @@ def spin_until_finished(nodes, futures, executor=None):
     for future in futures:
         while rclpy.ok() and not future.done():
             executor.spin_until_future_complete(future, timeout_sec=0.5)
+    # In a run of a few steps a host can finish before a peer has discovered it; it waits
+    # (a while) until every host that reads its topics is matched, so nothing is lost.
+    deadline = time.monotonic() + READERS_TIMEOUT
+    for node in nodes:
+        for pub, count in getattr(node, 'awaited_readers', dict)().items():
+            while pub.get_subscription_count() < count and time.monotonic() < deadline:
+                time.sleep(0.01)
     for node in nodes:
         for pub in node.publishers:
             pub.wait_for_all_acked(timeout=Duration(seconds=2.0))

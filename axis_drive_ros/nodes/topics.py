@@ -120,6 +120,11 @@ def input_sources(module: str) -> list[tuple[str, int]]:
     return out
 
 
+def host_readers(topic: str) -> int:
+    """How many module hosts read ``topic`` (the clock and the recorder come on top)."""
+    return sum(any(t == topic for t, _ in input_sources(m)) for m in MODULES)
+
+
 def check_table() -> None:
     """Every module output is published exactly once."""
     for module, klass in MODULES.items():

@@ -99,3 +99,44 @@ def test_hosts_give_up_naming_what_they_wait_for_when_the_clock_is_gone(tmp_path
                     '(1 matched publisher)') in host.error, host.error
         for node in hosts + [clock]:
             node.destroy_node()
+
+
+@pytest.mark.parametrize('late_readers, waits', [(2, True), (0, False)])
+def test_a_finished_host_waits_for_its_readers_to_be_matched(tmp_path, monkeypatch,
+                                                             late_readers, waits):
+    # In a run of a few steps a host can finish before a peer has matched its topics; it
+    # must not leave before every host that reads them is matched (the drive's velocity:
+    # controller and load), and it gives up after READERS_TIMEOUT.
+    import threading
+    import time
+
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from axis_drive_ros.nodes import host as host_module
+    from axis_drive_ros.nodes.host import ModuleHost, spin_until_finished
+    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
+    monkeypatch.setattr(host_module, 'READERS_TIMEOUT', 1.5)
+    params = runner.write_params(Machine.default(), str(tmp_path / 'params.yaml'))
+    with ros_session(runner.ros_args(params, '/late'), signal_handlers=False):
+        drive = ModuleHost('drive')
+        readers = Node('late_readers', namespace='/late')
+        assert {p.topic_name: n for p, n in drive.awaited_readers().items()} == {}
+        drive.finished.set_result(True)   # as if its last step were done
+        velocity = next(p for p in drive.publishers if p.topic_name == '/late/velocity')
+        assert drive.awaited_readers()[velocity] == 2
+
+        def subscribe():
+            for _ in range(late_readers):
+                readers.create_subscription(JointState, 'velocity', lambda m: None,
+                                            LOCKSTEP_QOS)
+        threading.Timer(0.5, subscribe).start()
+        start = time.monotonic()
+        spin_until_finished([drive], [drive.finished])
+        waited = time.monotonic() - start
+        if waits:
+            assert 0.4 < waited < 1.5 and velocity.get_subscription_count() == 2
+        else:
+            assert waited >= 1.5 and velocity.get_subscription_count() == 0
+        readers.destroy_node()
+        drive.destroy_node()
