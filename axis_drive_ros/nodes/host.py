@@ -67,8 +67,6 @@ from .wire import JointStateWire, clock_stamp
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
-
-
 READERS_TIMEOUT = 5.0
 """Wall time [s] a finished host waits for its readers to be matched (see spin_until_finished)."""
 
