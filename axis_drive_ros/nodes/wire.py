@@ -44,7 +44,6 @@ class JointStateWire:
         cuts = [(STAMP.start, STAMP.stop)] + arrays
         edges = [0] + [x for cut in cuts for x in cut] + [len(template)]
         chunks = [template[a:b] for a, b in zip(edges[::2], edges[1::2])]
-        self.form = [(a, b, template[a:b]) for a, b in zip(edges[::2], edges[1::2]) if b > a]
         self.struct = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
             f'{len(c)}s{n}d' for c in chunks[1:-1]) + f'{len(chunks[-1])}s')
         # The struct's arguments: chunk 0, sec, nanosec, then for each value array its
@@ -68,9 +67,7 @@ class JointStateWire:
         return self.struct.pack(*self.gather([sec, nanosec, *values, *self.fixed]))
 
     def stamp(self, data: bytes) -> tuple[int, int]:
-        """(sec, nanosec) alone, as cheaply as the message's form allows."""
-        if len(data) == self.struct.size and all(data[a:b] == c for a, b, c in self.form):
-            return _CLOCK.unpack_from(data)[1:]
+        """(sec, nanosec) alone; ValueError if it is not this topic's message."""
         return self.decode(data)[:2]
 
     def decode(self, data: bytes) -> tuple[int, int, tuple[float, ...]]:
