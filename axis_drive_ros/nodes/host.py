@@ -144,7 +144,8 @@ class ModuleHost(Node):
         """Publishers -> the host readers they must have reached before a finished host exits."""
         if not (self.finished.done() and self.finished.result()):
             return {}
-        return {pub: host_readers(wire.codec.topic) for wire, _, pub in self.outputs}
+        readers = host_readers()
+        return {pub: len(readers.get(wire.codec.topic, ())) for wire, _, pub in self.outputs}
 
     def check_progress(self) -> None:
         """Give up (exit 1) when no step has been taken for too long.
@@ -317,17 +318,26 @@ def main_for(module: str, args=None) -> int:
                     InvalidParameterValueException) as err:
                 print(f'{module}: error: {one_line(err)}', file=sys.stderr)
                 return 2
-            use_batch_scheduling(node.get_parameter('batch_scheduling').value)
-            executor = spin_until_finished([node], [node.finished])
-            ok = node.finished.result()
-            exit_guard(0 if ok else 1)
-            if not ok:
-                print(f'{module}: error: {node.error}', file=sys.stderr, flush=True)
-            del executor
-            node.destroy_node()
-            return 0 if ok else 1
+            return serve(node, module)
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
+
+
+def serve(node, name: str) -> int:
+    """Run a lockstep node to its end, then tear it down under the exit guard: its status.
+
+    The node has ``finished`` (a Future: True on success) and ``error``.
+    """
+    import sys
+    use_batch_scheduling(node.get_parameter('batch_scheduling').value)
+    executor = spin_until_finished([node], [node.finished])
+    ok = node.finished.result()
+    exit_guard(0 if ok else 1)
+    if not ok:
+        print(f'{name}: error: {node.error}', file=sys.stderr, flush=True)
+    del executor
+    node.destroy_node()
+    return 0 if ok else 1
 
 
 def matched(subscription) -> str:

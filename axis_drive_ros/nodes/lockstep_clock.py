@@ -32,12 +32,10 @@ from ..model.params import ParameterError
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
-    exit_guard,
     grant_interval,
     guard_interruption,
     ros_session,
     step_nanoseconds,
-    use_batch_scheduling,
 )
 from .parameters import declare_section, machine_from_node
 from .topics import CLOCK_TOPIC, DONE_TOPIC, LAST_TOPIC, STEP_TOPIC, codec_by_topic, step_of
@@ -172,7 +170,7 @@ class LockstepClock(Node):
 def main(args=None) -> int:
     from rclpy.executors import ExternalShutdownException
 
-    from .host import spin_until_finished
+    from .host import serve
     try:
         with ros_session(args), guard_interruption():
             try:
@@ -180,15 +178,7 @@ def main(args=None) -> int:
             except ParameterError as err:
                 print(f'lockstep_clock: error: {err}', file=sys.stderr)
                 return 2
-            use_batch_scheduling(node.get_parameter('batch_scheduling').value)
-            executor = spin_until_finished([node], [node.finished])
-            ok = node.finished.result()
-            exit_guard(0 if ok else 1)
-            if not ok:
-                print(f'lockstep_clock: error: {node.error}', file=sys.stderr, flush=True)
-            del executor
-            node.destroy_node()
-            return 0 if ok else 1
+            return serve(node, 'lockstep_clock')
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
 

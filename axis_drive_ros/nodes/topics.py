@@ -120,9 +120,13 @@ def input_sources(module: str) -> list[tuple[str, int]]:
     return out
 
 
-def host_readers(topic: str) -> int:
-    """How many module hosts read ``topic`` (the clock and the recorder come on top)."""
-    return sum(any(t == topic for t, _ in input_sources(m)) for m in MODULES)
+def host_readers() -> dict[str, set[str]]:
+    """Topic -> the module hosts that read it (the clock and the recorder come on top)."""
+    readers: dict[str, set[str]] = {}
+    for module in MODULES:
+        for topic, _ in input_sources(module):
+            readers.setdefault(topic, set()).add(module)
+    return readers
 
 
 def check_table() -> None:
@@ -150,10 +154,7 @@ def stamp_of(k: int, dt_ns: int) -> tuple[int, int]:
 def markdown_table(namespace: str = '/x_axis') -> str:
     """The README's topic table, generated from this module's tables."""
     units = {(m, n): u for m, k in MODULES.items() for n, u in k.OUTPUTS}
-    readers: dict[str, set[str]] = {}
-    for module in MODULES:
-        for topic, _ in input_sources(module):
-            readers.setdefault(topic, set()).add(module)
+    readers = host_readers()
     for module, topic in LAST_TOPIC.items():
         readers.setdefault(topic, set()).add('lockstep_clock')
     rows = ['| topic | type | signals: field (unit) | publisher | subscribers |',
