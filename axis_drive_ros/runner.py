@@ -165,6 +165,19 @@ def read_stats(path: str) -> dict:
         return {}
 
 
+def start_node(name: str, args: list[str], log, env: dict | None = None) -> subprocess.Popen:
+    """Start node ``name`` as its own process, output to the file ``log``.
+
+    The node leads its own process group, so a terminal's Ctrl-C reaches the runner
+    alone (it forwards the stop), but stays in the runner's session: where the kernel
+    groups scheduling by session (autogroup), a session per node would make each node its
+    own scheduling group, preempted mid-step to share the cores among groups (about 20 %
+    fewer steps/s on two cores).
+    """
+    return subprocess.Popen([sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
+                            env=env, stdout=log, stderr=subprocess.STDOUT, process_group=0)
+
+
 def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir):
     log_dir = log_dir or workdir
     stats = os.path.join(log_dir, RECORDER_STATS)
@@ -176,9 +189,7 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir)
     try:
         for name in NODES:
             logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'w+', encoding='utf-8')
-            procs[name] = subprocess.Popen(
-                [sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
-                stdout=logs[name], stderr=subprocess.STDOUT, start_new_session=True)
+            procs[name] = start_node(name, args, logs[name])
 
         def wait(timeout):   # the recorder rewrites its stats file at every chunk
             time.sleep(timeout)

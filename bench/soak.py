@@ -56,9 +56,7 @@ def soak(duration: float, interval: float, workdir: str) -> int:
     try:
         for name in runner.NODES:
             with open(os.path.join(workdir, f'{name}.log'), 'w', encoding='utf-8') as log:
-                procs[name] = subprocess.Popen(
-                    [sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args], env=env,
-                    stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+                procs[name] = runner.start_node(name, args, log, env)
         print(f'soak: {duration:g} s sim time, {final} steps, logs and bag in {workdir}')
         print(f'{"wall s":>8} {"step":>8} {"steps/s":>8}  ' + ' '.join(
             f'{n + " MiB":>18}' for n in runner.NODES))

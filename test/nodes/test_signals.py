@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import processes_in_domain
 
 from axis_drive_ros.bag.reader import read_run
 
@@ -27,7 +28,7 @@ def recorded_steps(tmp_path) -> int:
 
 
 @pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_runner_forwards_the_stop_and_exits_with_its_status(tmp_path, sig, code):
+def test_runner_forwards_the_stop_and_exits_with_its_status(tmp_path, sig, code, isolated_dds):
     out = tmp_path / 'run'
     p = subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration', '60',
                           '--out', str(out)], stderr=subprocess.PIPE, text=True)
@@ -37,12 +38,22 @@ def test_runner_forwards_the_stop_and_exits_with_its_status(tmp_path, sig, code)
         while recorded_steps(tmp_path) < 400:
             assert time.monotonic() < deadline and p.poll() is None
             time.sleep(0.05)
+        nodes = [pid for pid in processes_in_domain(isolated_dds) if pid != p.pid]
+        # Each node leads its own process group (a terminal's Ctrl-C reaches the runner
+        # alone) but stays in the runner's session: under autogroup scheduling a session per
+        # node would make each its own scheduling group.
+        assert len(nodes) == 5
+        assert all(os.getpgid(n) == n and os.getsid(n) == os.getsid(p.pid) for n in nodes)
         p.send_signal(sig)
         _, err = p.communicate(timeout=30)
     finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+        if p.poll() is None:   # SIGINT first: the runner then ends its nodes
+            p.send_signal(signal.SIGINT)
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
     assert p.returncode == code
     assert len(err.strip().splitlines()) == 1 and 'Traceback' not in err
     # The recorder closed a valid bag of the steps done; the run is marked incomplete.
