@@ -27,6 +27,7 @@ inertia ratio, and stiff friction near zero speed cannot chatter.
 from __future__ import annotations
 
 import functools
+import operator
 
 import numpy as np
 
@@ -83,9 +84,13 @@ class Module:
         """Condition-monitoring statuses of the outputs ``y``.
 
         Each is ``(name, level, message, values)`` with level 0 OK, 1 WARN, 2 ERROR
-        (the diagnostic_msgs levels).
+        (the diagnostic_msgs levels); ``levels(y)`` are their levels.
         """
         return []
+
+    def levels(self, y) -> tuple[int, ...]:
+        """The levels of ``diagnose(y)``'s statuses, cheaply: checked every step."""
+        return ()
 
     def retune(self, component: str, params) -> None:
         """Replace a tunable component's parameters; the state carries over."""
@@ -107,6 +112,8 @@ class ControllerModule(Module):
     def __init__(self, demand: DemandGenerator, controller: PositionController, dt: float):
         self.demand, self.controller, self.dt = demand, controller, dt
         self._gains = (controller.gain, controller.p.following_error_limit)
+        self._error_and_limit = operator.itemgetter(
+            self.output_index('following_error'), self.output_index('following_error_limit'))
         self._chunk = -1
         self._table = None
 
@@ -121,10 +128,14 @@ class ControllerModule(Module):
 
     TUNABLE = ('position_controller',)
 
+    def levels(self, y):
+        error, limit = self._error_and_limit(y)
+        return (2 if abs(error) > limit else 0,)
+
     def diagnose(self, y):
         error = abs(y[self.output_index('following_error')])
-        limit = self.controller.p.following_error_limit
-        level = 2 if error > limit else 0
+        limit = y[self.output_index('following_error_limit')]
+        (level,) = self.levels(y)
         text = f'following error {error * 1e3:.3f} mm (limit {limit * 1e3:g} mm)'
         return [('following error', level, ('exceeded: ' if level else '') + text,
                  {'following_error_m': error, 'limit_m': limit})]
@@ -186,6 +197,8 @@ class DriveModule(Module):
         self._k_cs = amplifier.p.current_sense_gain
         self._v_max = amplifier.p.bridge_voltage
         self._amp_gain = amplifier.gain
+        self._demand_and_voltage = operator.itemgetter(
+            self.output_index('current_demand'), self.output_index('voltage'))
         self._margins = (self.LINEAR_MARGIN * amplifier.demand_limit,
                          self.LINEAR_MARGIN * amplifier.p.bridge_voltage)
         self._cache: dict = {}
@@ -256,6 +269,10 @@ class DriveModule(Module):
     # Module interface ---------------------------------------------------------------
     TUNABLE = ('preamplifier',)
 
+    def levels(self, y):
+        demand, voltage = self._demand_and_voltage(y)
+        return (1 if abs(demand) >= self.amp.demand_limit or abs(voltage) >= self._v_max else 0,)
+
     def diagnose(self, y):
         i = self.output_index
         current, voltage = y[i('current')], y[i('voltage')]
@@ -263,7 +280,7 @@ class DriveModule(Module):
         voltage_limited = abs(voltage) >= self.amp.p.bridge_voltage
         limits = [n for n, on in (('current', current_limited), ('voltage', voltage_limited))
                   if on]
-        return [('amplifier saturation', 1 if limits else 0,
+        return [('amplifier saturation', self.levels(y)[0],
                  (' and '.join(limits) + ' limit active') if limits else 'linear',
                  {'current_a': current, 'voltage_v': voltage})]
 
@@ -394,6 +411,9 @@ class LoadModule(Module):
         self._screw_per_motor = cp.speed_b(1.0)
         self._screw_slope = self._screw_to_motor * self._screw_per_motor
         self._slide_slope = self._force_to_motor * self.metres_per_rad
+
+    def levels(self, y):
+        return (0,)   # stick or slip: information only
 
     def diagnose(self, y):
         speed = abs(y[self.output_index('slide_speed')])

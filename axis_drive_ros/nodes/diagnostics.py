@@ -25,42 +25,56 @@ DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
 
 
 class DiagnosticsReporter:
-    """Collects ``(name, level, message, values)`` statuses and publishes them."""
+    """Watches a module's outputs every step; publishes their statuses every ``period``.
 
-    def __init__(self, node, hardware_id: str, period: int, stamp_of):
+    ``levels(y)`` gives the levels of the statuses of the outputs ``y``; ``diagnose(y)``
+    the statuses themselves, ``(name, level, message, values)``.  Only the levels are
+    computed every step: the statuses are made, when publishing, from the first outputs
+    of the period at which each status was at its worst.
+    """
+
+    def __init__(self, node, hardware_id: str, period: int, stamp_of, levels, diagnose):
         self.node = node
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.prefix = node.get_fully_qualified_name().lstrip('/')
         self.hardware_id = hardware_id
         self.period = period
         self.stamp_of = stamp_of
-        self.worst: dict[str, tuple] = {}
+        self.levels, self.diagnose = levels, diagnose
+        self.worst: list[tuple] = []     # per status: (level, outputs), this period
+        self.extra: dict[str, tuple] = {}
         self.last_wall = time.perf_counter()
         self.steps = 0
         self.max_latency = 0.0
 
-    def observe(self, k: int, statuses) -> None:
+    def observe(self, k: int, y) -> None:
         now = time.perf_counter()
         latency, self.last_wall = now - self.last_wall, now
         self.steps += 1
-        self.max_latency = max(self.max_latency, latency)
-        for status in statuses:
-            held = self.worst.get(status[0])
-            if held is None or status[1] > held[1]:
-                self.worst[status[0]] = status
+        if latency > self.max_latency:
+            self.max_latency = latency
+        levels = self.levels(y)
+        worst = self.worst
+        if not worst:
+            worst.extend((level, y) for level in levels)
+        else:
+            for j, level in enumerate(levels):
+                if level > worst[j][0]:
+                    worst[j] = (level, y)
         if k % self.period == 0:
             self.publish(k)
 
     def publish_now(self, k: int, statuses) -> None:
         """Publish at once, with ``statuses`` added (for a fault that ends the run)."""
         for status in statuses:
-            self.worst[status[0]] = status
+            self.extra[status[0]] = status
         self.publish(k)
 
     def publish(self, k: int) -> None:
         msg = DiagnosticArray()
         msg.header.stamp.sec, msg.header.stamp.nanosec = self.stamp_of(k)
-        statuses = list(self.worst.values())
+        statuses = [self.diagnose(y)[j] for j, (_, y) in enumerate(self.worst)]
+        statuses += self.extra.values()
         statuses.append(('step latency', 0, f'max {self.max_latency * 1e3:.2f} ms per step',
                          {'max_step_latency_s': self.max_latency, 'steps': self.steps}))
         for name, level, message, values in statuses:
@@ -71,5 +85,6 @@ class DiagnosticsReporter:
             msg.status.append(st)
         self.pub.publish(msg)
         self.worst.clear()
+        self.extra.clear()
         self.steps = 0
         self.max_latency = 0.0

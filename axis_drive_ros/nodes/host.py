@@ -22,6 +22,7 @@ Messages travel serialized (``raw=True``), packed and unpacked by :mod:`.wire`.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import random
@@ -63,7 +64,7 @@ from .topics import (
     stamp_of,
     step_of,
 )
-from .wire import JointStateWire, clock_stamp
+from .wire import JointStateWire, clock_stamp, picker
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
@@ -107,7 +108,7 @@ class ModuleHost(Node):
         names = self.module.output_names()
         # The last topic's arrival means the whole step is published.
         order = sorted(codecs(module), key=lambda c: c.topic == LAST_TOPIC[module])
-        self.outputs = [(JointStateWire(c), [names.index(s) for s in c.signals],
+        self.outputs = [(JointStateWire(c), picker([names.index(s) for s in c.signals]),
                          self.create_publisher(JointState, c.topic, LOCKSTEP_QOS))
                         for c in order]
         self.window = machine.run.lockstep_window
@@ -116,21 +117,22 @@ class ModuleHost(Node):
         self.input_topics = sorted({t for t, _ in self.sources})
         # Serialized messages in and out (raw): see wire.py.
         self.subs = [self.create_subscription(
-            JointState, topic, lambda data, topic=topic: self.on_input(topic, data),
-            LOCKSTEP_QOS, raw=True) for topic in self.input_topics]
+            JointState, topic, functools.partial(self.on_input, topic), LOCKSTEP_QOS, raw=True)
+            for topic in self.input_topics]
         self.clock_sub = self.create_subscription(Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS,
                                                   raw=True)
         self.finished = Future()
+        self.running = True   # until finished is done: the cheap test, every message
         self.section = module
         self.pending: list[tuple[str, object]] = []
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.diagnostics = DiagnosticsReporter(
             self, self.get_namespace().strip('/') or 'axis',
             int(self.get_parameter('diagnostics_period').value),
-            lambda k: stamp_of(k, self.dt_ns))
+            lambda k: stamp_of(k, self.dt_ns), self.module.levels, self.module.diagnose)
         self.inbox: dict[int, dict[str, tuple]] = {}
-        # Per input topic, a ring of the last HISTORY applied (step, values).
-        self.applied = {topic: [None] * self.HISTORY for topic in self.input_topics}
+        # A ring of the last HISTORY applied (step, {topic: values}).
+        self.applied: list[tuple | None] = [None] * self.HISTORY
         self.error: str | None = None
         self.k = 0
         self.requested = 0
@@ -139,6 +141,11 @@ class ModuleHost(Node):
         self.last_step_at = time.monotonic()
         self.watchdog = self.create_timer(0.5, self.check_progress)
         self.publish_outputs()
+
+    def finish(self, ok: bool) -> None:
+        if self.running:
+            self.running = False
+            self.finished.set_result(ok)
 
     def awaited_readers(self) -> dict:
         """Publishers -> the host readers they must have reached before a finished host exits."""
@@ -164,7 +171,7 @@ class ModuleHost(Node):
         self.error = (f'no step for {limit:g} s of wall time at step {self.k}: '
                       f'waiting for {waits}')
         self.get_logger().error(self.error)
-        self.finished.set_result(False)
+        self.finish(False)
 
     def publish_outputs(self) -> None:
         self.kill.at(self.k)
@@ -179,11 +186,11 @@ class ModuleHost(Node):
         outputs = self.outputs
         if self.max_delay:  # test hook: also publish the other topics in a random order
             outputs = self._rng.sample(outputs[:-1], len(outputs) - 1) + outputs[-1:]
-        for wire, indices, pub in outputs:
-            pub.publish(wire.encode(sec, nanosec, [y[i] for i in indices]))
-        self.diagnostics.observe(self.k, self.module.diagnose(y))
-        if self.k >= self.final_step and not self.finished.done():
-            self.finished.set_result(True)
+        for wire, pick, pub in outputs:
+            pub.publish(wire.encode(sec, nanosec, pick(y)))
+        self.diagnostics.observe(self.k, y)
+        if self.k >= self.final_step:
+            self.finish(True)
 
     def on_clock(self, data: bytes) -> None:
         try:
@@ -195,7 +202,7 @@ class ModuleHost(Node):
             self.advance()
 
     def on_input(self, topic: str, data: bytes) -> None:
-        if self.finished.done():
+        if not self.running:
             return
         wire = self.wires[topic]
         try:
@@ -209,7 +216,8 @@ class ModuleHost(Node):
             return self.reject(f'{topic} step {step}: non-finite {name} = {value!r}')
         if step < self.k:
             # A valid repeat of a recently applied step is ignored; anything else is not.
-            if self.applied[topic][step % self.HISTORY] == (step, values):
+            applied = self.applied[step % self.HISTORY]
+            if applied is not None and applied[0] == step and applied[1].get(topic) == values:
                 return
             return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
                                'repeat what was applied')
@@ -228,8 +236,7 @@ class ModuleHost(Node):
         self.error = f'rejected input: {problem}'
         self.get_logger().error(self.error)
         self.diagnostics.publish_now(self.k, [('input messages', 2, self.error, {})])
-        if not self.finished.done():
-            self.finished.set_result(False)
+        self.finish(False)
 
     def on_set_parameters(self, params) -> SetParametersResult:
         """Validate a change of the tunable gains; it is applied at the next step boundary."""
@@ -261,15 +268,15 @@ class ModuleHost(Node):
         # Nothing before the start barrier (the clock's grant of step 1), then up to
         # window - 1 steps past the latest grant.
         limit = min(self.requested + self.window - 1 if self.requested else 0, self.final_step)
+        inputs = len(self.input_topics)
         while self.k < limit:
             box = self.inbox.get(self.k)
-            if box is None or len(box) < len(self.input_topics):
+            if box is None or len(box) < inputs:
                 return
             del self.inbox[self.k]
             if self.pending:
                 self.apply_pending()
-            for topic, values in box.items():
-                self.applied[topic][self.k % self.HISTORY] = (self.k, values)
+            self.applied[self.k % self.HISTORY] = (self.k, box)
             u = [box[topic][i] for topic, i in self.sources]
             self.x = self.module.update(self.k, self.x, u)
             self.k += 1

@@ -52,15 +52,15 @@ class JointStateWire:
         slots = [constants[1] + 1 + FIELDS.index(f) * (n + 1) + i
                  for i, f in enumerate(codec.fields)]
         self.expected = tuple(chunks)
-        self.constants_of = _picker(constants)
-        self.values_of = _picker(slots)
+        self.constants_of = picker(constants)
+        self.values_of = picker(slots)
         # encode() gathers them from [sec, nanosec, *values, *chunks, NaN] in one call; the
         # NaN fills the other signals' slots of each array.
         self.fixed = [*chunks, NAN]
         where = ({1: 0, 2: 1} | {slot: 2 + j for j, slot in enumerate(slots)}
                  | {c: 2 + n + j for j, c in enumerate(constants)})
         nan = 2 + n + len(chunks)
-        self.gather = _picker([where.get(i, nan) for i in range(constants[-1] + 1)])
+        self.gather = picker([where.get(i, nan) for i in range(constants[-1] + 1)])
 
     def encode(self, sec: int, nanosec: int, values) -> bytes:
         """The serialized message stamped (sec, nanosec), ``values`` in ``signals`` order."""
@@ -80,7 +80,7 @@ class JointStateWire:
         return msg.header.stamp.sec, msg.header.stamp.nanosec, self.codec.values(msg)
 
 
-def _picker(indices):
+def picker(indices):
     """A function returning the items at ``indices`` of a sequence, always as a tuple."""
     if len(indices) == 1:
         (i,) = indices
