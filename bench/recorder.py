@@ -7,8 +7,9 @@ machine's pure run for ``--duration`` simulated seconds (6 messages per 1 ms ste
 nodes publish them.
 
 - bare mcap writer: ``mcap.writer.Writer.add_message`` of every payload, nothing else
-  (same chunking and compression), the floor;
-- BagWriter: the recorder's writer (canonical CDR, counts, chunk flushes, metadata);
+  (same chunking and compression), the reference;
+- BagWriter: the recorder's writer (canonical CDR, chunk flushes, metadata), whose
+  StepWriter (bag/steps.py) writes the same bytes as mcap's Writer a step at a time;
 - Recorder callbacks: the recorder node's raw-subscription callback fed directly (stamp
   from the CDR, step inbox, BagWriter, ``lockstep/done`` published per step);
 - Recorder via DDS: a publisher node sends the same bytes, each step once the recorder

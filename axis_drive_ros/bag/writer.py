@@ -20,11 +20,12 @@ from __future__ import annotations
 import os
 
 import yaml
-from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from mcap.writer import LIBRARY_IDENTIFIER
 
 from .. import __version__
 from .cdr import canonical
 from .definitions import TopicSpec, message_definition
+from .steps import StepWriter
 
 MCAP_FILE = 'bag_0.mcap'
 METADATA_FILE = 'metadata.yaml'
@@ -33,10 +34,12 @@ INFO_RECORD = 'axis_drive_ros'
 """Name of the MCAP metadata record, written first, that holds the run's time grid."""
 ROS_DISTRO = 'jazzy'
 LIBRARY = f'axis_drive_ros {__version__} ({LIBRARY_IDENTIFIER})'
-COMPRESSION = {'none': CompressionType.NONE, 'lz4': CompressionType.LZ4,
-               'zstd': CompressionType.ZSTD}
+COMPRESSION = {'none': '', 'lz4': 'lz4', 'zstd': 'zstd'}
+"""The recorder's compression parameter -> the MCAP chunk compression."""
 COMPLETE = 'complete'
 DEFAULT_CHUNK_STEPS = 200
+MAX_CHUNK_STEPS = 10000
+"""A chunk is held in memory until it is written: at most ~25 MB for the axis's topics."""
 
 
 class BagExists(FileExistsError):
@@ -90,8 +93,8 @@ class BagWriter:
         if compression not in COMPRESSION:
             raise ValueError(f'compression {compression!r}: expected one of '
                              f'{", ".join(COMPRESSION)}')
-        if chunk_steps < 1:
-            raise ValueError(f'chunk_steps {chunk_steps}: must be >= 1')
+        if not 1 <= chunk_steps <= MAX_CHUNK_STEPS:
+            raise ValueError(f'chunk_steps {chunk_steps}: must be 1..{MAX_CHUNK_STEPS}')
         self.path = os.path.abspath(path)
         self.partial = self.path + PARTIAL
         for p in (self.path, self.partial):
@@ -102,22 +105,19 @@ class BagWriter:
         self.dt_ns = dt_ns
         self.final_step = final_step
         self.chunk_steps = chunk_steps
-        self.counts = [0] * len(self.topics)
         self.steps = 0            # steps 0..steps-1 are written
         self.bytes = 0            # message payload bytes written
         self.closed = False
         self._file = open(os.path.join(self.partial, MCAP_FILE), 'wb')
-        self._mcap = Writer(self._file, chunk_size=8 * 2 ** 20,
-                            compression=COMPRESSION[compression])
+        self._mcap = StepWriter(self._file, COMPRESSION[compression])
         self._mcap.start(profile='ros2', library=LIBRARY)
         schemas = {}
         for t in self.topics:
             if t.type not in schemas:
                 schemas[t.type] = self._mcap.register_schema(
                     t.type, 'ros2msg', message_definition(t.type).encode())
-        self._channels = [self._mcap.register_channel(t.name, 'cdr', schemas[t.type],
-                                                      t.channel_metadata())
-                          for t in self.topics]
+        for t in self.topics:   # channel ids 1, 2, ... in topic order
+            self._mcap.register_channel(t.name, 'cdr', schemas[t.type], t.channel_metadata())
         self._mcap.add_metadata(INFO_RECORD, info_record(dt_ns, final_step, chunk_steps))
         self._file.flush()
 
@@ -125,16 +125,17 @@ class BagWriter:
         """Write step ``k``'s serialized messages, one per topic in ``topics`` order."""
         if k != self.steps:
             raise ValueError(f'step {k} written after step {self.steps - 1}')
-        t = k * self.dt_ns
-        add = self._mcap.add_message
-        for i, (topic, channel, data) in enumerate(zip(self.topics, self._channels, payloads)):
-            data = canonical(topic.type, data)
-            add(channel, log_time=t, data=data, publish_time=t)
-            self.counts[i] += 1
-            self.bytes += len(data)
+        payloads = [canonical(topic.type, data) for topic, data in zip(self.topics, payloads)]
+        self._mcap.add_step(k * self.dt_ns, payloads)
+        self.bytes += sum(map(len, payloads))
         self.steps = k + 1
         if self.steps % self.chunk_steps == 0:
             self._mcap.flush()
+
+    @property
+    def counts(self) -> list[int]:
+        """Messages written per topic: one a step."""
+        return [self.steps] * len(self.topics)
 
     def metadata(self, end: str) -> dict:
         return bag_metadata(self.topics, self.counts, self.dt_ns, self.steps, self.final_step,

@@ -25,7 +25,7 @@ import signal
 import sys
 import time
 
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
@@ -35,7 +35,14 @@ from sensor_msgs.msg import JointState
 from ..bag.cdr import stamp_nanoseconds
 from ..bag.definitions import CLOCK, bag_topics
 from ..bag.messages import clock_message
-from ..bag.writer import COMPLETE, COMPRESSION, DEFAULT_CHUNK_STEPS, BagExists, BagWriter
+from ..bag.writer import (
+    COMPLETE,
+    COMPRESSION,
+    DEFAULT_CHUNK_STEPS,
+    MAX_CHUNK_STEPS,
+    BagExists,
+    BagWriter,
+)
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from .lockstep import (
@@ -72,7 +79,8 @@ class Recorder(Node):
             description='MCAP chunk compression', additional_constraints='none, lz4, zstd',
             **ro))
         self.declare_parameter('chunk_steps', DEFAULT_CHUNK_STEPS, ParameterDescriptor(
-            description='steps per MCAP chunk, flushed to disk when full [step]', **ro))
+            description='steps per MCAP chunk, flushed to disk when full [step]',
+            integer_range=[IntegerRange(from_value=1, to_value=MAX_CHUNK_STEPS, step=1)], **ro))
         self.declare_parameter('stats_file', '', ParameterDescriptor(
             description='JSON file for the stepping wall time and counts (optional)', **ro))
         # Test hook: the recorder sends itself this signal once it has written this step.
@@ -85,8 +93,6 @@ class Recorder(Node):
         if compression not in COMPRESSION:
             raise ParameterError('compression', compression, 'one of none, lz4, zstd')
         chunk_steps = int(self.get_parameter('chunk_steps').value)
-        if chunk_steps < 1:
-            raise ParameterError('chunk_steps', chunk_steps, '>= 1')
         output = str(self.get_parameter('output').value) or time.strftime(
             'axis_bag_%Y_%m_%d-%H_%M_%S')
         self.stats_file = str(self.get_parameter('stats_file').value)
@@ -193,16 +199,19 @@ def main(args=None) -> int:
     number when stopped by one, 2 for a bad parameter or an existing output.
     """
     from rclpy.duration import Duration
+    from rclpy.exceptions import InvalidParameterValueException
     from rclpy.experimental import EventsExecutor
 
+    from .host import one_line
     _Stop.signum = None
     previous = {s: signal.signal(s, _Stop.handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         with ros_session(args, signal_handlers=False):
             try:
                 node = Recorder()
-            except (ParameterError, BagExists, ValueError) as err:
-                print(f'recorder: error: {err}', file=sys.stderr)
+            except (ParameterError, BagExists, ValueError,
+                    InvalidParameterValueException) as err:
+                print(f'recorder: error: {one_line(err)}', file=sys.stderr)
                 return 2
             use_batch_scheduling(node.get_parameter('batch_scheduling').value)
             executor = EventsExecutor()

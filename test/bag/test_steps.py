@@ -1,0 +1,77 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""StepWriter writes the very bytes mcap's own Writer writes for the same calls."""
+
+import io
+
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from axis_drive_ros.bag.steps import StepWriter
+
+COMPRESSIONS = {'': CompressionType.NONE, 'lz4': CompressionType.LZ4,
+                'zstd': CompressionType.ZSTD}
+TOPICS = [('/clock', 'rosgraph_msgs/msg/Clock'), ('/x_axis/setpoint', 'sensor_msgs/msg/JointState'),
+          ('/x_axis/velocity', 'sensor_msgs/msg/JointState')]
+
+
+def payload(k: int, i: int) -> bytes:
+    return bytes([0, 1, 0, 0]) + (k * 1_000_000).to_bytes(8, 'little') + bytes(range(i * 7 % 40))
+
+
+def script(writer, steps: int, flush_every: int, add) -> None:
+    """The recorder's calls: start, schemas, channels, a metadata record, steps and chunk
+    flushes, one more metadata record at the end, finish."""
+    writer.start('ros2', 'test')
+    schemas = {}
+    for _, t in TOPICS:
+        if t not in schemas:
+            schemas[t] = writer.register_schema(t, 'ros2msg', f'definition of {t}'.encode())
+    for i, (name, t) in enumerate(TOPICS):
+        writer.register_channel(name, 'cdr', schemas[t], {'offered_qos_profiles': f'q{i}'})
+    writer.add_metadata('axis_drive_ros', {'format': '1'})
+    for k in range(steps):
+        add(writer, k * 1_000_000, [payload(k, i) for i in range(len(TOPICS))])
+        if (k + 1) % flush_every == 0:
+            writer.flush()
+    writer.flush()
+    writer.add_metadata('rosbag2', {'serialized_metadata': 'yaml'})
+    writer.finish()
+
+
+def mcap_add(writer, t, payloads):
+    for channel, data in enumerate(payloads, start=1):
+        writer.add_message(channel, log_time=t, data=data, publish_time=t)
+
+
+@pytest.mark.parametrize('compression', COMPRESSIONS)
+@pytest.mark.parametrize('steps, flush_every', [(0, 5), (1, 5), (12, 5), (10, 5), (30, 1000)])
+def test_same_bytes_as_the_mcap_writer(compression, steps, flush_every):
+    expected, got = io.BytesIO(), io.BytesIO()
+    script(Writer(expected, chunk_size=2 ** 30, compression=COMPRESSIONS[compression]),
+           steps, flush_every, mcap_add)
+    script(StepWriter(got, compression), steps, flush_every, StepWriter.add_step)
+    assert got.getvalue() == expected.getvalue()
+    # And mcap's reader finds every message through the summary's indexes.
+    got.seek(0)
+    reader = make_reader(got)
+    assert reader.get_summary().statistics.message_count == steps * len(TOPICS)
+    assert [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages()] == [
+        (name, k * 1_000_000, payload(k, i)) for k in range(steps)
+        for i, (name, _) in enumerate(TOPICS)]
+
+
+def test_a_step_has_one_message_per_channel():
+    writer = StepWriter(io.BytesIO(), '')
+    writer.start('ros2', 'test')
+    writer.register_schema('s', 'ros2msg', b'')
+    writer.register_channel('/a', 'cdr', 1, {})
+    with pytest.raises(ValueError, match='2 messages for a step of 1 channels'):
+        writer.add_step(0, [b'one', b'two'])
+    assert writer.chunk_times == []
+
+
+def test_unknown_compression():
+    with pytest.raises(ValueError, match="compression 'bz2': expected one of none, lz4, zstd"):
+        StepWriter(io.BytesIO(), 'bz2')
