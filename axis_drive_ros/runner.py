@@ -172,10 +172,12 @@ def start_node(name: str, args: list[str], log, env: dict | None = None) -> subp
     alone (it forwards the stop), but stays in the runner's session: where the kernel
     groups scheduling by session (autogroup), a session per node would make each node its
     own scheduling group, preempted mid-step to share the cores among groups (about 20 %
-    fewer steps/s on two cores).
+    fewer steps/s on two cores).  No stdin: a background process group reading the
+    terminal would be stopped.
     """
     return subprocess.Popen([sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
-                            env=env, stdout=log, stderr=subprocess.STDOUT, process_group=0)
+                            env=env, stdin=subprocess.DEVNULL, stdout=log,
+                            stderr=subprocess.STDOUT, process_group=0)
 
 
 def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir):
