@@ -25,7 +25,7 @@ setup(
         'as rclpy nodes on a lockstep clock, recorded to MCAP'
     ),
     license='Apache-2.0',
-    python_requires='>=3.10',
+    python_requires='>=3.11',   # Popen(process_group=)
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [

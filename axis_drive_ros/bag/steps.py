@@ -69,6 +69,7 @@ class StepWriter:
         self._flush_records()
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        self._before_steps('schema')
         schema = Schema(id=len(self.schemas) + 1, data=data, encoding=encoding, name=name)
         self.schemas.append(schema)
         self._to_chunk(schema)
@@ -76,6 +77,7 @@ class StepWriter:
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int,
                          metadata: dict[str, str]) -> int:
+        self._before_steps('channel')
         channel = Channel(id=len(self.channels) + 1, topic=topic,
                           message_encoding=message_encoding, schema_id=schema_id,
                           metadata=metadata)
@@ -96,12 +98,17 @@ class StepWriter:
         if len(payloads) != len(self.channels):
             raise ValueError(f'{len(payloads)} messages for a step of {len(self.channels)} '
                              'channels')
-        chunk, index = self.chunk, self.chunk_index
-        for channel, data in enumerate(payloads, start=1):
-            index.setdefault(channel, []).append((log_time, len(chunk)))
-            chunk += MESSAGE.pack(Opcode.MESSAGE, MESSAGE_FIELDS + len(data), channel, 0,
-                                  log_time, log_time)
-            chunk += data
+        step = bytearray()   # all or nothing: the chunk only takes a whole step
+        offsets = []
+        start = len(self.chunk)
+        for data in payloads:
+            offsets.append(start + len(step))
+            step += MESSAGE.pack(Opcode.MESSAGE, MESSAGE_FIELDS + len(data), len(offsets), 0,
+                                 log_time, log_time)
+            step += data
+        self.chunk += step
+        for channel, offset in enumerate(offsets, start=1):
+            self.chunk_index.setdefault(channel, []).append((log_time, offset))
         self.chunk_times.append(log_time)
         if self.steps == 0:
             self.start_time = log_time
@@ -153,6 +160,10 @@ class StepWriter:
             channel_message_counts={c.id: self.steps for c in self.channels} if self.steps
             else {})
 
+    def _before_steps(self, what: str) -> None:
+        if self.steps:   # the statistics count one message per channel and step
+            raise ValueError(f'a {what} registered after the first step')
+
     def _to_chunk(self, record) -> None:
         builder = RecordBuilder()
         record.write(builder)
@@ -164,7 +175,7 @@ class StepWriter:
     def _end_chunk(self) -> None:
         if not self.chunk_times:
             return   # schemas and channels wait for the first chunk with a message
-        data = bytes(self.chunk)
+        data = self.chunk
         chunk = Chunk(compression=self.compression, data=COMPRESS[self.compression](data),
                       message_start_time=min(self.chunk_times),
                       message_end_time=max(self.chunk_times),

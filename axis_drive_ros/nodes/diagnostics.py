@@ -73,7 +73,10 @@ class DiagnosticsReporter:
     def publish(self, k: int) -> None:
         msg = DiagnosticArray()
         msg.header.stamp.sec, msg.header.stamp.nanosec = self.stamp_of(k)
-        statuses = [self.diagnose(y)[j] for j, (_, y) in enumerate(self.worst)]
+        statuses = []
+        for j, (level, y) in enumerate(self.worst):   # the level as it was detected
+            name, _, message, values = self.diagnose(y)[j]
+            statuses.append((name, level, message, values))
         statuses += self.extra.values()
         statuses.append(('step latency', 0, f'max {self.max_latency * 1e3:.2f} ms per step',
                          {'max_step_latency_s': self.max_latency, 'steps': self.steps}))

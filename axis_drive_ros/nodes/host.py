@@ -51,6 +51,7 @@ from .lockstep import (
     guard_interruption,
     ros_session,
     step_nanoseconds,
+    stop_status,
     use_batch_scheduling,
 )
 from .parameters import declare_section, machine_from_node
@@ -76,8 +77,8 @@ class ModuleHost(Node):
     """Hosts the core module ``module`` ('controller', 'drive' or 'load')."""
 
     HISTORY = 10000
-    """Applied steps remembered per input topic (10 s at 1 kHz, a few MB), to recognise an
-    exact repeat; an older repeat cannot be checked and is rejected as stale."""
+    """Applied steps remembered, each with its inputs (10 s at 1 kHz, a few MB), to recognise
+    an exact repeat; an older repeat cannot be checked and is rejected as stale."""
 
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
@@ -143,8 +144,9 @@ class ModuleHost(Node):
         self.publish_outputs()
 
     def finish(self, ok: bool) -> None:
-        if self.running:
-            self.running = False
+        """End the run (``ok``: it completed); only the first call counts."""
+        self.running = False
+        if not self.finished.done():
             self.finished.set_result(ok)
 
     def awaited_readers(self) -> dict:
@@ -327,7 +329,7 @@ def main_for(module: str, args=None) -> int:
                 return 2
             return serve(node, module)
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
+        return stop_status()
 
 
 def serve(node, name: str) -> int:

@@ -62,14 +62,20 @@ def test_same_bytes_as_the_mcap_writer(compression, steps, flush_every):
         for i, (name, _) in enumerate(TOPICS)]
 
 
-def test_a_step_has_one_message_per_channel():
+def test_a_step_is_one_message_per_channel_written_whole():
     writer = StepWriter(io.BytesIO(), '')
     writer.start('ros2', 'test')
     writer.register_schema('s', 'ros2msg', b'')
     writer.register_channel('/a', 'cdr', 1, {})
+    before = bytes(writer.chunk)   # the schema and the channel
     with pytest.raises(ValueError, match='2 messages for a step of 1 channels'):
         writer.add_step(0, [b'one', b'two'])
-    assert writer.chunk_times == []
+    with pytest.raises(TypeError):
+        writer.add_step(0, [None])
+    assert (bytes(writer.chunk), writer.chunk_index, writer.chunk_times) == (before, {}, [])
+    writer.add_step(0, [b'one'])
+    with pytest.raises(ValueError, match='a channel registered after the first step'):
+        writer.register_channel('/b', 'cdr', 1, {})
 
 
 def test_unknown_compression():

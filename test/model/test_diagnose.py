@@ -28,13 +28,24 @@ def outputs(trace, module, k):
     return tuple(float(trace[f'{module.NAME}.{n}'][k]) for n in module.output_names())
 
 
-@pytest.mark.parametrize('name', ['controller', 'drive', 'load'])
-def test_levels_are_the_statuses_levels(run, name):
-    _, modules, trace = run
-    module = modules[name]
-    for k in range(0, len(trace.time), 7):
-        y = outputs(trace, module, k)
-        assert module.levels(y) == tuple(s[1] for s in module.diagnose(y))
+def test_statuses_say_what_the_levels_say(run):
+    machine, modules, trace = run
+    stribeck = machine['load.slide'].stribeck_velocity
+    for k in range(len(trace.time)):
+        (fe,) = statuses(modules['controller'], trace, k)
+        assert fe[2].startswith('exceeded: ') == (fe[1] == 2), fe
+        (sat,) = statuses(modules['drive'], trace, k)
+        assert sat[2].endswith('limit active') == (sat[1] == 1), sat
+        (slide,) = statuses(modules['load'], trace, k)
+        stick = abs(trace['load.slide_speed'][k]) < stribeck
+        assert slide[1] == 0 and slide[2].startswith('stick') == stick, slide
+
+
+def statuses(module, trace, k):
+    y = outputs(trace, module, k)
+    found = module.diagnose(y)
+    assert tuple(s[1] for s in found) == module.levels(y)
+    return found
 
 
 def test_levels_follow_the_limits(run):
@@ -89,3 +100,25 @@ def test_the_worst_outputs_of_a_period_are_published():
         'x_axis/drive: level', 'x_axis/drive: input messages', 'x_axis/drive: step latency']
     assert [s.level for s in node.sent[-1].status] == [
         DiagnosticStatus.WARN, DiagnosticStatus.ERROR, DiagnosticStatus.OK]
+
+
+def test_a_status_is_told_with_the_limit_in_force_at_its_step(run):
+    # The following-error limit is tunable: a retune later in the period does not rewrite
+    # the message of the step that raised the error.
+    _, modules, _ = run
+    controller = modules['controller']
+    names = controller.output_names()
+
+    def y(error, limit):
+        values = dict.fromkeys(names, 0.0) | {'following_error': error,
+                                               'following_error_limit': limit}
+        return tuple(values[n] for n in names)
+    node = FakeNode()
+    reporter = DiagnosticsReporter(node, 'x_axis', 3, lambda k: (0, k), controller.levels,
+                                   controller.diagnose)
+    for k, outputs_k in enumerate([y(0.0, 0.001), y(0.002, 0.001), y(0.002, 0.01),
+                                   y(0.0, 0.01)]):
+        reporter.observe(k, outputs_k)
+    (status,) = [s for s in node.sent[-1].status if s.name.endswith('following error')]
+    assert status.level == DiagnosticStatus.ERROR
+    assert status.message == 'exceeded: following error 2.000 mm (limit 1 mm)'

@@ -122,7 +122,7 @@ def test_a_finished_host_waits_for_its_readers_to_be_matched(tmp_path, monkeypat
         drive = ModuleHost('drive')
         readers = Node('late_readers', namespace='/late')
         assert drive.awaited_readers() == {}   # not finished yet
-        drive.finished.set_result(True)   # as if its last step were done
+        drive.finish(True)   # as if its last step were done
         velocity = next(p for p in drive.publishers if p.topic_name == '/late/velocity')
         assert drive.awaited_readers()[velocity] == 2
 
