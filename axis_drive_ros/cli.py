@@ -93,7 +93,8 @@ def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
     except runner.RunFailed as err:
         raise RunError(str(err)) from None
     except runner.Interrupted as err:
-        raise KeyboardInterrupt if err.signum == signal.SIGINT else Terminated() from None
+        raise KeyboardInterrupt if err.signum == signal.SIGINT else Terminated(
+            err.signum) from None
 
 
 class RunError(Exception):
@@ -176,7 +177,8 @@ def keep_recorded_steps(staging: str, out: str, machine: Machine, err) -> str | 
     The bag was closed by the recorder (or cut short, still under its temporary name);
     the directory is marked INCOMPLETE.  A run with nothing recorded leaves nothing.
     """
-    if not any(os.path.isdir(os.path.join(staging, b)) for b in ('bag', 'bag.partial')):
+    if not any(os.path.isdir(os.path.join(staging, b)) for b in ('bag', 'bag.partial')) \
+            or recorded_steps(staging) < 0:
         shutil.rmtree(staging, ignore_errors=True)
         return None
     reason = str(err) or type(err).__name__
@@ -186,6 +188,15 @@ def keep_recorded_steps(staging: str, out: str, machine: Machine, err) -> str | 
         f.write(machine.to_yaml())
     publish_output(staging, out)
     return os.path.abspath(out)
+
+
+def recorded_steps(run_dir: str) -> int:
+    """The last step a run directory's bag holds whole; -1 for none (or no readable bag)."""
+    from .bag.reader import BagError, read_run
+    try:
+        return read_run(run_dir).steps
+    except (BagError, OSError):
+        return -1
 
 
 def cmd_params(args) -> int:
@@ -307,11 +318,15 @@ def _kept_note(err) -> str:
 
 
 class Terminated(Exception):
-    """SIGTERM: stop cleanly, exit status 143."""
+    """SIGTERM (or SIGHUP during a ROS run): stop cleanly, exit status 128 + the signal."""
+
+    def __init__(self, signum: int = signal.SIGTERM):
+        super().__init__(signal.Signals(signum).name)
+        self.status = 128 + signum
 
 
 def _on_sigterm(signum, frame):
-    raise Terminated()
+    raise Terminated(signum)
 
 
 def main(argv=None) -> int:
@@ -335,8 +350,8 @@ def main(argv=None) -> int:
         print('axis-sim: interrupted' + _kept_note(err), file=sys.stderr)
         return 130
     except Terminated as err:
-        print('axis-sim: terminated' + _kept_note(err), file=sys.stderr)
-        return 143
+        print(f'axis-sim: terminated by {err}' + _kept_note(err), file=sys.stderr)
+        return err.status
     finally:
         signal.signal(signal.SIGTERM, previous)
 

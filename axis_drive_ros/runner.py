@@ -21,6 +21,7 @@ import time
 import yaml
 
 from .model.machine import Machine
+from .model.params import ParameterError
 
 NODES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder')
 PARTICIPANTS = ['controller', 'drive', 'load']
@@ -35,7 +36,7 @@ class RunFailed(Exception):
 
 
 class Interrupted(Exception):
-    """The run was stopped by a signal (SIGINT or SIGTERM); ``signum`` says which."""
+    """The run was stopped by a signal (SIGINT, SIGTERM, SIGHUP); ``signum`` says which."""
 
     def __init__(self, signum: int):
         super().__init__(signal.Signals(signum).name)
@@ -115,9 +116,14 @@ def stop_processes(procs: dict[str, subprocess.Popen], grace: float = 3.0) -> No
 
 @contextlib.contextmanager
 def stop_on_signals():
-    """While a ROS run is going on, SIGINT and SIGTERM request a clean stop."""
+    """While a ROS run is going on, SIGINT, SIGTERM and SIGHUP request a clean stop.
+
+    SIGHUP too: when the terminal goes, only the runner's process group gets it, and the
+    nodes (in groups of their own) must not run on without it.
+    """
     StopRequest.signum = None
-    previous = {s: signal.signal(s, StopRequest.handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {s: signal.signal(s, StopRequest.handler)
+                for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     try:
         yield
     finally:
@@ -266,6 +272,18 @@ def describe_failure(name: str, procs, logs) -> str:
     return f'node {name!r} failed (exit status {code}): {detail}'
 
 
+def create_node(name: str, factory):
+    """``factory()``; a bad parameter is a RunFailed naming the node, as in processes mode."""
+    from rclpy.exceptions import ParameterException
+
+    from .bag.writer import BagExists
+    from .nodes.host import one_line
+    try:
+        return factory()
+    except (ParameterError, ParameterException, BagExists) as err:
+        raise RunFailed(f'node {name!r} failed: {one_line(err)}') from None
+
+
 def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
                    progress=None, extra_params: dict | None = None):
     """Host every node in this process on one EventsExecutor; return the recorded Trace.
@@ -287,10 +305,11 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params):
     extra = recorder_params(extra_params, os.path.join(workdir, BAG))
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra)
     with ros_session(ros_args(params, namespace), signal_handlers=False):
-        nodes = [ModuleHost('controller'), ModuleHost('drive'), ModuleHost('load')]
-        recorder = Recorder()
-        clock = LockstepClock()
-        nodes += [recorder, clock]
+        nodes = [create_node(name, factory) for name, factory in (
+            ('controller', lambda: ModuleHost('controller')),
+            ('drive', lambda: ModuleHost('drive')), ('load', lambda: ModuleHost('load')),
+            ('lockstep_clock', LockstepClock), ('recorder', Recorder))]   # it opens the bag
+        clock, recorder = nodes[-2:]
         executor = EventsExecutor()
         for n in nodes:
             executor.add_node(n)

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import contextlib
+import signal
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
@@ -88,9 +89,25 @@ def use_batch_scheduling(enabled: bool) -> None:
         done |= new
 
 
+class StopSignal:
+    """The signal that stopped this process: SIGINT (Ctrl-C) unless SIGTERM came."""
+
+    signum: int = signal.SIGINT
+
+    @classmethod
+    def handler(cls, signum, frame):
+        cls.signum = signum
+        raise KeyboardInterrupt
+
+
+def stop_status() -> int:
+    """Exit status of a node stopped by a signal: 130 for SIGINT, 143 for SIGTERM."""
+    return 128 + StopSignal.signum
+
+
 @contextlib.contextmanager
 def guard_interruption():
-    """Arm :func:`exit_guard` (status 130, 1 s) as Ctrl-C or a shutdown leaves the block.
+    """Arm :func:`exit_guard` (status 128 + signal, 1 s) as a stop leaves the block.
 
     Used inside :func:`ros_session`, so the guard is armed before rclpy's teardown starts;
     an interrupted node has nothing left to deliver.
@@ -99,7 +116,7 @@ def guard_interruption():
     try:
         yield
     except (KeyboardInterrupt, ExternalShutdownException):
-        exit_guard(130, seconds=1.0)
+        exit_guard(stop_status(), seconds=1.0)
         raise
 
 
@@ -107,17 +124,29 @@ def guard_interruption():
 def ros_session(args=None, signal_handlers: bool = True):
     """``rclpy.init`` ... ``rclpy.try_shutdown`` (Jazzy's init is no context manager).
 
-    ``signal_handlers=False`` leaves SIGINT to Python (a KeyboardInterrupt), for a
-    process such as the runner that must stop its children before it exits.
+    With ``signal_handlers``, rclpy's handlers shut the context down on SIGINT and SIGTERM
+    and then call the ones installed here, which raise KeyboardInterrupt for either and
+    remember which came (:func:`stop_status`).  ``signal_handlers=False`` leaves both
+    signals to the caller, for a process such as the runner that must stop its children
+    before it exits.
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=None if signal_handlers
-               else SignalHandlerOptions.NO)
+    previous = {}
+    if signal_handlers:
+        StopSignal.signum = signal.SIGINT
+        previous = {s: signal.signal(s, StopSignal.handler)
+                    for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        yield
+        rclpy.init(args=args, signal_handler_options=None if signal_handlers
+                   else SignalHandlerOptions.NO)
+        try:
+            yield
+        finally:
+            rclpy.try_shutdown()
     finally:
-        rclpy.try_shutdown()
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 def exit_guard(code: int, seconds: float = 5.0) -> None:

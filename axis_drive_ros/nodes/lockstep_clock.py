@@ -36,6 +36,7 @@ from .lockstep import (
     guard_interruption,
     ros_session,
     step_nanoseconds,
+    stop_status,
 )
 from .parameters import declare_section, machine_from_node
 from .topics import CLOCK_TOPIC, DONE_TOPIC, LAST_TOPIC, STEP_TOPIC, codec_by_topic, step_of
@@ -180,7 +181,7 @@ def main(args=None) -> int:
                 return 2
             return serve(node, 'lockstep_clock')
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
+        return stop_status()
 
 
 if __name__ == '__main__':

@@ -23,7 +23,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from .lockstep import exit_guard, guard_interruption, ros_session
+from .lockstep import exit_guard, guard_interruption, ros_session, stop_status
 from .topics import CLOCK_TOPIC
 
 
@@ -169,7 +169,7 @@ def main(args=None, exit_guarded: bool = True) -> int:
         print(f'replay: error: {err}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        return 130
+        return stop_status()
     return 0
 
 
