@@ -49,21 +49,53 @@ def processes_in_domain(domain: int) -> list[int]:
     return found
 
 
+SIDE_OBSERVER = 'side_node'
+"""The name a side node reports ``lockstep/done`` under, to hold back the run's start."""
+
+
+def waiting_for_side_node() -> dict:
+    """Node parameters for a run whose start barrier also waits for a side node."""
+    return {'lockstep_clock': {'observers': ['recorder', SIDE_OBSERVER]}}
+
+
+def join_start_barrier(node, executor, ready, machine, stop) -> bool:
+    """Spin until ``ready()``, then report to the clock as an observer that has done the
+    run's last step: step 1 waits for this report, nothing after it does.  False if
+    ``stop`` is set first (the run has ended)."""
+    from std_msgs.msg import Header
+
+    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS, step_nanoseconds
+    from axis_drive_ros.nodes.topics import DONE_TOPIC
+    pub = node.create_publisher(Header, f'/x_axis/{DONE_TOPIC}', LOCKSTEP_QOS)
+    while not ready():
+        if stop.is_set():
+            return False
+        executor.spin_once(timeout_sec=0.05)
+    report = Header(frame_id=SIDE_OBSERVER)
+    report.stamp.sec, report.stamp.nanosec = divmod(
+        machine.run.steps * step_nanoseconds(machine.run.exchange_period), 10 ** 9)
+    pub.publish(report)   # transient-local: the clock gets it whenever it matches
+    return True
+
+
 @pytest.fixture
 def side_node():
     """``with side_node(name) as (node, executor, clock_step):`` a node in its own rclpy
     context and executor, for a test thread that acts beside a run; ``clock_step()`` is the
-    latest step seen on /clock (-1 before the first)."""
+    latest step seen on /clock (-1 before the first; always -1 with ``clock=False``, which
+    spares the run a slow reader of every step)."""
     return _side_node
 
 
 @contextlib.contextmanager
-def _side_node(name):
+def _side_node(name, clock=True):
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
+
+    from axis_drive_ros.nodes.lockstep import CLOCK_QOS
     ctx = Context()
     rclpy.init(context=ctx)
     try:
@@ -71,8 +103,9 @@ def _side_node(name):
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
         seen = [-1]
-        node.create_subscription(Clock, '/clock', lambda m: seen.__setitem__(
-            0, (m.clock.sec * 10 ** 9 + m.clock.nanosec) // 1_000_000), 10)
+        if clock:   # transient-local, as the clock offers it: step 0 even if matched late
+            node.create_subscription(Clock, '/clock', lambda m: seen.__setitem__(
+                0, (m.clock.sec * 10 ** 9 + m.clock.nanosec) // 1_000_000), CLOCK_QOS)
         try:
             yield node, executor, lambda: seen[0]
         finally:

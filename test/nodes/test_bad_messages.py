@@ -5,6 +5,7 @@
 import threading
 
 import pytest
+from conftest import join_start_barrier, waiting_for_side_node
 from sensor_msgs.msg import JointState
 
 from axis_drive_ros import runner
@@ -13,13 +14,20 @@ from axis_drive_ros.model.scheduler import simulate
 from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
 
 
-def intruder(side_node, action, done, acted, after_step=150):
-    """Once /clock passes ``after_step``, act on the axis's setpoint topic."""
+def intruder(side_node, machine, action, done, acted, after_step=150):
+    """Once /clock passes ``after_step``, act on the axis's setpoint topic.  The run starts
+    once the intruder hears /clock and the controller, and the drive and the recorder hear
+    it."""
     with side_node('intruder') as (node, executor, clock_step):
         setpoints = []
-        node.create_subscription(JointState, '/x_axis/setpoint', setpoints.append,
-                                 LOCKSTEP_QOS)
+        sub = node.create_subscription(JointState, '/x_axis/setpoint', setpoints.append,
+                                       LOCKSTEP_QOS)
         pub = node.create_publisher(JointState, '/x_axis/setpoint', LOCKSTEP_QOS)
+        # Matched counts include this node's own reader and writer; discovery is slow once
+        # the run is going, so the run waits for the controller, the drive and the recorder.
+        join_start_barrier(node, executor, lambda: clock_step() >= 0
+                           and sub.get_publisher_count() >= 2
+                           and pub.get_subscription_count() >= 3, machine, done)
         while (clock_step() < after_step or len(setpoints) < 3) and not done.is_set():
             executor.spin_once(timeout_sec=0.05)
         if not done.is_set():
@@ -29,18 +37,19 @@ def intruder(side_node, action, done, acted, after_step=150):
                 executor.spin_once(timeout_sec=0.05)
 
 
-def run_with(tmp_path, side_node, action, duration=10.0):
+def run_with(tmp_path, side_node, action, duration=3.0):
     """Run the axis with an intruder; the intruder must have acted before the run ended.
 
-    10 s of sim time: ~6 s of wall time under SCHED_BATCH, for the intruder (a Python
-    thread on the default executor) to be discovered and to catch up with /clock.
+    3 s of sim time, for the intruder (a Python thread on the default executor) to catch up
+    with /clock past step 150.
     """
     machine = Machine.default().with_overrides([f'run.duration={duration}'])
     done, acted = threading.Event(), threading.Event()
-    thread = threading.Thread(target=intruder, args=(side_node, action, done, acted))
+    thread = threading.Thread(target=intruder, args=(side_node, machine, action, done, acted))
     thread.start()
     try:
-        return machine, runner.run_processes(machine, str(tmp_path))
+        return machine, runner.run_processes(machine, str(tmp_path),
+                                             extra_params=waiting_for_side_node())
     finally:
         done.set()
         thread.join(timeout=30)

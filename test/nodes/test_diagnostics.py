@@ -4,6 +4,7 @@
 
 import threading
 
+from conftest import join_start_barrier, waiting_for_side_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
 from axis_drive_ros import runner
@@ -11,10 +12,13 @@ from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.nodes.diagnostics import DIAGNOSTICS_QOS
 
 
-def listen(side_node, statuses, stop):
-    with side_node('diagnostics_listener') as (node, executor, _):
-        node.create_subscription(DiagnosticArray, '/diagnostics',
-                                 lambda m: statuses.extend(m.status), DIAGNOSTICS_QOS)
+def listen(side_node, machine, statuses, stop):
+    with side_node('diagnostics_listener', clock=False) as (node, executor, _):
+        sub = node.create_subscription(DiagnosticArray, '/diagnostics',
+                                       lambda m: statuses.extend(m.status), DIAGNOSTICS_QOS)
+        # The run starts once this listener is matched with the three hosts.
+        join_start_barrier(node, executor, lambda: sub.get_publisher_count() >= 3, machine,
+                           stop)
         while not stop.is_set():
             executor.spin_once(timeout_sec=0.05)
         for _ in range(20):
@@ -23,13 +27,13 @@ def listen(side_node, statuses, stop):
 
 def test_following_error_over_its_limit_is_an_error(tmp_path, side_node):
     machine = Machine.default().with_overrides(
-        ['run.duration=6.0', 'controller.demand.start_time=5.0',  # well after discovery
+        ['run.duration=1.5', 'controller.demand.start_time=0.5',
          'controller.position_controller.following_error_limit=0.001'])
     statuses, stop = [], threading.Event()
-    thread = threading.Thread(target=listen, args=(side_node, statuses, stop))
+    thread = threading.Thread(target=listen, args=(side_node, machine, statuses, stop))
     thread.start()
     try:
-        runner.run_processes(machine, str(tmp_path))
+        runner.run_processes(machine, str(tmp_path), extra_params=waiting_for_side_node())
     finally:
         stop.set()
         thread.join(timeout=30)

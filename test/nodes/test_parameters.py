@@ -9,6 +9,7 @@ import sys
 import threading
 
 import numpy as np
+from conftest import join_start_barrier, waiting_for_side_node
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 
@@ -32,12 +33,15 @@ def test_out_of_range_override_is_refused_with_the_range():
     assert r.returncode == 2 and '(0, 10] kg*m^2' in r.stderr
 
 
-def set_gain_during_run(side_node, results, after_step, name, value, stop):
+def set_gain_during_run(side_node, machine, results, after_step, name, value, stop):
     """Once /clock passes ``after_step``, set one parameter of /x_axis/drive through its
-    set_parameters service (unless ``stop`` is set first: the run is over)."""
+    set_parameters service (unless ``stop`` is set first: the run is over).  The run
+    starts once the service is ready and /clock is heard."""
     with side_node('tuner') as (node, executor, clock_step):
         client = node.create_client(SetParameters, '/x_axis/drive/set_parameters')
-        while not client.service_is_ready() or clock_step() < after_step:
+        join_start_barrier(node, executor, lambda: client.service_is_ready()
+                           and clock_step() >= 0, machine, stop)
+        while clock_step() < after_step:
             if stop.is_set():
                 return
             executor.spin_once(timeout_sec=0.05)
@@ -55,15 +59,16 @@ def set_gain_during_run(side_node, results, after_step, name, value, stop):
 
 def test_gain_change_mid_run_matches_pure_run_with_the_change_at_that_step(
         tmp_path, side_node, assert_bit_identical):
-    # Long enough for the tuner to discover the drive's service on a loaded machine.
-    machine = Machine.default().with_overrides(['run.duration=8.0'])
+    machine = Machine.default().with_overrides(['run.duration=2.0'])
     gain = machine['drive.preamplifier'].gain * 0.7
     results, stop = {}, threading.Event()
     tuner = threading.Thread(target=set_gain_during_run,
-                             args=(side_node, results, 300, 'preamplifier.gain', gain, stop))
+                             args=(side_node, machine, results, 300, 'preamplifier.gain', gain,
+                                   stop))
     tuner.start()
     try:
-        trace = runner.run_processes(machine, str(tmp_path))
+        trace = runner.run_processes(machine, str(tmp_path),
+                                     extra_params=waiting_for_side_node())
     finally:
         stop.set()
         tuner.join(timeout=60)
