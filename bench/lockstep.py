@@ -3,13 +3,15 @@
 """Lockstep throughput: processes / in-process / pure modes against a bare rclpy floor.
 
 Everything is measured in this one run, on the default machine, for ``--duration``
-simulated seconds at the 1 ms exchange period.  Steps/s count the stepping phase only
-(after the start barrier).  The floor is a bare rclpy ping-pong among the same number
-of processes (clock, controller, drive, load, recorder) sending the same message types
-and sizes in the same dependency pattern (grants, done reports, the recorder on every
-topic), serialized the same way (nodes/wire.py), with no physics, no bookkeeping and no
-bag.  Each scheduling policy (``run.batch_scheduling``) is measured for the floor and the
-processes mode alike: the floor's processes run under the policy the nodes use.
+simulated seconds at the 1 ms exchange period.  Steps/s count the stepping phase only:
+from step 1, the first after the start barrier, to the last, in the floor as in the ROS
+modes (their recorder's ``stepping_wall_time``).  The floor is a bare rclpy ping-pong
+among the same number of processes (clock, controller, drive, load, recorder) sending the
+same message types and sizes in the same dependency pattern (grants, done reports, the
+recorder on every topic), serialized the same way (nodes/wire.py), with no physics, no
+bookkeeping and no bag.  Each scheduling policy (``run.batch_scheduling``) is measured for
+the floor and the processes mode alike: the floor's processes run under the policy the
+nodes use.
 
 Targets (issue 3): processes >= 1x real time (1000 steps/s) and within 1.25x of the
 floor; in-process >= 3x real time.
@@ -184,7 +186,7 @@ def floor(steps: int, window: int, batch: bool) -> float:
             del state['inbox'][state['k']]
             if state['k'] % OBSERVER_REPORT_EVERY == 0 or state['k'] == steps:
                 done.publish(report.encode(*stamp(state['k'])))
-            if state['k'] == 0:
+            if state['k'] == 1:   # the recorder's rule: from the first step after the barrier
                 state['t0'] = time.perf_counter()
             if state['k'] == steps:
                 state['t1'] = time.perf_counter()
@@ -210,7 +212,7 @@ def floor(steps: int, window: int, batch: bool) -> float:
     node.destroy_node()
     rclpy.try_shutdown()
     use_batch_scheduling(False)   # in-process and pure run in this process too
-    return steps / (state['t1'] - state['t0'])
+    return (steps - 1) / (state['t1'] - state['t0'])
 
 
 MODES = ('floor', 'processes', 'in-process', 'pure')

@@ -108,7 +108,7 @@ class Recorder(Node):
         self.latest_clock = -1
         self.clocks_filled = 0
         self.inbox: dict[int, list] = {}
-        self.stepping_started: float | None = None
+        self.stepping_started: list[float] = []   # when steps 0 and 1 were written
         self.stepping_wall_time: float | None = None
         self.finished = Future()
         self.done = DoneReporter(self, self.dt_ns, self.final_step)
@@ -147,18 +147,29 @@ class Recorder(Node):
             self.bag.write_step(self.k, box)
             if self.stats_file and self.bag.steps % self.bag.chunk_steps == 0:
                 self.write_stats(None)  # progress, for whoever watches
-            if self.k == 0:
-                self.stepping_started = time.perf_counter()
+            if self.k <= 1:
+                self.stepping_started.append(time.perf_counter())
             if self.k == self.inject_at:
                 os.kill(os.getpid(), self.inject)
             if self.k >= self.final_step:
-                self.stepping_wall_time = time.perf_counter() - self.stepping_started
+                self.stepping_wall_time = self.stepping_time(time.perf_counter())
                 self.close(COMPLETE)
                 self.done.report(self.k)
                 self.finished.set_result(True)
                 return
             self.done.report(self.k)
             self.k += 1
+
+    def stepping_time(self, now: float) -> float:
+        """Wall time of the stepping phase, ``now`` being when the last step was written.
+
+        Measured from step 1, the first after the start barrier (step 0 is written before
+        the barrier is complete, which can take a discovery round more), and scaled to all
+        ``final_step`` steps; a run of one step is timed from step 0.
+        """
+        if len(self.stepping_started) < 2 or self.final_step < 2:
+            return now - self.stepping_started[0]
+        return (now - self.stepping_started[1]) * self.final_step / (self.final_step - 1)
 
     def close(self, end: str = COMPLETE) -> str:
         """Close the bag (idempotent): footer, metadata.yaml, final name; return its path."""
