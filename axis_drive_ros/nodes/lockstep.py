@@ -97,6 +97,9 @@ class StopSignal:
     @classmethod
     def handler(cls, signum, frame):
         cls.signum = signum
+        # Armed here: the KeyboardInterrupt can surface anywhere, even inside the
+        # guard_interruption that would arm it otherwise.
+        exit_guard(stop_status(), seconds=1.0)
         raise KeyboardInterrupt
 
 

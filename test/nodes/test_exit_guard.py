@@ -7,6 +7,7 @@ main thread spins inside rcl_node_fini holding the GIL, so no Python thread can 
 ctypes.PyDLL calls keep the GIL held, which stands in for it here.
 """
 
+import signal
 import subprocess
 import sys
 import time
@@ -36,3 +37,32 @@ def test_a_normal_exit_comes_first():
     code, seconds = run('from axis_drive_ros.nodes.lockstep import exit_guard; '
                         'exit_guard(7, 5.0); raise SystemExit(3)')
     assert code == 3 and seconds < 5
+
+
+STOPPED_THEN_STUCK = f'''
+import time
+from axis_drive_ros.nodes.lockstep import ros_session
+with ros_session([]):
+    try:
+        print('ready', flush=True)
+        while True:
+            time.sleep(0.01)
+    except KeyboardInterrupt:
+        {HOLD_GIL}   # a teardown stuck with the GIL held
+'''
+
+
+@pytest.mark.parametrize('sig, status', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_stop_signal_arms_the_guard(sig, status):
+    p = subprocess.Popen([sys.executable, '-c', STOPPED_THEN_STUCK], stdout=subprocess.PIPE,
+                         text=True)
+    try:
+        assert p.stdout.readline() == 'ready\n'
+        t0 = time.monotonic()
+        p.send_signal(sig)
+        assert p.wait(timeout=20) == status
+        assert time.monotonic() - t0 < 10   # the guard's second, not the 60 s call
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
