@@ -135,7 +135,7 @@ class ControllerModule(Module):
     def diagnose(self, y):
         error = abs(y[self.output_index('following_error')])
         limit = y[self.output_index('following_error_limit')]
-        (level,) = self.levels(y)
+        level = 2 if error > limit else 0
         text = f'following error {error * 1e3:.3f} mm (limit {limit * 1e3:g} mm)'
         return [('following error', level, ('exceeded: ' if level else '') + text,
                  {'following_error_m': error, 'limit_m': limit})]
@@ -280,7 +280,7 @@ class DriveModule(Module):
         voltage_limited = abs(voltage) >= self.amp.p.bridge_voltage
         limits = [n for n, on in (('current', current_limited), ('voltage', voltage_limited))
                   if on]
-        return [('amplifier saturation', self.levels(y)[0],
+        return [('amplifier saturation', 1 if limits else 0,
                  (' and '.join(limits) + ' limit active') if limits else 'linear',
                  {'current_a': current, 'voltage_v': voltage})]
 

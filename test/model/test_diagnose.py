@@ -44,6 +44,7 @@ def test_statuses_say_what_the_levels_say(run):
 def statuses(module, trace, k):
     y = outputs(trace, module, k)
     found = module.diagnose(y)
+    # diagnose() judges the levels on its own, from the values it reports.
     assert tuple(s[1] for s in found) == module.levels(y)
     return found
 
