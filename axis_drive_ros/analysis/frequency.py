@@ -33,8 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import linear
 from .metrics import slide_motion
+
+# .linear (python-control, scipy) is imported where it is used: registering the
+# ``sweep`` subcommand imports this module for its defaults, on every axis-sim call.
 
 SETTLE_TIME_CONSTANTS = 12.0
 """Transient skipped before a fit, in time constants of the slowest closed-loop mode
@@ -93,6 +95,7 @@ def settle_time(machine) -> float:
     ValueError
         If the linear model of ``machine`` is not asymptotically stable.
     """
+    from . import linear
     loop = linear.closed_loop(machine)
     z = np.asarray(loop.poles(), dtype=complex)
     z = z[np.abs(z) > 1e-12]                      # pure delays decay in one sample
@@ -225,6 +228,7 @@ def predict(machine, freqs) -> tuple[np.ndarray, np.ndarray]:
     """
     freqs = np.atleast_1d(np.asarray(freqs, dtype=float))
     grid = np.union1d(np.geomspace(min(1e-3, freqs.min()), freqs.max(), 400), freqs)
+    from . import linear
     gain, phase = linear.frequency_response(machine, grid)
     pick = np.searchsorted(grid, freqs)
     return gain[pick] * np.exp(1j * np.radians(phase[pick])), phase[pick]
@@ -314,6 +318,8 @@ def bandwidth(freqs, gain, level_db=BANDWIDTH_DB) -> float | None:
 def predicted_bandwidth(machine, lo=1e-3, level_db=BANDWIDTH_DB) -> float | None:
     """Linear-model ``level_db`` bandwidth (Hz), to 1e-9 relative, None below Nyquist."""
     from scipy.optimize import brentq
+
+    from . import linear
     target = 10.0 ** (level_db / 20.0)
     hi = 0.499 / machine.run.exchange_period
     grid = np.geomspace(lo, hi, 400)
