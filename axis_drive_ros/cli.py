@@ -123,7 +123,7 @@ def cmd_run(args) -> int:
     machine = load_machine(args)
     staging = prepare_output(args.out, args.force)
     try:
-        from .analysis.metrics import compute_metrics
+        from .analysis.metrics import compute_metrics, following_warning
         from .analysis.plots import plot_response
         steps = machine.run.steps
         long_run = steps >= 20000 or args.mode != 'pure' and steps >= 2000
@@ -160,6 +160,8 @@ def cmd_run(args) -> int:
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+    if following_warning(metrics):
+        print(f'axis-sim: warning: {following_warning(metrics)}', file=sys.stderr)
     if not args.quiet:
         width = max(map(len, SUMMARY))
         for key in SUMMARY:

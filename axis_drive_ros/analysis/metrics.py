@@ -5,6 +5,12 @@
 The load's outputs at step ``k`` describe the drive motion it was sent at ``k - 1``
 (one exchange of latency), so slide kinematics here are taken from the drive's own
 angle and speed at ``t_k`` and the load's (constant) transmission ratio.
+
+:class:`RunMetrics` takes a run one chunk of steps at a time, so a run of any length is
+summarised in bounded memory; its sums are added in step order, so the result does not
+depend on where the chunks were cut (``axis-sim run`` and ``analyze`` agree bit for bit).
+Instants on the demand's time line (start, end of cruise) are taken to the sample grid
+as steps: the samples inside ``[start, until]`` are those with ``start <= k dt <= until``.
 """
 
 from __future__ import annotations
@@ -14,7 +20,16 @@ import math
 import numpy as np
 
 from ..model.modules import LOAD_TERMS
-from ..model.tuning import rise_time
+
+SETTLING_BAND = 0.02
+"""Settled: within +-2 % of the demanded speed."""
+NOT_FOLLOWING = 0.1
+"""Peak slide speed below this fraction of the demand's: the axis did not follow it."""
+PEAKS = {'peak_current_a': 'drive.current', 'peak_torque_nm': 'drive.motor_torque',
+         'peak_voltage_v': 'drive.voltage'}
+RMS = {'rms_current_a': 'drive.current', 'rms_torque_nm': 'drive.motor_torque',
+       **{f'rms_torque_{term}_nm': 'load.torque_' + term for term in LOAD_TERMS}}
+_GRID = 1e-6   # an instant within a millionth of a step of a sample is on that sample
 
 
 def slide_motion(trace) -> tuple[np.ndarray, np.ndarray]:
@@ -23,19 +38,14 @@ def slide_motion(trace) -> tuple[np.ndarray, np.ndarray]:
     return trace['drive.angle'] / rad_per_m, trace['drive.speed'] / rad_per_m
 
 
-def settling_time(t, v, target, start, until, band=0.02) -> float:
-    """Time from ``start`` until ``v`` last enters ``target * (1 +- band)`` before ``until``."""
-    window = (t >= start) & (t <= until)
-    outside = np.abs(v - target) > band * abs(target)
-    idx = np.flatnonzero(window & outside)
-    if not window.any():
-        return math.nan
-    if idx.size == 0:
-        return 0.0
-    last = idx[-1]
-    if t[last] >= until or last + 1 >= len(t):
-        return math.nan
-    return float(t[last + 1] - start)
+def first_step_at_or_after(time: float, dt: float) -> int:
+    """The first step ``k`` with ``k dt >= time``."""
+    return math.ceil(time / dt - _GRID)
+
+
+def last_step_at_or_before(time: float, dt: float) -> int:
+    """The last step ``k`` with ``k dt <= time``."""
+    return math.floor(time / dt + _GRID)
 
 
 def motion_end(demand_params) -> float:
@@ -44,51 +54,184 @@ def motion_end(demand_params) -> float:
     return DemandGenerator(demand_params).motion_end_time()
 
 
-def compute_metrics(trace, demand_params, wall_time: float | None = None) -> dict:
-    """Every metric of ``metrics.json`` (SI units; ``*_um`` fields in micrometres)."""
-    t = trace.time
-    x, v = slide_motion(trace)
-    x_star = trace['controller.demand_position']
-    error = x_star - x
-    peak = demand_params.peak_velocity
-    current = trace['drive.current']
-    torque = trace['drive.motor_torque']
-    out = {
-        'profile': demand_params.profile,
-        'duration_s': float(t[-1]),
-        'steps': int(len(t) - 1),
-        'exchange_period_s': float(trace.dt),
-        'max_following_error_m': float(np.max(np.abs(error))),
-        # The final error is steady-state only once the motion has ended.
-        'steady_state_error_m': (float(abs(error[-1])) if t[-1] >= motion_end(demand_params)
-                                 else math.nan),
-        'peak_speed_m_per_s': float(np.max(np.abs(v))),
-        'peak_current_a': float(np.max(np.abs(current))),
-        'rms_current_a': float(np.sqrt(np.mean(current ** 2))),
-        'peak_torque_nm': float(np.max(np.abs(torque))),
-        'rms_torque_nm': float(np.sqrt(np.mean(torque ** 2))),
-        'peak_voltage_v': float(np.max(np.abs(trace['drive.voltage']))),
-    }
-    out['max_following_error_um'] = out['max_following_error_m'] * 1e6
-    out['steady_state_error_um'] = out['steady_state_error_m'] * 1e6
-    for term in LOAD_TERMS:
-        tt = trace['load.torque_' + term]
-        out[f'rms_torque_{term}_nm'] = float(np.sqrt(np.mean(tt ** 2)))
-    rise = overshoot = settle = cruise_error = math.nan
-    if demand_params.profile == 'trapezoid':
+def ordered_sum(total: float, values: np.ndarray) -> float:
+    """``total + values[0] + values[1] + ...``, added in that order (chunking-invariant)."""
+    if len(values) == 0:
+        return total
+    return float(np.add.accumulate(np.concatenate(([total], values)))[-1])
+
+
+class FirstCrossing:
+    """The first instant a signal reaches ``level`` (linear interpolation between samples)."""
+
+    def __init__(self, level: float):
+        self.level = level
+        self.time = math.nan
+
+    def add(self, t: np.ndarray, v: np.ndarray, before: tuple[float, float] | None) -> None:
+        """Samples ``(t, v)``; ``before`` is the sample preceding them (None at step 0)."""
+        if math.isfinite(self.time) or not len(v):
+            return
+        i = int(np.argmax(v >= self.level))
+        if v[i] < self.level:
+            return
+        t0, v0 = (t[i - 1], v[i - 1]) if i > 0 else (before or (None, None))
+        if t0 is None:
+            self.time = float(t[i])
+        else:
+            self.time = float(t0 + (self.level - v0) * (t[i] - t0) / (v[i] - v0))
+
+
+class Settling:
+    """When ``v`` enters ``target * (1 +- band)`` for good within the steps ``first..last``.
+
+    Settled at the first sample after the last one outside the band, provided that sample
+    is still inside the window and the run; undefined (NaN) otherwise, and when the
+    window holds no sample.
+    """
+
+    def __init__(self, target: float, start: float, until: float, dt: float,
+                 band: float = SETTLING_BAND):
+        self.target, self.start, self.dt = target, start, dt
+        self.tolerance = band * abs(target)
+        self.first = first_step_at_or_after(start, dt)
+        self.last = last_step_at_or_before(until, dt)
+        self.last_outside: int | None = None
+        self.seen = -1                     # the last step added
+
+    def add(self, k: np.ndarray, v: np.ndarray) -> None:
+        if len(k):
+            self.seen = int(k[-1])
+        window = (k >= self.first) & (k <= self.last)
+        outside = np.flatnonzero(window & (np.abs(v - self.target) > self.tolerance))
+        if outside.size:
+            self.last_outside = int(k[outside[-1]])
+
+    def time(self) -> float:
+        end = min(self.last, self.seen)
+        if self.first > end:
+            return math.nan
+        if self.last_outside is None:
+            return 0.0
+        entered = self.last_outside + 1
+        return entered * self.dt - self.start if entered <= end else math.nan
+
+
+class RunMetrics:
+    """Every metric of ``metrics.json``, accumulated one chunk of the run at a time.
+
+    Parameters
+    ----------
+    demand_params : axis_drive_ros.model.demand.DemandParams
+        The run's demand (profile, peak speed, trapezoid instants).
+    dt : float
+        Exchange period (s).
+    """
+
+    def __init__(self, demand_params, dt: float):
+        self.p, self.dt = demand_params, dt
+        self.rows = 0
+        self.last_step = -1
+        self.peaks = dict.fromkeys(('error', 'speed', 'demand_speed', *PEAKS), 0.0)
+        self.squares = dict.fromkeys(RMS, 0.0)
+        self.max_speed = -math.inf         # signed, for the overshoot
+        self.last_error = math.nan
+        self.cruise_error = math.nan
+        self.before: tuple[float, float] | None = None
         p = demand_params
-        rise = rise_time(t, v, peak)
-        t_cruise = p.start_time + peak / p.acceleration
-        t_decel = t_cruise + p.cruise_time
-        overshoot = max(0.0, (float(np.max(v)) - peak) / peak * 100.0)
-        settle = settling_time(t, v, peak, p.start_time, t_decel)
-        i = int(round(t_decel / trace.dt))
-        if i < len(t):
-            cruise_error = float(abs(error[i]))
-    out.update(rise_time_s=rise, overshoot_pct=overshoot, settling_time_s=settle,
-               cruise_following_error_m=cruise_error)
-    if wall_time is not None:
-        out['wall_time_s'] = float(wall_time)
-        out['real_time_factor'] = float(t[-1] / wall_time) if wall_time > 0 else math.inf
-    return {k: (None if isinstance(val, float) and not math.isfinite(val) else val)
-            for k, val in out.items()}
+        self.trapezoid = p.profile == 'trapezoid'
+        self.crossings = (FirstCrossing(0.1 * p.peak_velocity),
+                          FirstCrossing(0.9 * p.peak_velocity))
+        t_decel = p.start_time + p.peak_velocity / p.acceleration + p.cruise_time
+        self.settling = Settling(p.peak_velocity, p.start_time, t_decel, dt)
+        self.cruise_step = int(round(t_decel / dt))
+
+    def add(self, chunk) -> None:
+        """The next rows of the run: a Trace whose ``first_step`` follows the last added."""
+        if chunk.first_step != self.last_step + 1:
+            raise ValueError(f'chunk starts at step {chunk.first_step}, '
+                             f'expected {self.last_step + 1}')
+        n = len(chunk)
+        if n == 0:
+            return
+        k, t = chunk.steps, chunk.time
+        x, v = slide_motion(chunk)
+        error = chunk['controller.demand_position'] - x
+        self._peak('error', error)
+        self._peak('speed', v)
+        self._peak('demand_speed', chunk['controller.demand_velocity'])
+        for name, signal in PEAKS.items():
+            self._peak(name, chunk[signal])
+        for name, signal in RMS.items():
+            self.squares[name] = ordered_sum(self.squares[name], chunk[signal] ** 2)
+        self.max_speed = max(self.max_speed, float(np.max(v)))
+        for crossing in self.crossings:
+            crossing.add(t, v, self.before)
+        self.settling.add(k, v)
+        if k[0] <= self.cruise_step <= k[-1]:
+            self.cruise_error = float(abs(error[self.cruise_step - k[0]]))
+        self.before = (float(t[-1]), float(v[-1]))
+        self.last_error = float(abs(error[-1]))
+        self.rows += n
+        self.last_step = int(k[-1])
+
+    def _peak(self, name: str, values: np.ndarray) -> None:
+        self.peaks[name] = max(self.peaks[name], float(np.max(np.abs(values))))
+
+    def result(self, wall_time: float | None = None) -> dict:
+        """The metrics (SI units; ``*_um`` in micrometres); undefined ones are None."""
+        if self.rows == 0:
+            raise ValueError('no steps to compute metrics from')
+        p, duration = self.p, self.last_step * self.dt
+        ended = self.last_step >= first_step_at_or_after(motion_end(p), self.dt)
+        out = {
+            'profile': p.profile,
+            'duration_s': duration,
+            'steps': self.last_step,
+            'exchange_period_s': float(self.dt),
+            'max_following_error_m': self.peaks['error'],
+            # The final error is steady-state only once the motion has ended.
+            'steady_state_error_m': self.last_error if ended else math.nan,
+            'peak_speed_m_per_s': self.peaks['speed'],
+            'peak_demand_speed_m_per_s': self.peaks['demand_speed'],
+        }
+        out.update({name: self.peaks[name] for name in PEAKS})
+        out.update({name: math.sqrt(s / self.rows) for name, s in self.squares.items()})
+        out['max_following_error_um'] = out['max_following_error_m'] * 1e6
+        out['steady_state_error_um'] = out['steady_state_error_m'] * 1e6
+        out.update(self._trapezoid() if self.trapezoid else
+                   dict.fromkeys(('rise_time_s', 'overshoot_pct', 'settling_time_s',
+                                  'cruise_following_error_m'), math.nan))
+        if wall_time is not None:
+            out['wall_time_s'] = float(wall_time)
+            out['real_time_factor'] = float(duration / wall_time) if wall_time > 0 else math.inf
+        return {k: (None if isinstance(val, float) and not math.isfinite(val) else val)
+                for k, val in out.items()}
+
+    def _trapezoid(self) -> dict:
+        """Rise 10-90 %, overshoot (%), settling (2 %) of the cruise speed; cruise error."""
+        peak = self.p.peak_velocity
+        low, high = (c.time for c in self.crossings)
+        # Never reaching 90 % of the demand leaves overshoot as undefined as the rise.
+        overshoot = (max(0.0, (self.max_speed - peak) / peak * 100.0) if math.isfinite(high)
+                     else math.nan)
+        return {'rise_time_s': high - low, 'overshoot_pct': overshoot,
+                'settling_time_s': self.settling.time(),
+                'cruise_following_error_m': self.cruise_error}
+
+
+def compute_metrics(trace, demand_params, wall_time: float | None = None) -> dict:
+    """Every metric of ``metrics.json`` for a whole Trace (see :class:`RunMetrics`)."""
+    metrics = RunMetrics(demand_params, trace.dt)
+    metrics.add(trace)
+    return metrics.result(wall_time)
+
+
+def following_warning(metrics: dict) -> str | None:
+    """A warning (one line) when the axis did not follow its demand, else None."""
+    peak, demand = metrics['peak_speed_m_per_s'], metrics['peak_demand_speed_m_per_s']
+    if not demand or peak >= NOT_FOLLOWING * demand:
+        return None
+    return (f'the axis did not follow the demand: peak slide speed {peak:.3g} m/s is '
+            f'below {NOT_FOLLOWING * 100:g} % of the demanded {demand:.3g} m/s (friction above the '
+            'torque the drive can give?); rise, overshoot and settling are undefined (null)')

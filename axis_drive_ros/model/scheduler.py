@@ -40,16 +40,28 @@ def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int,
 
 @dataclass
 class Trace:
-    """Every module output at every step: ``outputs[module][name][k]`` for k = 0..steps."""
+    """Module outputs of consecutive steps: ``outputs[module][name][i]`` is step first_step + i.
+
+    A whole run has ``first_step`` 0 and rows for k = 0..steps; a chunk of a run streamed
+    in pieces (:meth:`LockstepScheduler.run` with ``sink``) starts at its first step.
+    """
 
     dt: float
     outputs: dict[str, dict[str, np.ndarray]]
     stepping_wall_time: float | None = None  # wall time of the stepping phase, if measured
+    first_step: int = 0
+
+    def __len__(self) -> int:
+        return len(next(iter(next(iter(self.outputs.values())).values())))
+
+    @property
+    def steps(self) -> np.ndarray:
+        """The step number of every row."""
+        return self.first_step + np.arange(len(self))
 
     @property
     def time(self) -> np.ndarray:
-        n = len(next(iter(next(iter(self.outputs.values())).values())))
-        return np.arange(n) * self.dt
+        return self.steps * self.dt
 
     def __getitem__(self, dotted: str) -> np.ndarray:
         module, name = dotted.split('.', 1)
