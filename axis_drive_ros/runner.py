@@ -22,10 +22,11 @@ import yaml
 
 from .model.machine import Machine
 from .model.params import ParameterError
+from .nodes import topics
 
-NODES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder')
-PARTICIPANTS = ['controller', 'drive', 'load']
-OBSERVERS = ['recorder']
+PARTICIPANTS = list(topics.PARTICIPANTS)
+OBSERVERS = list(topics.OBSERVERS)
+NODES = (*PARTICIPANTS, 'lockstep_clock', *OBSERVERS)
 DEFAULT_NAMESPACE = '/x_axis'
 BAG = 'bag'
 RECORDER_STATS = 'recorder.stats.json'

@@ -4,7 +4,9 @@
 that every process the test started has ended."""
 
 import contextlib
+import glob
 import itertools
+import json
 import os
 import random
 import uuid
@@ -47,6 +49,17 @@ def processes_in_domain(domain: int) -> list[int]:
         if needle in env and marker in env and not zombie:
             found.append(int(pid))
     return found
+
+
+def recorded_steps(parent, out: str = 'run') -> int:
+    """Steps the recorder of a CLI run ``--out parent/out`` has written so far (its stats file)."""
+    for path in glob.glob(str(parent / f'{out}.partial-*' / 'recorder.stats.json')):
+        try:
+            with open(path, encoding='utf-8') as f:
+                return json.load(f)['steps']
+        except (OSError, ValueError):
+            pass
+    return 0
 
 
 SIDE_OBSERVER = 'side_node'

@@ -30,7 +30,6 @@ import signal
 import time
 
 from rcl_interfaces.msg import (
-    FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
     SetParametersResult,
@@ -47,9 +46,14 @@ from .diagnostics import DiagnosticsReporter
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
+    START_ALLOWANCE,
+    ProgressWatch,
+    declare_peer_timeout,
+    end_with_parent,
     exit_guard,
     guard_interruption,
     ros_session,
+    silent_peer,
     step_nanoseconds,
     stop_status,
     use_batch_scheduling,
@@ -92,11 +96,6 @@ class ModuleHost(Node):
         self.declare_parameter('diagnostics_period', 100, ParameterDescriptor(
             description='steps between two /diagnostics publications [step]',
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=10 ** 9, step=1)]))
-        self.declare_parameter('peer_timeout', 10.0, ParameterDescriptor(
-            description='wall time without a step after which the host gives up, naming what '
-                        'it waits for (the clock reports a silent peer sooner) [s]; 30 s more '
-                        'at the start', read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=3600.0)]))
         machine = machine_from_node(self, module)
         self.machine = machine
         self.module = BUILDERS[module](machine)
@@ -138,8 +137,8 @@ class ModuleHost(Node):
         self.k = 0
         self.requested = 0
         self.x = self.module.initial_state()
-        self.peer_timeout = float(self.get_parameter('peer_timeout').value)
-        self.last_step_at = time.monotonic()
+        self.peer_timeout = declare_peer_timeout(self)
+        self.watch = ProgressWatch(0.5)
         self.watchdog = self.create_timer(0.5, self.check_progress)
         self.publish_outputs()
 
@@ -161,15 +160,13 @@ class ModuleHost(Node):
 
         A host must not wait for ever on a clock or a peer that has gone.
         """
-        limit = self.peer_timeout + (30.0 if self.k == 0 else 0.0)
-        if self.finished.done() or time.monotonic() - self.last_step_at <= limit:
+        limit = self.peer_timeout + (START_ALLOWANCE if self.k == 0 else 0.0)
+        if self.finished.done() or not self.watch.expired(limit):
             return
         box = self.inbox.get(self.k, {})
-        # How many publishers each is matched with tells a lost message from a missing peer.
-        missing = [f'{t} ({matched(sub)})' for t, sub in zip(self.input_topics, self.subs)
-                   if t not in box]
-        waits = (f"inputs {', '.join(missing)}" if missing else
-                 f'the grant of step {self.k + 1} on {STEP_TOPIC} ({matched(self.clock_sub)})')
+        missing = [(t, sub) for t, sub in zip(self.input_topics, self.subs) if t not in box]
+        waits = '; '.join(silent_peer(t, sub, f'{t} of step {self.k}') for t, sub in missing) \
+            or silent_peer(STEP_TOPIC, self.clock_sub, f'the grant of step {self.k + 1}')
         self.error = (f'no step for {limit:g} s of wall time at step {self.k}: '
                       f'waiting for {waits}')
         self.get_logger().error(self.error)
@@ -282,7 +279,7 @@ class ModuleHost(Node):
             u = [box[topic][i] for topic, i in self.sources]
             self.x = self.module.update(self.k, self.x, u)
             self.k += 1
-            self.last_step_at = time.monotonic()
+            self.watch.progress()
             self.publish_outputs()
 
 
@@ -319,6 +316,7 @@ def main_for(module: str, args=None) -> int:
 
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
     from rclpy.executors import ExternalShutdownException
+    end_with_parent(module)
     try:
         with ros_session(args), guard_interruption():
             try:
@@ -347,11 +345,6 @@ def serve(node, name: str) -> int:
     del executor
     node.destroy_node()
     return 0 if ok else 1
-
-
-def matched(subscription) -> str:
-    n = subscription.get_publisher_count()
-    return f'{n} matched publisher' + 's' * (n != 1)
 
 
 def one_line(err: Exception) -> str:

@@ -5,13 +5,15 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
+import time
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
 from ..model.params import ParameterError
-from .topics import DONE_TOPIC, stamp_of
+from .topics import DONE_TOPIC, publisher_of, stamp_of
 
 # Reliable and transient-local: a subscriber matched after a message was sent still
 # gets it, so the first messages after discovery cannot be lost.  The depth covers the
@@ -87,6 +89,93 @@ def use_batch_scheduling(enabled: bool) -> None:
             with contextlib.suppress(OSError):   # a thread that has just ended
                 os.sched_setscheduler(int(tid), policy, os.sched_param(0))
         done |= new
+
+
+START_ALLOWANCE = 30.0
+"""Wall time [s] a node waiting for peers gets on top of ``peer_timeout`` before step 1:
+the nodes may be started by hand one after another, and discovery is slow under load."""
+
+
+def declare_peer_timeout(node) -> float:
+    """Declare ``peer_timeout`` (a host's and the recorder's) and return its value [s]."""
+    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+    node.declare_parameter('peer_timeout', 10.0, ParameterDescriptor(
+        description='wall time without a step after which the node gives up, naming what '
+                    'it waits for (the clock reports a silent participant sooner) [s]; '
+                    f'{START_ALLOWANCE:g} s more at the start', read_only=True,
+        floating_point_range=[FloatingPointRange(from_value=0.1, to_value=3600.0)]))
+    return float(node.get_parameter('peer_timeout').value)
+
+
+class ProgressWatch:
+    """A wall-time allowance for progress that counts only the time this process ran.
+
+    A node that was not scheduled (SIGSTOP, a paused VM, a suspended laptop, a starved
+    machine) finds its watchdog timer overdue when it runs again, with the messages that
+    arrived meanwhile still queued behind it; judging then would blame a peer for the
+    node's own absence, so a late tick restarts the allowance.  A deadline passed on a
+    timely tick is only a suspicion: it is confirmed on the next tick, once the executor has
+    processed what had arrived.  Call :meth:`progress` at every step and :meth:`expired` from
+    a timer of ``period`` seconds.
+    """
+
+    def __init__(self, period: float):
+        self.late_after = max(1.0, 4 * period)   # a tick this overdue: we were not running
+        self.since = self.tick_at = time.monotonic()
+        self.suspect = False
+
+    def progress(self) -> None:
+        self.since = time.monotonic()
+
+    def idle(self) -> float:
+        """Wall time [s] counted since the last progress."""
+        return time.monotonic() - self.since
+
+    def expired(self, limit: float) -> bool:
+        """True once ``limit`` seconds of counted time have passed without progress."""
+        now = time.monotonic()
+        late, self.tick_at = now - self.tick_at > self.late_after, now
+        if late:
+            self.since = now
+        if late or now - self.since <= limit:
+            self.suspect = False
+            return False
+        confirmed, self.suspect = self.suspect, True
+        return confirmed
+
+
+def silent_peer(topic: str, subscription, what: str) -> str:
+    """'NODE (WHAT): STATE' for a message on ``topic`` that has not come.
+
+    The state says whether its publisher stopped answering or was never seen: a killed
+    node stays matched until its DDS lease expires, so a count of matched publishers would
+    not tell a dead one from a live one.
+    """
+    state = ('stopped answering' if subscription.get_publisher_count() else
+             'not running (no publisher matched)')
+    return f'{publisher_of(topic)} ({what}): {state}'
+
+
+def end_with_parent(name: str) -> None:
+    """Have the kernel send this process SIGTERM when the process that started it dies.
+
+    A node started by the runner, by ``ros2 launch`` or ``ros2 run`` must not outlive it,
+    even when it is SIGKILLed (``prctl(PR_SET_PDEATHSIG)``, Linux; the signal follows the
+    thread that started the node, which for all three is their main thread).  A parent
+    that died before the call leaves this process reparented: it exits at once.
+    """
+    import ctypes
+    import sys
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)   # PR_SET_PDEATHSIG
+    except (AttributeError, OSError):
+        return
+    from . import STARTED_BY
+    if os.getppid() != STARTED_BY:
+        print(f'{name}: the process that started it (pid {STARTED_BY}) has ended; exiting',
+              file=sys.stderr)
+        raise SystemExit(128 + signal.SIGTERM)
 
 
 class StopSignal:

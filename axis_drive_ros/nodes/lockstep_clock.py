@@ -18,7 +18,6 @@ exits with status 1.
 from __future__ import annotations
 
 import sys
-import time
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -32,6 +31,8 @@ from ..model.params import ParameterError
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
+    ProgressWatch,
+    end_with_parent,
     grant_interval,
     guard_interruption,
     ros_session,
@@ -39,10 +40,18 @@ from .lockstep import (
     stop_status,
 )
 from .parameters import declare_section, machine_from_node
-from .topics import CLOCK_TOPIC, DONE_TOPIC, LAST_TOPIC, STEP_TOPIC, codec_by_topic, step_of
+from .topics import (
+    CLOCK_TOPIC,
+    DONE_TOPIC,
+    LAST_TOPIC,
+    OBSERVERS,
+    PARTICIPANTS,
+    STEP_TOPIC,
+    codec_by_topic,
+    step_of,
+)
 from .wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 
-DEFAULT_PARTICIPANTS = ['controller', 'drive', 'load']
 RECORDER_LAG = 8
 """Steps an observer (the recorder) may trail the clock: well inside the QoS depth."""
 
@@ -53,11 +62,11 @@ class LockstepClock(Node):
     def __init__(self, **kwargs):
         super().__init__('lockstep_clock', **kwargs)
         declare_section(self, 'run')
-        self.declare_parameter('participants', DEFAULT_PARTICIPANTS, ParameterDescriptor(
+        self.declare_parameter('participants', list(PARTICIPANTS), ParameterDescriptor(
             description='node names that must report every step', read_only=True))
-        self.declare_parameter('observers', [''], ParameterDescriptor(
+        self.declare_parameter('observers', list(OBSERVERS), ParameterDescriptor(
             description='node names that must report every step but may trail by '
-                        f'{RECORDER_LAG} steps (the recorder)', read_only=True))
+                        f"{RECORDER_LAG} steps (the recorder); [''] for none", read_only=True))
         self.declare_parameter('participant_timeout', 2.0, ParameterDescriptor(
             description='wall time a participant may take for one step [s]', read_only=True))
         self.declare_parameter('startup_timeout', 30.0, ParameterDescriptor(
@@ -94,9 +103,7 @@ class LockstepClock(Node):
         self.finished = Future()
         self.error: str | None = None
         self.k = 0
-        self.last_progress = time.monotonic()
-        self.started_at = self.last_progress
-        self.wall_start: float | None = None
+        self.watch = ProgressWatch(0.05)
         self.watchdog = self.create_timer(0.05, self.check_timeout)
         self.publish_step()
 
@@ -131,7 +138,7 @@ class LockstepClock(Node):
             return
         self.latest[participant] = step
         while not self.finished.done() and self.ready():
-            self.last_progress = time.monotonic()
+            self.watch.progress()
             if self.k >= self.final_step:
                 self.finished.set_result(True)
                 return
@@ -157,7 +164,7 @@ class LockstepClock(Node):
         # Step 1 is the first that needs every host to have discovered the others: it gets
         # the start-up allowance too (discovery can take seconds on a loaded machine).
         limit = self.startup_timeout if self.k <= 1 else self.timeout
-        if time.monotonic() - self.last_progress <= limit:
+        if not self.watch.expired(limit):
             return
         missing = self.waiting_for()
         what = ('did not start' if self.k == 0 else
@@ -172,6 +179,7 @@ def main(args=None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from .host import serve
+    end_with_parent('lockstep_clock')
     try:
         with ros_session(args), guard_interruption():
             try:

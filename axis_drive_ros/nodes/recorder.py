@@ -13,8 +13,13 @@ sends for step k (a function of k alone) and counts it.
 The bag is ``output`` (a directory), written as ``output.partial`` and renamed when
 closed: after the last step, or on SIGINT/SIGTERM (then its metadata says so).  Parameters:
 ``output``, ``compression`` (none, lz4, zstd), ``chunk_steps`` (steps per MCAP chunk: what a
-killed recorder can lose at most) and ``stats_file`` (JSON: steps written, rewritten at
-every chunk, and the stepping wall time at the end).
+killed recorder can lose at most), ``stats_file`` (JSON: steps written, rewritten at
+every chunk, and the stepping wall time at the end) and ``peer_timeout``.
+
+Like the hosts, the recorder gives up when no step completes for ``peer_timeout`` (30 s more
+at the start), naming the nodes whose messages it waits for, and when a step is lost to it
+(it joined after the run had started without waiting for it): the bag is closed with every
+step completed, marked as ended early, and the recorder exits with status 1.
 """
 
 from __future__ import annotations
@@ -48,13 +53,19 @@ from ..model.params import ParameterError
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
+    START_ALLOWANCE,
     DoneReporter,
+    ProgressWatch,
+    declare_peer_timeout,
+    end_with_parent,
     exit_guard,
     ros_session,
+    silent_peer,
     step_nanoseconds,
     use_batch_scheduling,
 )
 from .parameters import declare_section, machine_from_node
+from .topics import CLOCK_TOPIC, codec_by_topic
 
 TYPES = {CLOCK: Clock, 'sensor_msgs/msg/JointState': JointState}
 SUBSCRIPTION_DEPTH = 100
@@ -83,6 +94,7 @@ class Recorder(Node):
             integer_range=[IntegerRange(from_value=1, to_value=MAX_CHUNK_STEPS, step=1)], **ro))
         self.declare_parameter('stats_file', '', ParameterDescriptor(
             description='JSON file for the stepping wall time and counts (optional)', **ro))
+        self.peer_timeout = declare_peer_timeout(self)
         # Test hook: the recorder sends itself this signal once it has written this step.
         self.declare_parameter('inject_signal_at_step', -1)
         self.declare_parameter('inject_signal', 'SIGKILL')
@@ -111,11 +123,33 @@ class Recorder(Node):
         self.stepping_started: list[float] = []   # when steps 0 and 1 were written
         self.stepping_wall_time: float | None = None
         self.finished = Future()
+        self.error: str | None = None
+        self.topic_names = [CLOCK_TOPIC, *codec_by_topic()]   # as in bag_topics, relative
         self.done = DoneReporter(self, self.dt_ns, self.final_step)
         self.subs = [self.create_subscription(
             TYPES[spec.type], spec.name, lambda data, i=i: self.on_message(i, data),
             _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS), raw=True)
             for i, spec in enumerate(self.specs)]
+        self.watch = ProgressWatch(0.5)
+        self.watchdog = self.create_timer(0.5, self.check_progress)
+
+    def fail(self, error: str) -> None:
+        """Stop recording: the bag keeps every step completed, ``error`` says why."""
+        if not self.finished.done():
+            self.error = error
+            self.get_logger().error(error)
+            self.finished.set_result(False)
+
+    def check_progress(self) -> None:
+        """Give up when no step has been completed for too long (a node has gone)."""
+        limit = self.peer_timeout + (START_ALLOWANCE if self.k == 0 else 0.0)
+        if self.finished.done() or not self.watch.expired(limit):
+            return
+        box = self.inbox.get(self.k, [None] * len(self.specs))
+        waits = '; '.join(silent_peer(topic, sub, f'{topic} of step {self.k}')
+                          for topic, sub, data in zip(self.topic_names, self.subs, box)
+                          if data is None)
+        self.fail(f'no step for {limit:g} s of wall time at step {self.k}: waiting for {waits}')
 
     def on_message(self, i: int, data: bytes) -> None:
         if len(data) < 12:
@@ -125,12 +159,26 @@ class Recorder(Node):
             return  # off the step grid, or a duplicate of a step already written
         if i == 0:
             self.latest_clock = max(self.latest_clock, k)
+        elif k >= self.k + LOCKSTEP_QOS.depth and self.inbox.get(self.k, [None] * (i + 1))[i] \
+                is None:
+            return self.lost(i, k)
         box = self.inbox.get(k)
         if box is None:
             box = self.inbox[k] = [None] * len(self.specs)
         if box[i] is None:   # a repeat of a message already held is not recorded twice
             box[i] = data
             self.drain()
+
+    def lost(self, i: int, k: int) -> None:
+        """Fail: step ``k`` of topic ``i`` came before step ``self.k``, which will never come.
+
+        A publisher delivers in order, and its history (the lockstep depth) no longer holds
+        a step this far back.
+        """
+        self.fail(f'step {self.k} of {self.topic_names[i]} is lost (step {k} came first): the '
+                  'recorder started after the run had passed it; start the recorder before the '
+                  "run starts, and keep 'recorder' in lockstep_clock's observers (the default) "
+                  'so that the clock waits for it')
 
     def drain(self) -> None:
         """Write every step now complete, in order, and report each one done."""
@@ -145,6 +193,7 @@ class Recorder(Node):
                 return
             del self.inbox[self.k]
             self.bag.write_step(self.k, box)
+            self.watch.progress()
             if self.stats_file and self.bag.steps % self.bag.chunk_steps == 0:
                 self.write_stats(None)  # progress, for whoever watches
             if self.k <= 1:
@@ -216,6 +265,7 @@ def main(args=None) -> int:
     from .host import one_line
     _Stop.signum = None
     previous = {s: signal.signal(s, _Stop.handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    end_with_parent('recorder')
     try:
         with ros_session(args, signal_handlers=False):
             try:
@@ -233,16 +283,21 @@ def main(args=None) -> int:
                     executor.spin_until_future_complete(node.finished, timeout_sec=0.1)
                 if _Stop.signum is not None and not node.finished.done():
                     end = f'interrupted by {signal.Signals(_Stop.signum).name}'
+                elif not node.finished.result():
+                    end = f'recorder gave up: {node.error}'
                 else:
                     end = COMPLETE
             finally:
                 path = node.close(end)
             print(f'recorder: {path}: {node.bag.steps} steps, {end}', file=sys.stderr)
-            if node.finished.done():
+            if not node.finished.done():
+                code = 128 + _Stop.signum
+            elif node.finished.result():
                 node.done.pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
                 code = 0
             else:
-                code = 128 + _Stop.signum
+                print(f'recorder: error: {node.error}', file=sys.stderr, flush=True)
+                code = 1
             exit_guard(code)  # the bag is closed: never hang in rclpy's teardown
             executor.remove_node(node)
             node.destroy_node()

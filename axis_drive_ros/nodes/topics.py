@@ -50,6 +50,11 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
 }
 """module -> topic (relative to the axis namespace) -> ((signal, field), ...)."""
 
+PARTICIPANTS = tuple(MODULES)
+"""The nodes the clock waits for at every step: the module hosts."""
+OBSERVERS = ('recorder',)
+"""The nodes the clock waits for at the start and the end, and lets trail a few steps."""
+
 LAST_TOPIC = {'controller': 'demand', 'drive': 'velocity', 'load': 'load/torques'}
 """The topic each module publishes last in a step: the clock takes it as "step done".
 
@@ -83,12 +88,12 @@ class TopicCodec:
     def values(self, msg) -> tuple[float, ...]:
         """Signal values from a received JointState (``signals`` order)."""
         if list(msg.name) != list(self.signals):
-            raise ValueError(f'{self.topic}: unexpected names {list(msg.name)}')
+            raise ValueError(f'unexpected names {list(msg.name)} (expected '
+                             f'{list(self.signals)})')
         try:
             return tuple(float(getattr(msg, f)[i]) for i, f in enumerate(self.fields))
         except IndexError:
-            raise ValueError(f'{self.topic}: arrays shorter than the {len(self.signals)} '
-                             'names') from None
+            raise ValueError(f'arrays shorter than the {len(self.signals)} names') from None
 
 
 def codecs(module: str) -> list[TopicCodec]:
@@ -118,6 +123,15 @@ def input_sources(module: str) -> list[tuple[str, int]]:
         src_module, signal = feeds[f'{module}.{name}'].split('.')
         out.append(topic_of(src_module, signal))
     return out
+
+
+def publisher_of(topic: str) -> str:
+    """The node that publishes ``topic`` (relative to the axis namespace, or /clock)."""
+    if topic in (CLOCK_TOPIC, STEP_TOPIC):
+        return 'lockstep_clock'
+    if topic == DONE_TOPIC:
+        return ', '.join(OBSERVERS)
+    return next(module for module, outputs in TOPICS.items() if topic in outputs)
 
 
 def host_readers() -> dict[str, set[str]]:

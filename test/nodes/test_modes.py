@@ -95,8 +95,8 @@ def test_hosts_give_up_naming_what_they_wait_for_when_the_clock_is_gone(tmp_path
         assert all(h.finished.done() and not h.finished.result() for h in hosts)
         assert all(20 <= h.k < 30 for h in hosts)
         for host in hosts:
-            assert (f'waiting for the grant of step {host.k + 1} on lockstep/clock '
-                    '(1 matched publisher)') in host.error, host.error
+            assert (f'waiting for lockstep_clock (the grant of step {host.k + 1}): stopped '
+                    'answering') in host.error, host.error
         for node in hosts + [clock]:
             node.destroy_node()
 

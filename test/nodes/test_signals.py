@@ -3,8 +3,6 @@
 """Ctrl-C, SIGTERM and SIGHUP of the runner stop every node it started and keep what was
 recorded; a node stopped by a signal exits with 128 + its number."""
 
-import glob
-import json
 import os
 import signal
 import subprocess
@@ -13,19 +11,9 @@ import time
 
 import numpy as np
 import pytest
-from conftest import processes_in_domain
+from conftest import processes_in_domain, recorded_steps
 
 from axis_drive_ros.bag.reader import read_run
-
-
-def recorded_steps(tmp_path) -> int:
-    for path in glob.glob(str(tmp_path / 'run.partial-*' / 'recorder.stats.json')):
-        try:
-            with open(path, encoding='utf-8') as f:
-                return json.load(f)['steps']
-        except (OSError, ValueError):
-            pass
-    return 0
 
 
 @pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143),
