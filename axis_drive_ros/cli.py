@@ -201,28 +201,40 @@ def recorded_steps(run_dir: str) -> int:
         return -1
 
 
+def parameter_rows(machine: Machine) -> list[tuple[str, ...]]:
+    """(node, ROS parameter name, unit, value, range, meaning, source) of every parameter.
+
+    The name is the node's own (``ros2 param list``); ``--set`` takes ``NODE.NAME``, or the
+    name alone for the run settings every node shares.
+    """
+    from .model.machine import RUN
+    rows = []
+    for section, comps in machine.values.items():
+        for comp, p in comps.items():
+            for name, spec in p.specs().items():
+                node = 'all' if section == 'run' else section
+                rows.append((node, f'{comp or RUN}.{name}', spec.unit or '-',
+                             repr(getattr(p, name)), spec.range_text(), spec.description,
+                             spec.source or '-'))
+    return rows
+
+
 def cmd_params(args) -> int:
     machine = load_machine(args)
     if args.yaml:
         sys.stdout.write(machine.to_yaml())
         return 0
-    rows = []
-    for section, comps in machine.values.items():
-        for comp, p in comps.items():
-            for name, spec in p.specs().items():
-                key = '.'.join(x for x in (section, comp, name) if x)
-                rows.append((key, spec.unit or '-', repr(getattr(p, name)), spec.range_text(),
-                             spec.description, spec.source or '-'))
+    rows = parameter_rows(machine)
     if args.markdown:
-        print('| parameter | unit | value | range | meaning | source |')
-        print('|---|---|---|---|---|---|')
+        print('| node | parameter | unit | value | range | meaning | source |')
+        print('|---|---|---|---|---|---|---|')
         for r in rows:
             print('| ' + ' | '.join(c.replace('|', '\\|') for c in r) + ' |')
         return 0
-    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
     for r in rows:
-        print('  '.join(c.ljust(w) for c, w in zip(r[:4], widths)) + '  ' + r[4]
-              + (f' [{r[5]}]' if r[5] != '-' else ''))
+        print('  '.join(c.ljust(w) for c, w in zip(r[:5], widths)) + '  ' + r[5]
+              + (f' [{r[6]}]' if r[6] != '-' else ''))
     return 0
 
 

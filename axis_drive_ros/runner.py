@@ -172,6 +172,11 @@ def read_stats(path: str) -> dict:
         return {}
 
 
+def node_command(name: str) -> list[str]:
+    """The command that runs node ``name`` (its module, with this interpreter)."""
+    return [sys.executable, '-m', f'axis_drive_ros.nodes.{name}']
+
+
 def start_node(name: str, args: list[str], log, env: dict | None = None) -> subprocess.Popen:
     """Start node ``name`` as its own process, output to the file ``log``.
 
@@ -182,9 +187,8 @@ def start_node(name: str, args: list[str], log, env: dict | None = None) -> subp
     fewer steps/s on two cores).  No stdin: a background process group reading the
     terminal would be stopped.
     """
-    return subprocess.Popen([sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
-                            env=env, stdin=subprocess.DEVNULL, stdout=log,
-                            stderr=subprocess.STDOUT, process_group=0)
+    return subprocess.Popen([*node_command(name), *args], env=env, stdin=subprocess.DEVNULL,
+                            stdout=log, stderr=subprocess.STDOUT, process_group=0)
 
 
 def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir):

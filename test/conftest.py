@@ -62,6 +62,23 @@ def recorded_steps(parent, out: str = 'run') -> int:
     return 0
 
 
+TEST_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+@pytest.fixture
+def faulty_nodes(monkeypatch):
+    """The runner builds (in-process) and starts (processes) the nodes of test/faults.py,
+    which take the ``inject_*`` parameters the installed nodes do not have."""
+    import faults
+
+    from axis_drive_ros import runner
+    monkeypatch.setattr(runner, 'node_command', faults.command)
+    monkeypatch.setenv('PYTHONPATH', os.pathsep.join(
+        p for p in (TEST_DIR, os.environ.get('PYTHONPATH')) if p))
+    for (module, name), klass in faults.FAULTY.items():
+        monkeypatch.setattr(module, name, klass)
+
+
 SIDE_OBSERVER = 'side_node'
 """The name a side node reports ``lockstep/done`` under, to hold back the run's start."""
 

@@ -3,6 +3,7 @@
 """The axis-sim command line: outputs, one-line errors, nothing written on bad input."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -76,7 +77,7 @@ def test_params_lists_every_parameter(capsys):
     machine = Machine.default()
     n = sum(len(p.specs()) for comps in machine.values.values() for p in comps.values())
     assert len(text.strip().splitlines()) == n
-    assert 'load.slide.mass' in text and 'kg' in text and 'MODEL.md 200-500 kg' in text
+    assert re.search(r'^load +slide\.mass +kg ', text, re.M) and 'MODEL.md 200-500 kg' in text
 
 
 def test_tune_prints_the_default_gains(capsys):

@@ -77,7 +77,8 @@ def test_ament_index_resolves_the_package(workspace):
 def test_every_installed_node_runs_lockstep_steps(workspace):
     lib = workspace / 'install/axis_drive_ros/lib/axis_drive_ros'
     share = workspace / 'install/axis_drive_ros/share/axis_drive_ros'
-    args = f'--ros-args --params-file {share}/config/axis.yaml -r __ns:=/ws_axis -p duration:=0.005'
+    args = (f'--ros-args --params-file {share}/config/axis.yaml -r __ns:=/ws_axis '
+            '-p run.duration:=0.005')
     procs = [in_workspace(workspace, f'ulimit -c 0 && exec {lib}/{n} {args}', wait=False)
              for n in ('controller', 'drive', 'load', 'lockstep_clock')]
     codes = []

@@ -24,9 +24,6 @@ from __future__ import annotations
 
 import functools
 import math
-import os
-import random
-import signal
 import time
 
 from rcl_interfaces.msg import (
@@ -58,7 +55,7 @@ from .lockstep import (
     stop_status,
     use_batch_scheduling,
 )
-from .parameters import declare_section, machine_from_node
+from .parameters import BAD_PARAMETER, declare_section, machine_from_node
 from .topics import (
     LAST_TOPIC,
     STEP_TOPIC,
@@ -87,12 +84,6 @@ class ModuleHost(Node):
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
         declare_section(self, module)
-        # Test hooks: a random delay before each step's publication, and a node that
-        # stops answering at a given step.
-        self.declare_parameter('inject_max_delay', 0.0)
-        self.declare_parameter('inject_stall_at_step', -1)
-        self.declare_parameter('inject_signal_at_step', -1)
-        self.declare_parameter('inject_signal', 'SIGKILL')
         self.declare_parameter('diagnostics_period', 100, ParameterDescriptor(
             description='steps between two /diagnostics publications [step]',
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=10 ** 9, step=1)]))
@@ -101,10 +92,6 @@ class ModuleHost(Node):
         self.module = BUILDERS[module](machine)
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
-        self.max_delay = float(self.get_parameter('inject_max_delay').value)
-        self.stall_at = int(self.get_parameter('inject_stall_at_step').value)
-        self.kill = InjectedSignal(self)
-        self._rng = random.Random(module)
         names = self.module.output_names()
         # The last topic's arrival means the whole step is published.
         order = sorted(codecs(module), key=lambda c: c.topic == LAST_TOPIC[module])
@@ -173,19 +160,9 @@ class ModuleHost(Node):
         self.finish(False)
 
     def publish_outputs(self) -> None:
-        self.kill.at(self.k)
-        if self.k == self.stall_at:
-            self.get_logger().warning(f'test hook: not answering from step {self.k} on')
-            self.window = -10 ** 9  # never advance again
-            return
-        if self.max_delay:
-            time.sleep(self._rng.uniform(0.0, self.max_delay))
         y = self.module.output(self.k, self.x)
         sec, nanosec = stamp_of(self.k, self.dt_ns)
-        outputs = self.outputs
-        if self.max_delay:  # test hook: also publish the other topics in a random order
-            outputs = self._rng.sample(outputs[:-1], len(outputs) - 1) + outputs[-1:]
-        for wire, pick, pub in outputs:
+        for wire, pick, pub in self.outputs:
             pub.publish(wire.encode(sec, nanosec, pick(y)))
         self.diagnostics.observe(self.k, y)
         if self.k >= self.final_step:
@@ -314,15 +291,13 @@ def main_for(module: str, args=None) -> int:
     """Entry point body shared by the controller, drive and load executables."""
     import sys
 
-    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
     from rclpy.executors import ExternalShutdownException
     end_with_parent(module)
     try:
         with ros_session(args), guard_interruption():
             try:
                 node = ModuleHost(module)
-            except (ParameterError, InvalidParameterTypeException,
-                    InvalidParameterValueException) as err:
+            except BAD_PARAMETER as err:
                 print(f'{module}: error: {one_line(err)}', file=sys.stderr)
                 return 2
             return serve(node, module)
@@ -336,7 +311,7 @@ def serve(node, name: str) -> int:
     The node has ``finished`` (a Future: True on success) and ``error``.
     """
     import sys
-    use_batch_scheduling(node.get_parameter('batch_scheduling').value)
+    use_batch_scheduling(node.get_parameter('run.batch_scheduling').value)
     executor = spin_until_finished([node], [node.finished])
     ok = node.finished.result()
     exit_guard(0 if ok else 1)
@@ -351,20 +326,3 @@ def one_line(err: Exception) -> str:
     """A parameter error as one line (rclpy's own messages carry the range already)."""
     return ' '.join(str(err).split())
 
-
-class InjectedSignal:
-    """Test hook: the node sends itself a signal (SIGKILL by default) at a given step."""
-
-    def __init__(self, node):
-        self.node = node
-        self.step = int(node.get_parameter('inject_signal_at_step').value)
-        name = str(node.get_parameter('inject_signal').value)
-        if name not in signal.Signals.__members__:
-            raise ParameterError('inject_signal', name, 'a signal name such as SIGKILL')
-        self.signal = signal.Signals[name]
-
-    def at(self, k: int) -> None:
-        if k == self.step:
-            print(f'test hook: {self.signal.name} at step {k} (wall {time.time():.6f})',
-                  flush=True)
-            os.kill(os.getpid(), self.signal)

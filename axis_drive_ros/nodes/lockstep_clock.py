@@ -39,7 +39,7 @@ from .lockstep import (
     step_nanoseconds,
     stop_status,
 )
-from .parameters import declare_section, machine_from_node
+from .parameters import BAD_PARAMETER, declare_section, machine_from_node
 from .topics import (
     CLOCK_TOPIC,
     DONE_TOPIC,
@@ -72,10 +72,6 @@ class LockstepClock(Node):
         self.declare_parameter('startup_timeout', 30.0, ParameterDescriptor(
             description='wall time allowed for every participant to start and take step 1 [s]',
             read_only=True))
-        self.declare_parameter('inject_signal_at_step', -1)
-        self.declare_parameter('inject_signal', 'SIGKILL')
-        from .host import InjectedSignal
-        self.kill = InjectedSignal(self)
         machine: Machine = machine_from_node(self, 'run')
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
@@ -108,7 +104,6 @@ class LockstepClock(Node):
         self.publish_step()
 
     def publish_step(self) -> None:
-        self.kill.at(self.k)
         data = clock_bytes(*divmod(self.k * self.dt_ns, 1_000_000_000))
         if self.k <= 1 or self.k % self.grant_every == 0 or self.k >= self.final_step:
             self.pub.publish(data)
@@ -178,14 +173,14 @@ class LockstepClock(Node):
 def main(args=None) -> int:
     from rclpy.executors import ExternalShutdownException
 
-    from .host import serve
+    from .host import one_line, serve
     end_with_parent('lockstep_clock')
     try:
         with ros_session(args), guard_interruption():
             try:
                 node = LockstepClock()
-            except ParameterError as err:
-                print(f'lockstep_clock: error: {err}', file=sys.stderr)
+            except BAD_PARAMETER as err:
+                print(f'lockstep_clock: error: {one_line(err)}', file=sys.stderr)
                 return 2
             return serve(node, 'lockstep_clock')
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -7,13 +7,18 @@ from __future__ import annotations
 import math
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from ..model.machine import SECTIONS, Machine
+from ..model.machine import RUN, SECTIONS, Machine
 from ..model.params import ParameterError, Spec
+
+BAD_PARAMETER = (ParameterError, InvalidParameterTypeException, InvalidParameterValueException)
+"""What a node's constructor raises for a parameter of the wrong type or out of range."""
 
 
 def ros_name(component: str, name: str) -> str:
-    return f'{component}.{name}' if component else name
+    """The ROS parameter name: ``slide.mass``; ``run.duration`` for the shared run settings."""
+    return f'{component or RUN}.{name}'
 
 
 def descriptor(name: str, spec: Spec, default) -> ParameterDescriptor:

@@ -64,7 +64,7 @@ from .lockstep import (
     step_nanoseconds,
     use_batch_scheduling,
 )
-from .parameters import declare_section, machine_from_node
+from .parameters import BAD_PARAMETER, declare_section, machine_from_node
 from .topics import CLOCK_TOPIC, codec_by_topic
 
 TYPES = {CLOCK: Clock, 'sensor_msgs/msg/JointState': JointState}
@@ -95,9 +95,6 @@ class Recorder(Node):
         self.declare_parameter('stats_file', '', ParameterDescriptor(
             description='JSON file for the stepping wall time and counts (optional)', **ro))
         self.peer_timeout = declare_peer_timeout(self)
-        # Test hook: the recorder sends itself this signal once it has written this step.
-        self.declare_parameter('inject_signal_at_step', -1)
-        self.declare_parameter('inject_signal', 'SIGKILL')
         machine: Machine = machine_from_node(self, 'run')
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
@@ -108,11 +105,6 @@ class Recorder(Node):
         output = str(self.get_parameter('output').value) or time.strftime(
             'axis_bag_%Y_%m_%d-%H_%M_%S')
         self.stats_file = str(self.get_parameter('stats_file').value)
-        self.inject_at = int(self.get_parameter('inject_signal_at_step').value)
-        name = str(self.get_parameter('inject_signal').value)
-        if name not in signal.Signals.__members__:
-            raise ParameterError('inject_signal', name, 'a signal name such as SIGKILL')
-        self.inject = signal.Signals[name]
         self.specs = bag_topics(self.get_namespace())
         self.bag = BagWriter(output, self.specs, self.dt_ns, self.final_step, compression,
                              chunk_steps)
@@ -198,8 +190,6 @@ class Recorder(Node):
                 self.write_stats(None)  # progress, for whoever watches
             if self.k <= 1:
                 self.stepping_started.append(time.perf_counter())
-            if self.k == self.inject_at:
-                os.kill(os.getpid(), self.inject)
             if self.k >= self.final_step:
                 self.stepping_wall_time = self.stepping_time(time.perf_counter())
                 self.close(COMPLETE)
@@ -259,7 +249,6 @@ def main(args=None) -> int:
     number when stopped by one, 2 for a bad parameter or an existing output.
     """
     from rclpy.duration import Duration
-    from rclpy.exceptions import InvalidParameterValueException
     from rclpy.experimental import EventsExecutor
 
     from .host import one_line
@@ -270,11 +259,10 @@ def main(args=None) -> int:
         with ros_session(args, signal_handlers=False):
             try:
                 node = Recorder()
-            except (ParameterError, BagExists, ValueError,
-                    InvalidParameterValueException) as err:
+            except (*BAD_PARAMETER, BagExists, ValueError) as err:
                 print(f'recorder: error: {one_line(err)}', file=sys.stderr)
                 return 2
-            use_batch_scheduling(node.get_parameter('batch_scheduling').value)
+            use_batch_scheduling(node.get_parameter('run.batch_scheduling').value)
             executor = EventsExecutor()
             executor.add_node(node)
             end = 'recorder failed'

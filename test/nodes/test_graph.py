@@ -90,7 +90,7 @@ def test_node_processes_run_under_the_configured_scheduling_policy(tmp_path):
                 'load': (None, os.SCHED_BATCH)}
     procs = {}
     for name, (value, _) in settings.items():
-        extra = ['-p', f'batch_scheduling:={value}'] if value else []
+        extra = ['-p', f'run.batch_scheduling:={value}'] if value else []
         procs[name] = subprocess.Popen([sys.executable, '-m', f'axis_drive_ros.nodes.{name}',
                                         *runner.ros_args(params, NS), *extra],
                                        start_new_session=True, preexec_fn=batch_parent)

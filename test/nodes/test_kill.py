@@ -19,7 +19,7 @@ STEP = random.Random(2026).randrange(60, 400)
 
 
 @pytest.mark.parametrize('node', ['controller', 'drive', 'load', 'lockstep_clock'])
-def test_sigkill_of_a_participant(tmp_path, node):
+def test_sigkill_of_a_participant(tmp_path, node, faulty_nodes):
     machine = Machine.default().with_overrides(['run.duration=0.6'])
     extra = {node: {'inject_signal_at_step': STEP}}
     with pytest.raises(runner.RunFailed) as info:

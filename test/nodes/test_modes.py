@@ -29,7 +29,8 @@ def test_processes_and_in_process_match_pure_bit_for_bit(tmp_path, default_pure,
 
 @pytest.mark.parametrize('window', [1, 3, 8])
 def test_delayed_and_reordered_deliveries_give_the_same_bits(tmp_path, window,
-                                                             assert_bit_identical):
+                                                             assert_bit_identical,
+                                                             faulty_nodes):
     machine = Machine.default().with_overrides(['run.duration=0.15',
                                                 f'run.lockstep_window={window}'])
     pure = simulate(machine)
@@ -38,7 +39,7 @@ def test_delayed_and_reordered_deliveries_give_the_same_bits(tmp_path, window,
     assert_bit_identical(pure, trace)
 
 
-def test_stalled_node_is_named_and_nothing_is_left_running(tmp_path):
+def test_stalled_node_is_named_and_nothing_is_left_running(tmp_path, faulty_nodes):
     machine = Machine.default().with_overrides(['run.duration=0.2'])
     extra = {'load': {'inject_stall_at_step': 50},
              'lockstep_clock': {'participant_timeout': 1.0}}

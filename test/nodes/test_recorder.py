@@ -117,7 +117,8 @@ def test_offered_qos_is_what_the_middleware_reports_for_the_publishers():
         rclpy.try_shutdown()
 
 
-def test_recorder_killed_mid_run_is_named_and_its_bag_gives_the_steps_before(tmp_path):
+def test_recorder_killed_mid_run_is_named_and_its_bag_gives_the_steps_before(tmp_path,
+                                                                              faulty_nodes):
     machine, pure = short(0.5)
     extra = {'recorder': {'inject_signal_at_step': 250, 'inject_signal': 'SIGKILL',
                           'chunk_steps': 100}}
@@ -131,7 +132,7 @@ def test_recorder_killed_mid_run_is_named_and_its_bag_gives_the_steps_before(tmp
     assert_prefix(run.trace, pure, 200)
 
 
-def test_recorder_stopped_by_sigterm_closes_a_valid_bag(tmp_path):
+def test_recorder_stopped_by_sigterm_closes_a_valid_bag(tmp_path, faulty_nodes):
     machine, pure = short(0.5)
     extra = {'recorder': {'inject_signal_at_step': 150, 'inject_signal': 'SIGTERM'}}
     with pytest.raises(runner.RunFailed,
@@ -149,7 +150,8 @@ def test_recorder_stopped_by_sigterm_closes_a_valid_bag(tmp_path):
 
 
 @pytest.mark.parametrize('mode', ['processes', 'in-process'])
-def test_a_failed_run_leaves_a_closed_bag_of_every_step_recorded(tmp_path, mode):
+def test_a_failed_run_leaves_a_closed_bag_of_every_step_recorded(tmp_path, mode,
+                                                                  faulty_nodes):
     machine, pure = short(0.2)
     extra = {'load': {'inject_stall_at_step': 50},
              'lockstep_clock': {'participant_timeout': 1.0}}

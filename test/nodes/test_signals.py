@@ -76,9 +76,10 @@ def test_a_node_stopped_by_a_signal_exits_with_its_status(side_node, sig, code):
 
 
 @pytest.mark.parametrize('name, code', [('SIGINT', 130), ('SIGTERM', 143)])
-def test_a_signal_during_construction(name, code):
+def test_a_signal_during_construction(name, code, faulty_nodes):
     # The test hook sends the signal while the node publishes step 0, in its constructor.
-    p = subprocess.run([sys.executable, '-m', 'axis_drive_ros.nodes.load', '--ros-args',
+    import faults
+    p = subprocess.run([*faults.command('load'), '--ros-args',
                         '-r', '__ns:=/lonely', '-p', 'inject_signal_at_step:=0',
                         '-p', f'inject_signal:={name}'],
                        capture_output=True, text=True, timeout=60)
