@@ -75,7 +75,7 @@ def recorder_node(machine, path):
 
     from axis_drive_ros.nodes.recorder import Recorder
     return Recorder(namespace='/x_axis', parameter_overrides=[
-        Parameter('output', value=path), Parameter('duration', value=machine.run.duration)])
+        Parameter('output', value=path), Parameter('run.duration', value=machine.run.duration)])
 
 
 def recorder_callbacks(machine, steps, path) -> float:

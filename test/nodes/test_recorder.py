@@ -81,7 +81,7 @@ def test_steps_written_in_order_whatever_the_arrival_order(tmp_path):
     try:
         node = Recorder(namespace='/x_axis', parameter_overrides=[
             Parameter('output', value=str(tmp_path / 'bag')),
-            Parameter('duration', value=machine.run.duration)])
+            Parameter('run.duration', value=machine.run.duration)])
         for _, i, data in events:
             node.on_message(i, data)
         assert node.finished.done() and node.clocks_filled == dropped == 10
