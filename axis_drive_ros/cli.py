@@ -14,7 +14,7 @@ import tempfile
 import time
 
 from .model.machine import ConfigError, Machine
-from .model.params import ParameterError
+from .model.params import ParameterError, check_option
 
 EXIT_USAGE = 2
 SUMMARY = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'max_following_error_m',
@@ -119,7 +119,16 @@ def write_pure_bag(trace, staging: str, args) -> None:
         raise CliError(f'--ros-param recorder: {err}') from None
 
 
+def check_namespace(namespace: str | None) -> None:
+    """``--namespace`` by ROS's name rules, before anything starts (pure Python)."""
+    from .nodes.names import axis_namespace_problem
+    problem = namespace is not None and axis_namespace_problem(namespace)
+    if problem:
+        raise ParameterError('--namespace', namespace, problem)
+
+
 def cmd_run(args) -> int:
+    check_namespace(args.namespace)
     machine = load_machine(args)
     staging = prepare_output(args.out, args.force)
     try:
@@ -240,9 +249,7 @@ def cmd_params(args) -> int:
 
 def cmd_replay(args) -> int:
     from .nodes.replay import main as replay_main
-    if args.rate < 0:
-        raise CliError(f'--rate {args.rate}: must be >= 0')
-    argv = ['replay', args.bag, '--rate', repr(args.rate),
+    argv = ['axis-sim', args.bag, '--rate', repr(args.rate),
             '--wait-subscribers', repr(args.wait_subscribers)]
     if args.topics:
         argv += ['--topics', *args.topics]
@@ -252,8 +259,14 @@ def cmd_replay(args) -> int:
 def cmd_tune(args) -> int:
     from .model.tuning import TuningTargets, tune
     machine = load_machine(args)
-    targets = TuningTargets(args.crossover_hz, args.a, args.rise_time)
-    r = tune(machine, targets)
+    targets = TuningTargets(
+        check_option('--crossover-hz', args.crossover_hz, 'Hz', 1.0, 1000.0),
+        check_option('--a', args.a, '', 1.0, 100.0, lo_open=True),
+        check_option('--rise-time', args.rise_time, 's', 0.0, 10.0, lo_open=True))
+    try:
+        r = tune(machine, targets)
+    except ValueError as err:  # no gain meets the targets: say which
+        raise CliError(f'tune: {err}') from None
     print(f'velocity loop: symmetric optimum, crossover {targets.velocity_crossover_hz:g} Hz, '
           f'a = {targets.symmetric_optimum_a:g}, phase margin {r.phase_margin_deg:.1f} deg')
     print(f'position loop: Kv = {r.position_gain:.4g} 1/s for a 10-90 % rise of '
@@ -315,7 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_sweep(sub)
 
     replay = sub.add_parser('replay', help="publish a bag's messages back on their topics, "
-                                           'with /clock (as ros2 bag play --clock)')
+                                           'with /clock (as ros2 bag play --clock)',
+                            description='Exit status 1 if the bag is incomplete (its readable '
+                                        'part is replayed), 2 if it cannot be read.')
     replay.add_argument('bag', help='run directory, bag directory or .mcap file')
     replay.add_argument('--rate', type=float, default=1.0,
                         help='times real time (default 1; 0: as fast as possible)')

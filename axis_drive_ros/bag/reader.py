@@ -87,29 +87,46 @@ class _Scan:
     error: str | None = None
 
 
+class Records:
+    """The records of an MCAP file front to back, ending at the first damage.
+
+    Iterate once; afterwards ``error`` says why the records ended early (None: they
+    ended with the footer, or where the file does without one).
+    """
+
+    def __init__(self, mcap: str):
+        self.mcap = mcap
+        self.error: str | None = None
+
+    def __iter__(self):
+        with open(self.mcap, 'rb') as f:
+            try:
+                yield from StreamReader(f, validate_crcs=True).records
+            except EndOfFile:
+                self.error = 'no footer'
+            except Exception as err:  # noqa: BLE001 - any damage ends the readable part
+                self.error = f'no footer, last record incomplete: {type(err).__name__}'
+
+
 def scan(mcap: str) -> _Scan:
     """Every record the file holds, front to back, stopping at the first damage."""
     out = _Scan()
-    with open(mcap, 'rb') as f:
-        try:
-            for record in StreamReader(f, validate_crcs=True).records:
-                if isinstance(record, Message):
-                    out.messages.append((record.channel_id, record.log_time, record.data))
-                elif isinstance(record, Channel):
-                    out.channels[record.id] = record.topic
-                elif isinstance(record, Metadata):
-                    if record.name == INFO_RECORD:
-                        out.info = dict(record.metadata)
-                    elif record.name == 'rosbag2' and 'serialized_metadata' in record.metadata:
-                        out.rosbag2 = yaml.safe_load(record.metadata['serialized_metadata'])
-                elif isinstance(record, Header):
-                    out.profile = record.profile
-                elif isinstance(record, Footer):
-                    out.footer = True
-        except EndOfFile:
-            out.error = 'no footer'
-        except Exception as err:  # noqa: BLE001 - any damage ends the readable part
-            out.error = f'no footer, last record incomplete: {type(err).__name__}'
+    records = Records(mcap)
+    for record in records:
+        if isinstance(record, Message):
+            out.messages.append((record.channel_id, record.log_time, record.data))
+        elif isinstance(record, Channel):
+            out.channels[record.id] = record.topic
+        elif isinstance(record, Metadata):
+            if record.name == INFO_RECORD:
+                out.info = dict(record.metadata)
+            elif record.name == 'rosbag2' and 'serialized_metadata' in record.metadata:
+                out.rosbag2 = yaml.safe_load(record.metadata['serialized_metadata'])
+        elif isinstance(record, Header):
+            out.profile = record.profile
+        elif isinstance(record, Footer):
+            out.footer = True
+    out.error = records.error
     return out
 
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import yaml
 
+from . import yamlfile
 from .amplifier import Amplifier, AmplifierParams
 from .ballscrew import Ballscrew, BallscrewParams
 from .bearings import BearingParams, SupportBearings
@@ -184,7 +185,7 @@ class Machine:
                                      .replace('parameter', 'component'))
             try:
                 value = yaml.safe_load(raw)
-            except yaml.YAMLError:
+            except (yaml.YAMLError, ValueError):  # ValueError: an int of > 4300 digits
                 value = raw
             if isinstance(value, str):
                 try:
@@ -200,14 +201,19 @@ class Machine:
         """Read a ROS 2 parameters file; every error is one line naming the file."""
         try:
             with open(path, encoding='utf-8') as f:
-                doc = yaml.safe_load(f)
+                doc = yamlfile.load(f)
         except OSError as err:
             raise ConfigError(f'{path}: cannot read: {err.strerror}') from None
+        except UnicodeDecodeError as err:
+            raise ConfigError(f'{path}: not a text file (byte {err.start}: not UTF-8); '
+                              'expected a ROS 2 parameters file (YAML)') from None
         except yaml.YAMLError as err:
             mark = getattr(err, 'problem_mark', None)
             where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
             problem = getattr(err, 'problem', None) or 'invalid YAML'
             raise ConfigError(f'{path}: malformed YAML{where}: {problem}') from None
+        except ValueError as err:  # PyYAML: an integer of more than 4300 digits
+            raise ConfigError(f'{path}: malformed YAML: {str(err).split(":")[0]}') from None
         try:
             return cls.from_nested(parse_parameter_file(doc))
         except (ParameterError, ConfigError) as err:

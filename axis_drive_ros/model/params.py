@@ -21,11 +21,20 @@ class ParameterError(ValueError):
 
     def __init__(self, key: str, value: Any, allowed: str):
         self.key, self.value, self.allowed = key, value, allowed
-        super().__init__(f'{key} = {value!r}: {allowed}')
+        super().__init__(f'{key} = {shown(value)}: {allowed}')
 
     def prefixed(self, prefix: str) -> 'ParameterError':
         """Return the same error with the key qualified by ``prefix``."""
         return ParameterError(f'{prefix}.{self.key}', self.value, self.allowed)
+
+
+def shown(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters (a 400-digit number stays one short line)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** limit:
+        digits = str(abs(value))
+        return f'{"-" if value < 0 else ""}{digits[:12]}... ({len(digits)} digits)'
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + '...'
 
 
 @dataclass(frozen=True)
@@ -77,9 +86,12 @@ class Spec:
                 raise ParameterError(name, value, f'must be an integer in {self.range_text()}')
             value = int(value)
         else:
-            value = float(value)
-            if not math.isfinite(value):  # an int too large for a float
-                raise ParameterError(name, value, f'must be finite, in {self.range_text()}')
+            original = value
+            try:
+                value = float(value)
+            except OverflowError:  # an int too large for a float
+                raise ParameterError(name, original,
+                                     f'must be finite, in {self.range_text()}') from None
         below = self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo)
         above = self.hi is not None and (value >= self.hi if self.hi_open else value > self.hi)
         if below or above:
@@ -142,3 +154,12 @@ def unknown_key_hint(name: str, known) -> str:
     close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.5)
     hint = f"; did you mean '{close[0]}'?" if close else ''
     return 'unknown parameter' + hint
+
+
+def check_option(name: str, value: Any, unit: str = '', lo=None, hi=None, **bounds) -> Any:
+    """``value`` of a command-line option, checked as a parameter's.
+
+    Raises ParameterError naming ``name``, the value and ``[lo, hi] unit``; ``bounds``
+    are ``lo_open``, ``hi_open`` and ``integer``, as for :func:`param`.
+    """
+    return Spec(unit, lo, hi, '', '', **bounds).check(name, value)

@@ -126,7 +126,9 @@ def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
 
     lo, hi = 0.1, 1000.0
     if rise(hi) > targets.target_rise_time:
-        raise ValueError('no position gain meets the rise-time target')
+        raise ValueError(f'no position gain up to Kv = {hi:g} 1/s rises 10-90 % within '
+                         f'{targets.target_rise_time:g} s in a run of {m.run.duration:g} s '
+                         f'(Kv = {hi:g} 1/s: {rise(hi):.3g} s)')
     for _ in range(60):
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if rise(mid) > targets.target_rise_time else (lo, mid)
@@ -134,7 +136,8 @@ def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     poles = np.linalg.eigvals(position_loop(drive, jl, dt, kv)[:, :6]).astype(complex)
     s = np.log(poles[np.argmax(np.abs(poles))]) / dt
     if abs(s.imag) > 1e-9 * abs(s):
-        raise ValueError(f'tuned position loop is under-damped (dominant pole {s:.4g} 1/s)')
+        raise ValueError(f'tuned position loop is under-damped (dominant pole {s:.4g} 1/s '
+                         f'with a = {a:g})')
     pc = m['controller.position_controller']
     pot = kv * 2 * math.pi * drive.tacho.p.gain / (
         pc.dac_gain * pc.dac_scaling * drive.encoder.p.counts_per_rev)

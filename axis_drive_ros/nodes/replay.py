@@ -3,10 +3,12 @@
 """The replay node: publishes a bag's messages back on their topics, as recorded.
 
 What ``ros2 bag play --clock`` does, for users without rosbag2: every message goes out
-on its recorded topic, as the recorded bytes, in log-time order, paced at ``rate`` times
-real time; ``/clock`` comes from the bag's own /clock messages or, for a bag without
-them, from the log times.  Other ROS tools and our own nodes can then consume a
-recorded run (e.g. a controller node re-run against a recorded drive).
+on its recorded topic, as the recorded bytes, in the order recorded (log-time order, for
+a recorder's bag), paced at ``rate`` times real time; ``/clock`` comes from the bag's own
+/clock messages or, for a bag without them, from the log times.  Of a bag cut short (its
+recorder killed) the readable part is replayed, with a warning.  Other ROS tools and our
+own nodes can then consume a recorded run (e.g. a controller node re-run against a
+recorded drive).
 """
 
 from __future__ import annotations
@@ -15,14 +17,17 @@ import contextlib
 import importlib
 import sys
 import time
+from dataclasses import dataclass
 
 import yaml
-from mcap.reader import make_reader
+from mcap.records import Channel, Header, Message, Schema
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from ..bag.reader import BagError, Records, read_run
+from ..model.params import ParameterError, check_option
 from .lockstep import exit_guard, guard_interruption, ros_session, stop_status
 from .topics import CLOCK_TOPIC
 
@@ -78,40 +83,93 @@ class Replay(Node):
                                                     self.wait_subscribers):
             self.get_logger().warning('not every topic has a subscriber; replaying anyway')
 
-    def play(self) -> int:
-        """Publish everything (paced); return the number of messages published."""
-        with open(self.mcap, 'rb') as f:
-            reader = make_reader(f)
-            summary = reader.get_summary()
-            has_clock = summary is not None and any(
-                c.topic == CLOCK_TOPIC for c in summary.channels.values())
-            if summary is not None:
-                for channel in summary.channels.values():
-                    if self.topics is None or channel.topic in self.topics:
-                        self.publisher_for(summary.schemas[channel.schema_id], channel)
-            self.await_subscribers()
-            start_wall = start_log = None
-            last_clock = None
-            for schema, channel, message in reader.iter_messages(log_time_order=True):
-                if self.topics is not None and channel.topic not in self.topics:
-                    continue
-                if start_wall is None:
-                    start_wall, start_log = time.monotonic(), message.log_time
-                if self.rate > 0:
-                    due = start_wall + (message.log_time - start_log) / 1e9 / self.rate
-                    delay = due - time.monotonic()
-                    if delay > 0:
-                        time.sleep(delay)
-                if not has_clock and message.log_time != last_clock:
-                    clock = Clock()
-                    clock.clock.sec, clock.clock.nanosec = divmod(message.log_time, 10 ** 9)
-                    self.clock.publish(clock)
-                    last_clock = message.log_time
-                self.publisher_for(schema, channel).publish(message.data)
-                self.count += 1
+    def play(self, survey: 'Survey') -> int:
+        """Publish the readable messages (paced), in file order; return how many."""
+        has_clock = CLOCK_TOPIC in (c.topic for c in survey.channels.values())
+        for channel in survey.channels.values():
+            if self.topics is None or channel.topic in self.topics:
+                self.publisher_for(survey.schemas[channel.schema_id], channel)
+        self.await_subscribers()
+        start_wall = start_log = None
+        last_clock = None
+        for message in Records(self.mcap):
+            if not isinstance(message, Message):
+                continue
+            channel = survey.channels[message.channel_id]
+            if self.topics is not None and channel.topic not in self.topics:
+                continue
+            if start_wall is None:
+                start_wall, start_log = time.monotonic(), message.log_time
+            if self.rate > 0:
+                due = start_wall + (message.log_time - start_log) / 1e9 / self.rate
+                delay = due - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            if not has_clock and message.log_time != last_clock:
+                clock = Clock()
+                clock.clock.sec, clock.clock.nanosec = divmod(message.log_time, 10 ** 9)
+                self.clock.publish(clock)
+                last_clock = message.log_time
+            self.publisher_for(survey.schemas[channel.schema_id], channel).publish(message.data)
+            self.count += 1
         for pub in self.publishers:
             pub.wait_for_all_acked(timeout=Duration(seconds=5.0))
         return self.count
+
+
+@dataclass
+class Survey:
+    """What a bag holds before it is played: its channels, and what is wrong with it."""
+
+    mcap: str
+    schemas: dict[int, Schema]
+    channels: dict[int, Channel]
+    messages: int
+    problem: str | None       # None: whole; else the warning ``axis-sim analyze`` gives
+
+
+class BadBag(Exception):
+    """Nothing to replay: not an MCAP file, or unreadable (one-line message)."""
+
+
+def survey(path: str) -> Survey:
+    """Read the bag at ``path`` once through, before any ROS node starts.
+
+    Raises
+    ------
+    BadBag
+        No MCAP file there, or none that can be read.
+    """
+    try:
+        mcap = locate_mcap(path)
+        records = Records(mcap)
+        out = Survey(mcap, {}, {}, 0, None)
+        header = False
+        for record in records:
+            header = header or isinstance(record, Header)
+            if isinstance(record, Schema):
+                out.schemas[record.id] = record
+            elif isinstance(record, Channel):
+                out.channels[record.id] = record
+            elif isinstance(record, Message):
+                out.messages += 1
+    except (FileNotFoundError, IsADirectoryError) as err:
+        raise BadBag(str(err)) from None
+    except OSError as err:
+        raise BadBag(f'{path}: cannot read: {err.strerror}') from None
+    if not header:
+        raise BadBag(f'{mcap}: not an MCAP file ({records.error or "no header"})')
+    if records.error:
+        out.problem = damage(mcap, records.error)
+    return out
+
+
+def damage(mcap: str, error: str) -> str:
+    """The problem line of a damaged bag: ``read_run``'s for a run's bag (as analyze says)."""
+    try:
+        return read_run(mcap).problem or f'bag cut short ({error})'
+    except BagError:                     # not one of our runs: the MCAP damage alone
+        return f'bag cut short ({error})'
 
 
 def _await(pubs, seconds):
@@ -136,41 +194,56 @@ def locate_mcap(path: str) -> str:
     raise FileNotFoundError(f'{path}: no .mcap file (expected a run or bag directory)')
 
 
+def check_pacing(rate: float, wait_subscribers: float) -> None:
+    """``--rate`` and ``--wait-subscribers`` as parameters are checked (ParameterError)."""
+    if rate != 0:
+        check_option('--rate', rate, 'x real time (0: as fast as possible)', 1e-3, 1e6)
+    check_option('--wait-subscribers', wait_subscribers, 's', 0.0, 3600.0)
+
+
 def main(args=None, exit_guarded: bool = True) -> int:
     """``replay BAG [--rate R] [--topics T ...]`` (ROS arguments after ``--ros-args``).
 
-    ``exit_guarded``: arm :func:`~.lockstep.exit_guard` before the teardown, as a process of
-    its own does; ``axis-sim replay`` runs this in its process and passes False.
+    Exit status 0: replayed; 1: the bag is incomplete (its problem is printed as one
+    warning line and what is readable is replayed, as ``axis-sim analyze`` does); 2: no
+    readable bag, or a bad option.  ``exit_guarded``: arm :func:`~.lockstep.exit_guard`
+    before the teardown, as a process of its own does; ``axis-sim replay`` runs this in its
+    process and passes False (and its own name first in ``args``).
     """
     import argparse
 
     from rclpy.utilities import remove_ros_args
-    argv = remove_ros_args(sys.argv if args is None else args)[1:]
-    parser = argparse.ArgumentParser(prog='replay', description=__doc__.splitlines()[0])
+    argv = remove_ros_args(sys.argv if args is None else args)
+    prog = 'replay' if args is None else argv[0]
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument('bag')
     parser.add_argument('--rate', type=float, default=1.0,
                         help='times real time (0: as fast as possible)')
     parser.add_argument('--topics', nargs='+', help='only these topics')
     parser.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
                         help='wait up to S seconds for a subscriber on every topic')
-    opts = parser.parse_args(argv)
-    if opts.rate < 0:
-        parser.error(f'--rate {opts.rate}: must be >= 0')
+    opts = parser.parse_args(argv[1:])
+    try:
+        check_pacing(opts.rate, opts.wait_subscribers)
+        bag = survey(opts.bag)
+    except (ParameterError, BadBag) as err:
+        print(f'{prog}: error: {err}', file=sys.stderr)
+        return 2
+    if bag.problem:
+        print(f'{prog}: warning: {bag.problem}', file=sys.stderr)
     try:
         interrupted = guard_interruption() if exit_guarded else contextlib.nullcontext()
         with ros_session(args), interrupted:
-            node = Replay(opts.bag, opts.rate, opts.topics, opts.wait_subscribers)
-            n = node.play()
+            node = Replay(bag.mcap, opts.rate, opts.topics, opts.wait_subscribers)
+            n = node.play(bag)
             node.get_logger().info(f'replayed {n} messages from {node.mcap}')
+            status = 1 if bag.problem else 0
             if exit_guarded:
-                exit_guard(0)
+                exit_guard(status)
             node.destroy_node()
-    except FileNotFoundError as err:
-        print(f'replay: error: {err}', file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         return stop_status()
-    return 0
+    return status
 
 
 if __name__ == '__main__':

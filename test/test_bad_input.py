@@ -1,0 +1,154 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Bad input of every kind: one line naming the option or parameter, its value and what is
+allowed; exit status 2; no traceback; nothing written (issue 11, items 6, 7 and 10)."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+from mcap.reader import make_reader
+
+from axis_drive_ros import runner
+from axis_drive_ros.cli import main
+
+HUGE = '9' * 400
+
+
+def refused(capsys, argv, *expected):
+    """Run ``axis-sim argv``: exit 2, one stderr line holding every ``expected`` text."""
+    status = main(argv)
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert status == 2 and len(lines) == 1 and 'Traceback' not in err, err
+    for text in expected:
+        assert text in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.fixture
+def binary_file(tmp_path):
+    path = tmp_path / 'machine.yaml'
+    path.write_bytes(bytes(range(256)) * 4)
+    return path
+
+
+def test_400_digit_number_in_set(tmp_path, capsys):
+    out = tmp_path / 'run'
+    refused(capsys, ['run', '--mode', 'pure', '--out', str(out), '--set',
+                     f'run.duration={HUGE}'], 'run.duration', '400 digits', '(0, 1e+06] s')
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_400_digit_number_in_a_config_file(tmp_path, capsys):
+    path = tmp_path / 'machine.yaml'
+    path.write_text(f'/**/load:\n  ros__parameters:\n    slide:\n      mass: {HUGE}\n')
+    refused(capsys, ['params', '--config', str(path)], str(path), 'load.slide.mass',
+            '(0, 100000] kg')
+
+
+@pytest.mark.parametrize('command', [['params'], ['run', '--mode', 'pure'], ['tune']])
+def test_binary_config_file(tmp_path, capsys, binary_file, command):
+    out = ['--out', str(tmp_path / 'run')] if command[0] == 'run' else []
+    refused(capsys, command + ['--config', str(binary_file)] + out, str(binary_file),
+            'not a text file')
+    assert sorted(os.listdir(tmp_path)) == ['machine.yaml']
+
+
+@pytest.mark.parametrize('option, value, allowed', [
+    ('--crossover-hz', '0', '[1, 1000] Hz'),
+    ('--crossover-hz', 'nan', '[1, 1000] Hz'),
+    ('--a', '1', '(1, 100]'),
+    ('--rise-time', '0', '(0, 10] s'),
+    ('--rise-time', '-1', '(0, 10] s'),
+])
+def test_tune_target_out_of_range(capsys, option, value, allowed):
+    refused(capsys, ['tune', option, value], option, value, allowed)
+
+
+@pytest.mark.parametrize('option, value, reason', [
+    ('--rise-time', '0.001', 'no position gain'),
+    ('--a', '1.01', 'under-damped'),
+])
+def test_tune_target_no_gain_meets(capsys, option, value, reason):
+    refused(capsys, ['tune', option, value], reason, value)
+
+
+@pytest.fixture(scope='module')
+def recorded_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp('replay') / 'run'
+    assert main(['run', '--mode', 'pure', '--duration', '0.3', '--quiet',
+                 '--out', str(run)]) == 0
+    return run
+
+
+@pytest.mark.parametrize('content', [b'', os.urandom(4096), b'\x89MCAP0\r\n'])
+def test_replay_of_no_mcap_file(tmp_path, capsys, content):
+    path = tmp_path / 'bag.mcap'
+    path.write_bytes(content)
+    refused(capsys, ['replay', '--rate', '0', str(path)], str(path), 'not an MCAP file')
+
+
+@pytest.mark.parametrize('option, value, allowed', [
+    ('--rate', '1e-300', '[0.001, 1e+06]'),
+    ('--rate', 'nan', '[0.001, 1e+06]'),
+    ('--rate', '-1', '[0.001, 1e+06]'),
+    ('--wait-subscribers', 'inf', '[0, 3600] s'),
+])
+def test_replay_pacing_out_of_range(capsys, recorded_run, option, value, allowed):
+    refused(capsys, ['replay', str(recorded_run), option, value], option, allowed)
+
+
+def chunk_ends(mcap) -> list[tuple[int, int]]:
+    """``(end offset, messages up to it)`` of every chunk, from the file's own index."""
+    with open(mcap, 'rb') as f:
+        reader = make_reader(f)
+        chunks = sorted(reader.get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+        times = sorted(m.log_time for _, _, m in reader.iter_messages())
+    return [(c.chunk_start_offset + c.chunk_length,
+             sum(t <= c.message_end_time for t in times)) for c in chunks]
+
+
+def test_replay_of_a_truncated_bag_replays_what_is_readable(tmp_path, recorded_run):
+    """The whole chunks are published, with analyze's warning, and exit status 1."""
+    mcap = next((recorded_run / 'bag').glob('*.mcap'))
+    ends = chunk_ends(mcap)
+    assert len(ends) >= 2
+    end, expected = ends[0]
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(mcap.read_bytes()[:end + 10])       # 10 bytes into the next record
+    cli = [sys.executable, '-m', 'axis_drive_ros.cli']
+    analyze = subprocess.run(cli + ['analyze', str(cut), '--out', str(tmp_path / 'a')],
+                             capture_output=True, text=True, timeout=120)
+    warning = [w for w in analyze.stderr.splitlines() if 'bag cut short' in w]
+    replay = subprocess.run(cli + ['replay', '--rate', '0', str(cut)],
+                            capture_output=True, text=True, timeout=120)
+    assert replay.returncode == 1 and 'Traceback' not in replay.stderr, replay.stderr
+    assert warning and replay.stderr.splitlines()[0] == warning[0]
+    assert f'replayed {expected} messages' in replay.stderr
+
+
+@pytest.mark.parametrize('namespace, reason', [
+    ('/a b', "' ' at index 2"),
+    ('x_axis', "lead with a '/'"),
+    ('/x_axis/', "end with a '/'"),
+    ('/1axis', 'starts with a number'),
+    ('/a//b', "repeated '/'"),
+    ('/' + 'a' * 240, 'too long'),
+])
+def test_invalid_namespace_pure(tmp_path, capsys, namespace, reason):
+    refused(capsys, ['run', '--mode', 'pure', '--namespace', namespace,
+                     '--out', str(tmp_path / 'run')], '--namespace', reason)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize('mode', ['processes', 'in-process'])
+def test_invalid_namespace_refused_before_any_node_starts(tmp_path, capsys, monkeypatch, mode):
+    def started(*args, **kwargs):
+        raise AssertionError('nodes started')
+    monkeypatch.setattr(runner, 'run_processes', started)
+    monkeypatch.setattr(runner, 'run_in_process', started)
+    refused(capsys, ['run', '--mode', mode, '--namespace', '/a b',
+                     '--out', str(tmp_path / 'run')], '--namespace', "'/a b'")
+    assert list(tmp_path.iterdir()) == []
