@@ -76,11 +76,14 @@ def progress_bar(total_steps: int, dt: float, enabled: bool):
 
 
 def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
-                     node_params=None, namespace=None):
-    """The run's Trace from the pure scheduler or from the ROS nodes."""
+                     node_params=None, namespace=None, sink=None):
+    """Run with the pure scheduler or the ROS nodes, the run going to ``sink`` in chunks.
+
+    Returns the stepping wall time the ROS modes measure (None in pure mode).
+    """
     if mode == 'pure':
         from .model.scheduler import simulate
-        return simulate(machine, progress=progress)
+        return simulate(machine, progress=progress, sink=sink)
     from . import runner
     try:
         extra = runner.parse_node_params(node_params)
@@ -89,7 +92,7 @@ def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
     run = runner.run_processes if mode == 'processes' else runner.run_in_process
     try:
         return run(machine, workdir, namespace=namespace or runner.DEFAULT_NAMESPACE,
-                   progress=progress, extra_params=extra)
+                   progress=progress, extra_params=extra, sink=sink)
     except runner.RunFailed as err:
         raise RunError(str(err)) from None
     except runner.Interrupted as err:
@@ -101,20 +104,20 @@ class RunError(Exception):
     """A run that failed (a node died or did not answer): exit status 1."""
 
 
-def write_pure_bag(trace, staging: str, args) -> None:
-    """The bag a recorder would have written for ``trace`` (same bytes as the ROS modes)."""
+def open_pure_bag(machine: Machine, staging: str, args):
+    """The bag a recorder would write for the pure run (same bytes as the ROS modes)."""
     from . import runner
-    from .bag.messages import write_trace
+    from .bag.messages import TraceBag
     from .bag.writer import DEFAULT_CHUNK_STEPS
     try:
         recorder = runner.parse_node_params(args.ros_param).get('recorder', {})
     except ValueError as err:
         raise CliError(str(err)) from None
     try:
-        write_trace(trace, os.path.join(staging, runner.BAG),
-                    namespace=args.namespace or runner.DEFAULT_NAMESPACE,
-                    compression=str(recorder.get('compression', 'zstd')),
-                    chunk_steps=int(recorder.get('chunk_steps', DEFAULT_CHUNK_STEPS)))
+        return TraceBag(os.path.join(staging, runner.BAG), machine.run.exchange_period,
+                        machine.run.steps, namespace=args.namespace or runner.DEFAULT_NAMESPACE,
+                        compression=str(recorder.get('compression', 'zstd')),
+                        chunk_steps=int(recorder.get('chunk_steps', DEFAULT_CHUNK_STEPS)))
     except ValueError as err:
         raise CliError(f'--ros-param recorder: {err}') from None
 
@@ -127,39 +130,62 @@ def check_namespace(namespace: str | None) -> None:
         raise ParameterError('--namespace', namespace, problem)
 
 
+class PureRecording:
+    """The pure run's sink: each chunk to the bag and the digest, timed apart from stepping."""
+
+    def __init__(self, bag, digest):
+        self.bag, self.digest, self.wall_time = bag, digest, 0.0
+
+    def __call__(self, chunk) -> None:
+        start = time.perf_counter()
+        self.bag.add(chunk)
+        self.digest.add(chunk)
+        self.wall_time += time.perf_counter() - start
+
+
 def cmd_run(args) -> int:
     check_namespace(args.namespace)
     machine = load_machine(args)
     staging = prepare_output(args.out, args.force)
+    bag = None
     try:
-        from .analysis.metrics import compute_metrics, following_warning
+        from .analysis.analyze import RunDigest
+        from .analysis.metrics import following_warning
         from .analysis.plots import plot_response
         steps = machine.run.steps
         long_run = steps >= 20000 or args.mode != 'pure' and steps >= 2000
         show = args.progress or (args.progress is None and long_run and sys.stderr.isatty())
+        # Only what the metrics and the plot need is kept of the run, whatever its length.
+        digest = RunDigest(machine, steps + 1, energy=False)
+        sink = digest.add
+        if args.mode == 'pure':  # the ROS modes' recorder writes STAGING/bag itself
+            bag = open_pure_bag(machine, staging, args)
+            sink = PureRecording(bag, digest)
         progress, close = progress_bar(steps, machine.run.exchange_period, show)
         start = time.perf_counter()
         try:
-            trace = simulate_in_mode(machine, args.mode, staging, progress, args.ros_param,
-                                     args.namespace)
+            stepping = simulate_in_mode(machine, args.mode, staging, progress, args.ros_param,
+                                        args.namespace, sink)
         finally:
             close()
         wall = time.perf_counter() - start
-        if args.mode == 'pure':  # the ROS modes' recorder wrote STAGING/bag already
-            write_pure_bag(trace, staging, args)
+        if bag is not None:
+            bag.close()
+            stepping = wall - sink.wall_time
         # Real-time factor of the stepping itself; start-up (processes, discovery) apart.
-        metrics = compute_metrics(trace, machine['controller.demand'],
-                                  trace.stepping_wall_time or wall)
+        metrics = digest.result(stepping or wall)
         metrics['total_wall_time_s'] = wall
         metrics['mode'] = args.mode
         with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
             json.dump(metrics, f, indent=2)
         with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
             f.write(machine.to_yaml())
-        plot_response(trace, os.path.join(staging, 'response.png'),
+        plot_response(digest.view, os.path.join(staging, 'response.png'),
                       f'{machine["controller.demand"].profile} demand, {args.mode} mode')
         publish_output(staging, args.out)
     except (RunError, KeyboardInterrupt, Terminated) as err:
+        if bag is not None:
+            bag.abort(f'interrupted by {type(err).__name__}')
         kept = keep_recorded_steps(staging, args.out, machine, err)
         if kept and isinstance(err, RunError):
             raise RunError(f'{err}; the steps recorded are kept in {kept}') from None
@@ -167,6 +193,8 @@ def cmd_run(args) -> int:
             err.kept = kept
         raise
     except BaseException:
+        if bag is not None:
+            bag.abort('run failed')
         shutil.rmtree(staging, ignore_errors=True)
         raise
     if following_warning(metrics):

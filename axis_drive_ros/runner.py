@@ -5,7 +5,9 @@
 ``processes`` starts each node as its own process, as ``ros2 launch`` would; ``in-process``
 hosts them all on one executor.  Both give the pure scheduler's numbers bit for bit.  In
 both the recorder writes the run's bag to ``WORKDIR/bag``, and the Trace returned is read
-back from that bag: what the run's metrics and plots show is what the bag holds.
+back from that bag: what the run's metrics and plots show is what the bag holds.  Given a
+``sink``, the run is read back a chunk at a time into ``sink(chunk)`` instead, in bounded
+memory for a run of any length, and only the stepping wall time is returned.
 """
 
 from __future__ import annotations
@@ -133,7 +135,8 @@ def stop_on_signals():
 
 
 def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
-                  progress=None, extra_params: dict | None = None, log_dir: str | None = None):
+                  progress=None, extra_params: dict | None = None, log_dir: str | None = None,
+                  sink=None):
     """Start every node (the recorder too) as its own process; return the recorded Trace.
 
     The recorder writes ``workdir/bag``; the Trace is read back from it.  On SIGINT or
@@ -141,7 +144,8 @@ def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMES
     :class:`Interrupted` is raised.
     """
     with stop_on_signals():
-        return _run_processes(machine, workdir, namespace, progress, extra_params, log_dir)
+        return _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
+                              sink)
 
 
 def recorder_params(extra: dict | None, bag_dir: str, stats_file: str = '') -> dict:
@@ -151,15 +155,22 @@ def recorder_params(extra: dict | None, bag_dir: str, stats_file: str = '') -> d
     return out
 
 
-def trace_from_bag(bag_dir: str):
-    """The Trace of the bag the recorder wrote; RunFailed if the bag is not whole."""
+def trace_from_bag(bag_dir: str, stepping_wall_time: float | None, sink=None):
+    """The Trace of the bag the recorder wrote; RunFailed if the bag is not whole.
+
+    With ``sink``, the bag's steps go to ``sink`` a chunk at a time and the stepping wall
+    time is returned instead.
+    """
     from .bag.reader import BagError, read_run
     try:
-        run = read_run(bag_dir)
+        run = read_run(bag_dir, sink) if sink else read_run(bag_dir)
     except BagError as err:
         raise RunFailed(f'recorder: {err}') from None
     if not run.complete:
         raise RunFailed(f'recorder: {run.problem}')
+    if sink:
+        return stepping_wall_time
+    run.trace.stepping_wall_time = stepping_wall_time
     return run.trace
 
 
@@ -191,7 +202,7 @@ def start_node(name: str, args: list[str], log, env: dict | None = None) -> subp
                             stdout=log, stderr=subprocess.STDOUT, process_group=0)
 
 
-def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir):
+def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir, sink):
     log_dir = log_dir or workdir
     stats = os.path.join(log_dir, RECORDER_STATS)
     extra = recorder_params(extra_params, os.path.join(workdir, BAG), stats)
@@ -215,11 +226,11 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir)
         except RunFailed as err:
             stop_processes(procs)  # the recorder closes the bag with every completed step
             raise RunFailed(f'{err}{recorded_note(workdir)}') from None
-        trace = trace_from_bag(os.path.join(workdir, BAG))
-        trace.stepping_wall_time = read_stats(stats).get('stepping_wall_time')
+        result = trace_from_bag(os.path.join(workdir, BAG),
+                                read_stats(stats).get('stepping_wall_time'), sink)
         if progress is not None:
             progress(machine.run.steps)
-        return trace
+        return result
     finally:
         stop_processes(procs)
         for f in logs.values():
@@ -290,17 +301,17 @@ def create_node(name: str, factory):
 
 
 def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
-                   progress=None, extra_params: dict | None = None):
+                   progress=None, extra_params: dict | None = None, sink=None):
     """Host every node in this process on one EventsExecutor; return the recorded Trace.
 
     The recorder writes ``workdir/bag`` (closed, with what it holds, if the run fails); the
     Trace is read back from it.
     """
     with stop_on_signals():
-        return _run_in_process(machine, workdir, namespace, progress, extra_params)
+        return _run_in_process(machine, workdir, namespace, progress, extra_params, sink)
 
 
-def _run_in_process(machine, workdir, namespace, progress, extra_params):
+def _run_in_process(machine, workdir, namespace, progress, extra_params, sink):
     from rclpy.experimental import EventsExecutor
 
     from .nodes.host import ModuleHost
@@ -334,9 +345,8 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params):
             raise
         if progress is not None:
             progress(recorder.k)
-        trace = trace_from_bag(recorder.close())
-        trace.stepping_wall_time = recorder.stepping_wall_time
+        result = trace_from_bag(recorder.close(), recorder.stepping_wall_time, sink)
         for n in nodes:
             executor.remove_node(n)
             n.destroy_node()
-        return trace
+        return result

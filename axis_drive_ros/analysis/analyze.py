@@ -27,6 +27,7 @@ way, misses the same amount).  Both sides are reported, with their residuals.
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from dataclasses import dataclass
@@ -34,20 +35,112 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.machine import Machine
-from .metrics import compute_metrics
+from .metrics import RunMetrics, ordered_sum
+from .view import PlotView
 
 NON_INERTIAL_TERMS = ('ballscrew_drag', 'slideway_friction', 'bearings')
 
 
-def _integral(y: np.ndarray, dt: float) -> float:
-    """Trapezoidal rule over all samples."""
-    if len(y) < 2:
-        return 0.0
-    return float(dt * (np.sum(y) - 0.5 * (y[0] + y[-1])))
+class _Trapezoid:
+    """``int y dt`` by the trapezoidal rule over every sample, fed a chunk at a time."""
+
+    def __init__(self):
+        self.total, self.first, self.last, self.n = 0.0, 0.0, 0.0, 0
+
+    def add(self, y: np.ndarray) -> None:
+        if len(y):
+            if self.n == 0:
+                self.first = float(y[0])
+            self.total = ordered_sum(self.total, y)
+            self.last = float(y[-1])
+            self.n += len(y)
+
+    def integral(self, dt: float) -> float:
+        return dt * (self.total - 0.5 * (self.first + self.last)) if self.n >= 2 else 0.0
+
+
+class EnergySplit:
+    """Energy flows of a run (J), SI, accumulated a chunk at a time; see the module docstring.
+
+    Parameters
+    ----------
+    machine : axis_drive_ros.model.machine.Machine
+        The run's machine, for ``R``, ``La``, ``Kt``, ``Ke``, ``b`` and ``J_m``.
+    dt : float
+        Exchange period (s).
+
+    The chunks need ``drive.voltage``, ``drive.current``, ``drive.speed``,
+    ``drive.load_torque_applied``, ``load.reflected_inertia`` and ``load.torque_*``.
+    """
+
+    def __init__(self, machine, dt: float):
+        self.motor, self.dt = machine['drive.motor'], dt
+        self.integrals = {name: _Trapezoid() for name in (
+            'electrical_input_j', 'copper_loss_j', 'motor_viscous_loss_j', 'shaft_work_j',
+            'back_emf_work_j', *(f'load_work_{t}_j' for t in NON_INERTIAL_TERMS))}
+        self.load_work = 0.0
+        self.first = self.last = None          # (w, i, T_term...) of the first and last step
+        self.reflected_inertia = 0.0
+
+    def add(self, chunk) -> None:
+        if not len(chunk):
+            return
+        mot = self.motor
+        v, i, w = chunk['drive.voltage'], chunk['drive.current'], chunk['drive.speed']
+        applied = chunk['drive.load_torque_applied']
+        terms = {t: chunk['load.torque_' + t] for t in NON_INERTIAL_TERMS}
+        for name, y in (('electrical_input_j', v * i), ('copper_loss_j', mot.resistance * i * i),
+                        ('motor_viscous_loss_j', mot.viscous_friction * w * w),
+                        ('shaft_work_j', mot.torque_constant * i * w),
+                        ('back_emf_work_j', mot.back_emf_constant * i * w)):
+            self.integrals[name].add(y)
+        w_before = w if self.last is None else np.concatenate(([self.last['w']], w))
+        self.load_work = ordered_sum(self.load_work, applied[len(applied) + 1 - len(w_before):]
+                                     * 0.5 * (w_before[1:] + w_before[:-1]))
+        for t, tt in terms.items():
+            # T(w_k) is reported at step k + 1: pair each torque with the speed before it.
+            self.integrals[f'load_work_{t}_j'].add(tt[len(tt) + 1 - len(w_before):]
+                                                   * w_before[:-1])
+        row = {'w': float(w[-1]), 'i': float(i[-1]), **{t: float(tt[-1])
+                                                        for t, tt in terms.items()}}
+        if self.first is None:
+            self.first = {'w': float(w[0]), 'i': float(i[0])}
+        self.last = row
+        self.reflected_inertia = float(chunk['load.reflected_inertia'][-1])
+
+    def result(self) -> dict:
+        """The energy flows and balances (see :func:`energy_split`)."""
+        mot, dt, first, last = self.motor, self.dt, self.first, self.last
+        e = {name: self.integrals[name].integral(dt) for name in (
+            'electrical_input_j', 'copper_loss_j', 'motor_viscous_loss_j')}
+        e['load_work_j'] = self.load_work * dt
+        j_total = mot.rotor_inertia + self.reflected_inertia
+        e['kinetic_energy_change_j'] = 0.5 * j_total * (last['w'] ** 2 - first['w'] ** 2)
+        e['magnetic_energy_change_j'] = 0.5 * mot.inductance * (last['i'] ** 2 - first['i'] ** 2)
+        for name in ('shaft_work_j', 'back_emf_work_j'):
+            e[name] = self.integrals[name].integral(dt)
+        for term in NON_INERTIAL_TERMS:
+            # The last speed has no later report: its own step's torque stands in.
+            integral = self.integrals[f'load_work_{term}_j']
+            closing = copy.copy(integral)
+            closing.add(np.array([last[term] * last['w']]))
+            e[f'load_work_{term}_j'] = closing.integral(dt)
+        mech = e['kinetic_energy_change_j'] + e['motor_viscous_loss_j'] + e['load_work_j']
+        arm = e['magnetic_energy_change_j'] + e['copper_loss_j']
+        residuals = {
+            'armature': e['electrical_input_j'] - arm - e['back_emf_work_j'],
+            'shaft': e['shaft_work_j'] - mech,
+            'balance': e['electrical_input_j'] - arm - mech,
+        }
+        scale = e['electrical_input_j']
+        for name, r in residuals.items():
+            e[f'{name}_residual_j'] = r
+            e[f'{name}_residual_rel'] = r / scale if scale > 0 else math.nan
+        return e
 
 
 def energy_split(trace, machine) -> dict:
-    """Energy flows of a run (J), SI; see the module docstring.
+    """Energy flows of a whole run (J), SI; see the module docstring.
 
     Parameters
     ----------
@@ -69,45 +162,52 @@ def energy_split(trace, machine) -> dict:
         balances ``*_residual_j`` and ``*_residual_rel`` (residual over the electrical
         input; NaN if that is not positive).
     """
-    mot, dt = machine['drive.motor'], trace.dt
-    v, i, w = trace['drive.voltage'], trace['drive.current'], trace['drive.speed']
-    applied = trace['drive.load_torque_applied']
-    j_total = mot.rotor_inertia + float(trace['load.reflected_inertia'][-1])
-    e = {
-        'electrical_input_j': _integral(v * i, dt),
-        'copper_loss_j': _integral(mot.resistance * i * i, dt),
-        'motor_viscous_loss_j': _integral(mot.viscous_friction * w * w, dt),
-        'load_work_j': float(np.sum(applied[1:] * 0.5 * (w[1:] + w[:-1])) * dt),
-        'kinetic_energy_change_j': 0.5 * j_total * float(w[-1] ** 2 - w[0] ** 2),
-        'magnetic_energy_change_j': 0.5 * mot.inductance * float(i[-1] ** 2 - i[0] ** 2),
-        'shaft_work_j': _integral(mot.torque_constant * i * w, dt),
-        'back_emf_work_j': _integral(mot.back_emf_constant * i * w, dt),
-    }
-    for term in NON_INERTIAL_TERMS:
-        tt = trace['load.torque_' + term]
-        at_w = np.append(tt[1:], tt[-1])            # T(w_k) is reported at step k + 1
-        e[f'load_work_{term}_j'] = _integral(at_w * w, dt)
-    mech = e['kinetic_energy_change_j'] + e['motor_viscous_loss_j'] + e['load_work_j']
-    arm = e['magnetic_energy_change_j'] + e['copper_loss_j']
-    residuals = {
-        'armature': e['electrical_input_j'] - arm - e['back_emf_work_j'],
-        'shaft': e['shaft_work_j'] - mech,
-        'balance': e['electrical_input_j'] - arm - mech,
-    }
-    scale = e['electrical_input_j']
-    for name, r in residuals.items():
-        e[f'{name}_residual_j'] = r
-        e[f'{name}_residual_rel'] = r / scale if scale > 0 else math.nan
-    return e
+    split = EnergySplit(machine, trace.dt)
+    split.add(trace)
+    return split.result()
+
+
+class RunDigest:
+    """What ``metrics.json``, the energy split and the plots need of a run, a chunk at a time.
+
+    Parameters
+    ----------
+    machine : axis_drive_ros.model.machine.Machine
+        The run's machine (demand parameters, motor constants).
+    rows : int
+        Steps the run is expected to hold (for the plots' bins).
+    energy : bool
+        Also accumulate the energy split.
+    """
+
+    def __init__(self, machine, rows: int, energy: bool = True):
+        self.machine, self.rows, self.energy = machine, rows, energy
+        self.metrics = self.split = self.view = None
+
+    def add(self, chunk) -> None:
+        if self.metrics is None:
+            self.metrics = RunMetrics(self.machine['controller.demand'], chunk.dt)
+            self.split = EnergySplit(self.machine, chunk.dt) if self.energy else None
+            self.view = PlotView(chunk.dt, self.rows)
+        self.metrics.add(chunk)
+        if self.split is not None:
+            self.split.add(chunk)
+        self.view.add(chunk)
+
+    def result(self, wall_time: float | None = None) -> dict:
+        """The metrics, with ``energy`` when it was accumulated."""
+        metrics = self.metrics.result(wall_time)
+        if self.split is not None:
+            metrics['energy'] = {k: (v if math.isfinite(v) else None)
+                                 for k, v in self.split.result().items()}
+        return metrics
 
 
 def analyze_trace(trace, machine) -> dict:
     """Metrics of ``metrics.json`` (:func:`compute_metrics`) with the energy split added."""
-    metrics = compute_metrics(trace, machine['controller.demand'],
-                              getattr(trace, 'stepping_wall_time', None))
-    energy = energy_split(trace, machine)
-    metrics['energy'] = {k: (v if math.isfinite(v) else None) for k, v in energy.items()}
-    return metrics
+    digest = RunDigest(machine, len(trace))
+    digest.add(trace)
+    return digest.result(getattr(trace, 'stepping_wall_time', None))
 
 
 class AnalysisError(ValueError):
@@ -151,23 +251,35 @@ def locate(path: str, out: str | None = None, config: str | None = None) -> Loca
     return Located(path, config, os.path.abspath(out) if out else run_dir, name)
 
 
-def read_bag(path: str):
-    """``read_run(path)``; any failure to read becomes one :class:`AnalysisError` line."""
+def read_bag(path: str, sink=None):
+    """``read_run(path, sink)``; any failure to read becomes one :class:`AnalysisError` line."""
     try:
         from ..bag.reader import read_run
     except ImportError as err:
         raise AnalysisError(f'cannot read bags: {err}') from None
     try:
-        run = read_run(path)
+        run = read_run(path, sink) if sink else read_run(path)
     except Exception as err:  # noqa: BLE001 - a reader's every failure is one line here
         text = str(err).strip().splitlines()
         reason = text[0] if text else type(err).__name__
         raise AnalysisError(reason if path in reason else f'{path}: cannot read bag: {reason}'
                             ) from None
-    if run.trace is None or len(run.trace.time) < 2:
+    if run.steps < 1:
         raise AnalysisError(f'{path}: fewer than two steps recovered'
                             + (f' ({run.problem})' if run.problem else ''))
     return run
+
+
+def bag_rows(path: str) -> int:
+    """The steps the bag at ``path`` was meant to hold (1 if that cannot be read)."""
+    try:
+        from ..bag.reader import BagError, run_length
+    except ImportError:
+        return 1                                  # read_bag says why
+    try:
+        return run_length(path) + 1
+    except (BagError, OSError, ValueError):
+        return 1
 
 
 @dataclass(frozen=True)
@@ -185,13 +297,16 @@ class Analysis:
 PLOTS = ('response.png', 'torques.png', 'electrical.png')
 
 
-def write_plots(trace, out: str, title: str) -> tuple[str, ...]:
-    """``response.png`` (as ``axis-sim run`` writes it), ``torques.png``, ``electrical.png``."""
+def write_plots(view, out: str, title: str) -> tuple[str, ...]:
+    """``response.png`` (as ``axis-sim run`` writes it), ``torques.png``, ``electrical.png``.
+
+    ``view`` is the run's :class:`~axis_drive_ros.analysis.view.PlotView`.
+    """
     from .plots import plot_response
     from .plots_more import plot_electrical, plot_torques
     paths = tuple(os.path.join(out, name) for name in PLOTS)
     for plot, p in zip((plot_response, plot_torques, plot_electrical), paths):
-        plot(trace, p, title)
+        plot(view, p, title)
     return paths
 
 
@@ -211,8 +326,9 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
     """
     where = locate(path, out, config)
     machine = Machine.load(where.config) if where.config else Machine.default()
-    run = read_bag(where.bag)
-    metrics = analyze_trace(run.trace, machine)
+    digest = RunDigest(machine, bag_rows(where.bag))
+    run = read_bag(where.bag, digest.add)
+    metrics = digest.result()
     metrics['complete'] = bool(run.complete)
     try:
         os.makedirs(where.out, exist_ok=True)
@@ -220,7 +336,7 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
         raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror}') from None
     title = f'{machine["controller.demand"].profile} demand, {where.name}'
     try:
-        plots = write_plots(run.trace, where.out, title)
+        plots = write_plots(digest.view, where.out, title)
     except OSError as err:
         raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror or err}') from None
     return Analysis(metrics, bool(run.complete), run.problem, where.out, plots, where.config)

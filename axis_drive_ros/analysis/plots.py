@@ -10,24 +10,25 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..model.modules import LOAD_TERMS  # noqa: E402
-from .metrics import slide_motion  # noqa: E402
 
 
-def plot_response(trace, path: str, title: str = '') -> None:
-    """Write ``response.png``: speed, following error and reaction torque terms."""
-    t = trace.time
-    x, v = slide_motion(trace)
+def plot_response(view, path: str, title: str = '') -> None:
+    """Write ``response.png``: speed, following error and reaction torque terms.
+
+    ``view`` is the run's :class:`~axis_drive_ros.analysis.view.PlotView`.
+    """
+    t = view.time
     fig, ax = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    ax[0].plot(t, trace['controller.demand_velocity'] * 60e3, label='demand v*')
-    ax[0].plot(t, v * 60e3, label='slide speed v')
+    ax[0].plot(t, view['demand_speed'] * 60e3, label='demand v*')
+    ax[0].plot(t, view['slide_speed'] * 60e3, label='slide speed v')
     ax[0].set_ylabel('speed (mm/min)')
     ax[0].legend(loc='best')
     ax[0].set_title(title or 'axis response')
-    ax[1].plot(t, (trace['controller.demand_position'] - x) * 1e6)
+    ax[1].plot(t, view['following_error'] * 1e6)
     ax[1].set_ylabel('following error (µm)')
     for term in LOAD_TERMS:
-        ax[2].plot(t, trace['load.torque_' + term], label=term.replace('_', ' '))
-    ax[2].plot(t, trace['load.reaction_torque'], 'k--', lw=1, label='total (eq. 5)')
+        ax[2].plot(t, view['torque_' + term], label=term.replace('_', ' '))
+    ax[2].plot(t, view['reaction_torque'], 'k--', lw=1, label='total (eq. 5)')
     ax[2].set_ylabel('reaction torque at motor (N·m)')
     ax[2].set_xlabel('time (s)')
     ax[2].legend(loc='best', fontsize=7, ncol=2)

@@ -21,23 +21,24 @@ def _save(fig, ax, path: str) -> None:
     plt.close(fig)
 
 
-def plot_torques(trace, path: str, title: str = '') -> None:
+def plot_torques(view, path: str, title: str = '') -> None:
     """Write ``torques.png``: the eq. 5 reaction terms at the motor shaft, stacked.
 
     Positive and negative parts are stacked separately (above and below zero) so that
     opposing terms do not hide each other; the black line is their sum, the total
-    reaction torque, and the grey one the motor torque ``Kt i``.
+    reaction torque, and the grey one the motor torque ``Kt i``.  ``view`` is the run's
+    :class:`~axis_drive_ros.analysis.view.PlotView`.
     """
-    t = trace.time
-    terms = np.array([trace['load.torque_' + term] for term in LOAD_TERMS])
+    t = view.time
+    terms = np.array([view['torque_' + term] for term in LOAD_TERMS])
     labels = [term.replace('_', ' ') for term in LOAD_TERMS]
     colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
     colors = [colors[i % len(colors)] for i in range(len(LOAD_TERMS))]
     fig, ax = plt.subplots(figsize=(9, 5))
     ax.stackplot(t, np.clip(terms, 0.0, None), labels=labels, colors=colors, alpha=0.8)
     ax.stackplot(t, np.clip(terms, None, 0.0), colors=colors, alpha=0.8)
-    ax.plot(t, trace['load.reaction_torque'], 'k-', lw=1, label='total (eq. 5)')
-    ax.plot(t, trace['drive.motor_torque'], '-', color='0.5', lw=0.8, label='motor Kt i')
+    ax.plot(t, view['reaction_torque'], 'k-', lw=1, label='total (eq. 5)')
+    ax.plot(t, view['motor_torque'], '-', color='0.5', lw=0.8, label='motor Kt i')
     ax.set_xlabel('time (s)')
     ax.set_ylabel('reaction torque at motor (N·m)')
     ax.set_title(title or 'reaction torque by component')
@@ -45,14 +46,14 @@ def plot_torques(trace, path: str, title: str = '') -> None:
     _save(fig, ax, path)
 
 
-def plot_electrical(trace, path: str, title: str = '') -> None:
-    """Write ``electrical.png``: armature voltage and current against time."""
-    t = trace.time
+def plot_electrical(view, path: str, title: str = '') -> None:
+    """Write ``electrical.png``: armature voltage and current against time (a PlotView)."""
+    t = view.time
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    ax[0].plot(t, trace['drive.voltage'], lw=1)
+    ax[0].plot(t, view['voltage'], lw=1)
     ax[0].set_ylabel('armature voltage (V)')
     ax[0].set_title(title or 'electrical side')
-    ax[1].plot(t, trace['drive.current'], lw=1)
+    ax[1].plot(t, view['current'], lw=1)
     ax[1].set_ylabel('armature current (A)')
     ax[1].set_xlabel('time (s)')
     _save(fig, ax, path)

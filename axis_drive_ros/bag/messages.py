@@ -2,9 +2,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """The messages of a step built from values, exactly as the nodes build them.
 
-Pure mode has no nodes, so its bag is written from the Trace with the hosts' and the
-clock's own serialization (:mod:`axis_drive_ros.nodes.wire`): the payloads are the bytes
-the nodes publish.
+Pure mode has no nodes, so its bag is written from the Trace (whole, or a chunk at a time
+as the scheduler produces it: :class:`TraceBag`) with the hosts' and the clock's own
+serialization (:mod:`axis_drive_ros.nodes.wire`): the payloads are the bytes the nodes
+publish.
 """
 
 from __future__ import annotations
@@ -23,11 +24,12 @@ def clock_message(k: int, dt_ns: int) -> bytes:
 
 
 class TraceMessages:
-    """Serialized messages of every step of a Trace, in :func:`bag_topics` order."""
+    """Serialized messages of every step of a Trace (or chunk), in :func:`bag_topics` order."""
 
     def __init__(self, trace: Trace):
         self.dt_ns = step_nanoseconds(trace.dt)
-        self.steps = len(trace.time)
+        self.first = trace.first_step
+        self.steps = len(trace)
         self.encoders = []
         for module in MODULES:
             for codec in codecs(module):
@@ -35,21 +37,46 @@ class TraceMessages:
                 self.encoders.append((JointStateWire(codec), list(zip(*columns))))
 
     def step(self, k: int) -> list[bytes]:
+        """The messages of step ``k`` (a step of this Trace)."""
         sec, nanosec = stamp_of(k, self.dt_ns)
-        return [clock_message(k, self.dt_ns)] + [wire.encode(sec, nanosec, rows[k])
+        i = k - self.first
+        return [clock_message(k, self.dt_ns)] + [wire.encode(sec, nanosec, rows[i])
                                                  for wire, rows in self.encoders]
+
+
+class TraceBag:
+    """A bag written from a run streamed a chunk at a time, as a recorder would write it.
+
+    ``add(chunk)`` for each consecutive Trace chunk, then :meth:`close`; any failure in
+    between closes the bag as cut short and re-raises.
+    """
+
+    def __init__(self, path: str, dt: float, final_step: int, namespace: str = '/x_axis',
+                 compression: str = 'zstd', chunk_steps: int = DEFAULT_CHUNK_STEPS):
+        self.writer = BagWriter(path, bag_topics(namespace), step_nanoseconds(dt), final_step,
+                                compression, chunk_steps)
+
+    def add(self, chunk: Trace) -> None:
+        messages = TraceMessages(chunk)
+        try:
+            for k in range(messages.first, messages.first + messages.steps):
+                self.writer.write_step(k, messages.step(k))
+        except BaseException:
+            self.abort('writing failed')
+            raise
+
+    def close(self) -> str:
+        return self.writer.close()
+
+    def abort(self, reason: str) -> None:
+        """Close the bag as ended early for ``reason`` (nothing if it is closed already)."""
+        self.writer.close(reason)
 
 
 def write_trace(trace: Trace, path: str, namespace: str = '/x_axis', compression: str = 'zstd',
                 chunk_steps: int = DEFAULT_CHUNK_STEPS) -> str:
     """Write ``trace`` as the bag a recorder would have written; return the bag directory."""
-    messages = TraceMessages(trace)
-    writer = BagWriter(path, bag_topics(namespace), messages.dt_ns, messages.steps - 1,
-                       compression, chunk_steps)
-    try:
-        for k in range(messages.steps):
-            writer.write_step(k, messages.step(k))
-    except BaseException:
-        writer.close('writing failed')
-        raise
-    return writer.close()
+    bag = TraceBag(path, trace.dt, trace.first_step + len(trace) - 1, namespace, compression,
+                   chunk_steps)
+    bag.add(trace)
+    return bag.close()

@@ -82,7 +82,6 @@ class _Scan:
     channels: dict[int, str] = field(default_factory=dict)
     info: dict = field(default_factory=dict)
     rosbag2: dict | None = None
-    messages: list[tuple[int, int, bytes]] = field(default_factory=list)  # channel, time, data
     footer: bool = False
     error: str | None = None
 
@@ -108,13 +107,16 @@ class Records:
                 self.error = f'no footer, last record incomplete: {type(err).__name__}'
 
 
-def scan(mcap: str) -> _Scan:
-    """Every record the file holds, front to back, stopping at the first damage."""
+def scan(mcap: str, on_message) -> _Scan:
+    """Every record the file holds, front to back, stopping at the first damage.
+
+    Messages are not kept: ``on_message(scan, channel_id, log_time, data)`` gets each.
+    """
     out = _Scan()
     records = Records(mcap)
     for record in records:
         if isinstance(record, Message):
-            out.messages.append((record.channel_id, record.log_time, record.data))
+            on_message(out, record.channel_id, record.log_time, record.data)
         elif isinstance(record, Channel):
             out.channels[record.id] = record.topic
         elif isinstance(record, Metadata):
@@ -130,35 +132,86 @@ def scan(mcap: str) -> _Scan:
     return out
 
 
+class _Steps:
+    """Payloads grouped by step; the run's steps, 0, 1, ..., are those with every topic.
+
+    Complete steps go to ``emit`` as Traces of ``chunk_steps`` steps (all at the end when
+    ``chunk_steps`` is None), so only a chunk and the steps still incomplete are held.
+    """
+
+    def __init__(self, emit, chunk_steps: int | None):
+        self.emit, self.chunk_steps = emit, chunk_steps
+        self.topics: list[str] | None = None
+        self.index: dict[int, int] = {}
+        self.counts: dict[str, int] = {}
+        self.dt_ns = 0
+        self.pending: dict[int, list] = {}
+        self.rows: list[list[bytes]] = []
+        self.next = 0              # steps 0..next-1 are complete
+
+    def start(self, scan: _Scan) -> None:
+        """The time grid and the topics, from the records before the first message."""
+        if 'exchange_period_ns' not in scan.info:
+            raise BagError(f'not an axis_drive_ros bag (no {INFO_RECORD!r} record '
+                           'before the first message)')
+        self.dt_ns = int(scan.info['exchange_period_ns'])
+        self.topics = list(dict.fromkeys(scan.channels.values()))
+        self.index = {cid: self.topics.index(name) for cid, name in scan.channels.items()}
+        self.counts = dict.fromkeys(self.topics, 0)
+
+    def message(self, scan: _Scan, cid: int, t: int, payload: bytes) -> None:
+        if self.topics is None:
+            self.start(scan)
+        if cid not in self.index:
+            raise BagError(f'channel {cid} registered after the first message')
+        k = t // self.dt_ns
+        self.pending.setdefault(k, [None] * len(self.topics))[self.index[cid]] = payload
+        self.counts[self.topics[self.index[cid]]] += 1
+        while all(p is not None for p in self.pending.get(self.next, (None,))):
+            self.rows.append(self.pending.pop(self.next))
+            self.next += 1
+            if len(self.rows) == self.chunk_steps:
+                self.flush()
+
+    def flush(self) -> None:
+        first = self.next - len(self.rows)
+        if self.rows or first == 0:
+            self.emit(build_trace(self.topics or [], self.rows, self.dt_ns * 1e-9, first))
+        self.rows = []
+
+
 def _counts(meta: dict) -> dict[str, int]:
     return {t['topic_metadata']['name']: t['message_count']
             for t in meta.get('topics_with_message_count', [])}
 
 
-def read_run(path: str) -> BagRun:
-    """Read the run recorded at ``path`` (run directory, bag directory or .mcap file)."""
+READ_CHUNK_STEPS = 1000
+
+
+def read_run(path: str, sink=None, chunk_steps: int = READ_CHUNK_STEPS) -> BagRun:
+    """Read the run recorded at ``path`` (run directory, bag directory or .mcap file).
+
+    Without ``sink``, :attr:`BagRun.trace` holds every recovered step.  With it,
+    ``sink(chunk)`` gets them as consecutive Traces of ``chunk_steps`` steps, in bounded
+    memory for a bag of any length, and :attr:`BagRun.trace` is None.
+    """
     mcap, problems = locate(path)
-    data = scan(mcap)
+    chunks = []
+    steps = _Steps(sink or chunks.append, chunk_steps if sink else None)
+    try:
+        data = scan(mcap, steps.message)
+    except BagError as err:
+        raise BagError(f'{mcap}: {err}') from None
     if data.profile is None:
         raise BagError(f'{mcap}: not an MCAP file ({data.error})')
     if 'exchange_period_ns' not in data.info:
         raise BagError(f'{mcap}: not an axis_drive_ros bag (no {INFO_RECORD!r} record)')
-    dt_ns = int(data.info['exchange_period_ns'])
+    if steps.topics is None:
+        steps.start(data)
+    steps.flush()
+    dt_ns = steps.dt_ns
     final_step = int(data.info['final_step'])
-    topics = list(dict.fromkeys(data.channels.values()))
-    index = {cid: topics.index(name) for cid, name in data.channels.items()}
-
-    # Group payloads by step; the run's steps are those with every topic present.
-    rows: dict[int, list] = {}
-    counts = dict.fromkeys(topics, 0)
-    for cid, t, payload in data.messages:
-        k = t // dt_ns
-        rows.setdefault(k, [None] * len(topics))[index[cid]] = payload
-        counts[topics[index[cid]]] += 1
-    steps = -1
-    while all(p is not None for p in rows.get(steps + 1, (None,))):
-        steps += 1
-    trace = build_trace(topics, [rows[k] for k in range(steps + 1)], dt_ns * 1e-9)
+    recovered = steps.next - 1
 
     if not data.footer:
         problems.append(f'bag cut short ({data.error})')
@@ -166,18 +219,35 @@ def read_run(path: str) -> BagRun:
     end = None
     if meta is not None:
         end = meta.get('custom_data', {}).get('axis_drive_ros.end')
-        if _counts(meta) != counts:
+        if _counts(meta) != steps.counts:
             problems.append(f'{METADATA_FILE} does not match the MCAP message counts')
         if end != COMPLETE:
             problems.append(f'recording ended early: {end}')
-    if steps < final_step:
-        done = f'steps 0..{steps}' if steps >= 0 else 'no complete step'
+    if recovered < final_step:
+        done = f'steps 0..{recovered}' if recovered >= 0 else 'no complete step'
         problems.append(f'recovered {done} of 0..{final_step} (sim time '
-                        f'{max(steps, 0) * dt_ns * 1e-9:g} s of {final_step * dt_ns * 1e-9:g} s)')
-    complete = not problems and end == COMPLETE and steps == final_step
-    return BagRun(path=os.path.dirname(mcap), trace=trace, complete=complete,
-                  problem='; '.join(problems) if problems else None, steps=steps,
-                  final_step=final_step, dt=dt_ns * 1e-9, topics=topics, info=data.info)
+                        f'{max(recovered, 0) * dt_ns * 1e-9:g} s of '
+                        f'{final_step * dt_ns * 1e-9:g} s)')
+    complete = not problems and end == COMPLETE and recovered == final_step
+    return BagRun(path=os.path.dirname(mcap), trace=chunks[0] if chunks else None,
+                  complete=complete, problem='; '.join(problems) if problems else None,
+                  steps=recovered, final_step=final_step, dt=dt_ns * 1e-9, topics=steps.topics,
+                  info=data.info)
+
+
+def run_length(path: str) -> int:
+    """The run's final step, from the info record at the start of its bag (read no further)."""
+    mcap, _ = locate(path)
+    with open(mcap, 'rb') as f:
+        try:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Metadata) and record.name == INFO_RECORD:
+                    return int(record.metadata['final_step'])
+                if isinstance(record, Message):
+                    break
+        except Exception as err:  # noqa: BLE001 - any damage: no length to tell
+            raise BagError(f'{mcap}: unreadable ({type(err).__name__})') from None
+    raise BagError(f'{mcap}: no {INFO_RECORD!r} record before the first message')
 
 
 def read_metadata(bag_dir: str, problems: list[str]) -> dict | None:
@@ -193,7 +263,8 @@ def read_metadata(bag_dir: str, problems: list[str]) -> dict | None:
     return None
 
 
-def build_trace(topics: list[str], rows: list[list[bytes]], dt: float) -> Trace:
+def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
+                first_step: int = 0) -> Trace:
     """The Trace of the axis topics in ``rows`` (one list of payloads per step)."""
     outputs = {}
     for module in MODULES:
@@ -212,4 +283,4 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float) -> Trace:
             for j, name in enumerate(codec.signals):
                 values[name] = data[:, j].copy()
         outputs[module] = {n: values[n] for n in MODULES[module].output_names()}
-    return Trace(dt, outputs)
+    return Trace(dt, outputs, first_step=first_step)

@@ -77,14 +77,16 @@ class LockstepScheduler:
         self.plan = resolve_wiring(self.modules, wiring)
 
     def run(self, steps: int, progress=None, progress_every: int = 1000,
-            changes=()) -> Trace:
+            changes=(), sink=None) -> Trace | None:
         """Run steps 0..steps; records y[k] of every module for k = 0..steps.
 
         ``progress(k)`` is called every ``progress_every`` steps.  ``changes`` is a
         sequence of ``(step, module, component, params)``: the module is retuned after
         publishing ``y[step]`` and before its update of ``step``, so ``y[step + 1]`` is
         the first output affected (what a ROS node does with a parameter set between
-        two steps).
+        two steps).  Without ``sink`` the whole run is returned as one Trace; with it,
+        ``sink(chunk)`` gets the run as consecutive Traces of at most ``progress_every``
+        steps (and of the steps around each change), and nothing is kept or returned.
         """
         modules = self.modules
         by_name = {m.NAME: m for m in modules}
@@ -97,23 +99,34 @@ class LockstepScheduler:
             if 0 <= step < steps:
                 at.setdefault(step, []).append((by_name[module], component, params))
         cuts = sorted(set(at) | set(range(0, steps, progress_every)) | {steps})
-        start = 0
+        start = first = 0              # record holds the steps first..start-1
         for stop in cuts:
             states = loop(start, stop, states, record.extend)
             start = stop
             if stop in at:
                 states = self._step_with_changes(stop, states, record.extend, at[stop])
                 start = stop + 1
+            if sink is not None and start > first:
+                sink(self._trace(record, first))
+                del record[:]
+                first = start
             if progress is not None:
                 progress(start)
         for m, x in zip(modules, states):
             record.extend(m.output(steps, x))
-        widths = [len(m.OUTPUTS) for m in modules]
-        table = np.frombuffer(record, dtype=float).reshape(steps + 1, sum(widths))
+        if sink is None:
+            return self._trace(record, 0)
+        sink(self._trace(record, first))
+        return None
+
+    def _trace(self, record: array.array, first_step: int) -> Trace:
+        """The Trace of ``record``'s rows (every output of a step, row after row)."""
+        widths = [len(m.OUTPUTS) for m in self.modules]
+        table = np.frombuffer(record, dtype=float).reshape(-1, sum(widths))
         edges = np.cumsum([0] + widths)
         return Trace(self.dt, {m.NAME: dict(zip(m.output_names(),
                                                 table[:, edges[i]:edges[i + 1]].T.copy()))
-                               for i, m in enumerate(modules)})
+                               for i, m in enumerate(self.modules)}, first_step=first_step)
 
     def _step_with_changes(self, k, states, keep, changes):
         """Step ``k`` with the generic gather: outputs, retune, update."""
@@ -148,11 +161,14 @@ class LockstepScheduler:
         return env['loop']
 
 
-def simulate(machine, steps: int | None = None, progress=None, changes=()) -> Trace:
+def simulate(machine, steps: int | None = None, progress=None, changes=(),
+             sink=None) -> Trace | None:
     """Run a :class:`~axis_drive_ros.model.machine.Machine` with the pure scheduler.
 
     ``changes``: ``(step, 'section.component.name', value)`` parameter changes, each
     applied between steps ``step`` and ``step + 1`` (see :meth:`LockstepScheduler.run`).
+    Returns the whole run's Trace; with ``sink``, hands it over a chunk at a time
+    instead (bounded memory for a run of any length) and returns None.
     """
     modules = machine.build_modules()
     sched = LockstepScheduler(list(modules), machine.run.exchange_period)
@@ -164,4 +180,5 @@ def simulate(machine, steps: int | None = None, progress=None, changes=()) -> Tr
         params = params.replace(**{name: value})
         current[(section, component)] = params
         resolved.append((step, section, component, params))
-    return sched.run(machine.run.steps if steps is None else steps, progress, changes=resolved)
+    return sched.run(machine.run.steps if steps is None else steps, progress,
+                     changes=resolved, sink=sink)
