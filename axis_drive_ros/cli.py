@@ -5,16 +5,16 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
-import shutil
 import signal
 import sys
-import tempfile
 import time
 
 from .model.machine import ConfigError, Machine
 from .model.params import ParameterError, check_option
+from .output import Output, OutputError, OutputRefused, size_text, tree_size
 
 EXIT_USAGE = 2
 SUMMARY = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'max_following_error_m',
@@ -35,27 +35,6 @@ def load_machine(args) -> Machine:
     if getattr(args, 'duration', None) is not None:
         overrides.append(f'run.duration={args.duration!r}')
     return machine.with_overrides(overrides) if overrides else machine
-
-
-def prepare_output(out: str, force: bool) -> str:
-    """Check the output directory can be written; return a fresh staging directory."""
-    out = os.path.abspath(out)
-    if os.path.exists(out) and not force:
-        raise CliError(f'--out {out}: already exists (use --force to replace it)')
-    parent = os.path.dirname(out)
-    try:
-        os.makedirs(parent, exist_ok=True)
-        return tempfile.mkdtemp(prefix=os.path.basename(out) + '.partial-', dir=parent)
-    except OSError as err:
-        raise CliError(f'--out {out}: cannot write: {err.strerror}') from None
-
-
-def publish_output(staging: str, out: str) -> None:
-    """Move a finished staging directory into place (a reader never sees half a run)."""
-    out = os.path.abspath(out)
-    if os.path.exists(out):
-        shutil.rmtree(out)
-    os.replace(staging, out)
 
 
 def progress_bar(total_steps: int, dt: float, enabled: bool):
@@ -146,7 +125,8 @@ class PureRecording:
 def cmd_run(args) -> int:
     check_namespace(args.namespace)
     machine = load_machine(args)
-    staging = prepare_output(args.out, args.force)
+    output = Output(args.out, args.force, 'run')
+    staging = output.path
     bag = None
     try:
         from .analysis.analyze import RunDigest
@@ -182,20 +162,18 @@ def cmd_run(args) -> int:
             f.write(machine.to_yaml())
         plot_response(digest.view, os.path.join(staging, 'response.png'),
                       f'{machine["controller.demand"].profile} demand, {args.mode} mode')
-        publish_output(staging, args.out)
+        output.publish()
     except (RunError, KeyboardInterrupt, Terminated) as err:
-        if bag is not None:
-            bag.abort(f'interrupted by {type(err).__name__}')
-        kept = keep_recorded_steps(staging, args.out, machine, err)
+        abort_bag(bag, f'interrupted by {type(err).__name__}')
+        kept = keep_recorded_steps(output, machine, err)
         if kept and isinstance(err, RunError):
-            raise RunError(f'{err}; the steps recorded are kept in {kept}') from None
+            raise RunError(f'{err}; {kept}') from None
         if kept:
             err.kept = kept
         raise
-    except BaseException:
-        if bag is not None:
-            bag.abort('run failed')
-        shutil.rmtree(staging, ignore_errors=True)
+    except BaseException as err:
+        abort_bag(bag, 'run failed')
+        output.abandon(err)
         raise
     if following_warning(metrics):
         print(f'axis-sim: warning: {following_warning(metrics)}', file=sys.stderr)
@@ -210,23 +188,30 @@ def cmd_run(args) -> int:
     return 0
 
 
-def keep_recorded_steps(staging: str, out: str, machine: Machine, err) -> str | None:
-    """Keep the bag of a failed or interrupted ROS run as the run directory.
+def abort_bag(bag, reason: str) -> None:
+    """Close the pure run's bag as ended early; on a write error it stays ``bag.partial``."""
+    if bag is not None:
+        with contextlib.suppress(OSError):
+            bag.abort(reason)
 
-    The bag was closed by the recorder (or cut short, still under its temporary name);
-    the directory is marked INCOMPLETE.  A run with nothing recorded leaves nothing.
+
+def keep_recorded_steps(output: Output, machine: Machine, err) -> str | None:
+    """Keep the bag of a failed or interrupted ROS run, marked INCOMPLETE; say where.
+
+    Returns the note for the message, or None when nothing was recorded (nothing is left).
+    The bag was closed by the recorder (or cut short, still under its temporary name).
+    It goes to ``--out`` if there was no earlier output there, else beside it.
     """
-    if not any(os.path.isdir(os.path.join(staging, b)) for b in ('bag', 'bag.partial')) \
-            or recorded_steps(staging) < 0:
-        shutil.rmtree(staging, ignore_errors=True)
+    staging = output.path
+    steps = recorded_steps(staging) if any(
+        os.path.isdir(os.path.join(staging, b)) for b in ('bag', 'bag.partial')) else -1
+    if steps < 0:
+        output.discard()
         return None
+    size = size_text(sum(tree_size(os.path.join(staging, b)) for b in ('bag', 'bag.partial')))
     reason = str(err) or type(err).__name__
-    with open(os.path.join(staging, 'INCOMPLETE'), 'w', encoding='utf-8') as f:
-        f.write(f'run did not finish: {reason}\n')
-    with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
-        f.write(machine.to_yaml())
-    publish_output(staging, out)
-    return os.path.abspath(out)
+    return output.keep_incomplete(f'the steps recorded (0..{steps}, bag {size})', {
+        'INCOMPLETE': f'run did not finish: {reason}\n', 'config.yaml': machine.to_yaml()})
 
 
 def recorded_steps(run_dir: str) -> int:
@@ -371,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _kept_note(err) -> str:
     kept = getattr(err, 'kept', None)
-    return f'; the steps recorded are kept in {kept}' if kept else ''
+    return f'; {kept}' if kept else ''
 
 
 class Terminated(Exception):
@@ -392,10 +377,10 @@ def main(argv=None) -> int:
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return args.func(args)
-    except (ConfigError, ParameterError, CliError) as err:
+    except (ConfigError, ParameterError, CliError, OutputRefused) as err:
         print(f'axis-sim: error: {err}', file=sys.stderr)
         return EXIT_USAGE
-    except RunError as err:
+    except (RunError, OutputError) as err:
         print(f'axis-sim: error: {err}', file=sys.stderr)
         return 1
     except OSError as err:  # disk full, unwritable output: nothing half-written is left

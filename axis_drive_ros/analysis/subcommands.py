@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import sys
 import time
 
@@ -157,7 +156,8 @@ def _plan(args, machine):
 
 
 def cmd_sweep(args) -> int:
-    from ..cli import CliError, load_machine, prepare_output, publish_output
+    from ..cli import CliError, load_machine
+    from ..output import Output
     from . import frequency
     from .plots_more import plot_bode
     machine = load_machine(args)
@@ -165,9 +165,10 @@ def cmd_sweep(args) -> int:
         kind, freqs = _plan(args, machine)
     except ValueError as err:
         raise CliError(str(err)) from None
-    staging = prepare_output(args.out, args.force)
+    output = Output(args.out, args.force, 'sweep')
+    staging = output.path
     start = time.perf_counter()
-    try:
+    with output:
         run = _runner(args.mode, staging)
         if kind == 'chirp':
             sweep = frequency.chirp_sweep(machine, *args.chirp, run, points=args.points)
@@ -193,10 +194,7 @@ def cmd_sweep(args) -> int:
                    'wall_time_s': wall}
         with open(os.path.join(staging, 'sweep.json'), 'w', encoding='utf-8') as f:
             json.dump(summary, f, indent=2)
-        publish_output(staging, args.out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+        output.publish()
     if not args.quiet:
         _print_sweep(sweep, bw, bw_model, peak, os.path.abspath(args.out))
     return 0
