@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import recorded_steps
 
 from axis_drive_ros.bag.reader import read_run
 
@@ -170,15 +171,6 @@ def test_force_replaces_an_earlier_output_and_leaves_nothing_beside(tmp_path, ea
     assert r.returncode == 0 and sorted(os.listdir(tmp_path)) == ['out']
 
 
-def recorder_steps(parent: Path) -> int:
-    for stats in parent.glob('out.partial-*/recorder.stats.json'):
-        try:
-            return json.loads(stats.read_text())['steps']
-        except (OSError, ValueError):
-            pass
-    return 0
-
-
 def test_interrupted_force_rerun_keeps_the_earlier_output(tmp_path, earlier):
     before = snapshot(earlier)
     p = subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration',
@@ -187,7 +179,7 @@ def test_interrupted_force_rerun_keeps_the_earlier_output(tmp_path, earlier):
                          text=True)
     try:
         deadline = time.monotonic() + 90
-        while recorder_steps(tmp_path) < 400:   # a few hundred steps recorded
+        while recorded_steps(tmp_path, 'out') < 400:   # a few hundred steps recorded
             assert time.monotonic() < deadline and p.poll() is None
             time.sleep(0.05)
         p.send_signal(signal.SIGTERM)
