@@ -2,9 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """axis-sim analyze (analysis/analyze.py): metrics and energy split from a run's bag.
 
-Until the bag reader lands, ``axis_drive_ros.bag.reader`` is replaced by a shim that
-stores a Trace in ``trace.npz`` (exact float64 round trip).  Independent truths: the
-metrics ``axis-sim run`` wrote for the same machine, and closed-form energy integrals
+Bags are written and read with the package's own writer and reader.  Independent truths:
+the metrics ``axis-sim run`` wrote for the same machine, and closed-form energy integrals
 of a synthetic trace.
 """
 
@@ -13,7 +12,6 @@ import math
 import os
 import subprocess
 import sys
-import types
 
 import numpy as np
 import pytest
@@ -21,6 +19,8 @@ import pytest
 from axis_drive_ros import cli
 from axis_drive_ros.analysis.analyze import analyze_trace, energy_split
 from axis_drive_ros.analysis.metrics import compute_metrics
+from axis_drive_ros.bag.messages import write_trace
+from axis_drive_ros.bag.reader import read_run
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import Trace, simulate
 
@@ -35,80 +35,32 @@ def main():
 
 
 # Bags ----------------------------------------------------------------------------------
-# The real writer and reader when they are there, else a shim storing the Trace in
-# trace.npz (exact float64 round trip) in place of axis_drive_ros.bag.reader.
-
-try:
-    from axis_drive_ros.bag.messages import write_trace
-    from axis_drive_ros.bag.reader import read_run as real_read_run
-except Exception:  # noqa: BLE001 - not there yet (or mid-edit): use the shim
-    write_trace = real_read_run = None
-
-
-def shim_write(trace, path, complete=True, problem=None):
-    os.makedirs(path)
-    arrays = {f'{m}.{n}': a for m, outs in trace.outputs.items() for n, a in outs.items()}
-    np.savez(os.path.join(path, 'trace.npz'), dt=trace.dt, complete=complete,
-             problem=problem or '', **arrays)
-
-
-def shim_read_run(path):
-    if os.path.isdir(os.path.join(path, 'bag')):
-        path = os.path.join(path, 'bag')
-    try:
-        z = np.load(os.path.join(path, 'trace.npz'))
-    except (OSError, ValueError) as err:
-        raise OSError(f'not a bag: {err}') from None
-    outputs = {}
-    for key in z.files:
-        if '.' in key:
-            module, name = key.split('.', 1)
-            outputs.setdefault(module, {})[name] = z[key]
-    trace = Trace(float(z['dt']), outputs)
-    return types.SimpleNamespace(trace=trace, complete=bool(z['complete']),
-                                 problem=str(z['problem']) or None, steps=len(trace.time) - 1)
-
 
 class Bags:
-    """Write complete, cut-short and corrupt bags with the writer in use."""
+    """Write complete, cut-short and corrupt bags with the package's own writer."""
 
-    def __init__(self, real):
-        self.real = real
-        self.read_run = real_read_run if real else shim_read_run
+    read_run = staticmethod(read_run)
 
     def write(self, trace, path):
-        if self.real:
-            write_trace(trace, str(path))
-        else:
-            shim_write(trace, path)
+        write_trace(trace, str(path))
 
     def cut(self, trace, path, fraction):
         """A bag whose recorder died ``fraction`` of the way through: (steps, problem)."""
-        if self.real:
-            write_trace(trace, str(path))
-            mcap = path / 'bag_0.mcap'
-            data = mcap.read_bytes()
-            mcap.write_bytes(data[:int(len(data) * fraction)])
-        else:
-            n = int(len(trace.time) * fraction)
-            cut = Trace(trace.dt, {mod: {k: a[:n] for k, a in outs.items()}
-                                   for mod, outs in trace.outputs.items()})
-            shim_write(cut, path, complete=False,
-                       problem=f'recovered steps 0..{n - 1} of 0..{len(trace.time) - 1}')
-        run = self.read_run(str(path))
+        write_trace(trace, str(path))
+        mcap = path / 'bag_0.mcap'
+        data = mcap.read_bytes()
+        mcap.write_bytes(data[:int(len(data) * fraction)])
+        run = read_run(str(path))
         return run.steps, run.problem
 
     def corrupt(self, path):
         os.makedirs(path)
-        (path / ('bag_0.mcap' if self.real else 'trace.npz')).write_bytes(b'not a bag at all')
+        (path / 'bag_0.mcap').write_bytes(b'not a bag at all')
 
 
 @pytest.fixture
-def bags(monkeypatch):
-    if real_read_run is None:
-        monkeypatch.setitem(sys.modules, 'axis_drive_ros.bag.reader',
-                            types.SimpleNamespace(read_run=shim_read_run))
-    return Bags(real_read_run is not None)
+def bags():
+    return Bags()
 
 
 @pytest.fixture(scope='module')
@@ -207,12 +159,9 @@ def test_unreadable_input_one_line_exit_2(tmp_path, main, bags, capsys, default_
     expected = {'missing': 'no such bag or run directory', 'corrupt': 'not'}.get(kind)
     if kind == 'corrupt':
         bags.corrupt(path)
-    elif kind == 'nothing recovered' and bags.real:
+    elif kind == 'nothing recovered':
         bags.cut(default_run[1], path, 0.01)        # the reader recovers no step at all
         expected = 'fewer than two steps recovered'
-    elif kind == 'nothing recovered':
-        shim_write(head(default_run[1], 0), path, complete=False, problem='step 0 only')
-        expected = 'fewer than two steps recovered (step 0 only)'
     assert main(['analyze', str(path)]) == 2
     captured = capsys.readouterr()
     lines = captured.err.splitlines()
@@ -230,8 +179,8 @@ def test_bad_config_of_the_run_exit_2(tmp_path, main, bags, capsys, default_run)
 
 
 def test_reader_missing_is_one_line(tmp_path, main, monkeypatch, capsys, default_run):
+    write_trace(default_run[1], str(tmp_path / 'bag'))
     monkeypatch.setitem(sys.modules, 'axis_drive_ros.bag.reader', None)   # import fails
-    shim_write(default_run[1], tmp_path / 'bag')
     assert main(['analyze', str(tmp_path / 'bag')]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and 'cannot read bags' in err[0]
