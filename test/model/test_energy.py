@@ -3,7 +3,10 @@
 """Energy balance at the armature and the shaft, default trapezoid.
 
 ``int V i dt = dE_mag + dE_kin + int R i^2 dt + int b_m w^2 dt + int T w dt`` with
-``E_mag = La i^2 / 2``, ``E_kin = (J_m + J_L) w^2 / 2`` (eq. 4 with Kt = Ke).
+``E_mag = La i^2 / 2``, ``E_kin = (J_m + J_L) w^2 / 2`` (eq. 4 with Kt = Ke).  With
+Kt != Ke it splits at the air gap: ``int V i = dE_mag + int R i^2 + Ke int i w`` at the
+armature, ``Kt int i w = dE_kin + int b_m w^2 + int T w`` at the shaft; the balances
+below are in that form and also run on a machine with Kt = 0.8 N*m/A, Ke = 0.45 V*s/rad.
 
 On the scheduler's 1 ms samples the electrical side cannot close: the D/A holds each
 command for a sample, and the preamplifier (lead T1) and the 1 kHz current loop answer
@@ -12,7 +15,7 @@ exactly the sample rate.  Sampled at t_k it aliases to a constant bias: the trap
 ``int V i`` misses 7.2 % of the input energy.  The same quadrature on the reference's
 samples misses the same 7.2 %, while the reference's own energy states close to 1e-11;
 the bias is the sampling, not the split.  The mechanical side (``int Kt i w``) carries only
-the current's ripple and closes to 0.5 %.
+the current's ripple and closes to 0.5 % of the shaft work.
 """
 
 import numpy as np
@@ -23,11 +26,25 @@ from axis_drive_ros.analysis.reference import simulate_reference
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
+KT_NOT_KE = ['drive.motor.torque_constant=0.8', 'drive.motor.back_emf_constant=0.45']
+
 
 @pytest.fixture(scope='module')
 def runs():
     m = Machine.default()
     return m, simulate_reference(m, rtol=1e-8), simulate(m)
+
+
+@pytest.fixture(scope='module')
+def kt_ke_runs():
+    m = Machine.default().with_overrides(KT_NOT_KE)
+    return m, simulate_reference(m, rtol=1e-8), simulate(m)
+
+
+@pytest.fixture(params=['Kt=Ke', 'Kt!=Ke'])
+def both(request):
+    """The default machine's runs, and those of one with Kt != Ke."""
+    return request.getfixturevalue('runs' if request.param == 'Kt=Ke' else 'kt_ke_runs')
 
 
 def inertia(m):
@@ -62,26 +79,28 @@ def load_torque(sched):
     return np.append(terms[1:], terms[-1])
 
 
-def test_reference_energy_balance(runs):
-    m, ref, _ = runs
-    assert m['drive.motor'].torque_constant == m['drive.motor'].back_emf_constant
+def test_reference_energy_balance(both):
+    # Ke int i w at the armature, Kt int i w at the shaft: Kt (armature) = Ke (shaft).
+    m, ref, _ = both
+    kt, ke = m['drive.motor'].torque_constant, m['drive.motor'].back_emf_constant
     e = ref.outputs['energy']
-    residual = e['electrical_input'] - (e['magnetic'] + e['kinetic'] + e['resistive_loss']
-                                        + e['motor_viscous_loss'] + e['load_work'])
-    total = e['electrical_input'][-1]                    # 27.05 J
-    np.testing.assert_allclose(residual, 0.0, rtol=0, atol=1e-6 * total)   # measured 5e-12
+    armature = e['electrical_input'] - e['magnetic'] - e['resistive_loss']
+    shaft = e['kinetic'] + e['motor_viscous_loss'] + e['load_work']
+    total = e['electrical_input'][-1]                    # 27.05 J (default), 15.19 J
+    np.testing.assert_allclose(kt * armature - ke * shaft, 0.0, rtol=0,
+                               atol=1e-6 * kt * total)   # measured 5e-12
     np.testing.assert_allclose(e['kinetic'], 0.5 * inertia(m)[0] * ref['drive.speed'] ** 2,
                                rtol=1e-12)
 
 
-def test_scheduler_shaft_balance(runs):
+def test_scheduler_shaft_balance(both):
     # int Kt i w = dE_kin + int b w^2 + int T w on the 1 ms samples (T(w_k) = load terms).
-    m, ref, sched = runs
+    m, ref, sched = both
     torque = load_torque(sched)
     s = sampled(m, sched, torque)
     residual = s['e_shaft'] - (s['e_kin'] + s['e_b'] + s['e_t'])
-    total = ref.outputs['energy']['electrical_input'][-1]
-    np.testing.assert_allclose(residual, 0.0, rtol=0, atol=0.01 * total)   # measured 0.48 %
+    work = np.max(s['e_shaft'])                          # 32.8 J, 32.7 J
+    np.testing.assert_allclose(residual, 0.0, rtol=0, atol=0.01 * work)   # measured 0.38, 0.50 %
 
 
 def test_scheduler_balance_is_the_reference_sampled(runs):

@@ -202,7 +202,7 @@ def test_load_initial_state_is_at_rest():
 DRIVES = [
     [],
     ['drive.motor.resistance=1.2', 'drive.motor.inductance=0.006',
-     'drive.motor.torque_constant=0.9', 'drive.motor.back_emf_constant=0.9',
+     'drive.motor.torque_constant=0.9', 'drive.motor.back_emf_constant=0.55',
      'drive.amplifier.current_loop_scaling=0.4',
      'drive.preamplifier.t3=50.0', 'drive.tachometer.gain=0.05'],
     ['drive.preamplifier.gain=2e5', 'drive.preamplifier.t1=0.02', 'drive.preamplifier.t2=300',
@@ -444,15 +444,17 @@ def test_drive_saturated_steps_match_stiff_solver(over, command):
     assert np.abs(xs[:, 2]).max() > 0.9 * ap.current_limit
 
 
+@pytest.mark.parametrize('over', [[], ['drive.motor.back_emf_constant=0.45']],
+                         ids=['Kt=Ke', 'Kt!=Ke'])
 @pytest.mark.parametrize('command', [1e3, -1e3])
-def test_drive_voltage_limited_speed(command):
+def test_drive_voltage_limited_speed(command, over):
     # A huge command keeps the preamplifier saturated; at speed the back-EMF takes the
     # bridge into the voltage limit, and the speed settles where Kbr = R i + Ke w and
     # Kt i = b w + T:  w = (Kt Kbr - R T) / (R b + Kt Ke).
-    m = _machine([])
+    m = _machine(over)
     ap, mp = m['drive.amplifier'], m['drive.motor']
     torque = 0.5 * np.sign(command)
-    steps = 150
+    steps = 250
     xs, ys = _run_drive(m, command, torque, steps, substeps=100)
     sign = np.sign(command)
     w_ss = sign * (mp.torque_constant * ap.bridge_voltage - mp.resistance * abs(torque)) / (
