@@ -28,7 +28,7 @@ from axis_drive_ros.bag.reader import read_run
 from axis_drive_ros.bag.writer import LIBRARY
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
-from axis_drive_ros.nodes.topics import MODULES, codecs, stamp_of
+from axis_drive_ros.nodes.topics import MODULES, codecs
 
 CHUNK_STEPS = 50
 DT_NS = 1_000_000
@@ -71,10 +71,11 @@ class Checker:
         k, rest = divmod(log_time, DT_NS)
         assert rest == 0 and (topic, k) not in self.seen
         self.seen.add((topic, k))
+        stamp = (k // 1000, k % 1000 * DT_NS)    # 1 ms steps, 1000 a second
         if topic == '/clock':
-            assert (msg.clock.sec, msg.clock.nanosec) == stamp_of(k, DT_NS)
+            assert (msg.clock.sec, msg.clock.nanosec) == stamp
             return
-        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == stamp_of(k, DT_NS)
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == stamp
         codec, rows = self.want[topic]
         view = SimpleNamespace(name=list(msg.name), position=msg.position,
                                velocity=msg.velocity, effort=msg.effort)
