@@ -114,7 +114,7 @@ def test_default_split_does_not_diverge(default_run):
 
 def test_default_trapezoid_within_bound(default_run):
     err, _, _ = default_run
-    assert err < BOUND          # measured 1.80e-3 (at t = 21 ms, slideway breakaway)
+    assert err < BOUND          # measured 3.5e-4
 
 
 def test_inertia_ratio_split_does_not_diverge(ratio_run):
@@ -127,25 +127,24 @@ def test_inertia_ratio_split_does_not_diverge(ratio_run):
 
 def test_inertia_ratio_within_bound(ratio_run):
     _, err, _, _ = ratio_run
-    assert err < BOUND          # measured 1.18e-3, 2.66e-3, 4.10e-3, 4.39e-3
+    assert err < BOUND          # measured 2.0e-4, 4.6e-4, 5.4e-4, 5.6e-4
 
 
 @pytest.mark.parametrize('ratio', (None,) + RATIOS, ids=lambda r: f'JL/Jm={r}' if r else 'default')
 def test_split_within_bound_without_slideway_friction(ratio):
-    # Isolates the failure above: with the slideway (Stribeck) friction off, the rest of
-    # the split (bearings, preload drag, quantisation, saturation) meets the 0.1 % bound.
+    # With the slideway (Stribeck) friction off, the rest of the split (bearings, preload
+    # drag, quantisation, saturation) on its own, over the first 420 steps.
     base = Machine.default().with_overrides(['load.slide.variable_friction=false'])
     m = base if ratio is None else ratio_machine(ratio, base)
     err, _, _ = speed_error(m, steps=420)
-    assert err < BOUND          # measured 2.2e-4, 5.6e-4, 3.6e-4, 6.1e-4, 6.5e-4
+    assert err < BOUND          # measured 8.8e-5, 5.1e-5, 1.7e-4, 2.3e-4, 2.5e-4
 
 
 def test_saturation_inside_a_step_is_resolved():
     # Linear plant (no friction, no quantisation) but with the current limit active:
-    # the only split error left is the saturation handling, first order in the
-    # internal step (1 us here); measured 8.95e-4 of peak, unchanged from internal_step
-    # = 1e-4 (the sub-steps are never taken).  With the mode checked inside the step the
-    # error is 2e-9.
+    # the only split error left is the saturation handling.  Before the mode was checked
+    # inside a step it was 8.95e-4 of peak whatever the internal step (the sub-steps were
+    # never taken); measured now 1.2e-8, at internal_step 1e-6 as at 1e-4.
     base = ratio_machine(0.1)
     amp, pc = base['drive.amplifier'], base['controller.position_controller']
     limits = [f'drive.amplifier.current_limit={amp.current_limit!r}',
