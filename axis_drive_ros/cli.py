@@ -26,15 +26,35 @@ class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
 
 
-def load_machine(args) -> Machine:
-    """Configuration file (or built-in default machine) with the command-line overrides."""
-    machine = Machine.load(args.config) if args.config else Machine.default()
-    overrides = list(args.set or [])
+def load_machine(args, ros_sets: list[str] = ()) -> Machine:
+    """Configuration file (or built-in default machine) with the command-line overrides.
+
+    ``ros_sets``: the machine parameters given with ``--ros-param``, applied as ``--set``.
+    """
+    machine = Machine.load(args.config, own_parameters) if args.config else Machine.default()
+    overrides = list(args.set or []) + list(ros_sets)
     if getattr(args, 'profile', None):
         overrides.append(f'controller.demand.profile={args.profile}')
     if getattr(args, 'duration', None) is not None:
         overrides.append(f'run.duration={args.duration!r}')
     return machine.with_overrides(overrides) if overrides else machine
+
+
+def own_parameters(node: str):
+    """Names node ``node`` declares besides the machine's (read only when a file has them)."""
+    from . import runner
+    return runner.node_parameter_table().get(node, {})
+
+
+def ros_params(args) -> tuple[list[str], dict]:
+    """``--ros-param`` as (machine ``--set`` strings, node parameters); CliError if bad."""
+    if not getattr(args, 'ros_param', None):
+        return [], {}
+    from . import runner
+    try:
+        return runner.parse_node_params(args.ros_param)
+    except ValueError as err:
+        raise CliError(str(err)) from None
 
 
 def progress_bar(total_steps: int, dt: float, enabled: bool):
@@ -64,14 +84,10 @@ def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
         from .model.scheduler import simulate
         return simulate(machine, progress=progress, sink=sink)
     from . import runner
-    try:
-        extra = runner.parse_node_params(node_params)
-    except ValueError as err:
-        raise CliError(str(err)) from None
     run = runner.run_processes if mode == 'processes' else runner.run_in_process
     try:
         return run(machine, workdir, namespace=namespace or runner.DEFAULT_NAMESPACE,
-                   progress=progress, extra_params=extra, sink=sink)
+                   progress=progress, extra_params=node_params, sink=sink)
     except runner.RunFailed as err:
         raise RunError(str(err)) from None
     except runner.Interrupted as err:
@@ -83,15 +99,12 @@ class RunError(Exception):
     """A run that failed (a node died or did not answer): exit status 1."""
 
 
-def open_pure_bag(machine: Machine, staging: str, args):
+def open_pure_bag(machine: Machine, staging: str, args, node_params: dict):
     """The bag a recorder would write for the pure run (same bytes as the ROS modes)."""
     from . import runner
     from .bag.messages import TraceBag
     from .bag.writer import DEFAULT_CHUNK_STEPS
-    try:
-        recorder = runner.parse_node_params(args.ros_param).get('recorder', {})
-    except ValueError as err:
-        raise CliError(str(err)) from None
+    recorder = node_params.get('recorder', {})
     try:
         return TraceBag(os.path.join(staging, runner.BAG), machine.run.exchange_period,
                         machine.run.steps, namespace=args.namespace or runner.DEFAULT_NAMESPACE,
@@ -123,8 +136,11 @@ class PureRecording:
 
 
 def cmd_run(args) -> int:
+    from . import runner
     check_namespace(args.namespace)
-    machine = load_machine(args)
+    ros_sets, node_params = ros_params(args)
+    machine = load_machine(args, ros_sets)
+    config = runner.config_text(machine, node_params)   # what reaches the nodes
     output = Output(args.out, args.force, 'run')
     staging = output.path
     bag = None
@@ -139,12 +155,12 @@ def cmd_run(args) -> int:
         digest = RunDigest(machine, steps + 1, energy=False)
         sink = digest.add
         if args.mode == 'pure':  # the ROS modes' recorder writes STAGING/bag itself
-            bag = open_pure_bag(machine, staging, args)
+            bag = open_pure_bag(machine, staging, args, node_params)
             sink = PureRecording(bag, digest)
         progress, close = progress_bar(steps, machine.run.exchange_period, show)
         start = time.perf_counter()
         try:
-            stepping = simulate_in_mode(machine, args.mode, staging, progress, args.ros_param,
+            stepping = simulate_in_mode(machine, args.mode, staging, progress, node_params,
                                         args.namespace, sink)
         finally:
             close()
@@ -159,13 +175,13 @@ def cmd_run(args) -> int:
         with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
             json.dump(metrics, f, indent=2)
         with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
-            f.write(machine.to_yaml())
+            f.write(config)
         plot_response(digest.view, os.path.join(staging, 'response.png'),
                       f'{machine["controller.demand"].profile} demand, {args.mode} mode')
         output.publish()
     except (RunError, KeyboardInterrupt, Terminated) as err:
         abort_bag(bag, f'interrupted by {type(err).__name__}')
-        kept = keep_recorded_steps(output, machine, err)
+        kept = keep_recorded_steps(output, config, err)
         if kept and isinstance(err, RunError):
             raise RunError(f'{err}; {kept}') from None
         if kept:
@@ -195,7 +211,7 @@ def abort_bag(bag, reason: str) -> None:
             bag.abort(reason)
 
 
-def keep_recorded_steps(output: Output, machine: Machine, err) -> str | None:
+def keep_recorded_steps(output: Output, config: str, err) -> str | None:
     """Keep the bag of a failed or interrupted ROS run, marked INCOMPLETE; say where.
 
     Returns the note for the message, or None when nothing was recorded (nothing is left).
@@ -211,7 +227,7 @@ def keep_recorded_steps(output: Output, machine: Machine, err) -> str | None:
     size = size_text(sum(tree_size(os.path.join(staging, b)) for b in ('bag', 'bag.partial')))
     reason = str(err) or type(err).__name__
     return output.keep_incomplete(f'the steps recorded (0..{steps}, bag {size})', {
-        'INCOMPLETE': f'run did not finish: {reason}\n', 'config.yaml': machine.to_yaml()})
+        'INCOMPLETE': f'run did not finish: {reason}\n', 'config.yaml': config})
 
 
 def recorded_steps(run_dir: str) -> int:
@@ -309,8 +325,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'))
     run.add_argument('--namespace', metavar='NS', help='axis namespace (default /x_axis)')
     run.add_argument('--ros-param', action='append', metavar='NODE.NAME=VALUE',
-                     help='extra ROS parameter for one node, e.g. '
-                          'lockstep_clock.participant_timeout=5 (repeatable)')
+                     help='a parameter of one node, e.g. lockstep_clock.participant_timeout=5, '
+                          'in every mode and recorded in config.yaml (repeatable; a machine '
+                          'parameter such as load.slide.mass=450 is the same as --set)')
     run.add_argument('--duration', type=float, metavar='S', help='simulated time (s)')
     run.add_argument('--out', required=True, metavar='DIR', help='output directory')
     run.add_argument('--force', action='store_true', help='replace an existing output directory')

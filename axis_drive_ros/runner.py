@@ -65,31 +65,85 @@ class StopRequest:
         cls.signum = signum
 
 
-def parse_node_params(assignments: list[str]) -> dict:
-    """``NODE.NAME=VALUE`` strings -> ``{node: {name: value}}`` (value parsed as YAML)."""
-    out: dict = {}
+SET_BY_THE_RUNNER = {'recorder': ('output', 'stats_file'),
+                     'lockstep_clock': ('participants', 'observers')}
+"""Node parameters a run sets itself (its bag, the nodes it starts)."""
+
+
+def node_parameter_table() -> dict[str, dict]:
+    """Node -> {name: NodeParameter}: what each node declares besides the machine."""
+    from .nodes import host, lockstep_clock, recorder
+    tables = {name: host.PARAMETERS for name in PARTICIPANTS}
+    tables.update(lockstep_clock=lockstep_clock.PARAMETERS, recorder=recorder.PARAMETERS)
+    return {node: {p.name: p for p in table} for node, table in tables.items()}
+
+
+def parse_node_params(assignments: list[str]) -> tuple[list[str], dict]:
+    """``--ros-param NODE.NAME=VALUE`` strings -> (machine ``--set`` strings, node parameters).
+
+    A machine parameter of the node is the same as ``--set NODE.NAME=VALUE``; any other
+    name must be one the node declares, the value of its type (an integer is taken for a
+    double).  ValueError, one line, for anything else.
+    """
+    from .model.machine import COMPONENT_SECTION, RUN
+    machine_sets: list[str] = []
+    params: dict = {}
+    table = node_parameter_table() if assignments else {}
     for text in assignments or []:
         key, sep, raw = text.partition('=')
         node, dot, name = key.strip().partition('.')
+        where = f'--ros-param {text}'
         if not sep or not dot or not name:
-            raise ValueError(f'--ros-param {text!r}: expected NODE.NAME=VALUE')
-        out.setdefault(node, {})[name] = yaml.safe_load(raw)
-    return out
+            raise ValueError(f'{where}: expected NODE.NAME=VALUE')
+        if node not in table:
+            raise ValueError(f"{where}: unknown node (one of {', '.join(table)})")
+        component = name.partition('.')[0]
+        if component == RUN:
+            raise ValueError(f'{where}: the run settings are shared by every node; '
+                             f'use --set {name}={raw}')
+        if component in COMPONENT_SECTION:
+            if COMPONENT_SECTION[component] != node:
+                raise ValueError(f'{where}: {name} is a parameter of node '
+                                 f"'{COMPONENT_SECTION[component]}'")
+            machine_sets.append(f'{node}.{name}={raw}')
+        else:
+            params.setdefault(node, {})[name] = node_value(where, table[node], node, name, raw)
+    return machine_sets, params
+
+
+def node_value(where: str, declared: dict, node: str, name: str, raw: str):
+    """The value of a node's own parameter, checked against its declaration."""
+    from .model.params import unknown_key_hint
+    if name not in declared:
+        raise ValueError(f'{where}: {unknown_key_hint(name, declared)}')
+    if name in SET_BY_THE_RUNNER.get(node, ()):
+        raise ValueError(f'{where}: set by the run itself')
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    try:
+        return declared[name].checked(value)
+    except TypeError as err:
+        raise ValueError(f'{where}: {err}') from None
+
+
+def config_text(machine: Machine, node_params: dict | None = None) -> str:
+    """The machine's parameters file followed by a ``/**/NODE`` section per node given."""
+    text = machine.to_yaml()
+    for node, params in (node_params or {}).items():
+        text += yaml.safe_dump({f'/**/{node}': {'ros__parameters': params}},
+                               default_flow_style=None, sort_keys=False)
+    return text
 
 
 def write_params(machine: Machine, path: str, extra: dict | None = None) -> str:
     """The run's ROS 2 parameters file: the machine plus the clock's participants."""
-    clock = {'participants': PARTICIPANTS, 'observers': OBSERVERS,
-             **(extra or {}).get('lockstep_clock', {})}
-    text = machine.to_yaml()
-    text += yaml.safe_dump({'/**/lockstep_clock': {'ros__parameters': clock}},
-                           default_flow_style=None, sort_keys=False)
-    for node, params in (extra or {}).items():
-        if node != 'lockstep_clock':
-            text += yaml.safe_dump({f'/**/{node}': {'ros__parameters': params}},
-                                   default_flow_style=None, sort_keys=False)
+    extra = dict(extra or {})
+    extra['lockstep_clock'] = {'participants': PARTICIPANTS, 'observers': OBSERVERS,
+                               **extra.get('lockstep_clock', {})}
     with open(path, 'w', encoding='utf-8') as f:
-        f.write(text)
+        f.write(config_text(machine, extra))
     return path
 
 

@@ -197,8 +197,13 @@ class Machine:
 
     # Files ---------------------------------------------------------------------------
     @classmethod
-    def load(cls, path: str) -> 'Machine':
-        """Read a ROS 2 parameters file; every error is one line naming the file."""
+    def load(cls, path: str, node_parameters=None) -> 'Machine':
+        """Read a ROS 2 parameters file; every error is one line naming the file.
+
+        ``node_parameters(node)``, if given, names the parameters a node declares besides
+        the machine's (a run's ``config.yaml`` holds those given with ``--ros-param``):
+        they are skipped in that node's section.
+        """
         try:
             with open(path, encoding='utf-8') as f:
                 doc = yamlfile.load(f)
@@ -215,7 +220,7 @@ class Machine:
         except ValueError as err:  # PyYAML: an integer of more than 4300 digits
             raise ConfigError(f'{path}: malformed YAML: {str(err).split(":")[0]}') from None
         try:
-            return cls.from_nested(parse_parameter_file(doc))
+            return cls.from_nested(parse_parameter_file(doc, node_parameters))
         except (ParameterError, ConfigError) as err:
             raise ConfigError(f'{path}: {err}') from None
 
@@ -262,7 +267,7 @@ class Machine:
                           self.run.exchange_period)
 
 
-def parse_parameter_file(doc: Any) -> dict[str, dict[str, dict[str, Any]]]:
+def parse_parameter_file(doc: Any, node_parameters=None) -> dict[str, dict[str, dict[str, Any]]]:
     """ROS 2 parameters document -> ``{section: {component: {name: value}}}``.
 
     Reads the single ``/**`` form and the older one (flat run settings under ``/**``,
@@ -290,7 +295,9 @@ def parse_parameter_file(doc: Any) -> dict[str, dict[str, dict[str, Any]]]:
             _read_wildcard_section(params, nested)
         else:
             for comp, values in params.items():
-                _read_component(section, comp, values, nested)
+                if comp in SECTIONS[section] or not (
+                        node_parameters and comp in node_parameters(section)):
+                    _read_component(section, comp, values, nested)
     return nested
 
 

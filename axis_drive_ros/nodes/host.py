@@ -27,8 +27,6 @@ import math
 import time
 
 from rcl_interfaces.msg import (
-    IntegerRange,
-    ParameterDescriptor,
     SetParametersResult,
 )
 from rclpy.duration import Duration
@@ -43,9 +41,9 @@ from .diagnostics import DiagnosticsReporter
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
+    PEER_TIMEOUT,
     START_ALLOWANCE,
     ProgressWatch,
-    declare_peer_timeout,
     end_with_parent,
     exit_guard,
     guard_interruption,
@@ -55,7 +53,13 @@ from .lockstep import (
     stop_status,
     use_batch_scheduling,
 )
-from .parameters import BAD_PARAMETER, declare_section, machine_from_node
+from .parameters import (
+    BAD_PARAMETER,
+    NodeParameter,
+    declare_node_parameters,
+    declare_section,
+    machine_from_node,
+)
 from .topics import (
     LAST_TOPIC,
     STEP_TOPIC,
@@ -70,6 +74,10 @@ from .wire import JointStateWire, clock_stamp, picker
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
+PARAMETERS = (NodeParameter('diagnostics_period', 100,
+                            'steps between two /diagnostics publications [step]', 1, 10 ** 9),
+              PEER_TIMEOUT)
+"""A host's own parameters besides the machine's."""
 READERS_TIMEOUT = 5.0
 """Wall time [s] a finished host waits for its readers to be matched (see spin_until_finished)."""
 
@@ -84,9 +92,7 @@ class ModuleHost(Node):
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
         declare_section(self, module)
-        self.declare_parameter('diagnostics_period', 100, ParameterDescriptor(
-            description='steps between two /diagnostics publications [step]',
-            read_only=True, integer_range=[IntegerRange(from_value=1, to_value=10 ** 9, step=1)]))
+        declare_node_parameters(self, PARAMETERS)
         machine = machine_from_node(self, module)
         self.machine = machine
         self.module = BUILDERS[module](machine)
@@ -124,7 +130,7 @@ class ModuleHost(Node):
         self.k = 0
         self.requested = 0
         self.x = self.module.initial_state()
-        self.peer_timeout = declare_peer_timeout(self)
+        self.peer_timeout = float(self.get_parameter('peer_timeout').value)
         self.watch = ProgressWatch(0.5)
         self.watchdog = self.create_timer(0.5, self.check_progress)
         self.publish_outputs()

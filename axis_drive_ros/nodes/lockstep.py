@@ -13,6 +13,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import Header
 
 from ..model.params import ParameterError
+from .parameters import NodeParameter
 from .topics import DONE_TOPIC, publisher_of, stamp_of
 
 # Reliable and transient-local: a subscriber matched after a message was sent still
@@ -96,15 +97,11 @@ START_ALLOWANCE = 30.0
 the nodes may be started by hand one after another, and discovery is slow under load."""
 
 
-def declare_peer_timeout(node) -> float:
-    """Declare ``peer_timeout`` (a host's and the recorder's) and return its value [s]."""
-    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-    node.declare_parameter('peer_timeout', 10.0, ParameterDescriptor(
-        description='wall time without a step after which the node gives up, naming what '
-                    'it waits for (the clock reports a silent participant sooner) [s]; '
-                    f'{START_ALLOWANCE:g} s more at the start', read_only=True,
-        floating_point_range=[FloatingPointRange(from_value=0.1, to_value=3600.0)]))
-    return float(node.get_parameter('peer_timeout').value)
+PEER_TIMEOUT = NodeParameter(
+    'peer_timeout', 10.0, 'wall time without a step after which the node gives up, naming '
+    'what it waits for (the clock reports a silent participant sooner) [s]; '
+    f'{START_ALLOWANCE:g} s more at the start', 0.1, 3600.0)
+"""A host's and the recorder's."""
 
 
 class ProgressWatch:

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import sys
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -39,7 +38,13 @@ from .lockstep import (
     step_nanoseconds,
     stop_status,
 )
-from .parameters import BAD_PARAMETER, declare_section, machine_from_node
+from .parameters import (
+    BAD_PARAMETER,
+    NodeParameter,
+    declare_node_parameters,
+    declare_section,
+    machine_from_node,
+)
 from .topics import (
     CLOCK_TOPIC,
     DONE_TOPIC,
@@ -54,6 +59,15 @@ from .wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 
 RECORDER_LAG = 8
 """Steps an observer (the recorder) may trail the clock: well inside the QoS depth."""
+PARAMETERS = (
+    NodeParameter('participants', list(PARTICIPANTS), 'node names that must report every step'),
+    NodeParameter('observers', list(OBSERVERS), 'node names that must report every step but '
+                  f"may trail by {RECORDER_LAG} steps (the recorder); [''] for none"),
+    NodeParameter('participant_timeout', 2.0,
+                  'wall time a participant may take for one step [s]'),
+    NodeParameter('startup_timeout', 30.0,
+                  'wall time allowed for every participant to start and take step 1 [s]'))
+"""The clock's own parameters besides the run settings."""
 
 
 class LockstepClock(Node):
@@ -62,16 +76,7 @@ class LockstepClock(Node):
     def __init__(self, **kwargs):
         super().__init__('lockstep_clock', **kwargs)
         declare_section(self, 'run')
-        self.declare_parameter('participants', list(PARTICIPANTS), ParameterDescriptor(
-            description='node names that must report every step', read_only=True))
-        self.declare_parameter('observers', list(OBSERVERS), ParameterDescriptor(
-            description='node names that must report every step but may trail by '
-                        f"{RECORDER_LAG} steps (the recorder); [''] for none", read_only=True))
-        self.declare_parameter('participant_timeout', 2.0, ParameterDescriptor(
-            description='wall time a participant may take for one step [s]', read_only=True))
-        self.declare_parameter('startup_timeout', 30.0, ParameterDescriptor(
-            description='wall time allowed for every participant to start and take step 1 [s]',
-            read_only=True))
+        declare_node_parameters(self, PARAMETERS)
         machine: Machine = machine_from_node(self, 'run')
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps

@@ -30,7 +30,6 @@ import signal
 import sys
 import time
 
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
@@ -53,10 +52,10 @@ from ..model.params import ParameterError
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
+    PEER_TIMEOUT,
     START_ALLOWANCE,
     DoneReporter,
     ProgressWatch,
-    declare_peer_timeout,
     end_with_parent,
     exit_guard,
     ros_session,
@@ -64,10 +63,25 @@ from .lockstep import (
     step_nanoseconds,
     use_batch_scheduling,
 )
-from .parameters import BAD_PARAMETER, declare_section, machine_from_node
+from .parameters import (
+    BAD_PARAMETER,
+    NodeParameter,
+    declare_node_parameters,
+    declare_section,
+    machine_from_node,
+)
 from .topics import CLOCK_TOPIC, codec_by_topic
 
 TYPES = {CLOCK: Clock, 'sensor_msgs/msg/JointState': JointState}
+PARAMETERS = (
+    NodeParameter('output', '', 'bag directory to write (default: axis_bag_<date-time>)'),
+    NodeParameter('compression', 'zstd', 'MCAP chunk compression',
+                  constraints='none, lz4, zstd'),
+    NodeParameter('chunk_steps', DEFAULT_CHUNK_STEPS,
+                  'steps per MCAP chunk, flushed to disk when full [step]', 1, MAX_CHUNK_STEPS),
+    NodeParameter('stats_file', '', 'JSON file for the stepping wall time and counts (optional)'),
+    PEER_TIMEOUT)
+"""The recorder's own parameters besides the run settings."""
 SUBSCRIPTION_DEPTH = 100
 """Reader-side queue depth: far more than the steps the recorder may trail."""
 
@@ -83,18 +97,8 @@ class Recorder(Node):
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         declare_section(self, 'run')
-        ro = {'read_only': True}
-        self.declare_parameter('output', '', ParameterDescriptor(
-            description='bag directory to write (default: axis_bag_<date-time>)', **ro))
-        self.declare_parameter('compression', 'zstd', ParameterDescriptor(
-            description='MCAP chunk compression', additional_constraints='none, lz4, zstd',
-            **ro))
-        self.declare_parameter('chunk_steps', DEFAULT_CHUNK_STEPS, ParameterDescriptor(
-            description='steps per MCAP chunk, flushed to disk when full [step]',
-            integer_range=[IntegerRange(from_value=1, to_value=MAX_CHUNK_STEPS, step=1)], **ro))
-        self.declare_parameter('stats_file', '', ParameterDescriptor(
-            description='JSON file for the stepping wall time and counts (optional)', **ro))
-        self.peer_timeout = declare_peer_timeout(self)
+        declare_node_parameters(self, PARAMETERS)
+        self.peer_timeout = float(self.get_parameter('peer_timeout').value)
         machine: Machine = machine_from_node(self, 'run')
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
