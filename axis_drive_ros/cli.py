@@ -8,6 +8,7 @@ import argparse
 import contextlib
 import json
 import os
+import shutil
 import signal
 import sys
 import time
@@ -135,11 +136,34 @@ class PureRecording:
         self.wall_time += time.perf_counter() - start
 
 
+BAG_BYTES_PER_STEP = 180   # zstd, default machine: 10.7 MB for a 60 s pure run
+STEPS_PER_S = {'pure': 4000, 'in-process': 3000, 'processes': 2000}  # bag included, 2 cores
+LONG_RUN_S, LARGE_BAG = 600.0, 1e9
+
+
+def long_run_warning(machine: Machine, mode: str, out: str) -> str | None:
+    """A line saying what a long run will take (disk and time); None for a short one."""
+    steps = machine.run.steps
+    size, wall = steps * BAG_BYTES_PER_STEP, steps / STEPS_PER_S[mode]
+    if size < LARGE_BAG and wall < LONG_RUN_S:
+        return None
+    where = os.path.abspath(out)
+    while not os.path.isdir(where):
+        where = os.path.dirname(where)
+    free = shutil.disk_usage(where).free
+    return (f'run.duration = {machine.run.duration:g} s is {steps:.3g} steps: a bag of '
+            f'~{size / 1e9:.3g} GB ({free / 1e9:.3g} GB free in {where}), ~{wall / 3600:.3g} h '
+            f'in {mode} mode')
+
+
 def cmd_run(args) -> int:
     from . import runner
     check_namespace(args.namespace)
     ros_sets, node_params = ros_params(args)
     machine = load_machine(args, ros_sets)
+    warning = long_run_warning(machine, args.mode, args.out)
+    if warning:
+        print(f'axis-sim: warning: {warning}', file=sys.stderr)
     config = runner.config_text(machine, node_params)   # what reaches the nodes
     output = Output(args.out, args.force, 'run')
     staging = output.path

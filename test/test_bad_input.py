@@ -152,3 +152,67 @@ def test_invalid_namespace_refused_before_any_node_starts(tmp_path, capsys, monk
     refused(capsys, ['run', '--mode', mode, '--namespace', '/a b',
                      '--out', str(tmp_path / 'run')], '--namespace', "'/a b'")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_duration_of_less_than_one_step(tmp_path, capsys):
+    refused(capsys, ['run', '--mode', 'pure', '--duration', '1e-12', '--out',
+                     str(tmp_path / 'run')], 'run.duration', '1e-12', 'fewer than one step')
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_half_a_step_is_one_step(tmp_path, capsys):
+    assert main(['run', '--mode', 'pure', '--duration', '0.0005', '--quiet',
+                 '--out', str(tmp_path / 'run')]) == 0
+
+
+def test_long_run_is_announced_with_its_size_and_time(tmp_path, capsys, monkeypatch):
+    import axis_drive_ros.cli as cli
+
+    def stop(*args):
+        raise cli.CliError('stopped by the test')
+    monkeypatch.setattr(cli, 'Output', stop)
+    assert main(['run', '--mode', 'pure', '--duration', '1e6', '--out',
+                 str(tmp_path / 'run')]) == 2
+    warning, error = capsys.readouterr().err.strip().splitlines()
+    assert warning.startswith('axis-sim: warning: run.duration = 1e+06 s is 1e+09 steps')
+    assert 'GB' in warning and 'free in' in warning and ' h in pure mode' in warning
+    assert main(['run', '--mode', 'pure', '--out', str(tmp_path / 'run')]) == 2
+    assert 'warning' not in capsys.readouterr().err
+
+
+def test_repeated_key_in_a_config_file(tmp_path, capsys):
+    path = tmp_path / 'twice.yaml'
+    path.write_text('/**/load:\n  ros__parameters:\n    slide:\n      mass: 300.0\n'
+                    '      viscous_friction: 50.0\n      mass: 400.0\n')
+    refused(capsys, ['run', '--mode', 'pure', '--config', str(path),
+                     '--out', str(tmp_path / 'run')],
+            str(path), "duplicate key 'mass'", 'line 6', 'first at line 4')
+    assert sorted(os.listdir(tmp_path)) == ['twice.yaml']
+
+
+def test_repeated_node_section_in_a_config_file(tmp_path, capsys):
+    path = tmp_path / 'twice.yaml'
+    path.write_text('/**/load:\n  ros__parameters: {}\n/**/load:\n  ros__parameters: {}\n')
+    refused(capsys, ['params', '--config', str(path)], "duplicate key '/**/load'", 'line 3',
+            'first at line 1')
+
+
+@pytest.mark.parametrize('profile, setting', [
+    ('sine', 'controller.demand.frequency=500'),
+    ('sine', 'controller.demand.frequency=900'),
+    ('chirp', 'controller.demand.chirp_end_frequency=600'),
+    ('chirp', 'controller.demand.chirp_start_frequency=500'),
+])
+def test_demand_above_nyquist(tmp_path, capsys, profile, setting):
+    refused(capsys, ['run', '--mode', 'pure', '--profile', profile, '--set', setting,
+                     '--out', str(tmp_path / 'run')],
+            setting.split('=')[0], 'must be below 500 Hz', 'Nyquist')
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_demand_above_nyquist_of_a_slower_exchange(capsys):
+    refused(capsys, ['params', '--set', 'run.exchange_period=0.01',
+                     '--set', 'controller.demand.profile=sine',
+                     '--set', 'controller.demand.frequency=60'], 'below 50 Hz')
+    assert main(['params', '--set', 'run.exchange_period=0.01',
+                 '--set', 'controller.demand.frequency=60']) == 0   # trapezoid: unused

@@ -63,6 +63,10 @@ class RunParams(Params):
             raise ParameterError('exchange_period', self.exchange_period,
                                  f'must be a whole multiple of internal_step = '
                                  f'{self.internal_step:g} s')
+        if self.duration / self.exchange_period <= 1e-9:   # steps < 1 (as ``steps`` rounds)
+            raise ParameterError('duration', self.duration,
+                                 f'fewer than one step of exchange_period = '
+                                 f'{self.exchange_period:g} s')
 
     @property
     def substeps(self) -> int:
@@ -152,6 +156,7 @@ class Machine:
                     raise err.prefixed(prefix) from None
                 except TypeError as err:
                     raise ConfigError(f'{prefix}: {err}') from None
+        check_demand_sampling(values['controller']['demand'], values['run'][''])
         return cls(values)
 
     def nested(self) -> dict[str, dict[str, dict[str, Any]]]:
@@ -265,6 +270,24 @@ class Machine:
         return LoadModule(Coupling(ld['coupling']), Ballscrew(ld['ballscrew']),
                           SupportBearings(ld['bearings']), Slide(ld['slide']),
                           self.run.exchange_period)
+
+
+def check_demand_sampling(demand: DemandParams, run: RunParams) -> None:
+    """A sine or chirp demand below the Nyquist frequency of the exchange.
+
+    The controller samples the demand once a step: at or above ``1 / (2 exchange_period)``
+    a sine aliases to a slower one (at exactly that frequency, to zero).
+    """
+    names = {'sine': ('frequency',),
+             'chirp': ('chirp_start_frequency', 'chirp_end_frequency')}.get(demand.profile, ())
+    nyquist = 0.5 / run.exchange_period
+    for name in names:
+        value = getattr(demand, name)
+        if value >= nyquist:
+            raise ParameterError(f'controller.demand.{name}', value,
+                                 f'must be below {nyquist:g} Hz, the Nyquist frequency of '
+                                 f'run.exchange_period = {run.exchange_period:g} s '
+                                 f'({demand.profile} profile)')
 
 
 def parse_parameter_file(doc: Any, node_parameters=None) -> dict[str, dict[str, dict[str, Any]]]:

@@ -364,6 +364,8 @@ def _compatible(cls, name, value):
         return {'internal_step': value}
     if cls is RunParams and name == 'internal_step':
         return {'exchange_period': value}
+    if cls is RunParams and name == 'duration':   # at least one step
+        return {'exchange_period': min(value, 1e-3), 'internal_step': min(value, 1e-3)}
     return {}
 
 
