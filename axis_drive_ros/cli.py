@@ -256,9 +256,9 @@ def keep_recorded_steps(output: Output, config: str, err) -> str | None:
 
 def recorded_steps(run_dir: str) -> int:
     """The last step a run directory's bag holds whole; -1 for none (or no readable bag)."""
-    from .bag.reader import BagError, read_run
+    from .bag.reader import BagError, inspect_run
     try:
-        return read_run(run_dir).steps
+        return inspect_run(run_dir).steps
     except (BagError, OSError):
         return -1
 

@@ -316,9 +316,9 @@ def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
 
 def recorded_note(workdir: str) -> str:
     """'; steps 0..N recorded' for the bag a failed run left, or '' when there is none."""
-    from .bag.reader import BagError, read_run
+    from .bag.reader import BagError, inspect_run
     try:
-        steps = read_run(workdir).steps
+        steps = inspect_run(workdir).steps
     except (BagError, OSError):
         return ''
     return f'; steps 0..{steps} recorded' if steps >= 0 else '; no step recorded'

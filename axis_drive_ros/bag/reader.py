@@ -235,6 +235,11 @@ def read_run(path: str, sink=None, chunk_steps: int = READ_CHUNK_STEPS) -> BagRu
                   info=data.info)
 
 
+def inspect_run(path: str) -> BagRun:
+    """:func:`read_run` keeping none of the steps: what the bag holds, in bounded memory."""
+    return read_run(path, sink=lambda chunk: None)
+
+
 def run_length(path: str) -> int:
     """The run's final step, from the info record at the start of its bag (read no further)."""
     mcap, _ = locate(path)

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from ..bag.reader import BagError, Records, read_run
+from ..bag.reader import BagError, Records, inspect_run
 from ..model.params import ParameterError, check_option
 from .lockstep import exit_guard, guard_interruption, ros_session, stop_status
 from .topics import CLOCK_TOPIC
@@ -167,7 +167,7 @@ def survey(path: str) -> Survey:
 def damage(mcap: str, error: str) -> str:
     """The problem line of a damaged bag: ``read_run``'s for a run's bag (as analyze says)."""
     try:
-        return read_run(mcap).problem or f'bag cut short ({error})'
+        return inspect_run(mcap).problem or f'bag cut short ({error})'
     except BagError:                     # not one of our runs: the MCAP damage alone
         return f'bag cut short ({error})'
 
