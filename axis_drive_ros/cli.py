@@ -440,4 +440,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    # Run the package's module, not this __main__ copy: the subcommands raise its CliError.
+    from axis_drive_ros.cli import main as package_main
+    sys.exit(package_main())

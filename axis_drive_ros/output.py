@@ -90,6 +90,39 @@ def record_files(path: str, names) -> None:
         write_marker(path, marker.get('kind', '?'), files)
 
 
+def prepare_files(directory: str, names, kind: str) -> list[str]:
+    """Make ``directory`` ready to take the files ``names``; return those that are new.
+
+    A missing directory is created (with the user's umask) and marked as ``kind``.  An
+    existing file among ``names`` is replaced only if the directory's marker lists it.
+
+    Raises
+    ------
+    OutputRefused
+        A file of that name is there that this program cannot prove it wrote.
+    OSError
+        The directory cannot be created.
+    """
+    if not os.path.isdir(directory):
+        os.makedirs(directory)
+        write_marker(directory, kind, [])
+    marker = read_marker(directory)
+    ours = set(marker['files']) if marker else set()
+    taken = [n for n in names if os.path.lexists(os.path.join(directory, n))]
+    foreign = [n for n in taken if n not in ours]
+    if foreign:
+        raise OutputRefused(f'--out {directory}: holds {foreign[0]}, which {PROGRAM} '
+                            'cannot prove it wrote (give another --out)')
+    return [n for n in names if n not in taken]
+
+
+def remove_files(directory: str, names) -> None:
+    """Remove the files ``names`` from ``directory`` (after a failed write), if there."""
+    for name in names:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(os.path.join(directory, name))
+
+
 def foreign_entry(path: str) -> str | None:
     """Why ``path`` is not an output this program may replace; None if it is one."""
     if os.path.islink(path):

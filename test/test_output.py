@@ -241,3 +241,27 @@ def test_sweep_force_refuses_a_foreign_directory(tmp_path):
     r = axis_sim('sweep', '--freqs', '2', '3', '--out', str(out), '--force')
     assert_refused(r, 'not an output of axis-sim')
     assert (out / 'sweep.csv').read_text() == 'my own data'
+
+
+def test_analyze_in_place_keeps_the_run_replaceable(tmp_path, earlier):
+    r = axis_sim('analyze', str(earlier), '--json')
+    assert r.returncode == 0, r.stderr
+    assert (earlier / 'torques.png').exists()
+    assert axis_sim('analyze', str(earlier), '--json').returncode == 0   # its own plots
+    r = pure_run(earlier, '--force')
+    assert r.returncode == 0, r.stderr
+    assert sorted(os.listdir(tmp_path)) == ['out']
+
+
+def test_analyze_never_overwrites_a_foreign_file(tmp_path, earlier):
+    plots = tmp_path / 'plots'
+    plots.mkdir()
+    (plots / 'response.png').write_text('my own picture')
+    r = axis_sim('analyze', str(earlier), '--out', str(plots))
+    assert_refused(r, 'response.png', 'cannot prove')
+    assert sorted(os.listdir(plots)) == ['response.png']
+    assert (plots / 'response.png').read_text() == 'my own picture'
+    fresh = tmp_path / 'fresh' / 'plots'       # a directory it creates is its own
+    assert axis_sim('analyze', str(earlier), '--out', str(fresh), umask=0o027).returncode == 0
+    assert axis_sim('analyze', str(earlier), '--out', str(fresh)).returncode == 0
+    assert fresh.stat().st_mode & 0o777 == 0o750

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import output
 from ..model.machine import Machine
 from .metrics import RunMetrics, ordered_sum
 from .view import PlotView
@@ -331,12 +332,16 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
     metrics = digest.result()
     metrics['complete'] = bool(run.complete)
     try:
-        os.makedirs(where.out, exist_ok=True)
+        new = output.prepare_files(where.out, PLOTS, 'plots')
     except OSError as err:
         raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror}') from None
+    except output.OutputRefused as err:
+        raise AnalysisError(str(err)) from None
     title = f'{machine["controller.demand"].profile} demand, {where.name}'
     try:
         plots = write_plots(digest.view, where.out, title)
+        output.record_files(where.out, PLOTS)
     except OSError as err:
+        output.remove_files(where.out, new)
         raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror or err}') from None
     return Analysis(metrics, bool(run.complete), run.problem, where.out, plots, where.config)

@@ -115,8 +115,8 @@ def test_text_summary_and_out_dir(tmp_path, main, bags, capsys, default_run):
     assert main(['analyze', str(run / 'bag'), '--out', str(out)]) == 0   # the bag itself
     text = capsys.readouterr().out
     assert 'rise_time_s' in text and 'shaft_residual_rel' in text and str(out) in text
-    assert sorted(p.name for p in out.iterdir()) == ['electrical.png', 'response.png',
-                                                     'torques.png']
+    assert sorted(p.name for p in out.iterdir()) == ['.axis-sim-output', 'electrical.png',
+                                                     'response.png', 'torques.png']
     assert sorted(p.name for p in run.iterdir()) == ['bag', 'config.yaml']
 
 
