@@ -292,18 +292,22 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
 
 
 def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
-    """Until every node has exited 0; RunFailed naming the first node that failed.
+    """Until every node has exited 0; RunFailed naming the node whose failure came first.
 
     A node's own failure is reported before the clock's (the clock failing is then a
-    consequence: a participant it waited for is gone).
+    consequence: a participant it waited for is gone), and the clock's before that of a
+    node the clock stopped (which may exit first: it is given a few seconds).
     """
     deadline = None
+    first_failure = None
     while True:
         StopRequest.check()
         failed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
         if failed:
-            name = next((n for n in failed if n != 'lockstep_clock'), failed[0])
-            raise RunFailed(describe_failure(name, procs, logs))
+            first_failure = first_failure or time.monotonic()
+            name = min(failed, key=lambda n: failure_rank(n, logs[n]))
+            if failure_rank(name, logs[name]) < 2 or time.monotonic() - first_failure > 5.0:
+                raise RunFailed(describe_failure(name, procs, logs))
         running = [n for n, p in procs.items() if p.poll() is None]
         if not running:
             return
@@ -312,6 +316,20 @@ def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
         if deadline is not None and time.monotonic() > deadline:
             raise RunFailed(f'{running[0]}: did not exit after the run')
         wait(0.1)
+
+
+def failure_rank(name: str, log) -> int:
+    """0: a node failed on its own, 1: the clock gave up, 2: the clock stopped the node."""
+    if name == 'lockstep_clock':
+        return 1
+    return 2 if any(topics.CLOCK_STOPPED in line for line in log_lines(log)) else 0
+
+
+def log_lines(log) -> list[str]:
+    """The lines a node has written to its log file so far."""
+    log.flush()
+    log.seek(0)
+    return log.read().splitlines()
 
 
 def recorded_note(workdir: str) -> str:
@@ -327,10 +345,7 @@ def recorded_note(workdir: str) -> str:
 def describe_failure(name: str, procs, logs) -> str:
     """One line naming the failed node and, for the clock, what it reported."""
     code = procs[name].poll()
-    f = logs[name]
-    f.flush()
-    f.seek(0)
-    lines = [ln.strip() for ln in f.read().splitlines() if 'error' in ln.lower()]
+    lines = [ln.strip() for ln in log_lines(logs[name]) if 'error' in ln.lower()]
     if lines:
         detail = lines[-1]
     elif code is not None and code < 0:

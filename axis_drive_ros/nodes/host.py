@@ -47,6 +47,7 @@ from .lockstep import (
     end_with_parent,
     exit_guard,
     guard_interruption,
+    on_clock_stop,
     ros_session,
     silent_peer,
     step_nanoseconds,
@@ -132,6 +133,7 @@ class ModuleHost(Node):
         self.x = self.module.initial_state()
         self.peer_timeout = float(self.get_parameter('peer_timeout').value)
         self.watch = ProgressWatch(0.5)
+        on_clock_stop(self, self.stop)
         self.watchdog = self.create_timer(0.5, self.check_progress)
         self.publish_outputs()
 
@@ -160,9 +162,13 @@ class ModuleHost(Node):
         missing = [(t, sub) for t, sub in zip(self.input_topics, self.subs) if t not in box]
         waits = '; '.join(silent_peer(t, sub, f'{t} of step {self.k}') for t, sub in missing) \
             or silent_peer(STEP_TOPIC, self.clock_sub, f'the grant of step {self.k + 1}')
-        self.error = (f'no step for {limit:g} s of wall time at step {self.k}: '
-                      f'waiting for {waits}')
-        self.get_logger().error(self.error)
+        self.stop(f'no step for {limit:g} s of wall time at step {self.k}: waiting for {waits}')
+
+    def stop(self, error: str) -> None:
+        """End the run unfinished, ``error`` saying why (the first reason counts)."""
+        if not self.finished.done():
+            self.error = error
+            self.get_logger().error(error)
         self.finish(False)
 
     def publish_outputs(self) -> None:
@@ -288,9 +294,21 @@ def spin_until_finished(nodes, futures, executor=None):
             while pub.get_subscription_count() < count and time.monotonic() < deadline:
                 time.sleep(0.01)
     for node in nodes:
-        for pub in node.publishers:
+        for pub in delivered(node):
             pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
     return executor
+
+
+def delivered(node) -> list:
+    """The publishers whose last messages a finished node waits to see acknowledged.
+
+    All of them after a complete run; after a failed one only those that say why
+    (``failure_publishers``, the clock's ``lockstep/stop``): the other messages are of no
+    use any more, and a dead reader would hold each for the whole acknowledgement timeout.
+    """
+    if node.finished.result():
+        return node.publishers
+    return list(getattr(node, 'failure_publishers', ()))
 
 
 def main_for(module: str, args=None) -> int:

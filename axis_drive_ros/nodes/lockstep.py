@@ -14,7 +14,7 @@ from std_msgs.msg import Header
 
 from ..model.params import ParameterError
 from .parameters import NodeParameter
-from .topics import DONE_TOPIC, publisher_of, stamp_of
+from .topics import CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of, stamp_of
 
 # Reliable and transient-local: a subscriber matched after a message was sent still
 # gets it, so the first messages after discovery cannot be lost.  The depth covers the
@@ -98,7 +98,7 @@ the nodes may be started by hand one after another, and discovery is slow under 
 
 
 PEER_TIMEOUT = NodeParameter(
-    'peer_timeout', 10.0, 'wall time without a step after which the node gives up, naming '
+    'peer_timeout', 8.0, 'wall time without a step after which the node gives up, naming '
     'what it waits for (the clock reports a silent participant sooner) [s]; '
     f'{START_ALLOWANCE:g} s more at the start', 0.1, 3600.0)
 """A host's and the recorder's."""
@@ -139,6 +139,23 @@ class ProgressWatch:
             return False
         confirmed, self.suspect = self.suspect, True
         return confirmed
+
+
+def stop_publisher(node):
+    """The clock's ``lockstep/stop``: it publishes there why it gives up on the run."""
+    from std_msgs.msg import String
+    return node.create_publisher(String, STOP_TOPIC, LOCKSTEP_QOS)
+
+
+def on_clock_stop(node, stop) -> None:
+    """Subscribe ``node`` to ``lockstep/stop``: ``stop(error)`` once the clock gives up.
+
+    The clock is the first to see a participant go silent (``participant_timeout``), so
+    the others end then, naming that node, instead of after their own ``peer_timeout``.
+    """
+    from std_msgs.msg import String
+    node.create_subscription(String, STOP_TOPIC, lambda msg: stop(CLOCK_STOPPED + msg.data),
+                             LOCKSTEP_QOS)
 
 
 def silent_peer(topic: str, subscription, what: str) -> str:

@@ -23,7 +23,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Header
+from std_msgs.msg import Header, String
 
 from ..model.machine import Machine
 from ..model.params import ParameterError
@@ -36,6 +36,7 @@ from .lockstep import (
     guard_interruption,
     ros_session,
     step_nanoseconds,
+    stop_publisher,
     stop_status,
 )
 from .parameters import (
@@ -91,6 +92,8 @@ class LockstepClock(Node):
         # /clock carries the same time for ROS tools.
         self.pub = self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS)
         self.ros_clock = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.stop = stop_publisher(self)
+        self.failure_publishers = [self.stop]
         self.sub = self.create_subscription(Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS,
                                             raw=True)
         self.done_forms = tuple(HeaderWire(o) for o in self.observers)
@@ -172,6 +175,7 @@ class LockstepClock(Node):
         self.error = (f"participant {', '.join(repr(m) for m in missing)} {what} "
                       f'within {limit:g} s of wall time')
         self.get_logger().error(self.error)
+        self.stop.publish(String(data=self.error))
         self.finished.set_result(False)
 
 

@@ -58,6 +58,7 @@ from .lockstep import (
     ProgressWatch,
     end_with_parent,
     exit_guard,
+    on_clock_stop,
     ros_session,
     silent_peer,
     step_nanoseconds,
@@ -127,6 +128,7 @@ class Recorder(Node):
             _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS), raw=True)
             for i, spec in enumerate(self.specs)]
         self.watch = ProgressWatch(0.5)
+        on_clock_stop(self, self.fail)
         self.watchdog = self.create_timer(0.5, self.check_progress)
 
     def fail(self, error: str) -> None:

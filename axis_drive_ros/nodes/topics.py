@@ -64,6 +64,9 @@ recorder-only topic never delays the next module's step."""
 DONE_TOPIC = 'lockstep/done'   # std_msgs/Header: frame_id = participant, stamp = step time
 CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock: sim time for ROS tools
 STEP_TOPIC = 'lockstep/clock'  # rosgraph_msgs/Clock in the axis namespace: the step grant
+STOP_TOPIC = 'lockstep/stop'   # std_msgs/String: why the clock gave up on the run
+CLOCK_STOPPED = 'the clock stopped the run: '
+"""How the error of a node stopped by the clock's ``lockstep/stop`` begins."""
 
 
 @dataclass(frozen=True)
@@ -127,7 +130,7 @@ def input_sources(module: str) -> list[tuple[str, int]]:
 
 def publisher_of(topic: str) -> str:
     """The node that publishes ``topic`` (relative to the axis namespace, or /clock)."""
-    if topic in (CLOCK_TOPIC, STEP_TOPIC):
+    if topic in (CLOCK_TOPIC, STEP_TOPIC, STOP_TOPIC):
         return 'lockstep_clock'
     if topic == DONE_TOPIC:
         return ', '.join(OBSERVERS)
@@ -184,6 +187,9 @@ def markdown_table(namespace: str = '/x_axis') -> str:
                 '`stamp`: step completed | recorder | lockstep_clock |')
     rows.append(f'| `{namespace}/{STEP_TOPIC}` | rosgraph_msgs/Clock | `clock`: step k as '
                 't = k dt | lockstep_clock | controller, drive, load |')
+    rows.append(f'| `{namespace}/{STOP_TOPIC}` | std_msgs/String | `data`: why the clock gave '
+                'up on the run, naming the node | lockstep_clock | controller, drive, load, '
+                'recorder |')
     rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
                 'tools (`use_sim_time`) | lockstep_clock | recorder |')
     return '\n'.join(rows)

@@ -159,8 +159,11 @@ def test_a_failed_run_leaves_a_closed_bag_of_every_step_recorded(tmp_path, mode,
     with pytest.raises(runner.RunFailed, match=r"participant 'load' did not complete step 50"):
         run_mode(machine, str(tmp_path), extra_params=extra)
     run = read_run(str(tmp_path / 'bag'))
-    ended = 'interrupted by SIGINT' if mode == 'processes' else 'run failed'
-    assert not run.complete and ended in run.problem and 'cut short' not in run.problem
+    # On its own, told by the clock which node failed, or stopped by the runner first.
+    ended = (["recorder gave up: the clock stopped the run: participant 'load'",
+              'interrupted by SIGINT'] if mode == 'processes' else ['run failed'])
+    assert not run.complete and 'cut short' not in run.problem
+    assert any(e in run.problem for e in ended), run.problem
     assert 50 - 9 <= run.steps <= 49   # the recorder trails the clock by at most 8 steps
     assert_prefix(run.trace, pure, run.steps + 1)
 
