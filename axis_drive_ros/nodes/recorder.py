@@ -292,7 +292,9 @@ def main(args=None) -> int:
             else:
                 print(f'recorder: error: {node.error}', file=sys.stderr, flush=True)
                 code = 1
-            exit_guard(code)  # the bag is closed: never hang in rclpy's teardown
+            # The bag is closed: never hang in rclpy's teardown (stopped by a signal, as the
+            # hosts, within a second: it may be its parent's death, see end_with_parent).
+            exit_guard(code, seconds=5.0 if node.finished.done() else 1.0)
             executor.remove_node(node)
             node.destroy_node()
             return code
