@@ -101,3 +101,75 @@ def test_a_clock_stopped_for_3_s_blames_nobody(tmp_path):
     # The run completes; were it to fail, the clock is the one to name.
     assert p.returncode == 0, err
     assert (tmp_path / 'run' / 'bag').is_dir()
+
+
+class FakeTime:
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_a_late_watchdog_tick_restarts_the_allowance(monkeypatch):
+    from axis_drive_ros.nodes import lockstep
+    clock = FakeTime()
+    monkeypatch.setattr(lockstep.time, 'monotonic', clock)
+    watch = lockstep.ProgressWatch(0.25)   # ticks of 0.25 s: exact in binary
+    for _ in range(6):    # 1.5 s of timely ticks without progress: within 2 s
+        clock.now += 0.25
+        assert not watch.expired(2.0)
+    clock.now += 5.0      # the process did not run for 5 s (SIGSTOP)
+    assert not watch.expired(2.0)
+    for _ in range(8):    # the allowance starts again from that late tick
+        clock.now += 0.25
+        assert not watch.expired(2.0)
+    clock.now += 0.25
+    assert not watch.expired(2.0)   # 2.25 s passed: suspected, not yet confirmed
+    clock.now += 0.25
+    assert watch.expired(2.0)       # still nothing on the next tick: confirmed
+
+
+def test_progress_between_suspicion_and_confirmation_clears_it(monkeypatch):
+    from axis_drive_ros.nodes import lockstep
+    clock = FakeTime()
+    monkeypatch.setattr(lockstep.time, 'monotonic', clock)
+    watch = lockstep.ProgressWatch(0.5)
+    for _ in range(5):
+        clock.now += 0.5
+        watch.expired(2.0)
+    assert watch.suspect               # 2.5 s without progress, on timely ticks
+    watch.progress()                   # what had arrived is processed
+    clock.now += 0.5
+    assert not watch.expired(2.0) and not watch.suspect
+
+
+def test_a_recorder_that_joins_a_run_late_says_so_and_ends(tmp_path, side_node):
+    from axis_drive_ros import runner
+    from axis_drive_ros.bag.reader import read_run
+    from axis_drive_ros.model.machine import Machine
+    machine = Machine.default().with_overrides(['run.duration=60'])
+    params = runner.write_params(machine, str(tmp_path / 'params.yaml'),
+                                 {'lockstep_clock': {'observers': ['']}})   # no recorder
+    args = runner.ros_args(params, '/x_axis')
+    procs = [subprocess.Popen([sys.executable, '-m', f'axis_drive_ros.nodes.{name}', *args],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for name in ('controller', 'drive', 'load', 'lockstep_clock')]
+    try:
+        with side_node('watcher') as (_, executor, clock_step):
+            deadline = time.monotonic() + 90
+            while clock_step() < 200:   # [ms]: well past the publishers' history
+                assert time.monotonic() < deadline and all(p.poll() is None for p in procs)
+                executor.spin_once(timeout_sec=0.05)
+        late = subprocess.run([sys.executable, '-m', 'axis_drive_ros.nodes.recorder', *args,
+                               '-p', f'output:={tmp_path / "bag"}'],
+                              capture_output=True, text=True, timeout=60)
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+    assert late.returncode == 1, late.stderr
+    error = late.stderr.strip().splitlines()[-1]
+    assert error.startswith('recorder: error: step 0 of ') and 'is lost' in error, error
+    assert "lockstep_clock's observers" in error
+    assert not read_run(str(tmp_path)).complete

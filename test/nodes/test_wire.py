@@ -85,7 +85,10 @@ def test_decode_refuses_another_topics_message_and_garbage():
     wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
     codecs = codec_by_topic()
     demand = wires['demand'].encode(0, 0, [0.0] * len(codecs['demand'].signals))
-    with pytest.raises(ValueError, match='unexpected names'):
+    # The error says what is wrong with the message; the host reading it names the topic,
+    # once ('setpoint: unexpected names ...', never 'setpoint: setpoint: ...').
+    with pytest.raises(ValueError, match=r"^unexpected names \['demand_position'.*\] "
+                                         r"\(expected \['command'\]\)$"):
         wires['setpoint'].decode(demand)
     with pytest.raises(ValueError, match='not a serialized JointState'):
         wires['setpoint'].decode(demand[:40])
