@@ -26,9 +26,7 @@ import functools
 import math
 import time
 
-from rcl_interfaces.msg import (
-    SetParametersResult,
-)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
@@ -52,6 +50,7 @@ from .lockstep import (
     silent_peer,
     step_nanoseconds,
     stop_status,
+    subscribe,
     use_batch_scheduling,
 )
 from .parameters import (
@@ -110,11 +109,9 @@ class ModuleHost(Node):
         self.sources = input_sources(module)
         self.input_topics = sorted({t for t, _ in self.sources})
         # Serialized messages in and out (raw): see wire.py.
-        self.subs = [self.create_subscription(
-            JointState, topic, functools.partial(self.on_input, topic), LOCKSTEP_QOS, raw=True)
-            for topic in self.input_topics]
-        self.clock_sub = self.create_subscription(Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS,
-                                                  raw=True)
+        self.subs = [subscribe(self, JointState, topic, functools.partial(self.on_input, topic),
+                               LOCKSTEP_QOS) for topic in self.input_topics]
+        self.clock_sub = subscribe(self, Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS)
         self.finished = Future()
         self.running = True   # until finished is done: the cheap test, every message
         self.section = module

@@ -27,6 +27,31 @@ LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
 CLOCK_QOS = LOCKSTEP_QOS
 
 
+def subscribe(node, msg_type, topic: str, callback, qos: QoSProfile):
+    """A raw subscription whose node says once when a publisher cannot reach it.
+
+    A publisher with an incompatible QoS (a plain ``ros2 topic pub`` is VOLATILE) is never
+    heard; the warning names the topic and the QoS a publisher needs.
+    """
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import qos_policy_name_from_kind
+    reported = []
+
+    def incompatible(info) -> None:
+        if not reported:
+            reported.append(info)
+            node.get_logger().warning(
+                f'{node.resolve_topic_name(topic)}: a publisher offers an incompatible QoS '
+                f'({qos_policy_name_from_kind(info.last_policy_kind)}) and is not heard; '
+                f'this topic needs reliability {qos.reliability.name.lower()} and durability '
+                f'{qos.durability.name.lower()} (ros2 topic pub --qos-reliability '
+                f'{qos.reliability.name.lower()} --qos-durability '
+                f'{qos.durability.name.lower()})')
+    return node.create_subscription(
+        msg_type, topic, callback, qos, raw=True,
+        event_callbacks=SubscriptionEventCallbacks(incompatible_qos=incompatible))
+
+
 def grant_interval(window: int) -> int:
     """Steps between two step grants on ``lockstep/clock`` for a lockstep window.
 

@@ -38,6 +38,7 @@ from .lockstep import (
     step_nanoseconds,
     stop_publisher,
     stop_status,
+    subscribe,
 )
 from .parameters import (
     BAD_PARAMETER,
@@ -94,15 +95,14 @@ class LockstepClock(Node):
         self.ros_clock = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.stop = stop_publisher(self)
         self.failure_publishers = [self.stop]
-        self.sub = self.create_subscription(Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS,
-                                            raw=True)
+        self.sub = subscribe(self, Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS)
         self.done_forms = tuple(HeaderWire(o) for o in self.observers)
         self.grant_every = grant_interval(machine.run.lockstep_window)
         # Serialized messages (raw): see wire.py.
         wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
-        self.done_subs = [self.create_subscription(
-            JointState, LAST_TOPIC[p], lambda data, p=p, w=wires[LAST_TOPIC[p]]:
-            self.on_last_topic(p, w, data), LOCKSTEP_QOS, raw=True)
+        self.done_subs = [subscribe(
+            self, JointState, LAST_TOPIC[p], lambda data, p=p, w=wires[LAST_TOPIC[p]]:
+            self.on_last_topic(p, w, data), LOCKSTEP_QOS)
             for p in self.participants if p in LAST_TOPIC]
         self.finished = Future()
         self.error: str | None = None

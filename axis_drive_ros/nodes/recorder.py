@@ -62,6 +62,7 @@ from .lockstep import (
     ros_session,
     silent_peer,
     step_nanoseconds,
+    subscribe,
     use_batch_scheduling,
 )
 from .parameters import (
@@ -123,9 +124,9 @@ class Recorder(Node):
         self.error: str | None = None
         self.topic_names = [CLOCK_TOPIC, *codec_by_topic()]   # as in bag_topics, relative
         self.done = DoneReporter(self, self.dt_ns, self.final_step)
-        self.subs = [self.create_subscription(
-            TYPES[spec.type], spec.name, lambda data, i=i: self.on_message(i, data),
-            _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS), raw=True)
+        self.subs = [subscribe(
+            self, TYPES[spec.type], spec.name, lambda data, i=i: self.on_message(i, data),
+            _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS))
             for i, spec in enumerate(self.specs)]
         self.watch = ProgressWatch(0.5)
         on_clock_stop(self, self.fail)
