@@ -3,39 +3,65 @@
 """Start the axis nodes as ``axis-sim run --mode processes`` does, for a real ROS 2 install.
 
 Usage: ``ros2 launch axis_drive_ros axis.launch.py [namespace:=x_axis] [params_file:=PATH]
-[bag:=DIR]``: controller, drive, load, the recorder (writing DIR) and the lockstep clock.
+[bag:=DIR]``: every node of the runner's table (controller, drive, load, the lockstep
+clock and the recorder, writing DIR; by default ``axis_bag_YYYY_MM_DD-HH_MM_SS``, a new
+name each launch as ``ros2 bag record`` gives).  A node that ends with an error shuts the
+whole launch down, and ``ros2 launch`` exits with status 1.
 """
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, RegisterEventHandler
+from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-NODES = ('controller', 'drive', 'load')
+from axis_drive_ros.nodes.recorder import default_output
+from axis_drive_ros.runner import NODES
+
+PACKAGE = 'axis_drive_ros'
+
+
+class NodeFailed(RuntimeError):
+    """A node of the axis ended with an error."""
+
+
+def stop_on_failure(event, context):
+    """On a node's exit with an error: shut the launch down, with a non-zero status.
+
+    Launch's own ``Shutdown`` action ends ``ros2 launch`` with status 0; an error raised by
+    an event handler shuts the launched system down and makes it return 1 (launch_service's
+    run loop), so that is what a failed node does.  Exits during a shutdown already under
+    way (Ctrl-C, another node's failure) are not failures of their own.
+    """
+    if event.returncode != 0 and not context.is_shutdown:
+        raise NodeFailed(f'{event.process_name} exited with status {event.returncode}: '
+                         'shutting the axis down')
+
+
+def axis_node(name: str, params_file, namespace, bag) -> Node:
+    parameters = [params_file] + ([{'output': bag}] if name == 'recorder' else [])
+    return Node(package=PACKAGE, executable=name, name=name, namespace=namespace,
+                parameters=parameters, output='screen')
 
 
 def generate_launch_description():
-    default_params = os.path.join(get_package_share_directory('axis_drive_ros'),
-                                  'config', 'axis.yaml')
+    default_params = os.path.join(get_package_share_directory(PACKAGE), 'config', 'axis.yaml')
     namespace = LaunchConfiguration('namespace')
     params_file = LaunchConfiguration('params_file')
+    bag = LaunchConfiguration('bag')
+    nodes = [axis_node(name, params_file, namespace, bag) for name in NODES]
     return LaunchDescription([
         DeclareLaunchArgument('namespace', default_value='x_axis',
                               description='axis namespace of every node and topic'),
         DeclareLaunchArgument('params_file', default_value=default_params,
                               description='ROS 2 parameters file of the machine'),
-        DeclareLaunchArgument('bag', default_value='axis_bag',
-                              description='directory of the rosbag2 MCAP bag the run writes'),
-        *[Node(package='axis_drive_ros', executable=name, name=name, namespace=namespace,
-               parameters=[params_file], output='screen')
-          for name in NODES],
-        Node(package='axis_drive_ros', executable='recorder', name='recorder',
-             namespace=namespace, output='screen',
-             parameters=[params_file, {'output': LaunchConfiguration('bag')}]),
-        Node(package='axis_drive_ros', executable='lockstep_clock', name='lockstep_clock',
-             namespace=namespace, output='screen',
-             parameters=[params_file, {'observers': ['recorder']}]),
+        DeclareLaunchArgument('bag', default_value=default_output(),
+                              description='directory of the rosbag2 MCAP bag the run writes '
+                                          '(default: a new axis_bag_YYYY_MM_DD-HH_MM_SS)'),
+        *nodes,
+        *[RegisterEventHandler(OnProcessExit(target_action=n, on_exit=stop_on_failure))
+          for n in nodes],
     ])

@@ -75,6 +75,11 @@ from .parameters import (
 from .topics import CLOCK_TOPIC, codec_by_topic
 
 TYPES = {CLOCK: Clock, 'sensor_msgs/msg/JointState': JointState}
+def default_output() -> str:
+    """A bag name new every second, of the form ``ros2 bag record`` gives its bags."""
+    return time.strftime('axis_bag_%Y_%m_%d-%H_%M_%S')
+
+
 PARAMETERS = (
     NodeParameter('output', '', 'bag directory to write (default: axis_bag_<date-time>)'),
     NodeParameter('compression', 'zstd', 'MCAP chunk compression',
@@ -108,8 +113,7 @@ class Recorder(Node):
         if compression not in COMPRESSION:
             raise ParameterError('compression', compression, 'one of none, lz4, zstd')
         chunk_steps = int(self.get_parameter('chunk_steps').value)
-        output = str(self.get_parameter('output').value) or time.strftime(
-            'axis_bag_%Y_%m_%d-%H_%M_%S')
+        output = str(self.get_parameter('output').value) or default_output()
         self.stats_file = str(self.get_parameter('stats_file').value)
         self.specs = bag_topics(self.get_namespace())
         self.bag = BagWriter(output, self.specs, self.dt_ns, self.final_step, compression,
