@@ -278,13 +278,16 @@ class Output:
         self.done = False                 # published, kept or discarded
         parent = os.path.dirname(self.out)
         self._created_parent = _first_missing(parent)
+        self.path = None
         try:
             os.makedirs(parent, exist_ok=True)
             self.path = self._make_staging()
             write_marker(self.path, kind, [])
-        except OSError as err:
+        except BaseException as err:      # a signal here too: nothing is left behind
             self.discard()
-            raise OutputRefused(f'--out {self.out}: cannot write: {err.strerror}') from None
+            if isinstance(err, OSError):
+                raise OutputRefused(f'--out {self.out}: cannot write: {err.strerror}') from None
+            raise
 
     def _make_staging(self) -> str:
         """``OUT.partial-<pid>-<n>``, made by mkdir so the user's umask applies."""
@@ -329,7 +332,7 @@ class Output:
     def discard(self) -> None:
         """Remove the staging directory and any parent directory this run created."""
         self.done = True
-        if getattr(self, 'path', None):
+        if self.path:
             shutil.rmtree(self.path, ignore_errors=True)
         if self._created_parent:
             parent = os.path.dirname(self.out)
