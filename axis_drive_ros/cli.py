@@ -15,7 +15,7 @@ import time
 
 from .model.machine import ConfigError, Machine
 from .model.params import ParameterError, check_option
-from .output import Output, OutputError, OutputRefused, size_text, tree_size
+from .output import FORCE_HELP, Output, OutputError, OutputRefused, size_text, tree_size
 
 EXIT_USAGE = 2
 SUMMARY = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'max_following_error_m',
@@ -354,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
                           'parameter such as load.slide.mass=450 is the same as --set)')
     run.add_argument('--duration', type=float, metavar='S', help='simulated time (s)')
     run.add_argument('--out', required=True, metavar='DIR', help='output directory')
-    run.add_argument('--force', action='store_true', help='replace an existing output directory')
+    run.add_argument('--force', action='store_true', help=FORCE_HELP)
     run.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
                      help='progress bar (default: on for long runs on a terminal)')
     run.add_argument('--quiet', action='store_true', help='do not print the metrics')

@@ -32,6 +32,8 @@ import time
 
 MARKER = '.axis-sim-output'
 PROGRAM = 'axis-sim'
+FORCE_HELP = ('replace an earlier output of axis-sim at DIR (nothing else: not a directory '
+              'holding files it did not write)')
 FULL_DISK_BYTES = 1 << 20
 """Less free space than this after a failed run: the disk is full, nothing is kept."""
 

@@ -90,6 +90,7 @@ def cmd_analyze(args) -> int:
 
 def add_sweep(subparsers) -> None:
     """Register ``sweep [--freqs F ... | --chirp F0 F1] --out DIR ...``."""
+    from ..output import FORCE_HELP
     from .frequency import DEFAULT_POINTS, DEFAULT_RANGE_HZ
     p = subparsers.add_parser(
         'sweep', help='closed-loop gain and phase against frequency (paper Fig. 7)',
@@ -111,7 +112,7 @@ def add_sweep(subparsers) -> None:
                    help='how each run is simulated (default pure: the core scheduler; every '
                         'mode gives the same numbers)')
     p.add_argument('--out', required=True, metavar='DIR', help='output directory')
-    p.add_argument('--force', action='store_true', help='replace an existing output directory')
+    p.add_argument('--force', action='store_true', help=FORCE_HELP)
     p.add_argument('--quiet', action='store_true', help='do not print the table')
     p.set_defaults(func=cmd_sweep)
 
