@@ -120,12 +120,14 @@ def node_value(where: str, declared: dict, node: str, name: str, raw: str):
         raise ValueError(f'{where}: set by the run itself')
     try:
         value = yaml.safe_load(raw)
-    except yaml.YAMLError:
+    except (yaml.YAMLError, ValueError):   # ValueError: an integer of > 4300 digits
         value = raw
     try:
         return declared[name].checked(value)
     except TypeError as err:
         raise ValueError(f'{where}: {err}') from None
+    except OverflowError:                  # an integer too large for a double
+        raise ValueError(f'{where}: too large for a floating-point number') from None
 
 
 def config_text(machine: Machine, node_params: dict | None = None) -> str:

@@ -216,3 +216,35 @@ def test_demand_above_nyquist_of_a_slower_exchange(capsys):
                      '--set', 'controller.demand.frequency=60'], 'below 50 Hz')
     assert main(['params', '--set', 'run.exchange_period=0.01',
                  '--set', 'controller.demand.frequency=60']) == 0   # trapezoid: unused
+
+
+def run_module(*args, timeout=60):
+    return subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize('content', [b'', os.urandom(4096)])
+def test_analyze_of_no_mcap_file_run_as_a_module(tmp_path, content):
+    """``python -m axis_drive_ros.cli`` raised the subcommands' CliError as a traceback."""
+    path = tmp_path / 'bag.mcap'
+    path.write_bytes(content)
+    r = run_module('analyze', str(path), '--out', str(tmp_path / 'plots'))
+    assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and 'not an MCAP file' in r.stderr
+    assert sorted(os.listdir(tmp_path)) == ['bag.mcap']
+
+
+@pytest.mark.parametrize('points', ['1', '1000000000'])
+def test_sweep_points_out_of_range(tmp_path, points):
+    r = run_module('sweep', '--points', points, '--out', str(tmp_path / 'sweep'))
+    assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert f'--points = {points}' in r.stderr and '[2, 1000]' in r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_400_digit_number_in_ros_param(tmp_path, capsys):
+    refused(capsys, ['run', '--mode', 'pure', '--out', str(tmp_path / 'run'), '--ros-param',
+                     f'lockstep_clock.participant_timeout={HUGE}'],
+            'lockstep_clock.participant_timeout', 'too large')
+    assert list(tmp_path.iterdir()) == []

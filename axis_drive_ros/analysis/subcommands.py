@@ -21,9 +21,12 @@ import time
 
 import numpy as np
 
+from ..model.params import check_option
+
 SUMMARY = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'max_following_error_um',
            'steady_state_error_um', 'peak_current_a', 'rms_current_a', 'peak_torque_nm',
            'rms_torque_nm')
+MAX_POINTS = 1000   # frequencies of one sweep (each a run of its own for sine sweeps)
 ENERGY_SUMMARY = ('electrical_input_j', 'copper_loss_j', 'motor_viscous_loss_j',
                   'load_work_j', 'kinetic_energy_change_j', 'magnetic_energy_change_j',
                   'shaft_work_j', 'shaft_residual_rel', 'balance_residual_rel')
@@ -142,8 +145,7 @@ def _runner(mode: str, workdir: str):
 def _plan(args, machine):
     """Validate the request before anything is written; ``(kind, freqs)``."""
     from . import frequency
-    if args.points < 2:
-        raise ValueError(f'--points {args.points}: need at least 2')
+    check_option('--points', args.points, '', 2, MAX_POINTS, integer=True)
     frequency.settle_time(machine)                       # a stable linear loop
     if args.chirp:
         lo, hi = sorted(args.chirp)

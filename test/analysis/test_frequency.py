@@ -229,7 +229,7 @@ def test_sweep_chirp_command(tmp_path, main):
 @pytest.mark.parametrize('args, expected', [
     (['--freqs', '1', '600'], 'out of range (0, 500) Hz'),
     (['--chirp', '5', '5'], 'must differ'),
-    (['--points', '1'], '--points 1'),
+    (['--points', '1'], '--points = 1: out of range [2, 1000]'),
     (['--set', 'load.slide.mas=3'], "did you mean 'mass'"),
 ])
 def test_sweep_bad_input_one_line_exit_2_nothing_written(tmp_path, main, capsys, args,
