@@ -236,7 +236,7 @@ def abort_bag(bag, reason: str) -> None:
 
 
 def keep_recorded_steps(output: Output, config: str, err) -> str | None:
-    """Keep the bag of a failed or interrupted ROS run, marked INCOMPLETE; say where.
+    """Keep the bag of a failed or interrupted run, marked INCOMPLETE; say where.
 
     Returns the note for the message, or None when nothing was recorded (nothing is left).
     The bag was closed by the recorder (or cut short, still under its temporary name).
