@@ -129,6 +129,13 @@ PEER_TIMEOUT = NodeParameter(
 """A host's and the recorder's."""
 
 
+RESUME_GRACE = 3.0
+"""Wall time [s] added to the allowance restarted after a late tick.  A clock SIGSTOPped
+for 5 s blamed a host 2 s after it resumed without it (3 s stops did not): most likely a
+message the stopped reader missed, which a reliable writer resends only after its next
+heartbeat (every 3 s, Fast DDS's default)."""
+
+
 class ProgressWatch:
     """A wall-time allowance for progress that counts only the time this process ran.
 
@@ -157,8 +164,8 @@ class ProgressWatch:
         """True once ``limit`` seconds of counted time have passed without progress."""
         now = time.monotonic()
         late, self.tick_at = now - self.tick_at > self.late_after, now
-        if late:
-            self.since = now
+        if late:   # what peers sent meanwhile may need a resend (see RESUME_GRACE)
+            self.since = now + RESUME_GRACE
         if late or now - self.since <= limit:
             self.suspect = False
             return False

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 from conftest import processes_in_domain, recorded_steps
 
 NODE_MODULE = 'axis_drive_ros.nodes.'
@@ -87,13 +88,14 @@ def test_no_node_outlives_a_sigkilled_runner(tmp_path, isolated_dds):
     assert again.returncode == 0, again.stderr
 
 
-def test_a_clock_stopped_for_3_s_blames_nobody(tmp_path):
+@pytest.mark.parametrize('seconds', [3.0, 5.0])
+def test_a_clock_stopped_for_seconds_blames_nobody(tmp_path, seconds):
     p = start_run(tmp_path / 'run', 8)
     try:
         wait_for_steps(tmp_path, p, 400)
         clock = node_children(p.pid)['lockstep_clock']
         os.kill(clock, signal.SIGSTOP)
-        time.sleep(3.0)
+        time.sleep(seconds)
         os.kill(clock, signal.SIGCONT)
         _, err = p.communicate(timeout=120)
     finally:
@@ -121,7 +123,7 @@ def test_a_late_watchdog_tick_restarts_the_allowance(monkeypatch):
         assert not watch.expired(2.0)
     clock.now += 5.0      # the process did not run for 5 s (SIGSTOP)
     assert not watch.expired(2.0)
-    for _ in range(8):    # the allowance starts again from that late tick
+    for _ in range(8 + int(lockstep.RESUME_GRACE / 0.25)):   # it starts again from there
         clock.now += 0.25
         assert not watch.expired(2.0)
     clock.now += 0.25
