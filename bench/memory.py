@@ -65,6 +65,10 @@ def main():
     parser.add_argument('--modes', nargs='+', choices=MODES, default=list(MODES))
     parser.add_argument('--work', help='directory for the runs (default: a new temporary one)')
     args = parser.parse_args()
+    # The ROS modes' nodes in a domain of their own, on this host (give each benchmark
+    # running at the same time its own ROS_DOMAIN_ID).
+    os.environ.setdefault('ROS_DOMAIN_ID', '44')
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     work = tempfile.mkdtemp(prefix='axis-memory-', dir=args.work)
     rows = []
     print(f'{"mode":<11} {"sim_s":>7} {"wall_s":>8} {"peak_mib":>9} {"child_mib":>9} '
