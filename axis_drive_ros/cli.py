@@ -215,8 +215,9 @@ def cmd_run(args) -> int:
         abort_bag(bag, 'run failed')
         output.abandon(err)
         raise
-    if following_warning(metrics):
-        print(f'axis-sim: warning: {following_warning(metrics)}', file=sys.stderr)
+    warning = following_warning(metrics, machine)
+    if warning:
+        print(f'axis-sim: warning: {warning}', file=sys.stderr)
     if not args.quiet:
         width = max(map(len, SUMMARY))
         for key in SUMMARY:

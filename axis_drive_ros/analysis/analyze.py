@@ -36,7 +36,7 @@ import numpy as np
 
 from .. import output
 from ..model.machine import Machine
-from .metrics import RunMetrics, ordered_sum
+from .metrics import RunMetrics, following_warning, ordered_sum
 from .view import PlotView
 
 NON_INERTIAL_TERMS = ('ballscrew_drag', 'slideway_friction', 'bearings')
@@ -293,6 +293,7 @@ class Analysis:
     out: str
     plots: tuple[str, ...]
     config: str | None
+    warning: str | None = None   # the axis did not follow its demand (following_warning)
 
 
 PLOTS = ('response.png', 'torques.png', 'electrical.png')
@@ -344,4 +345,5 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
     except OSError as err:
         output.remove_files(where.out, new)
         raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror or err}') from None
-    return Analysis(metrics, bool(run.complete), run.problem, where.out, plots, where.config)
+    return Analysis(metrics, bool(run.complete), run.problem, where.out, plots, where.config,
+                    following_warning(metrics, machine))

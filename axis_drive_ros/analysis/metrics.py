@@ -227,11 +227,37 @@ def compute_metrics(trace, demand_params, wall_time: float | None = None) -> dic
     return metrics.result(wall_time)
 
 
-def following_warning(metrics: dict) -> str | None:
-    """A warning (one line) when the axis did not follow its demand, else None."""
+def static_friction_and_drive_torque(machine) -> tuple[float, float]:
+    """The friction an axis at rest must overcome and the most the drive can give (N*m).
+
+    Friction: the slideway's breakaway force (when it has friction) and the nut's preload
+    drag, reflected to the motor shaft (eq. 8-9, ``T / (i eta)`` through the coupling).
+    Drive: ``Kt`` times the amplifier's current limit.
+    """
+    _, _, load = machine.build_modules()
+    force = load.slide.breakaway if machine['load.slide'].variable_friction else 0.0
+    screw = load.ballscrew.torque_for_force(force) + machine['load.ballscrew'].preload_drag
+    drive = machine['drive.motor'].torque_constant * machine['drive.amplifier'].current_limit
+    return load.coupling.torque_at_a(screw), drive
+
+
+def following_warning(metrics: dict, machine=None) -> str | None:
+    """A warning (one line) when the axis did not follow its demand, else None.
+
+    It did not when its peak speed stayed below 10 % of the demand's, or (given the
+    ``machine``) when its static friction is above the torque the drive can give.
+    """
     peak, demand = metrics['peak_speed_m_per_s'], metrics['peak_demand_speed_m_per_s']
-    if not demand or peak >= NOT_FOLLOWING * demand:
+    reasons = []
+    if demand and peak < NOT_FOLLOWING * demand:
+        reasons.append(f'peak slide speed {peak:.3g} m/s is below {NOT_FOLLOWING * 100:g} % of '
+                       f'the demanded {demand:.3g} m/s')
+    if machine is not None:
+        friction, drive = static_friction_and_drive_torque(machine)
+        if friction > drive:
+            reasons.append(f'static friction at the motor {friction:.3g} N*m is above the '
+                           f'{drive:.3g} N*m the drive can give (Kt x current limit)')
+    if not reasons:
         return None
-    return (f'the axis did not follow the demand: peak slide speed {peak:.3g} m/s is '
-            f'below {NOT_FOLLOWING * 100:g} % of the demanded {demand:.3g} m/s (friction above the '
-            'torque the drive can give?); rise, overshoot and settling are undefined (null)')
+    return (f'the axis did not follow the demand: {"; ".join(reasons)}; rise, overshoot and '
+            'settling are undefined (null)')

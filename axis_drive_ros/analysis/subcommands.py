@@ -66,7 +66,6 @@ def _warn(text: str) -> None:
 def cmd_analyze(args) -> int:
     from ..cli import CliError
     from .analyze import AnalysisError, analyze
-    from .metrics import following_warning
     try:
         result = analyze(args.path, args.out, args.config)
     except AnalysisError as err:
@@ -76,8 +75,8 @@ def cmd_analyze(args) -> int:
     if not result.complete:
         _warn(result.problem or 'the bag is incomplete')
     m = result.metrics
-    if following_warning(m):
-        _warn(following_warning(m))
+    if result.warning:
+        _warn(result.warning)
     if args.json:
         json.dump(m, sys.stdout, indent=2)
         print()

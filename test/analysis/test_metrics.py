@@ -17,7 +17,12 @@ import pytest
 
 from axis_drive_ros import cli
 from axis_drive_ros.analysis import linear
-from axis_drive_ros.analysis.metrics import RunMetrics, compute_metrics, following_warning
+from axis_drive_ros.analysis.metrics import (
+    RunMetrics,
+    compute_metrics,
+    following_warning,
+    static_friction_and_drive_torque,
+)
 from axis_drive_ros.model.demand import DemandParams
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.modules import LOAD_TERMS
@@ -195,7 +200,30 @@ def test_motionless_axis_has_no_settling_rise_or_overshoot():
 
 def test_default_run_has_no_following_warning(short_default_run):
     machine, trace = short_default_run
-    assert following_warning(compute_metrics(trace, machine['controller.demand'])) is None
+    assert following_warning(compute_metrics(trace, machine['controller.demand']),
+                             machine) is None
+
+
+@pytest.mark.parametrize('lead', [0.01, 1.0])
+def test_static_friction_against_the_drive_torque_closed_form(lead):
+    # Breakaway F_s = r (mu (M g + N) + F_seal) at the slide; at the screw F_s lead /
+    # (2 pi eta_s) plus the preload drag; at the motor / (i eta_c).  Drive: Kt I_max.
+    machine = Machine.default().with_overrides([f'load.ballscrew.lead={lead}'])
+    sl, bs, cp = machine['load.slide'], machine['load.ballscrew'], machine['load.coupling']
+    breakaway = sl.breakaway_ratio * (sl.friction_coefficient * (sl.mass * 9.80665
+                                                                 + sl.normal_load)
+                                      + sl.seal_drag)
+    screw = breakaway * lead / (2 * math.pi * bs.efficiency) + bs.preload_drag
+    friction, drive = static_friction_and_drive_torque(machine)
+    assert friction == pytest.approx(screw / (cp.ratio * cp.efficiency), rel=1e-9)
+    assert drive == pytest.approx(machine['drive.motor'].torque_constant
+                                  * machine['drive.amplifier'].current_limit, rel=1e-12)
+    # The friction alone, on metrics of an axis that did move, is reason to warn.
+    moving = {'peak_speed_m_per_s': 0.08, 'peak_demand_speed_m_per_s': 0.08}
+    warning = following_warning(moving, machine)
+    assert (warning is not None) == (lead == 1.0)
+    if warning:
+        assert f'{friction:.3g} N*m is above the {drive:.3g} N*m' in warning
 
 
 def test_run_of_a_motionless_axis_warns_and_writes_null(tmp_path, capsys):
