@@ -1,8 +1,8 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Property: whatever ``--set`` assignments and configuration file a user gives, axis-sim
-never fails with a traceback (exit status 0, 1 or 2, and one error line at most) and
-writes nothing outside the run's own output directory."""
+"""Property: whatever ``--set`` assignments, configuration file, ``--ros-param`` and
+``--namespace`` a user gives, axis-sim never fails with a traceback (exit status 0, 1 or
+2, and one error line at most) and writes nothing outside the run's own output."""
 
 import contextlib
 import io
@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 from axis_drive_ros.cli import main
 from axis_drive_ros.model.machine import SECTIONS
+from axis_drive_ros.runner import node_parameter_table
 
 KEYS = ['.'.join(p for p in (section, comp, name) if p)
         for section, comps in SECTIONS.items() for comp, klass in comps.items()
@@ -34,6 +35,15 @@ VALUE = st.one_of(
     st.text(max_size=8))
 ASSIGNMENT = st.builds(lambda k, v, eq: f'{k}{eq}{v}', KEY, VALUE,
                        st.sampled_from(['=', '=', '==', '']))
+
+ROS_NAMES = [f'{node}.{name}' for node, table in node_parameter_table().items()
+             for name in table]
+ROS_PARAM = st.builds(lambda k, v: f'{k}={v}', st.one_of(
+    st.sampled_from(ROS_NAMES), st.sampled_from(['recorder.nothing', 'nobody.x', 'drive.run',
+                                                 'load.slide.mass', 'controller']), WORD),
+    st.one_of(VALUE, st.sampled_from(['out2', '../elsewhere', '/tmp', 'none', 'lz4', '[a]'])))
+NAMESPACE = st.one_of(st.none(), st.sampled_from(['/', '/x_axis', '/a/b', '/a b', 'x']),
+                      st.text(alphabet='ab1_/ ', max_size=6))
 
 NODE = st.sampled_from(['/**', '/**/load', '/**/drive', '/**/controller', '/**/recorder',
                         'load', '/x_axis/load', '/**/nobody', 'ros__parameters'])
@@ -75,7 +85,8 @@ def axis_sim(argv: list[str]) -> tuple[int, str]:
     return status, err.getvalue()
 
 
-def check(command: list[str], sets: list[str], document: bytes | None) -> None:
+def check(command: list[str], sets: list[str], document: bytes | None,
+          extra: list[str] = ()) -> None:
     with tempfile.TemporaryDirectory() as sandbox:
         (open(os.path.join(sandbox, 'mine.txt'), 'w')).close()   # a user's file beside
         argv = list(command)
@@ -86,6 +97,7 @@ def check(command: list[str], sets: list[str], document: bytes | None) -> None:
             argv += ['--config', path]
         for assignment in sets:
             argv += ['--set', assignment]
+        argv += list(extra)
         out = os.path.join(sandbox, 'out')
         if command[0] == 'run':
             argv += ['--set', 'run.exchange_period=0.001', '--set', 'run.internal_step=0.0001',
@@ -114,7 +126,11 @@ def test_params_never_a_traceback(sets, document):
     check(['params'], sets, document)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(ASSIGNMENT, max_size=3), st.none() | DOCUMENT)
-def test_pure_run_never_a_traceback_nor_a_write_outside_its_output(sets, document):
-    check(['run', '--mode', 'pure', '--quiet'], sets, document)
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(ASSIGNMENT, max_size=3), st.none() | DOCUMENT, st.lists(ROS_PARAM, max_size=2),
+       NAMESPACE)
+def test_pure_run_never_a_traceback_nor_a_write_outside_its_output(sets, document, ros_params,
+                                                                   namespace):
+    extra = [a for p in ros_params for a in ('--ros-param', p)]
+    extra += ['--namespace', namespace] if namespace is not None else []
+    check(['run', '--mode', 'pure', '--quiet'], sets, document, extra)
