@@ -30,12 +30,12 @@ setup(
     entry_points={
         'console_scripts': [
             'axis-sim = axis_drive_ros.cli:main',
-            'controller = axis_drive_ros.nodes.controller:main',
-            'drive = axis_drive_ros.nodes.drive:main',
-            'load = axis_drive_ros.nodes.load:main',
-            'lockstep_clock = axis_drive_ros.nodes.lockstep_clock:main',
-            'replay = axis_drive_ros.nodes.replay:main',
-            'recorder = axis_drive_ros.nodes.recorder:main',
+            'controller = axis_drive_ros.nodes.entry:controller',
+            'drive = axis_drive_ros.nodes.entry:drive',
+            'load = axis_drive_ros.nodes.entry:load',
+            'lockstep_clock = axis_drive_ros.nodes.entry:lockstep_clock',
+            'replay = axis_drive_ros.nodes.entry:replay',
+            'recorder = axis_drive_ros.nodes.entry:recorder',
         ],
     },
 )

@@ -204,7 +204,7 @@ def cmd_run(args) -> int:
                       f'{machine["controller.demand"].profile} demand, {args.mode} mode')
         output.publish()
     except (RunError, KeyboardInterrupt, Terminated) as err:
-        abort_bag(bag, f'interrupted by {type(err).__name__}')
+        abort_bag(bag, end_reason(err))
         kept = keep_recorded_steps(output, config, err)
         if kept and isinstance(err, RunError):
             raise RunError(f'{err}; {kept}') from None
@@ -229,6 +229,13 @@ def cmd_run(args) -> int:
     return 0
 
 
+def end_reason(err) -> str:
+    """Why a run ended early: 'interrupted by SIGNAL', or the failure."""
+    if isinstance(err, KeyboardInterrupt):
+        return 'interrupted by SIGINT'
+    return f'interrupted by {err}' if isinstance(err, Terminated) else str(err)
+
+
 def abort_bag(bag, reason: str) -> None:
     """Close the pure run's bag as ended early; on a write error it stays ``bag.partial``."""
     if bag is not None:
@@ -250,9 +257,8 @@ def keep_recorded_steps(output: Output, config: str, err) -> str | None:
         output.discard()
         return None
     size = size_text(sum(tree_size(os.path.join(staging, b)) for b in ('bag', 'bag.partial')))
-    reason = str(err) or type(err).__name__
     return output.keep_incomplete(f'the steps recorded (0..{steps}, bag {size})', {
-        'INCOMPLETE': f'run did not finish: {reason}\n', 'config.yaml': config})
+        'INCOMPLETE': f'run did not finish: {end_reason(err)}\n', 'config.yaml': config})
 
 
 def recorded_steps(run_dir: str) -> int:
@@ -307,7 +313,12 @@ def cmd_replay(args) -> int:
             '--wait-subscribers', repr(args.wait_subscribers)]
     if args.topics:
         argv += ['--topics', *args.topics]
-    return replay_main(argv, exit_guarded=False)
+    code = replay_main(argv, exit_guarded=False)
+    from .nodes.lockstep import StopSignal
+    if StopSignal.signum is not None:   # a stopped node exits 0; axis-sim 128 + signal
+        raise KeyboardInterrupt if StopSignal.signum == signal.SIGINT else Terminated(
+            StopSignal.signum)
+    return code
 
 
 def cmd_tune(args) -> int:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -153,12 +154,17 @@ def ros_args(params_file: str, namespace: str) -> list[str]:
     return ['--ros-args', '--params-file', params_file, '-r', f'__ns:={namespace}']
 
 
-def stop_processes(procs: dict[str, subprocess.Popen], grace: float = 3.0) -> None:
-    """SIGINT every child still running, then SIGKILL what has not exited after ``grace``."""
+def stop_processes(procs: dict[str, subprocess.Popen], signum: int = signal.SIGINT,
+                   grace: float = 3.0) -> None:
+    """``signum`` to every child still running, then SIGKILL after ``grace``.
+
+    ``signum`` is the runner's own stop signal (SIGINT when a node failed): the recorder's
+    bag names the signal it was stopped by.
+    """
     for p in procs.values():
         if p.poll() is None:
             try:
-                os.killpg(p.pid, signal.SIGINT)
+                os.killpg(p.pid, signum)
             except ProcessLookupError:
                 pass
     deadline = time.monotonic() + grace
@@ -195,9 +201,10 @@ def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMES
                   sink=None):
     """Start every node (the recorder too) as its own process; return the recorded Trace.
 
-    The recorder writes ``workdir/bag``; the Trace is read back from it.  On SIGINT or
-    SIGTERM every child gets SIGINT (then SIGKILL after a grace period) and
-    :class:`Interrupted` is raised.
+    The recorder writes ``workdir/bag``; the Trace is read back from it.  On SIGINT,
+    SIGTERM or SIGHUP every child gets the same signal (then SIGKILL after a grace period)
+    and :class:`Interrupted` is raised, whatever the nodes' exit statuses (a node stopped
+    by a signal exits 0).
     """
     with stop_on_signals():
         return _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
@@ -240,8 +247,8 @@ def read_stats(path: str) -> dict:
 
 
 def node_command(name: str) -> list[str]:
-    """The command that runs node ``name`` (its module, with this interpreter)."""
-    return [sys.executable, '-m', f'axis_drive_ros.nodes.{name}']
+    """The command that runs node ``name`` (its executable's entry, with this interpreter)."""
+    return [sys.executable, '-m', 'axis_drive_ros.nodes.entry', name]
 
 
 def start_node(name: str, args: list[str], log, env: dict | None = None) -> subprocess.Popen:
@@ -288,7 +295,7 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
             progress(machine.run.steps)
         return result
     finally:
-        stop_processes(procs)
+        stop_processes(procs, StopRequest.signum or signal.SIGINT)
         for f in logs.values():
             f.close()
 
@@ -296,15 +303,17 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
 def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
     """Until every node has exited 0; RunFailed naming the node whose failure came first.
 
-    A node's own failure is reported before the clock's (the clock failing is then a
-    consequence: a participant it waited for is gone), and the clock's before that of a
-    node the clock stopped (which may exit first: it is given a few seconds).
+    A node stopped by a signal the runner did not send (its last line says so) has failed
+    too, though it exits 0.  A node's own failure is reported before the clock's (the clock
+    failing is then a consequence: a participant it waited for is gone), and the clock's
+    before that of a node the clock stopped (which may exit first: it is given a few seconds).
     """
     deadline = None
     first_failure = None
     while True:
         StopRequest.check()
-        failed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
+        failed = [n for n, p in procs.items()
+                  if p.poll() not in (None, 0) or p.poll() == 0 and stop_line(logs[n])]
         if failed:
             first_failure = first_failure or time.monotonic()
             name = min(failed, key=lambda n: failure_rank(n, logs[n]))
@@ -344,12 +353,24 @@ def recorded_note(workdir: str) -> str:
     return f'; steps 0..{steps} recorded' if steps >= 0 else '; no step recorded'
 
 
+STOP_LINE = re.compile(r'^\w+: stopped by SIG[A-Z]+$')
+
+
+def stop_line(log) -> str | None:
+    """The line in which a node said a signal stopped it (see ``nodes.lockstep.stopped``)."""
+    return next((ln.strip() for ln in reversed(log_lines(log)) if STOP_LINE.match(ln.strip())),
+                None)
+
+
 def describe_failure(name: str, procs, logs) -> str:
     """One line naming the failed node and, for the clock, what it reported."""
     code = procs[name].poll()
     lines = [ln.strip() for ln in log_lines(logs[name]) if 'error' in ln.lower()]
+    stop = stop_line(logs[name])
     if lines:
         detail = lines[-1]
+    elif stop:
+        detail = f'{stop}, not by the runner'
     elif code is not None and code < 0:
         detail = f'killed by {signal.Signals(-code).name}'
     elif code is not None and code - 128 in set(signal.Signals):

@@ -42,6 +42,7 @@ from .lockstep import (
     PEER_TIMEOUT,
     START_ALLOWANCE,
     ProgressWatch,
+    StopSignal,
     end_with_parent,
     exit_guard,
     guard_interruption,
@@ -49,7 +50,7 @@ from .lockstep import (
     ros_session,
     silent_peer,
     step_nanoseconds,
-    stop_status,
+    stopped,
     subscribe,
     use_batch_scheduling,
 )
@@ -272,6 +273,8 @@ class ModuleHost(Node):
 def spin_until_finished(nodes, futures, executor=None):
     """Spin ``nodes`` on one executor until every future is done, then flush publishers.
 
+    A stop signal ends the spin at once, leaving the futures pending.
+
     Returns the executor: the caller arms :func:`~.lockstep.exit_guard` before it lets the
     executor go, since tearing it down is already part of rclpy's teardown.
     """
@@ -280,9 +283,15 @@ def spin_until_finished(nodes, futures, executor=None):
     executor = executor or EventsExecutor()
     for node in nodes:
         executor.add_node(node)
-    for future in futures:
-        while rclpy.ok() and not future.done():
-            executor.spin_until_future_complete(future, timeout_sec=0.5)
+    StopSignal.spinning = True
+    try:
+        for future in futures:
+            while rclpy.ok() and not future.done() and StopSignal.signum is None:
+                executor.spin_until_future_complete(future, timeout_sec=0.05)
+    finally:
+        StopSignal.spinning = False
+    if StopSignal.signum is not None:
+        return executor
     # In a run of a few steps a host can finish before a peer has discovered it; it waits
     # (a while) until every host that reads its topics is matched, so nothing is lost.
     deadline = time.monotonic() + READERS_TIMEOUT
@@ -323,7 +332,7 @@ def main_for(module: str, args=None) -> int:
                 return 2
             return serve(node, module)
     except (KeyboardInterrupt, ExternalShutdownException):
-        return stop_status()
+        return stopped(module)
 
 
 def serve(node, name: str) -> int:
@@ -334,6 +343,8 @@ def serve(node, name: str) -> int:
     import sys
     use_batch_scheduling(node.get_parameter('run.batch_scheduling').value)
     executor = spin_until_finished([node], [node.finished])
+    if not node.finished.done():
+        return stopped(name)   # the signal's handler has armed the exit guard
     ok = node.finished.result()
     exit_guard(0 if ok else 1)
     if not ok:

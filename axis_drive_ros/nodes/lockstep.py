@@ -7,12 +7,14 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import time
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
 from ..model.params import ParameterError
+from .entry import STOP_SIGNALS, STOPPED
 from .parameters import NodeParameter
 from .topics import CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of, stamp_of
 
@@ -225,27 +227,38 @@ def end_with_parent(name: str) -> None:
 
 
 class StopSignal:
-    """The signal that stopped this process: SIGINT (Ctrl-C) unless SIGTERM came."""
+    """The signal that stopped this process (one of STOP_SIGNALS); None before one came."""
 
-    signum: int = signal.SIGINT
+    signum: int | None = None
+    spinning: bool = False
+    """True while an executor spins: the handler then only records the signal, which the
+    spin loop checks (a KeyboardInterrupt raised inside a callback would be logged by the
+    executor as a FATAL exception in that callback); otherwise it raises one."""
 
     @classmethod
     def handler(cls, signum, frame):
         cls.signum = signum
         # Armed here: the KeyboardInterrupt can surface anywhere, even inside the
         # guard_interruption that would arm it otherwise.
-        exit_guard(stop_status(), seconds=1.0)
-        raise KeyboardInterrupt
+        exit_guard(STOPPED, seconds=1.0)
+        if not cls.spinning:
+            raise KeyboardInterrupt
 
 
-def stop_status() -> int:
-    """Exit status of a node stopped by a signal: 130 for SIGINT, 143 for SIGTERM."""
-    return 128 + StopSignal.signum
+def stopped(name: str) -> int:
+    """Say on stderr which signal stopped node ``name``; return its exit status, STOPPED.
+
+    The line (``NAME: stopped by SIGNAL``) is how the runner tells a stopped node from one
+    that finished: both exit 0.
+    """
+    signame = signal.Signals(StopSignal.signum or signal.SIGINT).name
+    print(f'{name}: stopped by {signame}', file=sys.stderr, flush=True)
+    return STOPPED
 
 
 @contextlib.contextmanager
 def guard_interruption():
-    """Arm :func:`exit_guard` (status 128 + signal, 1 s) as a stop leaves the block.
+    """Arm :func:`exit_guard` (status STOPPED, 1 s) as a stop leaves the block.
 
     Used inside :func:`ros_session`, so the guard is armed before rclpy's teardown starts;
     an interrupted node has nothing left to deliver.
@@ -254,7 +267,7 @@ def guard_interruption():
     try:
         yield
     except (KeyboardInterrupt, ExternalShutdownException):
-        exit_guard(stop_status(), seconds=1.0)
+        exit_guard(STOPPED, seconds=1.0)
         raise
 
 
@@ -262,9 +275,11 @@ def guard_interruption():
 def ros_session(args=None, signal_handlers: bool = True):
     """``rclpy.init`` ... ``rclpy.try_shutdown`` (Jazzy's init is no context manager).
 
-    With ``signal_handlers``, rclpy's handlers shut the context down on SIGINT and SIGTERM
-    and then call the ones installed here, which raise KeyboardInterrupt for either and
-    remember which came (:func:`stop_status`).  ``signal_handlers=False`` leaves both
+    rclpy's own signal handlers stay off: they shut the context down at once, from their
+    own thread, so that a callback publishing at that moment fails ("publisher's context is
+    invalid", logged as a FATAL exception in that callback).  With ``signal_handlers``, the
+    handlers installed here take STOP_SIGNALS instead (:class:`StopSignal`): the spin loop
+    ends, and the context is shut down after it.  ``signal_handlers=False`` leaves the
     signals to the caller, for a process such as the runner that must stop its children
     before it exits.
     """
@@ -272,12 +287,10 @@ def ros_session(args=None, signal_handlers: bool = True):
     from rclpy.signals import SignalHandlerOptions
     previous = {}
     if signal_handlers:
-        StopSignal.signum = signal.SIGINT
-        previous = {s: signal.signal(s, StopSignal.handler)
-                    for s in (signal.SIGINT, signal.SIGTERM)}
+        StopSignal.signum = None
+        previous = {s: signal.signal(s, StopSignal.handler) for s in STOP_SIGNALS}
     try:
-        rclpy.init(args=args, signal_handler_options=None if signal_handlers
-                   else SignalHandlerOptions.NO)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         try:
             yield
         finally:

@@ -37,7 +37,7 @@ from .lockstep import (
     ros_session,
     step_nanoseconds,
     stop_publisher,
-    stop_status,
+    stopped,
     subscribe,
 )
 from .parameters import (
@@ -193,7 +193,7 @@ def main(args=None) -> int:
                 return 2
             return serve(node, 'lockstep_clock')
     except (KeyboardInterrupt, ExternalShutdownException):
-        return stop_status()
+        return stopped('lockstep_clock')
 
 
 if __name__ == '__main__':

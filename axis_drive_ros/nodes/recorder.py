@@ -11,7 +11,7 @@ k's message before it reached the recorder, the recorder writes the message the 
 sends for step k (a function of k alone) and counts it.
 
 The bag is ``output`` (a directory), written as ``output.partial`` and renamed when
-closed: after the last step, or on SIGINT/SIGTERM (then its metadata says so).  Parameters:
+closed: after the last step, or on a stop signal (then its metadata names it).  Parameters:
 ``output``, ``compression`` (none, lz4, zstd), ``chunk_steps`` (steps per MCAP chunk: what a
 killed recorder can lose at most), ``stats_file`` (JSON: steps written, rewritten at
 every chunk, and the stepping wall time at the end) and ``peer_timeout``.
@@ -54,14 +54,17 @@ from .lockstep import (
     LOCKSTEP_QOS,
     PEER_TIMEOUT,
     START_ALLOWANCE,
+    STOP_SIGNALS,
     DoneReporter,
     ProgressWatch,
+    StopSignal,
     end_with_parent,
     exit_guard,
     on_clock_stop,
     ros_session,
     silent_peer,
     step_nanoseconds,
+    stopped,
     subscribe,
     use_batch_scheduling,
 )
@@ -253,18 +256,19 @@ class _Stop:
 
 
 def main(args=None) -> int:
-    """Run the recorder until the last step or SIGINT/SIGTERM; the bag is closed either way.
+    """Run the recorder until the last step or a stop signal; the bag is closed either way.
 
-    Signals only set a flag, acted on between spins (never inside an rclpy call or in the
-    middle of writing a step).  Exit status 0 when every step was recorded, 128 + signal
-    number when stopped by one, 2 for a bad parameter or an existing output.
+    Signals (STOP_SIGNALS) only set a flag, acted on between spins (never inside an rclpy
+    call or in the middle of writing a step); the bag's metadata names the signal.  Exit
+    status 0 when every step was recorded and when stopped by a signal (then the last line
+    says ``recorder: stopped by SIGNAL``), 2 for a bad parameter or an existing output.
     """
     from rclpy.duration import Duration
     from rclpy.experimental import EventsExecutor
 
     from .host import one_line
     _Stop.signum = None
-    previous = {s: signal.signal(s, _Stop.handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {s: signal.signal(s, _Stop.handler) for s in STOP_SIGNALS}
     end_with_parent('recorder')
     try:
         with ros_session(args, signal_handlers=False):
@@ -290,7 +294,8 @@ def main(args=None) -> int:
                 path = node.close(end)
             print(f'recorder: {path}: {node.bag.steps} steps, {end}', file=sys.stderr)
             if not node.finished.done():
-                code = 128 + _Stop.signum
+                StopSignal.signum = _Stop.signum
+                code = stopped('recorder')
             elif node.finished.result():
                 node.done.pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
                 code = 0

@@ -28,7 +28,7 @@ from rosgraph_msgs.msg import Clock
 
 from ..bag.reader import BagError, Records, inspect_run
 from ..model.params import ParameterError, check_option
-from .lockstep import exit_guard, guard_interruption, ros_session, stop_status
+from .lockstep import exit_guard, guard_interruption, ros_session, stopped
 from .topics import CLOCK_TOPIC
 
 
@@ -242,7 +242,7 @@ def main(args=None, exit_guarded: bool = True) -> int:
                 exit_guard(status)
             node.destroy_node()
     except KeyboardInterrupt:
-        return stop_status()
+        return stopped('replay')
     return status
 
 

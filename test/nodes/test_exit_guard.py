@@ -52,7 +52,8 @@ with ros_session([]):
 '''
 
 
-@pytest.mark.parametrize('sig, status', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize('sig, status', [(signal.SIGINT, 0), (signal.SIGTERM, 0),
+                                         (signal.SIGHUP, 0)])
 def test_a_stop_signal_arms_the_guard(sig, status):
     p = subprocess.Popen([sys.executable, '-c', STOPPED_THEN_STUCK], stdout=subprocess.PIPE,
                          text=True)

@@ -26,9 +26,10 @@ def node_children(pid: int) -> dict[str, int]:
                 argv = f.read().decode().split('\0')
         except (OSError, ValueError, IndexError):
             continue
-        module = next((a for a in argv if a.startswith(NODE_MODULE)), None)
-        if ppid == pid and module:
-            found[module.removeprefix(NODE_MODULE)] = int(entry)
+        i = next((i for i, a in enumerate(argv) if a.startswith(NODE_MODULE)), None)
+        if ppid == pid and i is not None:   # '-m axis_drive_ros.nodes.entry NAME' or NAME's
+            module = argv[i].removeprefix(NODE_MODULE)
+            found[argv[i + 1] if module == 'entry' else module] = int(entry)
     return found
 
 

@@ -136,7 +136,8 @@ def test_recorder_stopped_by_sigterm_closes_a_valid_bag(tmp_path, faulty_nodes):
     machine, pure = short(0.5)
     extra = {'recorder': {'inject_signal_at_step': 150, 'inject_signal': 'SIGTERM'}}
     with pytest.raises(runner.RunFailed,
-                       match=r"node 'recorder' failed \(exit status 143\): stopped by SIGTERM"):
+                       match=r"node 'recorder' failed \(exit status 0\): recorder: stopped by "
+                             r"SIGTERM, not by the runner"):
         runner.run_processes(machine, str(tmp_path), extra_params=extra)
     assert (tmp_path / 'bag').is_dir() and not (tmp_path / 'bag.partial').exists()
     run = read_run(str(tmp_path))

@@ -1,7 +1,8 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
 """Ctrl-C, SIGTERM and SIGHUP of the runner stop every node it started and keep what was
-recorded; a node stopped by a signal exits with 128 + its number."""
+recorded, the bag naming the signal; a node stopped by a signal exits 0 (the ROS 2 demos'
+convention) with a line naming it, quietly even while it is still importing."""
 
 import os
 import signal
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 from conftest import processes_in_domain, recorded_steps
 
+from axis_drive_ros import runner
 from axis_drive_ros.bag.reader import read_run
 
 
@@ -49,21 +51,74 @@ def test_runner_forwards_the_stop_and_exits_with_its_status(tmp_path, sig, code,
     # The recorder closed a valid bag of the steps done; the run is marked incomplete.
     assert f'kept in {out}' in err
     assert sorted(os.listdir(tmp_path)) == ['run']
-    assert (out / 'INCOMPLETE').exists() and not (out / 'metrics.json').exists()
+    assert not (out / 'metrics.json').exists()
+    assert (out / 'INCOMPLETE').read_text() == f'run did not finish: interrupted by {sig.name}\n'
     bag = read_run(str(out))
     assert bag.steps > 0 and np.isfinite(bag.trace['drive.speed']).all()
-    assert 'interrupted' in (bag.problem or '') or not bag.complete
+    assert not bag.complete and f'interrupted by {sig.name}' in bag.problem
+    # Each node got the runner's own signal, exited 0, and said so; the runner, which sent
+    # it, still exits 128 + signal, the run marked INCOMPLETE.
+    for name in runner.NODES:
+        assert f'{name}: stopped by {sig.name}' in (out / f'{name}.log').read_text()
 
 
-@pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_a_node_stopped_by_a_signal_exits_with_its_status(side_node, sig, code):
-    # The drive alone: it publishes step 0 and waits for a clock that never comes.
-    p = subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.nodes.drive', '--ros-args',
-                          '-r', '__ns:=/lonely'], stderr=subprocess.PIPE, text=True)
+NODE_EXECUTABLES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder', 'replay')
+STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def installed(name: str) -> str:
+    """The console script ``ros2 run`` would execute (installed beside this python)."""
+    path = os.path.join(os.path.dirname(sys.executable), name)
+    assert os.access(path, os.X_OK), f'{path}: not installed (make venv)'
+    return path
+
+
+def node_args(name: str, tmp_path) -> list[str]:
+    if name == 'replay':   # a bag it can open: nothing to replay until then
+        return [str(tmp_path / 'none.mcap'), '--ros-args', '-r', '__ns:=/lonely']
+    extra = ['-p', f'output:={tmp_path / "bag"}'] if name == 'recorder' else []
+    return ['--ros-args', '-r', '__ns:=/lonely', *extra]
+
+
+@pytest.mark.parametrize('sig', STOPS, ids=lambda s: s.name)
+@pytest.mark.parametrize('name', NODE_EXECUTABLES)
+def test_a_stop_while_the_node_is_importing_is_quiet(tmp_path, name, sig):
+    # -X importtime reports each import as it completes, on stderr: the signal goes once
+    # rclpy's first modules are in, while hundreds more are still to come.
+    p = subprocess.Popen([installed(name), *node_args(name, tmp_path)],
+                         env={**os.environ, 'PYTHONPROFILEIMPORTTIME': '1'},
+                         stderr=subprocess.PIPE, text=True)
     try:
-        with side_node('watcher') as (node, executor, _):
+        lines = []
+        while not any('rclpy' in ln for ln in lines):
+            line = p.stderr.readline()
+            assert line, ''.join(lines)
+            lines.append(line)
+        p.send_signal(sig)
+        err = ''.join(lines) + p.stderr.read()
+        assert p.wait(timeout=20) == 0, err
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert 'Traceback' not in err, err
+    # It landed during the imports: the node's own module never finished importing.
+    assert f'| axis_drive_ros.nodes.{name}\n' not in err
+    assert not (tmp_path / 'bag').exists() and not (tmp_path / 'bag.partial').exists()
+
+
+@pytest.mark.parametrize('sig', STOPS, ids=lambda s: s.name)
+@pytest.mark.parametrize('name', NODE_EXECUTABLES[:-1])
+def test_a_running_node_stopped_by_a_signal_exits_0_and_says_so(tmp_path, side_node, name,
+                                                               sig):
+    # Alone, each node waits for peers that never come; stopped, it exits as the ROS 2
+    # demos do (0: launch logs "finished cleanly") with a line naming the signal.
+    p = subprocess.Popen([installed(name), *node_args(name, tmp_path)],
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        with side_node('watcher', clock=False) as (node, executor, _):
             deadline = time.monotonic() + 30
-            while node.count_publishers('/lonely/velocity') == 0:
+            while (name, '/lonely') not in node.get_node_names_and_namespaces():
                 assert time.monotonic() < deadline and p.poll() is None
                 executor.spin_once(timeout_sec=0.05)
         p.send_signal(sig)   # in its spin (or still in its constructor: either must work)
@@ -72,15 +127,17 @@ def test_a_node_stopped_by_a_signal_exits_with_its_status(side_node, sig, code):
         if p.poll() is None:
             p.kill()
             p.wait()
-    assert p.returncode == code and 'Traceback' not in err, err
+    assert p.returncode == 0 and 'Traceback' not in err, err
+    assert err.splitlines()[-1] == f'{name}: stopped by {sig.name}', err
 
 
-@pytest.mark.parametrize('name, code', [('SIGINT', 130), ('SIGTERM', 143)])
-def test_a_signal_during_construction(name, code, faulty_nodes):
+@pytest.mark.parametrize('name', ['SIGINT', 'SIGTERM'])
+def test_a_signal_during_construction(name, faulty_nodes):
     # The test hook sends the signal while the node publishes step 0, in its constructor.
     import faults
     p = subprocess.run([*faults.command('load'), '--ros-args',
                         '-r', '__ns:=/lonely', '-p', 'inject_signal_at_step:=0',
                         '-p', f'inject_signal:={name}'],
                        capture_output=True, text=True, timeout=60)
-    assert p.returncode == code and 'Traceback' not in p.stderr, p.stderr
+    assert p.returncode == 0 and 'Traceback' not in p.stderr, p.stderr
+    assert f'load: stopped by {name}' in p.stderr

@@ -1,0 +1,73 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The node executables' entry points, light enough to run before rclpy is imported.
+
+Importing a node takes 0.3-1 s (rclpy, numpy, the model).  A stop signal in that time
+would surface as a KeyboardInterrupt traceback from some import; here it ends the process
+at once and quietly, with the status of a stopped node (:data:`STOPPED`): nothing is open
+yet.  Once the node runs, its own handlers take over (:func:`.lockstep.ros_session`).
+
+``python -m axis_drive_ros.nodes.entry NODE [ARGS]`` runs the same as the executable NODE.
+"""
+
+import importlib
+import os
+import signal
+import sys
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+"""Signals that stop a node cleanly: Ctrl-C, ``kill``, launch's escalation, the terminal
+closing."""
+
+STOPPED = 0
+"""Exit status of a node stopped by one of STOP_SIGNALS, as in the ROS 2 demos (a stop is
+``except (KeyboardInterrupt, ExternalShutdownException): pass``): ``ros2 launch`` logs it as
+"process has finished cleanly", not as "process has died".  Whether the run completed is
+in the bag's metadata and in the node's last line (``NODE: stopped by SIGNAL``)."""
+
+NODES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder', 'replay')
+
+
+def _stopped_while_starting(signum, frame):
+    os._exit(STOPPED)
+
+
+def run(node: str) -> int:
+    """Import node ``node``'s module under quiet stop handlers, then run its ``main``."""
+    for s in STOP_SIGNALS:
+        signal.signal(s, _stopped_while_starting)
+    main = importlib.import_module(f'{__package__}.{node}').main
+    code = main()
+    for s in STOP_SIGNALS:   # the node has ended: its status stands
+        signal.signal(s, signal.SIG_IGN)
+    return code
+
+
+def controller() -> int:
+    return run('controller')
+
+
+def drive() -> int:
+    return run('drive')
+
+
+def load() -> int:
+    return run('load')
+
+
+def lockstep_clock() -> int:
+    return run('lockstep_clock')
+
+
+def recorder() -> int:
+    return run('recorder')
+
+
+def replay() -> int:
+    return run('replay')
+
+
+if __name__ == '__main__':
+    if len(sys.argv) < 2 or sys.argv[1] not in NODES:
+        sys.exit(f'usage: python -m {__spec__.name} {{{",".join(NODES)}}} [ARGS]')
+    sys.exit(run(sys.argv.pop(1)))
