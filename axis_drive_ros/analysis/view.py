@@ -33,6 +33,16 @@ def plot_signals(chunk) -> dict[str, np.ndarray]:
     return signals
 
 
+def _append(parts: list[np.ndarray], values: np.ndarray, most: int = 64) -> None:
+    """``parts.append(values)``, joined into one array when they become many.
+
+    A long run gives a bin or two a chunk: thousands of tiny arrays otherwise.
+    """
+    parts.append(values)
+    if len(parts) > most:
+        parts[:] = [np.concatenate(parts)]
+
+
 class PlotView:
     """The plotted signals of a run of ``rows`` steps: ``view.time``, ``view[name]``.
 
@@ -75,19 +85,19 @@ class PlotView:
     def _keep(self, steps: np.ndarray, signals: dict[str, np.ndarray]) -> None:
         n = self.per_bin
         if n == 1:
-            self.steps.append(steps)
+            _append(self.steps, steps)
             for name, s in signals.items():
-                self.parts.setdefault(name, []).append(s)
+                _append(self.parts.setdefault(name, []), s)
             return
         starts = steps[::n]
-        self.steps.append(np.column_stack((starts, starts + n // 2)).ravel())
+        _append(self.steps, np.column_stack((starts, starts + n // 2)).ravel())
         for name, s in signals.items():
             b = s.reshape(-1, n)
             lo, hi = np.argmin(b, axis=1), np.argmax(b, axis=1)
             rows = np.arange(len(b))
             first, second = np.minimum(lo, hi), np.maximum(lo, hi)
-            self.parts.setdefault(name, []).append(
-                np.column_stack((b[rows, first], b[rows, second])).ravel())
+            _append(self.parts.setdefault(name, []),
+                    np.column_stack((b[rows, first], b[rows, second])).ravel())
 
     def _close(self) -> None:
         """Keep a last, shorter bin."""

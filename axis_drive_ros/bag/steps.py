@@ -57,7 +57,10 @@ class StepWriter:
         self.chunk = bytearray()         # the chunk being built, uncompressed
         self.chunk_times: list[int] = []  # log time of each step in it
         self.chunk_index: dict[int, list[tuple[int, int]]] = {}   # channel -> (time, offset)
-        self.chunk_indexes: list[ChunkIndex] = []
+        # Every chunk's index, serialized (the summary repeats them): ~100 bytes a chunk
+        # where the record objects would take ~1 kB each.
+        self.chunk_index_records = bytearray()
+        self.chunk_count = 0
         self.metadata_indexes: list[MetadataIndex] = []
         self.steps = 0
         self.start_time = self.end_time = 0
@@ -131,12 +134,15 @@ class StepWriter:
         offsets = []
         groups = ((Opcode.SCHEMA, self.schemas), (Opcode.CHANNEL, self.channels),
                   (Opcode.STATISTICS, [self.statistics()]),
-                  (Opcode.CHUNK_INDEX, self.chunk_indexes), (Opcode.ATTACHMENT_INDEX, []),
-                  (Opcode.METADATA_INDEX, self.metadata_indexes))
+                  (Opcode.CHUNK_INDEX, self.chunk_index_records),
+                  (Opcode.ATTACHMENT_INDEX, []), (Opcode.METADATA_INDEX, self.metadata_indexes))
         for opcode, records in groups:
             start = summary.count
-            for record in records:
-                record.write(summary)
+            if isinstance(records, bytearray):
+                summary.write(records)
+            else:
+                for record in records:
+                    record.write(summary)
             offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + start,
                                          group_length=summary.count - start))
         offsets_start = summary_start + summary.count
@@ -155,7 +161,7 @@ class StepWriter:
         return Statistics(
             message_count=self.steps * len(self.channels), schema_count=len(self.schemas),
             channel_count=len(self.channels), attachment_count=0,
-            metadata_count=self.metadata_count, chunk_count=len(self.chunk_indexes),
+            metadata_count=self.metadata_count, chunk_count=self.chunk_count,
             message_start_time=self.start_time, message_end_time=self.end_time,
             channel_message_counts={c.id: self.steps for c in self.channels} if self.steps
             else {})
@@ -189,12 +195,16 @@ class StepWriter:
         for channel, records in self.chunk_index.items():
             offsets[channel] = index_start + self.records.count
             MessageIndex(channel_id=channel, records=records).write(self.records)
-        self.chunk_indexes.append(ChunkIndex(
+        index = RecordBuilder()
+        ChunkIndex(
             message_start_time=chunk.message_start_time,
             message_end_time=chunk.message_end_time, chunk_start_offset=chunk_start,
             chunk_length=chunk_length, message_index_offsets=offsets,
             message_index_length=self.records.count, compression=chunk.compression,
-            compressed_size=len(chunk.data), uncompressed_size=chunk.uncompressed_size))
+            compressed_size=len(chunk.data), uncompressed_size=chunk.uncompressed_size,
+        ).write(index)
+        self.chunk_index_records += index.end()
+        self.chunk_count += 1
         self._flush_records()
         self.chunk = bytearray()
         self.chunk_times = []
