@@ -49,13 +49,26 @@ def own_parameters(node: str):
 
 def ros_params(args) -> tuple[list[str], dict]:
     """``--ros-param`` as (machine ``--set`` strings, node parameters); CliError if bad."""
-    if not getattr(args, 'ros_param', None):
-        return [], {}
     from . import runner
     try:
-        return runner.parse_node_params(args.ros_param)
+        return runner.parse_node_params(args.ros_param or [])
     except ValueError as err:
         raise CliError(str(err)) from None
+
+
+def run_node_params(args, given: dict) -> dict:
+    """The node parameters of ``--config`` (a run's config.yaml holds them), then ``given``.
+
+    Called once the file has been read as a machine (so it is valid YAML).
+    """
+    from . import runner
+    try:
+        node_params = runner.node_params_in_file(args.config) if args.config else {}
+    except ValueError as err:
+        raise CliError(str(err)) from None
+    for node, params in given.items():
+        node_params.setdefault(node, {}).update(params)
+    return node_params
 
 
 def progress_bar(total_steps: int, dt: float, enabled: bool):
@@ -159,8 +172,9 @@ def long_run_warning(machine: Machine, mode: str, out: str) -> str | None:
 def cmd_run(args) -> int:
     from . import runner
     check_namespace(args.namespace)
-    ros_sets, node_params = ros_params(args)
+    ros_sets, given = ros_params(args)
     machine = load_machine(args, ros_sets)
+    node_params = run_node_params(args, given)
     warning = long_run_warning(machine, args.mode, args.out)
     if warning:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)

@@ -131,6 +131,30 @@ def node_value(where: str, declared: dict, node: str, name: str, raw: str):
         raise ValueError(f'{where}: too large for a floating-point number') from None
 
 
+def node_params_in_file(path: str) -> dict:
+    """The node parameters of a parameters file's ``/**/NODE`` sections (a run's config.yaml).
+
+    The machine's own sections and the parameters a run sets itself are left out; an
+    unknown name or a wrong type is a ValueError naming the file.  The file has been read
+    as a machine already, so it is valid YAML.
+    """
+    with open(path, encoding='utf-8') as f:
+        doc = yaml.safe_load(f) or {}
+    table = node_parameter_table()
+    params: dict = {}
+    for key, block in doc.items():
+        node = str(key).rsplit('/', 1)[-1]
+        if node not in table or not isinstance(block, dict):
+            continue
+        for name, value in (block.get('ros__parameters') or {}).items():
+            if name in table[node] and name not in SET_BY_THE_RUNNER.get(node, ()):
+                try:
+                    params.setdefault(node, {})[name] = table[node][name].checked(value)
+                except TypeError as err:
+                    raise ValueError(f'{path}: {node}.{name}: {err}') from None
+    return params
+
+
 def config_text(machine: Machine, node_params: dict | None = None) -> str:
     """The machine's parameters file followed by a ``/**/NODE`` section per node given."""
     text = machine.to_yaml()

@@ -50,10 +50,11 @@ def test_ros_param_is_in_config_yaml_and_the_same_in_every_mode(tmp_path):
     assert bag_bytes(pure) == bag_bytes(procs) == bag_bytes(with_set)
     assert bag_bytes(pure) != bag_bytes(run(tmp_path, 'default', 'pure',
                                             '--ros-param', 'recorder.chunk_steps=10'))
-    # The run's config.yaml is a valid --config, node sections included.
-    again = run(tmp_path, 'again', 'pure', '--config', str(pure / 'config.yaml'),
-                '--ros-param', 'recorder.chunk_steps=10')
+    # The run's config.yaml is a valid --config, and gives the same run, node parameters
+    # included (chunk_steps shows in the bag).
+    again = run(tmp_path, 'again', 'pure', '--config', str(pure / 'config.yaml'))
     assert bag_bytes(again) == bag_bytes(pure)
+    assert (again / 'config.yaml').read_text() == config
 
 
 @pytest.mark.parametrize('mode', ['processes', 'pure'])
