@@ -11,8 +11,12 @@ which needs no sleep: every lockstep topic is transient-local, so nothing is los
 discovery.  It announces every step on ``/clock`` and grants steps to the hosts on the
 namespaced ``lockstep/clock`` as often as the lockstep window needs
 (:func:`~.lockstep.grant_interval`).  A participant that does not report within
-``participant_timeout`` of wall time is an error naming it and the step; the clock then
-exits with status 1.
+``participant_timeout`` of wall time (counted while the clock runs: see
+:class:`~.lockstep.ProgressWatch`) is an error naming it and the step; the clock publishes
+it on ``lockstep/stop``, so that every other node ends then, naming it too, and exits with
+status 1.  The participants and observers default to the node table
+(:data:`~.topics.PARTICIPANTS`, :data:`~.topics.OBSERVERS`): started by hand, the clock
+waits for the recorder.
 """
 
 from __future__ import annotations
