@@ -28,6 +28,7 @@ import os
 import pwd
 import shutil
 import signal
+import stat
 import time
 
 MARKER = '.axis-sim-output'
@@ -96,7 +97,9 @@ def prepare_files(directory: str, names, kind: str) -> list[str]:
     """Make ``directory`` ready to take the files ``names``; return those that are new.
 
     A missing directory is created (with the user's umask) and marked as ``kind``.  An
-    existing file among ``names`` is replaced only if the directory's marker lists it.
+    existing file among ``names`` is replaced only if the directory's marker lists it and
+    it is a plain file of its own: not a symbolic link, nor a hard link to another name
+    (writing it would write the file it leads to).
 
     Raises
     ------
@@ -111,11 +114,17 @@ def prepare_files(directory: str, names, kind: str) -> list[str]:
     marker = read_marker(directory)
     ours = set(marker['files']) if marker else set()
     taken = [n for n in names if os.path.lexists(os.path.join(directory, n))]
-    foreign = [n for n in taken if n not in ours]
+    foreign = [n for n in taken if n not in ours or not _own_file(os.path.join(directory, n))]
     if foreign:
         raise OutputRefused(f'--out {directory}: holds {foreign[0]}, which {PROGRAM} '
                             'cannot prove it wrote (give another --out)')
     return [n for n in names if n not in taken]
+
+
+def _own_file(path: str) -> bool:
+    """``path`` is a regular file with no other name (no link leads elsewhere)."""
+    st = os.lstat(path)
+    return stat.S_ISREG(st.st_mode) and st.st_nlink == 1
 
 
 def remove_files(directory: str, names) -> None:

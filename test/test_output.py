@@ -265,3 +265,17 @@ def test_analyze_never_overwrites_a_foreign_file(tmp_path, earlier):
     assert axis_sim('analyze', str(earlier), '--out', str(fresh), umask=0o027).returncode == 0
     assert axis_sim('analyze', str(earlier), '--out', str(fresh)).returncode == 0
     assert fresh.stat().st_mode & 0o777 == 0o750
+
+
+@pytest.mark.parametrize('link', [os.symlink, os.link])
+def test_analyze_never_writes_through_a_link_in_its_own_output(tmp_path, earlier, link):
+    """A plot the marker lists, replaced by a link to the user's file: refused, not written
+    through (the link would lead the plot onto that file)."""
+    mine = tmp_path / 'precious.txt'
+    mine.write_text('my own file')
+    (earlier / 'response.png').unlink()
+    link(mine, earlier / 'response.png')
+    r = axis_sim('analyze', str(earlier))
+    assert_refused(r, 'response.png', 'cannot prove')
+    assert mine.read_text() == 'my own file'
+    assert not (earlier / 'torques.png').exists()
