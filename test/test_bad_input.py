@@ -248,3 +248,11 @@ def test_400_digit_number_in_ros_param(tmp_path, capsys):
                      f'lockstep_clock.participant_timeout={HUGE}'],
             'lockstep_clock.participant_timeout', 'too large')
     assert list(tmp_path.iterdir()) == []
+
+
+
+def test_config_file_too_large(tmp_path, capsys):
+    """Read to its end before, however long: 2 MiB of blanks gave the default machine."""
+    path = tmp_path / 'machine.yaml'
+    path.write_text('# padding\n' + ' ' * (1 << 21) + '\n')
+    refused(capsys, ['params', '--config', str(path)], str(path), 'too large')

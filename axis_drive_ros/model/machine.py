@@ -211,7 +211,9 @@ class Machine:
         """
         try:
             with open(path, encoding='utf-8') as f:
-                doc = yamlfile.load(f)
+                doc = yamlfile.load(yamlfile.read_text(f))
+        except yamlfile.TooLarge as err:
+            raise ConfigError(f'{path}: {err}') from None
         except OSError as err:
             raise ConfigError(f'{path}: cannot read: {err.strerror}') from None
         except UnicodeDecodeError as err:

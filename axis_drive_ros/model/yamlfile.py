@@ -14,6 +14,25 @@ from typing import IO, Any
 
 import yaml
 
+MAX_CHARS = 1 << 20
+"""Longest configuration file read (the full parameters file is ~10 kB)."""
+
+
+class TooLarge(Exception):
+    """A configuration file longer than :data:`MAX_CHARS` (or endless: ``/dev/zero``)."""
+
+
+def read_text(f: IO[str]) -> str:
+    """The text of ``f``, at most :data:`MAX_CHARS`; TooLarge beyond.
+
+    A pipe (``--config <(...)``) reads as well as a file; a device that never ends is
+    refused once the limit is passed instead of read until memory runs out.
+    """
+    text = f.read(MAX_CHARS + 1)
+    if len(text) > MAX_CHARS:
+        raise TooLarge(f'more than {MAX_CHARS} characters: too large for a parameters file')
+    return text
+
 
 class UniqueKeyLoader(yaml.SafeLoader):
     """``yaml.SafeLoader`` that refuses a key repeated within one mapping, naming both lines."""
