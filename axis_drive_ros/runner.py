@@ -23,6 +23,7 @@ import time
 
 import yaml
 
+from . import shm
 from .model.machine import Machine
 from .model.params import ParameterError
 from .nodes import topics
@@ -33,6 +34,8 @@ NODES = (*PARTICIPANTS, 'lockstep_clock', *OBSERVERS)
 DEFAULT_NAMESPACE = '/x_axis'
 BAG = 'bag'
 RECORDER_STATS = 'recorder.stats.json'
+SHM_SCAN_PERIOD = 0.5
+"""Seconds between two looks at the shared-memory files the running nodes hold."""
 
 
 class RunFailed(Exception):
@@ -297,6 +300,8 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
     args = ros_args(params, namespace)
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
+    shm_locks: set[str] = set()   # the Fast DDS lock files the nodes held (see shm.py)
+    scanned = [0.0]
     try:
         for name in NODES:
             logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'w+', encoding='utf-8')
@@ -304,6 +309,10 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
 
         def wait(timeout):   # the recorder rewrites its stats file at every chunk
             time.sleep(timeout)
+            if time.monotonic() - scanned[0] >= SHM_SCAN_PERIOD:
+                scanned[0] = time.monotonic()
+                for p in procs.values():
+                    shm_locks.update(shm.held_locks(p.pid))
             steps = read_stats(stats).get('steps') if progress is not None else None
             if steps:
                 progress(steps - 1)
@@ -320,6 +329,7 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
         return result
     finally:
         stop_processes(procs, StopRequest.signum or signal.SIGINT)
+        shm.remove_abandoned(shm_locks)   # what a node killed outright left in /dev/shm
         for f in logs.values():
             f.close()
 
