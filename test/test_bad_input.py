@@ -129,6 +129,20 @@ def test_replay_of_a_truncated_bag_replays_what_is_readable(tmp_path, recorded_r
     assert f'replayed {expected} messages' in replay.stderr
 
 
+def test_replay_of_a_killed_recorders_run_directory(tmp_path, recorded_run):
+    """A bag still under its temporary name (bag.partial) is found, as analyze finds it."""
+    mcap = next((recorded_run / 'bag').glob('*.mcap'))
+    end, expected = chunk_ends(mcap)[0]
+    (tmp_path / 'run' / 'bag.partial').mkdir(parents=True)
+    (tmp_path / 'run' / 'bag.partial' / mcap.name).write_bytes(mcap.read_bytes()[:end + 10])
+    replay = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'replay', '--rate',
+                             '0', str(tmp_path / 'run')],
+                            capture_output=True, text=True, timeout=120)
+    assert replay.returncode == 1, replay.stderr
+    assert 'bag.partial' in replay.stderr.splitlines()[0]
+    assert f'replayed {expected} messages' in replay.stderr
+
+
 @pytest.mark.parametrize('namespace, reason', [
     ('/a b', "' ' at index 2"),
     ('x_axis', "lead with a '/'"),

@@ -27,6 +27,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 
 from ..bag.reader import BagError, Records, inspect_run
+from ..bag.writer import PARTIAL
 from ..model.params import ParameterError, check_option
 from .lockstep import exit_guard, guard_interruption, ros_session, stopped
 from .topics import CLOCK_TOPIC
@@ -182,13 +183,19 @@ def _await(pubs, seconds):
 
 
 def locate_mcap(path: str) -> str:
-    """The .mcap file of a run directory, bag directory or file."""
+    """The .mcap file of a run directory, bag directory or file.
+
+    As ``analyze`` does, a bag whose recorder was killed is found under its temporary
+    name: ``RUN/bag.partial``, or ``BAG.partial`` for ``BAG``.
+    """
     import glob
     import os
     if os.path.isfile(path):
         return path
-    for pattern in ('*.mcap', 'bag/*.mcap'):
-        found = sorted(glob.glob(os.path.join(path, pattern)))
+    path = os.path.normpath(path)
+    for pattern in (f'{path}/*.mcap', f'{path}/bag/*.mcap', f'{path}/bag{PARTIAL}/*.mcap',
+                    f'{path}{PARTIAL}/*.mcap'):
+        found = sorted(glob.glob(pattern))
         if found:
             return found[0]
     raise FileNotFoundError(f'{path}: no .mcap file (expected a run or bag directory)')
