@@ -41,6 +41,16 @@ def load_machine(args, ros_sets: list[str] = ()) -> Machine:
     return machine.with_overrides(overrides) if overrides else machine
 
 
+PATH_OPTIONS = {'config': '--config', 'out': '--out', 'path': 'BAG_OR_RUN_DIR', 'bag': 'BAG'}
+
+
+def refuse_empty_paths(args) -> None:
+    """An empty path (``--config "$UNSET"``) is an error, not the default it would select."""
+    for dest, option in PATH_OPTIONS.items():
+        if getattr(args, dest, None) == '':
+            raise CliError(f"{option} '': empty path")
+
+
 def own_parameters(node: str):
     """Names node ``node`` declares besides the machine's (read only when a file has them)."""
     from . import runner
@@ -443,6 +453,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        refuse_empty_paths(args)
         return args.func(args)
     except (ConfigError, ParameterError, CliError, OutputRefused) as err:
         print(f'axis-sim: error: {err}', file=sys.stderr)

@@ -270,3 +270,22 @@ def test_config_file_too_large(tmp_path, capsys):
     path = tmp_path / 'machine.yaml'
     path.write_text('# padding\n' + ' ' * (1 << 21) + '\n')
     refused(capsys, ['params', '--config', str(path)], str(path), 'too large')
+
+
+@pytest.mark.parametrize('command, option', [
+    (['run', '--mode', 'pure', '--out', 'OUT', '--config', ''], '--config'),
+    (['params', '--config', ''], '--config'),
+    (['tune', '--config', ''], '--config'),
+    (['analyze', 'RUN', '--config', ''], '--config'),
+    (['analyze', 'RUN', '--out', ''], '--out'),
+    (['analyze', ''], 'BAG_OR_RUN_DIR'),
+])
+def test_an_empty_path_is_refused_not_taken_for_the_default(tmp_path, capsys, command, option):
+    """``--config "$UNSET"`` must not run the default machine (nor write to a default place)."""
+    run = tmp_path / 'run'
+    run.mkdir()
+    (run / 'config.yaml').write_text('not read\n')
+    argv = [str(run) if a == 'RUN' else str(tmp_path / 'out') if a == 'OUT' else a
+            for a in command]
+    refused(capsys, argv, f"{option} ''", 'empty path')
+    assert sorted(os.listdir(tmp_path)) == ['run'] and os.listdir(run) == ['config.yaml']
