@@ -289,3 +289,17 @@ def test_an_empty_path_is_refused_not_taken_for_the_default(tmp_path, capsys, co
             for a in command]
     refused(capsys, argv, f"{option} ''", 'empty path')
     assert sorted(os.listdir(tmp_path)) == ['run'] and os.listdir(run) == ['config.yaml']
+
+
+@pytest.mark.parametrize('duration', ['0.1', '20'])
+def test_tune_does_not_depend_on_the_run_duration(capsys, duration):
+    """A short run cut the rise off (other gains); a long one slowed the bisection and let
+    the unstable trial gains overflow (RuntimeWarnings on stderr)."""
+    import warnings
+    assert main(['tune']) == 0
+    default = capsys.readouterr().out
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        assert main(['tune', '--set', f'run.duration={duration}']) == 0
+    out, err = capsys.readouterr()
+    assert out == default and err == '' and not caught, [str(w.message) for w in caught]

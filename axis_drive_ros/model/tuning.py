@@ -100,6 +100,17 @@ def rise_time(t: np.ndarray, v: np.ndarray, peak: float) -> float:
     return crossing(0.9 * peak) - crossing(0.1 * peak)
 
 
+def rise_horizon(demand, target_rise_time: float, dt: float) -> int:
+    """Steps the rise is looked for over: the trapezoid's acceleration, then 10 targets.
+
+    A gain that meets the target has risen by then; one that has not fails it either
+    way.  So the tuned gains do not depend on ``run.duration`` (a long run only made the
+    bisection slow, and a short one cut the rise off).
+    """
+    end = demand.start_time + demand.peak_velocity / demand.acceleration
+    return int(math.ceil((end + 10 * target_rise_time) / dt))
+
+
 def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     """Velocity loop by symmetric optimum, then the position gain for the rise target."""
     wc = 2 * math.pi * targets.velocity_crossover_hz
@@ -117,9 +128,9 @@ def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     pm = 180.0 + math.degrees(np.angle(velocity_open_loop(drive, jl, wc)))
 
     dt, demand = m.run.exchange_period, controller.demand
-    steps = m.run.steps
-    t = np.arange(steps + 1) * dt
     peak = demand.p.peak_velocity
+    steps = rise_horizon(demand.p, targets.target_rise_time, dt)
+    t = np.arange(steps + 1) * dt
 
     def rise(kv):
         return rise_time(t, linear_slide_speed(drive, load, dt, kv, demand, steps), peak)
@@ -127,8 +138,7 @@ def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     lo, hi = 0.1, 1000.0
     if rise(hi) > targets.target_rise_time:
         raise ValueError(f'no position gain up to Kv = {hi:g} 1/s rises 10-90 % within '
-                         f'{targets.target_rise_time:g} s in a run of {m.run.duration:g} s '
-                         f'(Kv = {hi:g} 1/s: {rise(hi):.3g} s)')
+                         f'{targets.target_rise_time:g} s (Kv = {hi:g} 1/s: {rise(hi):.3g} s)')
     for _ in range(60):
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if rise(mid) > targets.target_rise_time else (lo, mid)
