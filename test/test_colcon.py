@@ -77,8 +77,9 @@ def test_ament_index_resolves_the_package(workspace):
 def test_every_installed_node_runs_lockstep_steps(workspace):
     lib = workspace / 'install/axis_drive_ros/lib/axis_drive_ros'
     share = workspace / 'install/axis_drive_ros/share/axis_drive_ros'
+    # Four nodes, no recorder: the clock is told not to wait for one.
     args = (f'--ros-args --params-file {share}/config/axis.yaml -r __ns:=/ws_axis '
-            '-p run.duration:=0.005')
+            '-p run.duration:=0.005 -p "observers:=[\'\']"')
     procs = [in_workspace(workspace, f'ulimit -c 0 && exec {lib}/{n} {args}', wait=False)
              for n in ('controller', 'drive', 'load', 'lockstep_clock')]
     codes = []
