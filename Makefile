@@ -6,7 +6,7 @@ PIP := .venv/bin/pip
 PKG_FILES := setup.py setup.cfg package.xml resource/axis_drive_ros \
 	$(shell find axis_drive_ros config launch -type f ! -name '*.pyc' 2>/dev/null)
 
-.PHONY: venv run test bench clean
+.PHONY: venv run test bench mutation clean
 
 venv: .venv/.installed
 
@@ -29,5 +29,13 @@ test: venv
 bench: venv
 	$(PY) bench/core.py
 
+# Mutation pass, not in CI (hours on 2 cores): mutmut writes mutated copies of the modules
+# [tool.mutmut] in pyproject.toml names to mutants/ (the sources are not touched), runs the
+# fast test subset named there against each, and lists the survivors.  Re-running resumes.
+MUTATION_JOBS ?= 2
+mutation: venv
+	nice -n 19 .venv/bin/mutmut run --max-children $(MUTATION_JOBS)
+	.venv/bin/mutmut results
+
 clean:
-	rm -rf .venv runs build install log
+	rm -rf .venv runs build install log mutants
