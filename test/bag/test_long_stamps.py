@@ -52,14 +52,18 @@ def test_step_of_literal(k, dt_ns, stamp):
     assert step_of(*stamp, dt_ns) == k
 
 
-@pytest.mark.parametrize('sec, nanosec, dt_ns', [
-    (2, 500_000_001, MS), (0, 1, MS), (1, 999_999_999, MS),
-    (1, 1_000_000, 3_000_000),          # 1.001 s is not a whole number of 3 ms steps
-    (3, 250_000_000, 1_000_000_000),
+@pytest.mark.parametrize('sec, nanosec, dt_ns, message', [
+    (2, 500_000_001, MS, 'stamp 2500000001 ns is not a whole step of 1000000 ns'),
+    (0, 1, MS, 'stamp 1 ns is not a whole step of 1000000 ns'),
+    (1, 999_999_999, MS, 'stamp 1999999999 ns is not a whole step of 1000000 ns'),
+    # 1.001 s is not a whole number of 3 ms steps
+    (1, 1_000_000, 3_000_000, 'stamp 1001000000 ns is not a whole step of 3000000 ns'),
+    (3, 250_000_000, 10**9, 'stamp 3250000000 ns is not a whole step of 1000000000 ns'),
 ])
-def test_step_of_refuses_a_stamp_off_the_grid(sec, nanosec, dt_ns):
-    with pytest.raises(ValueError, match='not a whole step'):
+def test_step_of_refuses_a_stamp_off_the_grid(sec, nanosec, dt_ns, message):
+    with pytest.raises(ValueError) as refused:
         step_of(sec, nanosec, dt_ns)
+    assert str(refused.value) == message
 
 
 def literal_stamp(k):
