@@ -42,6 +42,5 @@ def test_following_warning_at_exactly_ten_percent():
     below = {'peak_speed_m_per_s': 0.0499, 'peak_demand_speed_m_per_s': 0.5}
     assert following_warning(below) == (
         'the axis did not follow the demand: peak slide speed 0.0499 m/s is below 10 % of '
-        'the demanded 0.5 m/s (friction above the torque the drive can give?); rise, '
-        'overshoot and settling are undefined (null)')
+        'the demanded 0.5 m/s; rise, overshoot and settling are undefined (null)')
     assert following_warning({'peak_speed_m_per_s': 0.0, 'peak_demand_speed_m_per_s': 0.0}) is None
