@@ -371,19 +371,29 @@ class Output:
         why = protected(self.out) or (None if self.force else 'appeared during the run')
         why = why or foreign_entry(self.out)
         if why:
-            beside = _claim_sibling(self.out, 'complete')
-            os.rename(self.path, beside)
-            self.done = True
-            raise OutputError(f'--out {self.out}: {why} (changed during the run), left '
-                              f'untouched; this run is in {beside}')
+            self._keep_beside(why)
         old = _claim_sibling(self.out, 'old')
         os.rename(self.out, old)
+        # What is deleted is what was checked: ``out`` may have been swapped after the
+        # check, but nothing else can be at ``old``, a name this run made.
+        why = foreign_entry(old)
+        if why:
+            os.rename(old, self.out)
+            self._keep_beside(why)
         try:
             os.rename(self.path, self.out)
         except OSError:
             os.rename(old, self.out)
             raise
         shutil.rmtree(old)
+
+    def _keep_beside(self, why: str) -> None:
+        """``out`` is not ours after all: leave it, keep this run beside it, raise."""
+        beside = _claim_sibling(self.out, 'complete')
+        os.rename(self.path, beside)
+        self.done = True
+        raise OutputError(f'--out {self.out}: {why} (changed during the run), left '
+                          f'untouched; this run is in {beside}')
 
     def keep_incomplete(self, what: str, notes: dict[str, str]) -> str:
         """Keep an unfinished run, with ``notes`` (name: text) written into it.

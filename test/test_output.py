@@ -279,3 +279,24 @@ def test_analyze_never_writes_through_a_link_in_its_own_output(tmp_path, earlier
     assert_refused(r, 'response.png', 'cannot prove')
     assert mine.read_text() == 'my own file'
     assert not (earlier / 'torques.png').exists()
+
+
+def test_force_deletes_only_what_it_checked(tmp_path, earlier, monkeypatch):
+    """A file put into the earlier output just after publish checked it (simulated by the
+    first check passing): nothing is deleted, the run is kept beside."""
+    from axis_drive_ros import output
+    out = output.Output(str(earlier), True, 'run')
+    (Path(out.path) / 'metrics.json').write_text('{}')
+    (earlier / 'notes.txt').write_text('mine, written during the run')
+    before = snapshot(earlier)
+    checks = []
+    real = output.foreign_entry
+    monkeypatch.setattr(output, 'foreign_entry',
+                        lambda path: checks.append(path) or (real(path) if len(checks) > 1
+                                                             else None))
+    with pytest.raises(output.OutputError, match='notes.txt'):
+        out.publish()
+    assert snapshot(earlier) == before
+    beside = sorted(n for n in os.listdir(tmp_path) if n != 'out')
+    assert len(beside) == 1 and beside[0].startswith('out.complete-'), beside
+    assert (tmp_path / beside[0] / 'metrics.json').read_text() == '{}'
