@@ -232,13 +232,28 @@ def _first_missing(path: str) -> str | None:
 
 @contextlib.contextmanager
 def _signals_held():
-    """Defer SIGINT, SIGTERM and SIGHUP until the renames are done."""
-    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    """Defer SIGINT, SIGTERM and SIGHUP until the renames are done.
+
+    Blocking them in this thread is not enough: the kernel gives a signal sent to the
+    process to any thread that does not block it (DDS's, tqdm's monitor), and Python then
+    runs the handler in the main thread all the same.  So the handlers are replaced too,
+    by one noting the signal, which is raised again once the old handlers are back.
+    """
+    held = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    caught = []
+    previous = {}
+    with contextlib.suppress(ValueError):          # not the main thread: the mask only
+        for s in held:
+            previous[s] = signal.signal(s, lambda signum, frame: caught.append(signum))
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, held)
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        for s in dict.fromkeys(caught):
+            signal.raise_signal(s)
 
 
 def tree_size(path: str) -> int:

@@ -300,3 +300,26 @@ def test_force_deletes_only_what_it_checked(tmp_path, earlier, monkeypatch):
     beside = sorted(n for n in os.listdir(tmp_path) if n != 'out')
     assert len(beside) == 1 and beside[0].startswith('out.complete-'), beside
     assert (tmp_path / beside[0] / 'metrics.json').read_text() == '{}'
+
+
+def test_a_signal_during_the_renames_waits_for_them():
+    """SIGINT sent to the process while another thread is there (as DDS's or tqdm's are):
+    the kernel gives it to that thread, yet it must still wait for the renames' end."""
+    import threading
+
+    from axis_drive_ros.output import _signals_held
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    steps = []
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with _signals_held():
+                os.kill(os.getpid(), signal.SIGINT)
+                for k in range(200):           # the handler would run between these
+                    time.sleep(0.001)
+                    steps.append(k)
+    finally:
+        stop.set()
+        other.join()
+    assert len(steps) == 200
