@@ -303,3 +303,31 @@ def test_tune_does_not_depend_on_the_run_duration(capsys, duration):
         assert main(['tune', '--set', f'run.duration={duration}']) == 0
     out, err = capsys.readouterr()
     assert out == default and err == '' and not caught, [str(w.message) for w in caught]
+
+
+def _foreign_mcap(path, encoding, schema):
+    """A whole, valid MCAP file of another program: one channel, three messages."""
+    from mcap.writer import Writer
+    with open(path, 'wb') as f:
+        writer = Writer(f)
+        writer.start(profile='', library='test')
+        sid = writer.register_schema(name=schema, encoding='ros2msg', data=b'int32 x') \
+            if schema else 0
+        cid = writer.register_channel(topic='/other', message_encoding=encoding, schema_id=sid)
+        for k in range(3):
+            writer.add_message(cid, log_time=k * 1000, data=b'\0\1\0\0\0\0\0\0',
+                               publish_time=k * 1000)
+        writer.finish()
+
+
+@pytest.mark.parametrize('encoding, schema, reason', [
+    ('json', None, "message encoding 'json'"),
+    ('cdr', None, 'no message schema'),
+    ('cdr', 'no_such_pkg/msg/Thing', "'no_such_pkg/msg/Thing' is not installed"),
+    ('cdr', 'std_msgs/msg/NoSuchType', "'std_msgs/msg/NoSuchType' is not installed"),
+])
+def test_replay_of_a_bag_it_cannot_publish(tmp_path, capsys, encoding, schema, reason):
+    """A valid MCAP whose channel is no installed ROS 2 type: one line before any node."""
+    path = tmp_path / 'other.mcap'
+    _foreign_mcap(path, encoding, schema)
+    refused(capsys, ['replay', '--rate', '0', str(path)], str(path), 'topic /other', reason)

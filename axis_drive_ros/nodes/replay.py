@@ -133,13 +133,28 @@ class BadBag(Exception):
     """Nothing to replay: not an MCAP file, or unreadable (one-line message)."""
 
 
-def survey(path: str) -> Survey:
+def unplayable(schema, channel) -> str | None:
+    """Why ``channel`` (of ``schema``, None if it has none) cannot be published; None if it can."""
+    if channel.message_encoding != 'cdr':
+        return f'message encoding {channel.message_encoding!r}, not cdr'
+    if schema is None:
+        return 'no message schema'
+    try:
+        message_class(schema.name)
+    except (ImportError, AttributeError, ValueError):
+        return f'message type {schema.name!r} is not installed'
+    return None
+
+
+def survey(path: str, topics=None) -> Survey:
     """Read the bag at ``path`` once through, before any ROS node starts.
+
+    Every channel of ``topics`` (default: all) must be publishable (:func:`unplayable`).
 
     Raises
     ------
     BadBag
-        No MCAP file there, or none that can be read.
+        No MCAP file there, or none that can be read, or a channel that cannot be played.
     """
     try:
         mcap = locate_mcap(path)
@@ -153,6 +168,9 @@ def survey(path: str) -> Survey:
             elif isinstance(record, Channel):
                 out.channels[record.id] = record
             elif isinstance(record, Message):
+                if record.channel_id not in out.channels:
+                    raise BadBag(f'{mcap}: a message on channel {record.channel_id}, '
+                                 'which the file never registers')
                 out.messages += 1
     except (FileNotFoundError, IsADirectoryError) as err:
         raise BadBag(str(err)) from None
@@ -160,6 +178,12 @@ def survey(path: str) -> Survey:
         raise BadBag(f'{path}: cannot read: {err.strerror}') from None
     if not header:
         raise BadBag(f'{mcap}: not an MCAP file ({records.error or "no header"})')
+    for channel in out.channels.values():
+        if topics is None or channel.topic in topics:
+            problem = unplayable(out.schemas.get(channel.schema_id), channel)
+            if problem:
+                raise BadBag(f'{mcap}: topic {channel.topic}: {problem}; replay plays ROS 2 '
+                             'messages of installed types (choose others with --topics)')
     if records.error:
         out.problem = damage(mcap, records.error)
     return out
@@ -232,7 +256,7 @@ def main(args=None, exit_guarded: bool = True) -> int:
     opts = parser.parse_args(argv[1:])
     try:
         check_pacing(opts.rate, opts.wait_subscribers)
-        bag = survey(opts.bag)
+        bag = survey(opts.bag, opts.topics)
     except (ParameterError, BadBag) as err:
         print(f'{prog}: error: {err}', file=sys.stderr)
         return 2
