@@ -312,6 +312,22 @@ def write_plots(view, out: str, title: str) -> tuple[str, ...]:
     return paths
 
 
+def digest_bag(bag: str, machine) -> tuple[RunDigest, object]:
+    """The :class:`RunDigest` of the bag at ``bag``, and its ``read_run`` result.
+
+    The plots' bins are sized for the steps the run was meant to hold; a bag cut short
+    holds fewer, so it is read a second time with bins for what it holds (else an hour's
+    run interrupted after 5 s would be drawn with 12 points).
+    """
+    digest = RunDigest(machine, bag_rows(bag))
+    run = read_bag(bag, digest.add)
+    view = PlotView(run.dt, run.steps + 1)
+    if view.per_bin != digest.view.per_bin:
+        read_bag(bag, view.add)
+        digest.view = view
+    return digest, run
+
+
 def analyze(path: str, out: str | None = None, config: str | None = None) -> Analysis:
     """Read the bag of ``path`` (a bag or a run directory), compute and plot.
 
@@ -328,8 +344,7 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
     """
     where = locate(path, out, config)
     machine = Machine.load(where.config) if where.config else Machine.default()
-    digest = RunDigest(machine, bag_rows(where.bag))
-    run = read_bag(where.bag, digest.add)
+    digest, run = digest_bag(where.bag, machine)
     metrics = digest.result()
     metrics['complete'] = bool(run.complete)
     try:

@@ -144,3 +144,17 @@ def test_view_of_a_long_run_keeps_every_bins_extremes(run):
             assert got[2 * b] == (part.min() if first_is_min else part.max())
     t = view.time
     assert t[0] == 0.0 and np.all(np.diff(t) >= 0) and t[-1] <= trace.time[-1]
+
+
+def test_view_of_a_bag_cut_short_is_sized_for_what_it_holds(run, tmp_path):
+    """A 100 s run cut after 1.5 s: plotted with every sample, not bins for 100 s."""
+    from axis_drive_ros.analysis.analyze import digest_bag
+    machine, trace = run
+    bag = TraceBag(str(tmp_path / 'bag'), trace.dt, 100_000)
+    bag.add(trace)
+    bag.abort('interrupted')
+    digest, bag_run = digest_bag(str(tmp_path / 'bag'), machine)
+    assert not bag_run.complete and bag_run.steps == len(trace) - 1
+    np.testing.assert_array_equal(digest.view.time, trace.time)
+    for name, signal in plot_signals(trace).items():
+        np.testing.assert_array_equal(digest.view[name], signal)
