@@ -183,7 +183,8 @@ class RunMetrics:
         if self.rows == 0:
             raise ValueError('no steps to compute metrics from')
         p, duration = self.p, self.last_step * self.dt
-        ended = self.last_step >= first_step_at_or_after(motion_end(p), self.dt)
+        end = motion_end(p)                          # infinite for a sine: never ends
+        ended = math.isfinite(end) and self.last_step >= first_step_at_or_after(end, self.dt)
         out = {
             'profile': p.profile,
             'duration_s': duration,

@@ -237,3 +237,14 @@ def test_run_of_a_motionless_axis_warns_and_writes_null(tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(['analyze', str(out), '--json']) == 0
     assert 'did not follow the demand' in capsys.readouterr().err
+
+
+def test_a_sine_demand_never_ends_so_has_no_steady_state_error():
+    """A sine's motion has no end (motion_end is infinite): metrics, not an OverflowError."""
+    sine = DemandParams(profile='sine', peak_velocity=PEAK, frequency=5.0)
+    k = np.arange(ROWS)
+    current = 3.0 * np.sin(2 * np.pi * k / 20)                 # whole periods: RMS 3 / sqrt 2
+    m = compute_metrics(synthetic(current=current), sine)
+    assert m['steady_state_error_m'] is None and m['rise_time_s'] is None
+    assert m['rms_current_a'] == pytest.approx(3.0 / math.sqrt(2.0), rel=1e-12)
+    assert m['max_following_error_m'] == pytest.approx(1e-6, rel=1e-12)
