@@ -72,8 +72,8 @@ def main():
     work = tempfile.mkdtemp(prefix='axis-memory-', dir=args.work)
     rows = []
     print(f'{"mode":<11} {"sim_s":>7} {"wall_s":>8} {"peak_mib":>9} {"child_mib":>9} '
-          f'{"vs_first":>8}', flush=True)
-    first = {}
+          f'{"vs_first":>8} {"child_vs":>8}', flush=True)
+    first, first_child = {}, {}
     try:
         for duration in sorted(args.durations):
             pure_out = None
@@ -90,18 +90,20 @@ def main():
                         pure_out = out
                     else:
                         shutil.rmtree(out)
-                peak = result['self_kib'] / 1024
+                peak, child = result['self_kib'] / 1024, result['child_kib'] / 1024
                 first.setdefault(mode, peak)
+                first_child.setdefault(mode, child)
                 rows.append((mode, duration, result))
+                # The nodes (processes mode) are held to the same target as the runner.
+                child_vs = f'{child / first_child[mode]:7.2f}x' if first_child[mode] else '      -'
                 print(f'{mode:<11} {duration:7g} {result["wall_s"]:8.1f} {peak:9.1f} '
-                      f'{result["child_kib"] / 1024:9.1f} {peak / first[mode]:7.2f}x',
-                      flush=True)
+                      f'{child:9.1f} {peak / first[mode]:7.2f}x {child_vs}', flush=True)
             if pure_out is not None:
                 shutil.rmtree(pure_out)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    print(f'(at {time.strftime("%Y-%m-%d %H:%M")}; vs_first: peak RSS over the same mode\'s '
-          'shortest run; target <= 1.5x)')
+    print(f'(at {time.strftime("%Y-%m-%d %H:%M")}; vs_first, child_vs: peak RSS of the '
+          "process and of its largest child over the same mode's shortest run; target <= 1.5x)")
 
 
 if __name__ == '__main__':
