@@ -62,7 +62,8 @@ def read_marker(path: str) -> dict | None:
     except (OSError, ValueError):
         return None
     ok = (isinstance(marker, dict) and marker.get('program') == PROGRAM
-          and isinstance(marker.get('files'), list))
+          and isinstance(marker.get('files'), list)
+          and all(isinstance(name, str) for name in marker['files']))
     return marker if ok else None
 
 

@@ -80,6 +80,8 @@ def as_output_copy(earlier: Path, where: Path) -> Path:
     (lambda out: (out / 'data').mkdir(), "'data/'"),
     (lambda out: (out / MARKER).unlink(), 'not an output of axis-sim'),
     (lambda out: (out / MARKER).write_text('{"program": "other"}'), 'not an output'),
+    (lambda out: (out / MARKER).write_text('{"program": "axis-sim", "files": [["bag/"]]}'),
+     'not an output'),
 ])
 def test_force_refuses_a_directory_with_anything_foreign(earlier, spoil, reason):
     spoil(earlier)
