@@ -53,9 +53,12 @@ def measure(argv: list[str]) -> dict:
     return result
 
 
-def run_argv(mode: str, duration: float, out: str) -> list[str]:
-    return ['run', '--mode', mode, '--quiet', '--no-progress', '--out', out,
+def run_argv(mode: str, duration: float, out: str, timeout: float | None = None) -> list[str]:
+    argv = ['run', '--mode', mode, '--quiet', '--no-progress', '--out', out,
             '--set', f'run.duration={duration:g}']
+    if timeout is not None and mode != 'pure':
+        argv += ['--ros-param', f'lockstep_clock.participant_timeout={timeout!r}']
+    return argv
 
 
 def main():
@@ -64,6 +67,9 @@ def main():
                         metavar='S', help='sim times to run (s); default 10 60 600')
     parser.add_argument('--modes', nargs='+', choices=MODES, default=list(MODES))
     parser.add_argument('--work', help='directory for the runs (default: a new temporary one)')
+    parser.add_argument('--participant-timeout', type=float, metavar='S',
+                        help="the lockstep clock's participant_timeout in the ROS modes "
+                             '(default 2 s; longer on a heavily loaded machine)')
     args = parser.parse_args()
     # The ROS modes' nodes in a domain of their own, on this host (give each benchmark
     # running at the same time its own ROS_DOMAIN_ID).
@@ -85,7 +91,7 @@ def main():
                     result = measure(['analyze', pure_out, '--json'])
                 else:
                     out = os.path.join(work, f'{mode}-{duration:g}')
-                    result = measure(run_argv(mode, duration, out))
+                    result = measure(run_argv(mode, duration, out, args.participant_timeout))
                     if mode == 'pure':
                         pure_out = out
                     else:
