@@ -2,7 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """Analysis of a recorded run: metrics, energy split and plots from its bag.
 
-The bag is read with :func:`axis_drive_ros.bag.reader.read_run` (imported when used).
+The bag is read with :func:`axis_drive_ros.bag.reader.read_run` (imported when used), a
+chunk of steps at a time into a :class:`RunDigest` (metrics, energy split, plot view), so
+a bag of any length is analysed in bounded memory.
 A run directory written by ``axis-sim run`` holds ``bag/``, ``config.yaml`` (the
 machine, which gives the demand parameters of the metrics and the motor constants of the
 energy split), ``metrics.json`` and ``response.png``; a bag given on its own is looked up
