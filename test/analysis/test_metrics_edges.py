@@ -1,11 +1,24 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
 """Edges of the run metrics that test_metrics.py leaves open (mutmut survivors): the
-wall-time figures and the exact 10 % threshold of the not-following warning."""
+wall-time figures, the exact 10 % threshold of the not-following warning, instants on the
+sample grid, and the crossing and settling detectors at their boundaries, each against
+values worked out by hand."""
 
+import math
+
+import numpy as np
 import pytest
 
-from axis_drive_ros.analysis.metrics import NOT_FOLLOWING, compute_metrics, following_warning
+from axis_drive_ros.analysis.metrics import (
+    NOT_FOLLOWING,
+    FirstCrossing,
+    Settling,
+    compute_metrics,
+    first_step_at_or_after,
+    following_warning,
+    last_step_at_or_before,
+)
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -44,3 +57,69 @@ def test_following_warning_at_exactly_ten_percent():
         'the axis did not follow the demand: peak slide speed 0.0499 m/s is below 10 % of '
         'the demanded 0.5 m/s; rise, overshoot and settling are undefined (null)')
     assert following_warning({'peak_speed_m_per_s': 0.0, 'peak_demand_speed_m_per_s': 0.0}) is None
+
+
+@pytest.mark.parametrize('time, first, last', [
+    (0.3, 300, 300),                   # 0.3 / 1e-3 = 299.99999999999994: on the grid
+    (0.3 + 1e-12, 300, 300),           # within a millionth of a step of sample 300
+    (0.3004, 301, 300), (0.2996, 300, 299), (0.0, 0, 0),
+])
+def test_instants_to_steps_on_a_1_ms_grid(time, first, last):
+    assert first_step_at_or_after(time, 1e-3) == first
+    assert last_step_at_or_before(time, 1e-3) == last
+
+
+def crossing(level, *chunks):
+    """FirstCrossing fed ``chunks`` of (t, v) in order, each with the sample before it."""
+    c, before = FirstCrossing(level), None
+    for t, v in chunks:
+        c.add(np.asarray(t, float), np.asarray(v, float), before)
+        before = (t[-1], v[-1])
+    return c.time
+
+
+def test_crossing_on_the_last_sample_exactly():
+    assert crossing(1.0, ([0.0, 1.0], [0.0, 1.0])) == 1.0
+
+
+def test_crossing_interpolates_inside_a_chunk():
+    assert crossing(1.0, ([0.0, 1.0, 2.0], [0.0, 2.0, 3.0])) == 0.5    # (0, 0)..(1, 2)
+
+
+def test_crossing_at_the_start_of_a_chunk_uses_the_sample_before():
+    # (1, 0.5) ends the first chunk, (2, 1.5) starts the second: 1.0 is reached at 1.5.
+    assert crossing(1.0, ([0.0, 1.0], [0.0, 0.5]), ([2.0, 3.0], [1.5, 2.0])) == 1.5
+
+
+def test_crossing_above_the_level_at_step_0():
+    assert crossing(1.0, ([0.0, 1.0], [2.0, 3.0])) == 0.0
+
+
+def settling(target, start, until, v, band=0.02):
+    s = Settling(target, start, until, 1e-3, band)
+    if len(v):
+        s.add(np.arange(len(v)), np.asarray(v, float))
+    return s.time()
+
+
+def test_settled_throughout_is_zero():
+    assert settling(1.0, 0.0, 0.01, np.ones(11)) == 0.0
+
+
+def test_no_sample_no_settling_time():
+    assert math.isnan(settling(1.0, 0.0, 0.01, []))
+
+
+def test_a_window_of_one_sample():
+    assert settling(1.0, 0.01, 0.01, np.ones(11)) == 0.0               # steps 10..10
+
+
+def test_outside_at_the_first_step_of_the_window():
+    v = np.ones(21)
+    v[10] = 0.5                        # step 10 = start 0.01 s: settled at step 11
+    assert settling(1.0, 0.01, 0.02, v) == pytest.approx(0.001, abs=1e-15)
+
+
+def test_on_the_band_edge_is_inside():
+    # |0.75 - 0.5| = 0.25 = 50 % of 0.5 exactly: inside the band, settled throughout.
+    assert settling(0.5, 0.0, 0.01, np.full(11, 0.75), band=0.5) == 0.0
