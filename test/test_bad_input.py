@@ -331,3 +331,18 @@ def test_replay_of_a_bag_it_cannot_publish(tmp_path, capsys, encoding, schema, r
     path = tmp_path / 'other.mcap'
     _foreign_mcap(path, encoding, schema)
     refused(capsys, ['replay', '--rate', '0', str(path)], str(path), 'topic /other', reason)
+
+
+def test_yaml_aliases_that_expand_to_2_to_the_40_items(tmp_path):
+    """A 1 kB file whose value, through nested aliases, is a list of 2**40 items: one line
+    naming the parameter (the error message's repr of it never ended; the timeout only
+    turns such a hang into a failure)."""
+    items = ['&a0 [x, x]'] + [f'&a{i} [*a{i - 1}, *a{i - 1}]' for i in range(1, 40)]
+    path = tmp_path / 'machine.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    slide:\n      mass: [' + ', '.join(items)
+                    + ']\n')
+    for given in (['--config', str(path)], ['--set', f'load.slide.mass=[{", ".join(items)}]']):
+        r = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'params', *given],
+                           capture_output=True, text=True, timeout=300)
+        line, = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and 'load.slide.mass' in line and 'must be a number' in line

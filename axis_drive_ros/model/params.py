@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,12 +29,21 @@ class ParameterError(ValueError):
         return ParameterError(f'{prefix}.{self.key}', self.value, self.allowed)
 
 
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxtuple, _SHORT.maxset = 3, 4, 4, 4, 4
+_SHORT.maxstring = _SHORT.maxother = _SHORT.maxlong = 60
+
+
 def shown(value: Any, limit: int = 40) -> str:
-    """``repr(value)`` cut to ``limit`` characters (a 400-digit number stays one short line)."""
+    """``repr(value)`` cut to ``limit`` characters (a 400-digit number stays one short line).
+
+    A container's repr is bounded (:mod:`reprlib`): YAML aliases can make a 1 kB file a
+    list of 2**40 items, whose full repr would never end.
+    """
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** limit:
         digits = str(abs(value))
         return f'{"-" if value < 0 else ""}{digits[:12]}... ({len(digits)} digits)'
-    text = repr(value)
+    text = _SHORT.repr(value) if isinstance(value, (list, tuple, dict, set)) else repr(value)
     return text if len(text) <= limit else text[:limit - 3] + '...'
 
 
