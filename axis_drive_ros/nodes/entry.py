@@ -15,6 +15,8 @@ import os
 import signal
 import sys
 
+from . import end_with_parent
+
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 """Signals that stop a node cleanly: Ctrl-C, ``kill``, launch's escalation, the terminal
 closing."""
@@ -36,6 +38,7 @@ def run(node: str) -> int:
     """Import node ``node``'s module under quiet stop handlers, then run its ``main``."""
     for s in STOP_SIGNALS:
         signal.signal(s, _stopped_while_starting)
+    end_with_parent(node)   # before the slow imports: the shortest window for an orphan
     main = importlib.import_module(f'{__package__}.{node}').main
     code = main()
     for s in STOP_SIGNALS:   # the node has ended: its status stands

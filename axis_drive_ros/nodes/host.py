@@ -35,6 +35,7 @@ from sensor_msgs.msg import JointState
 
 from ..model.machine import Machine
 from ..model.params import ParameterError
+from . import end_with_parent
 from .diagnostics import DiagnosticsReporter
 from .lockstep import (
     CLOCK_QOS,
@@ -43,7 +44,6 @@ from .lockstep import (
     START_ALLOWANCE,
     ProgressWatch,
     StopSignal,
-    end_with_parent,
     exit_guard,
     guard_interruption,
     on_clock_stop,

@@ -104,7 +104,6 @@ def use_batch_scheduling(enabled: bool) -> None:
     threads wait for the running one to block instead.  Called once the node (and so the
     DDS participant's threads) exists; threads started later inherit it.
     """
-    import os
     if not hasattr(os, 'SCHED_BATCH'):
         return
     policy = os.SCHED_BATCH if enabled else os.SCHED_OTHER
@@ -202,28 +201,6 @@ def silent_peer(topic: str, subscription, what: str) -> str:
     state = ('stopped answering' if subscription.get_publisher_count() else
              'not running (no publisher matched)')
     return f'{publisher_of(topic)} ({what}): {state}'
-
-
-def end_with_parent(name: str) -> None:
-    """Have the kernel send this process SIGTERM when the process that started it dies.
-
-    A node started by the runner, by ``ros2 launch`` or ``ros2 run`` must not outlive it,
-    even when it is SIGKILLed (``prctl(PR_SET_PDEATHSIG)``, Linux; the signal follows the
-    thread that started the node, which for all three is their main thread).  A parent
-    that died before the call leaves this process reparented: it exits at once.
-    """
-    import ctypes
-    import sys
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGTERM, 0, 0, 0)   # PR_SET_PDEATHSIG
-    except (AttributeError, OSError):
-        return
-    from . import STARTED_BY
-    if os.getppid() != STARTED_BY:
-        print(f'{name}: the process that started it (pid {STARTED_BY}) has ended; exiting',
-              file=sys.stderr)
-        raise SystemExit(128 + signal.SIGTERM)
 
 
 class StopSignal:

@@ -31,11 +31,11 @@ from std_msgs.msg import Header, String
 
 from ..model.machine import Machine
 from ..model.params import ParameterError
+from . import end_with_parent
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
     ProgressWatch,
-    end_with_parent,
     grant_interval,
     guard_interruption,
     ros_session,

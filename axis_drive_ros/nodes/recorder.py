@@ -49,6 +49,7 @@ from ..bag.writer import (
 )
 from ..model.machine import Machine
 from ..model.params import ParameterError
+from . import end_with_parent
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
@@ -58,7 +59,6 @@ from .lockstep import (
     DoneReporter,
     ProgressWatch,
     StopSignal,
-    end_with_parent,
     exit_guard,
     on_clock_stop,
     ros_session,

@@ -162,7 +162,8 @@ def test_a_recorder_that_joins_a_run_late_says_so_and_ends(tmp_path, side_node):
         with side_node('watcher') as (_, executor, clock_step):
             deadline = time.monotonic() + 90
             while clock_step() < 200:   # [ms]: well past the publishers' history
-                assert time.monotonic() < deadline and all(p.poll() is None for p in procs)
+                assert time.monotonic() < deadline and all(p.poll() is None for p in procs), \
+                    [p.poll() for p in procs]
                 executor.spin_once(timeout_sec=0.05)
         late = subprocess.run([sys.executable, '-m', 'axis_drive_ros.nodes.recorder', *args,
                                '-p', f'output:={tmp_path / "bag"}'],
