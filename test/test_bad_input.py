@@ -341,8 +341,16 @@ def test_yaml_aliases_that_expand_to_2_to_the_40_items(tmp_path):
     path = tmp_path / 'machine.yaml'
     path.write_text('/**:\n  ros__parameters:\n    slide:\n      mass: [' + ', '.join(items)
                     + ']\n')
-    for given in (['--config', str(path)], ['--set', f'load.slide.mass=[{", ".join(items)}]']):
-        r = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'params', *given],
+    nodes = tmp_path / 'nodes.yaml'               # a node's own parameter, as in config.yaml
+    nodes.write_text('/**/recorder:\n  ros__parameters:\n    compression: ['
+                     + ', '.join(items) + ']\n')
+    for given, name in ((['params', '--config', str(path)], 'load.slide.mass'),
+                        (['params', '--set', f'load.slide.mass=[{", ".join(items)}]'],
+                         'load.slide.mass'),
+                        (['run', '--mode', 'pure', '--out', str(tmp_path / 'run'), '--config',
+                          str(nodes)], 'recorder.compression')):
+        r = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', *given],
                            capture_output=True, text=True, timeout=300)
         line, = r.stderr.strip().splitlines()
-        assert r.returncode == 2 and 'load.slide.mass' in line and 'must be a number' in line
+        assert r.returncode == 2 and name in line and ('expected' in line or 'must be' in line)
+    assert sorted(os.listdir(tmp_path)) == ['machine.yaml', 'nodes.yaml']

@@ -12,7 +12,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
 from ..model.machine import RUN, SECTIONS, Machine
-from ..model.params import ParameterError, Spec
+from ..model.params import ParameterError, Spec, shown
 
 BAD_PARAMETER = (ParameterError, InvalidParameterTypeException, InvalidParameterValueException)
 """What a node's constructor raises for a parameter of the wrong type or out of range."""
@@ -52,7 +52,7 @@ class NodeParameter:
         if kind is list and isinstance(value, list) and all(isinstance(v, str) for v in value):
             return value
         if type(value) is not kind or kind is list:
-            raise TypeError(f'expected {TYPE_NAMES[kind]}, got {value!r}')
+            raise TypeError(f'expected {TYPE_NAMES[kind]}, got {shown(value)}')
         return value
 
 
