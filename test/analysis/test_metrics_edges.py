@@ -13,14 +13,17 @@ import pytest
 from axis_drive_ros.analysis.metrics import (
     NOT_FOLLOWING,
     FirstCrossing,
+    RunMetrics,
     Settling,
     compute_metrics,
     first_step_at_or_after,
     following_warning,
     last_step_at_or_before,
 )
+from axis_drive_ros.model.demand import DemandParams
 from axis_drive_ros.model.machine import Machine
-from axis_drive_ros.model.scheduler import simulate
+from axis_drive_ros.model.modules import LOAD_TERMS
+from axis_drive_ros.model.scheduler import Trace, simulate
 
 
 @pytest.fixture(scope='module')
@@ -123,3 +126,67 @@ def test_outside_at_the_first_step_of_the_window():
 def test_on_the_band_edge_is_inside():
     # |0.75 - 0.5| = 0.25 = 50 % of 0.5 exactly: inside the band, settled throughout.
     assert settling(0.5, 0.0, 0.01, np.full(11, 0.75), band=0.5) == 0.0
+
+
+# RunMetrics on a hand-made run cut into chunks -------------------------------------------
+# 1 ms steps, 1 m per rad; demand 0.1 m/s from 0 s, 1 m/s^2, cruise 0.02 s: the cruise
+# ends (deceleration starts) at 0.12 s = step 120, the motion at 0.22 s = step 220.
+DEMAND = DemandParams(profile='trapezoid', peak_velocity=0.1, acceleration=1.0,
+                      deceleration=1.0, start_time=0.0, cruise_time=0.02)
+
+
+def hand_run(rows=240):
+    """Speed ramps 0 -> 0.1 m/s over steps 0..100 (10 % at step 10, 90 % at step 90);
+    the following error is 1e-6 m except 7e-6 m at the cruise-end step 120."""
+    k = np.arange(rows)
+    v = np.minimum(k, 100) * 1e-3
+    error = np.full(rows, 1e-6)
+    error[120:121] = 7e-6
+    x = np.cumsum(v) * 1e-3
+    zeros = np.zeros(rows)
+    return Trace(1e-3, {
+        'controller': {'demand_position': x + error, 'demand_velocity': v},
+        'drive': {'angle': x, 'speed': v, 'current': zeros, 'motor_torque': zeros,
+                  'voltage': zeros},
+        'load': {'motor_angle_per_metre': np.ones(rows),
+                 **{'torque_' + term: zeros for term in LOAD_TERMS}},
+    })
+
+
+def in_chunks(trace, cuts):
+    metrics = RunMetrics(DEMAND, trace.dt)
+    for a, b in zip([0, *cuts], [*cuts, len(trace)]):
+        metrics.add(Trace(trace.dt, {m: {n: x[a:b] for n, x in outs.items()}
+                                     for m, outs in trace.outputs.items()}, first_step=a))
+    return metrics.result()
+
+
+@pytest.mark.parametrize('cuts', [[], [10], [11], [90], [120], [121], [10, 90, 120]])
+def test_rise_and_cruise_error_wherever_the_chunks_are_cut(cuts):
+    got = in_chunks(hand_run(), cuts)
+    assert got['profile'] == 'trapezoid'
+    assert got['rise_time_s'] == pytest.approx(0.080, abs=1e-12)      # 10 % at 10, 90 % at 90
+    assert got['cruise_following_error_m'] == pytest.approx(7e-6, rel=1e-9)
+
+
+def test_a_chunk_out_of_order_is_refused():
+    metrics = RunMetrics(DEMAND, 1e-3)
+    run = hand_run(5)
+    with pytest.raises(ValueError) as refused:
+        metrics.add(Trace(run.dt, run.outputs, first_step=3))
+    assert str(refused.value) == 'chunk starts at step 3, expected 0'
+
+
+def test_no_rows_is_refused_and_one_row_is_a_run():
+    with pytest.raises(ValueError) as refused:
+        RunMetrics(DEMAND, 1e-3).result()
+    assert str(refused.value) == 'no steps to compute metrics from'
+    assert in_chunks(hand_run(1), [])['steps'] == 0
+
+
+@pytest.mark.parametrize('rows, ended', [(220, False), (221, True)])
+def test_steady_state_error_from_the_step_the_motion_ends(rows, ended):
+    # The motion ends at 0.22 s, step 220: a run whose last step is 220 has ended.
+    got = in_chunks(hand_run(rows), [])
+    assert (got['steady_state_error_m'] == pytest.approx(1e-6, rel=1e-9)) is ended
+    assert (got['steady_state_error_m'] is None) is not ended
