@@ -354,3 +354,10 @@ def test_yaml_aliases_that_expand_to_2_to_the_40_items(tmp_path):
         line, = r.stderr.strip().splitlines()
         assert r.returncode == 2 and name in line and ('expected' in line or 'must be' in line)
     assert sorted(os.listdir(tmp_path)) == ['machine.yaml', 'nodes.yaml']
+
+
+def test_replay_of_a_topic_the_bag_does_not_hold(capsys, recorded_run):
+    """``--topics`` with a typo: one line naming it, not a replay of nothing with exit 0."""
+    refused(capsys, ['replay', '--rate', '0', str(recorded_run), '--topics',
+                     '/x_axis/velocity', '/x_axis/lodd/torques'],
+            '--topics /x_axis/lodd/torques', 'not in the bag', '/x_axis/load/')

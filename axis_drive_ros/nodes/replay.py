@@ -149,7 +149,8 @@ def unplayable(schema, channel) -> str | None:
 def survey(path: str, topics=None) -> Survey:
     """Read the bag at ``path`` once through, before any ROS node starts.
 
-    Every channel of ``topics`` (default: all) must be publishable (:func:`unplayable`).
+    Every one of ``topics`` (default: all) must be in the bag, and publishable
+    (:func:`unplayable`).
 
     Raises
     ------
@@ -178,6 +179,11 @@ def survey(path: str, topics=None) -> Survey:
         raise BadBag(f'{path}: cannot read: {err.strerror}') from None
     if not header:
         raise BadBag(f'{mcap}: not an MCAP file ({records.error or "no header"})')
+    recorded = sorted({c.topic for c in out.channels.values()})
+    missing = [t for t in topics or () if t not in recorded]
+    if missing:
+        raise BadBag(f'{mcap}: --topics {missing[0]}: not in the bag (it has '
+                     f'{", ".join(recorded) or "no topics"})')
     for channel in out.channels.values():
         if topics is None or channel.topic in topics:
             problem = unplayable(out.schemas.get(channel.schema_id), channel)
