@@ -364,10 +364,17 @@ def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
 
 
 def failure_rank(name: str, log) -> int:
-    """0: a node failed on its own, 1: the clock gave up, 2: the clock stopped the node."""
+    """How early a node's failure is reported: lowest first.
+
+    -1: it found another run in the same domain and namespace (the cause of the rest),
+    0: it failed on its own, 1: the clock gave up, 2: the clock stopped the node.
+    """
+    lines = log_lines(log)
+    if any(topics.ANOTHER_RUN in line for line in lines):
+        return -1
     if name == 'lockstep_clock':
         return 1
-    return 2 if any(topics.CLOCK_STOPPED in line for line in log_lines(log)) else 0
+    return 2 if any(topics.CLOCK_STOPPED in line for line in lines) else 0
 
 
 def log_lines(log) -> list[str]:

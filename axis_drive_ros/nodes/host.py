@@ -44,6 +44,7 @@ from .lockstep import (
     START_ALLOWANCE,
     ProgressWatch,
     StopSignal,
+    another_run,
     exit_guard,
     guard_interruption,
     on_clock_stop,
@@ -183,6 +184,10 @@ class ModuleHost(Node):
             step = step_of(*clock_stamp(data), self.dt_ns)
         except ValueError as err:
             return self.reject(f'{STEP_TOPIC}: {err}')
+        if step > self.k + 1 and self.running:
+            # This run's clock grants k + 1 only once every host has done k.
+            return self.reject(f'{STEP_TOPIC}: grant of step {step} while at step {self.k}: '
+                               f'{another_run(self)}')
         if step > self.requested:
             self.requested = step
             self.advance()
@@ -206,14 +211,16 @@ class ModuleHost(Node):
             if applied is not None and applied[0] == step and applied[1].get(topic) == values:
                 return
             return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
-                               'repeat what was applied')
+                               f'repeat what was applied (probably {another_run(self)})')
         if step > self.k + 2:
-            return self.reject(f'{topic}: future step {step} while at step {self.k}')
+            return self.reject(f'{topic}: future step {step} while at step {self.k} '
+                               f'(probably {another_run(self)})')
         box = self.inbox.setdefault(step, {})
         if topic in box:
             if box[topic] == values:
                 return
-            return self.reject(f'{topic}: two different messages for step {step}')
+            return self.reject(f'{topic}: two different messages for step {step} '
+                               f'(probably {another_run(self)})')
         box[topic] = values
         self.advance()
 

@@ -16,7 +16,7 @@ from std_msgs.msg import Header
 from ..model.params import ParameterError
 from .entry import STOP_SIGNALS, STOPPED
 from .parameters import NodeParameter
-from .topics import CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of, stamp_of
+from .topics import ANOTHER_RUN, CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of, stamp_of
 
 # Reliable and transient-local: a subscriber matched after a message was sent still
 # gets it, so the first messages after discovery cannot be lost.  The depth covers the
@@ -201,6 +201,12 @@ def silent_peer(topic: str, subscription, what: str) -> str:
     state = ('stopped answering' if subscription.get_publisher_count() else
              'not running (no publisher matched)')
     return f'{publisher_of(topic)} ({what}): {state}'
+
+
+def another_run(node) -> str:
+    """What a step from outside this run's lockstep means, for a message naming it."""
+    return (f'{ANOTHER_RUN}{node.get_namespace()} in ROS domain '
+            f'{node.context.get_domain_id()}; give it another --namespace or ROS_DOMAIN_ID')
 
 
 class StopSignal:

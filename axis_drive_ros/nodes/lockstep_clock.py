@@ -36,6 +36,7 @@ from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
     ProgressWatch,
+    another_run,
     grant_interval,
     guard_interruption,
     ros_session,
@@ -101,7 +102,8 @@ class LockstepClock(Node):
         self.failure_publishers = [self.stop]
         self.sub = subscribe(self, Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS)
         self.done_forms = tuple(HeaderWire(o) for o in self.observers)
-        self.grant_every = grant_interval(machine.run.lockstep_window)
+        self.window = machine.run.lockstep_window
+        self.grant_every = grant_interval(self.window)
         # Serialized messages (raw): see wire.py.
         wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
         self.done_subs = [subscribe(
@@ -143,6 +145,12 @@ class LockstepClock(Node):
             return
         if self.latest.get(participant, step) >= step:
             return
+        if step > self.k + self.window and participant in LAST_TOPIC \
+                and not self.finished.done():
+            # No host of this run gets further ahead than the lockstep window (an observer
+            # may: one that only watches can report the last step at once).
+            return self.give_up(f'{participant!r} reports step {step} while the clock is at '
+                                f'step {self.k}: {another_run(self)}')
         self.latest[participant] = step
         while not self.finished.done() and self.ready():
             self.watch.progress()
@@ -176,10 +184,14 @@ class LockstepClock(Node):
         missing = self.waiting_for()
         what = ('did not start' if self.k == 0 else
                 f'did not complete step {min(self.latest[m] for m in missing) + 1}')
-        self.error = (f"participant {', '.join(repr(m) for m in missing)} {what} "
-                      f'within {limit:g} s of wall time')
-        self.get_logger().error(self.error)
-        self.stop.publish(String(data=self.error))
+        self.give_up(f"participant {', '.join(repr(m) for m in missing)} {what} "
+                     f'within {limit:g} s of wall time')
+
+    def give_up(self, error: str) -> None:
+        """End the run as failed: log ``error`` and tell every node on lockstep/stop."""
+        self.error = error
+        self.get_logger().error(error)
+        self.stop.publish(String(data=error))
         self.finished.set_result(False)
 
 

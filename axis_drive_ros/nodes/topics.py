@@ -67,6 +67,8 @@ STEP_TOPIC = 'lockstep/clock'  # rosgraph_msgs/Clock in the axis namespace: the 
 STOP_TOPIC = 'lockstep/stop'   # std_msgs/String: why the clock gave up on the run
 CLOCK_STOPPED = 'the clock stopped the run: '
 """How the error of a node stopped by the clock's ``lockstep/stop`` begins."""
+ANOTHER_RUN = 'another run is publishing on '
+"""How an error that finds a second run in the same ROS domain and namespace goes on."""
 
 
 @dataclass(frozen=True)
