@@ -190,3 +190,15 @@ def test_steady_state_error_from_the_step_the_motion_ends(rows, ended):
     got = in_chunks(hand_run(rows), [])
     assert (got['steady_state_error_m'] == pytest.approx(1e-6, rel=1e-9)) is ended
     assert (got['steady_state_error_m'] is None) is not ended
+
+
+def test_a_sine_has_the_same_keys_with_the_trapezoid_metrics_null():
+    sine = DemandParams(profile='sine', peak_velocity=0.1, frequency=2.0)
+    metrics = RunMetrics(sine, 1e-3)
+    metrics.add(hand_run())
+    got, trapezoid = metrics.result(), in_chunks(hand_run(), [])
+    assert got.keys() == trapezoid.keys()
+    assert got['profile'] == 'sine' and got['exchange_period_s'] == 1e-3
+    for name in ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'cruise_following_error_m',
+                 'steady_state_error_m'):
+        assert got[name] is None and trapezoid[name] is not None, name
