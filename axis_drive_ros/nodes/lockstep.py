@@ -220,6 +220,11 @@ class StopSignal:
 
     @classmethod
     def handler(cls, signum, frame):
+        # Only the first stop counts.  Under ros2 launch a Ctrl-C brings two SIGINTs (the
+        # terminal's, then launch's own); raised again during the teardown, a
+        # KeyboardInterrupt can land inside rclpy's C++ and abort the process.
+        if cls.signum is not None:
+            return
         cls.signum = signum
         # Armed here: the KeyboardInterrupt can surface anywhere, even inside the
         # guard_interruption that would arm it otherwise.

@@ -141,3 +141,33 @@ def test_a_signal_during_construction(name, faulty_nodes):
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and 'Traceback' not in p.stderr, p.stderr
     assert f'load: stopped by {name}' in p.stderr
+
+
+@pytest.mark.parametrize('name', ['drive', 'lockstep_clock'])
+def test_a_second_sigint_while_the_node_stops_is_quiet(tmp_path, side_node, name):
+    # Ctrl-C under ros2 launch: the terminal's SIGINT reaches every node, then launch sends
+    # each one its own.  The second lands while the node tears down; raised there as a
+    # KeyboardInterrupt it surfaced inside rclpy's C++ (terminate, abort: exit -6) or as a
+    # traceback (exit 1).  Sent as soon as the node says it stopped, a few times over.
+    for attempt in range(3):
+        p = subprocess.Popen([installed(name), *node_args(name, tmp_path)],
+                             stderr=subprocess.PIPE, text=True)
+        try:
+            with side_node('watcher', clock=False) as (node, executor, _):
+                deadline = time.monotonic() + 30
+                while (name, '/lonely') not in node.get_node_names_and_namespaces():
+                    assert time.monotonic() < deadline and p.poll() is None
+                    executor.spin_once(timeout_sec=0.05)
+            p.send_signal(signal.SIGINT)
+            lines = []
+            while not lines or lines[-1] != f'{name}: stopped by SIGINT\n':
+                line = p.stderr.readline()
+                assert line, ''.join(lines)
+                lines.append(line)
+            p.send_signal(signal.SIGINT)
+            err = ''.join(lines) + p.communicate(timeout=20)[1]
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        assert p.returncode == 0 and 'Traceback' not in err and 'terminate' not in err, err
