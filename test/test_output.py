@@ -305,23 +305,28 @@ def test_force_deletes_only_what_it_checked(tmp_path, earlier, monkeypatch):
 
 
 def test_a_signal_during_the_renames_waits_for_them():
-    """SIGINT sent to the process while another thread is there (as DDS's or tqdm's are):
-    the kernel gives it to that thread, yet it must still wait for the renames' end."""
+    """SIGINT sent to the process by another thread (as DDS's or tqdm's are there): that
+    thread gets it, as it does not block it, yet it must still wait for the renames' end."""
     import threading
 
     from axis_drive_ros.output import _signals_held
-    stop = threading.Event()
-    other = threading.Thread(target=stop.wait)
+    go, sent = threading.Event(), threading.Event()
+
+    def send():
+        go.wait()
+        os.kill(os.getpid(), signal.SIGINT)    # delivered to this thread, at once
+        sent.set()
+    other = threading.Thread(target=send)
     other.start()
     steps = []
     try:
         with pytest.raises(KeyboardInterrupt):
             with _signals_held():
-                os.kill(os.getpid(), signal.SIGINT)
-                for k in range(200):           # the handler would run between these
-                    time.sleep(0.001)
+                go.set()
+                sent.wait(60)
+                for k in range(100):           # the handler would run between these
                     steps.append(k)
     finally:
-        stop.set()
+        go.set()
         other.join()
-    assert len(steps) == 200
+    assert len(steps) == 100
