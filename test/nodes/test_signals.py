@@ -80,6 +80,15 @@ def node_args(name: str, tmp_path) -> list[str]:
     return ['--ros-args', '-r', '__ns:=/lonely', *extra]
 
 
+def wait_until_up(p, name: str, side_node) -> None:
+    """Until node ``name`` (process ``p``, alone in /lonely) is in the ROS graph."""
+    with side_node('watcher', clock=False) as (node, executor, _):
+        deadline = time.monotonic() + 30
+        while (name, '/lonely') not in node.get_node_names_and_namespaces():
+            assert time.monotonic() < deadline and p.poll() is None
+            executor.spin_once(timeout_sec=0.05)
+
+
 @pytest.mark.parametrize('sig', STOPS, ids=lambda s: s.name)
 @pytest.mark.parametrize('name', NODE_EXECUTABLES)
 def test_a_stop_while_the_node_is_importing_is_quiet(tmp_path, name, sig):
@@ -116,11 +125,7 @@ def test_a_running_node_stopped_by_a_signal_exits_0_and_says_so(tmp_path, side_n
     p = subprocess.Popen([installed(name), *node_args(name, tmp_path)],
                          stderr=subprocess.PIPE, text=True)
     try:
-        with side_node('watcher', clock=False) as (node, executor, _):
-            deadline = time.monotonic() + 30
-            while (name, '/lonely') not in node.get_node_names_and_namespaces():
-                assert time.monotonic() < deadline and p.poll() is None
-                executor.spin_once(timeout_sec=0.05)
+        wait_until_up(p, name, side_node)
         p.send_signal(sig)   # in its spin (or still in its constructor: either must work)
         _, err = p.communicate(timeout=20)
     finally:
@@ -153,11 +158,7 @@ def test_a_second_sigint_while_the_node_stops_is_quiet(tmp_path, side_node, name
         p = subprocess.Popen([installed(name), *node_args(name, tmp_path)],
                              stderr=subprocess.PIPE, text=True)
         try:
-            with side_node('watcher', clock=False) as (node, executor, _):
-                deadline = time.monotonic() + 30
-                while (name, '/lonely') not in node.get_node_names_and_namespaces():
-                    assert time.monotonic() < deadline and p.poll() is None
-                    executor.spin_once(timeout_sec=0.05)
+            wait_until_up(p, name, side_node)
             p.send_signal(signal.SIGINT)
             lines = []
             while not lines or lines[-1] != f'{name}: stopped by SIGINT\n':
