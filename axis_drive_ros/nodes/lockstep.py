@@ -152,22 +152,22 @@ class ProgressWatch:
     def __init__(self, period: float):
         self.late_after = max(1.0, 4 * period)   # a tick this overdue: we were not running
         self.since = self.tick_at = time.monotonic()
+        self.resumed = -RESUME_GRACE   # when a late tick was last seen
         self.suspect = False
 
     def progress(self) -> None:
         self.since = time.monotonic()
 
-    def idle(self) -> float:
-        """Wall time [s] counted since the last progress."""
-        return time.monotonic() - self.since
-
     def expired(self, limit: float) -> bool:
         """True once ``limit`` seconds of counted time have passed without progress."""
         now = time.monotonic()
         late, self.tick_at = now - self.tick_at > self.late_after, now
-        if late:   # what peers sent meanwhile may need a resend (see RESUME_GRACE)
-            self.since = now + RESUME_GRACE
-        if late or now - self.since <= limit:
+        if late:
+            self.resumed = now
+        # After a resume, steps that completed from what was queued do not end the grace:
+        # what peers sent meanwhile may still need a resend (see RESUME_GRACE).
+        start = max(self.since, self.resumed + RESUME_GRACE)
+        if late or now - start <= limit:
             self.suspect = False
             return False
         confirmed, self.suspect = self.suspect, True

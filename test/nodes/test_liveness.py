@@ -133,6 +133,23 @@ def test_a_late_watchdog_tick_restarts_the_allowance(monkeypatch):
     assert watch.expired(2.0)       # still nothing on the next tick: confirmed
 
 
+def test_steps_done_from_the_queue_after_a_resume_keep_the_grace(monkeypatch):
+    from axis_drive_ros.nodes import lockstep
+    clock = FakeTime()
+    monkeypatch.setattr(lockstep.time, 'monotonic', clock)
+    watch = lockstep.ProgressWatch(0.25)
+    clock.now += 5.0
+    assert not watch.expired(2.0)   # late: resumed
+    watch.progress()                # the steps that were queued complete at once
+    for _ in range(int((2.0 + lockstep.RESUME_GRACE) / 0.25)):
+        clock.now += 0.25
+        assert not watch.expired(2.0)
+    clock.now += 0.25
+    assert not watch.expired(2.0)
+    clock.now += 0.25
+    assert watch.expired(2.0)
+
+
 def test_progress_between_suspicion_and_confirmation_clears_it(monkeypatch):
     from axis_drive_ros.nodes import lockstep
     clock = FakeTime()
