@@ -89,6 +89,19 @@ SECTIONS: dict[str, dict[str, type[Params]]] = {
 """Node -> component -> parameter class.  ``run`` is the ``/**`` block all nodes share."""
 
 
+def _unknown_section_hint(key: str) -> str:
+    """Text for a ``--set`` key whose first part names no node.
+
+    A component's parameter without its node (``slide.mass``, as ``ros2 param`` names it)
+    gets the node added; anything else the closest node name.
+    """
+    comp = key.rpartition('.')[0]
+    for node, comps in SECTIONS.items():
+        if comp and comp in comps:
+            return f"unknown section; did you mean '{node}.{key}'?"
+    return unknown_key_hint(key.partition('.')[0], SECTIONS).replace('parameter', 'section')
+
+
 class ConfigError(ValueError):
     """A configuration problem, reported as one line."""
 
@@ -180,8 +193,7 @@ class Machine:
             parts = key.strip().split('.')
             section = parts[0]
             if section not in SECTIONS:
-                raise ParameterError(key, raw, unknown_key_hint(section, SECTIONS)
-                                     .replace('parameter', 'section'))
+                raise ParameterError(key, raw, _unknown_section_hint(key.strip()))
             comps = SECTIONS[section]
             comp, name = ('', parts[1]) if section == 'run' and len(parts) == 2 else (
                 '.'.join(parts[1:-1]), parts[-1])

@@ -211,6 +211,8 @@ def test_with_overrides_applies_values():
     ('load.slide.mas=3', ['load.slide.mas', "did you mean 'mass'"]),
     ('load.slid.mass=3', ['load.slid', "did you mean 'slide'"]),
     ('lod.slide.mass=3', ['lod', "did you mean 'load'"]),
+    ('slide.mass=450', ['slide.mass', '450', "did you mean 'load.slide.mass'"]),
+    ('preamplifier.gain=9e5', ['preamplifier.gain', "did you mean 'drive.preamplifier.gain'"]),
     ('load.ballscrew.efficiency=1.2', ['load.ballscrew.efficiency', '1.2', '(0, 1]']),
     ('load.coupling.efficiency=0', ['load.coupling.efficiency', '0.0', '(0, 1]']),
     ('load.ballscrew.lead=0', ['load.ballscrew.lead', '0.0']),
