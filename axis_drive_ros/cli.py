@@ -408,7 +408,8 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument('--crossover-hz', type=float, default=50.0,
                       help='velocity loop crossover (Hz, default 50)')
     tune.add_argument('--a', type=float, default=3.0,
-                      help='symmetric optimum spacing a (default 3: 53 deg phase margin)')
+                      help='symmetric optimum spacing a (default 3: 53 deg phase margin '
+                           'of the ideal loop, 51 with the current loop lag)')
     tune.add_argument('--rise-time', type=float, default=0.08,
                       help='target 10-90 %% rise of the slide speed (s, default 0.08)')
     tune.set_defaults(func=cmd_tune)
