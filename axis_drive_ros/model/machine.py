@@ -321,8 +321,9 @@ def parse_parameter_file(doc: Any, node_parameters=None) -> dict[str, dict[str, 
             continue
         if section is None:
             known = [yaml_key(s) for s in SECTIONS]
-            raise ParameterError(str(key), '...', unknown_key_hint(str(key), known)
-                                 .replace('parameter', 'node'))
+            raise ConfigError(f'{key}: ' + unknown_key_hint(str(key), known)
+                              .replace('parameter', 'node section')
+                              + f" (one of {', '.join(known)}, or a node's full name)")
         if not isinstance(block, dict) or set(block) != {'ros__parameters'}:
             raise ConfigError(f'{key}: expected a single ros__parameters mapping')
         params = block['ros__parameters'] or {}

@@ -309,6 +309,15 @@ def test_load_bad_values_name_file_and_key(tmp_path, text, parts):
 # TypeError / AttributeError without the file name
 
 
+@pytest.mark.parametrize('key', ['foo', '/x_axis/**'])
+def test_load_unknown_top_level_key_lists_the_sections(tmp_path, key):
+    path = _write(tmp_path, f'{key}:\n  ros__parameters: {{}}\n')
+    with pytest.raises(ConfigError) as err:
+        Machine.load(path)
+    text = _one_line(err.value, path, key, 'unknown node section', '/**/load')
+    assert "'...'" not in text
+
+
 @pytest.mark.parametrize('text', ['/**:\n  ros__parameters: 5\n',
                                   '/**/load:\n  ros__parameters: [1, 2]\n'])
 def test_load_scalar_ros_parameters_block(tmp_path, text):
