@@ -382,13 +382,16 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--mode', choices=('processes', 'in-process', 'pure'), default='processes',
                      help='processes: every node its own process (default); in-process: all '
                           'nodes on one executor here; pure: the core scheduler, no ROS')
-    run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'))
+    run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'),
+                     help='demand shape (default: controller.demand.profile, trapezoid)')
     run.add_argument('--namespace', metavar='NS', help='axis namespace (default /x_axis)')
     run.add_argument('--ros-param', action='append', metavar='NODE.NAME=VALUE',
                      help='a parameter of one node, e.g. lockstep_clock.participant_timeout=5, '
                           'in every mode and recorded in config.yaml (repeatable; a machine '
                           'parameter such as load.slide.mass=450 is the same as --set)')
-    run.add_argument('--duration', type=float, metavar='S', help='simulated time (s)')
+    run.add_argument('--duration', type=float, metavar='S',
+                     help='simulated time (s; default: run.duration, 0.6), rounded up to '
+                          'whole exchange steps')
     run.add_argument('--out', required=True, metavar='DIR', help='output directory')
     run.add_argument('--force', action='store_true', help=FORCE_HELP)
     run.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
