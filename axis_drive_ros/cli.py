@@ -324,8 +324,9 @@ def cmd_params(args) -> int:
         for r in rows:
             print('| ' + ' | '.join(c.replace('|', '\\|') for c in r) + ' |')
         return 0
-    widths = [max(len(r[i]) for r in rows) for i in range(5)]
-    for r in rows:
+    header = ('node', 'parameter', 'unit', 'value', 'range', 'meaning', 'source')
+    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(5)]
+    for r in (header, *rows):
         print('  '.join(c.ljust(w) for c, w in zip(r[:5], widths)) + '  ' + r[5]
               + (f' [{r[6]}]' if r[6] != '-' else ''))
     return 0

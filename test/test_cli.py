@@ -76,8 +76,12 @@ def test_params_lists_every_parameter(capsys):
     text = capsys.readouterr().out
     machine = Machine.default()
     n = sum(len(p.specs()) for comps in machine.values.values() for p in comps.values())
-    assert len(text.strip().splitlines()) == n
+    header, *lines = text.strip().splitlines()
+    assert len(lines) == n
+    assert header.split() == ['node', 'parameter', 'unit', 'value', 'range', 'meaning',
+                              '[source]']
     assert re.search(r'^load +slide\.mass +kg ', text, re.M) and 'MODEL.md 200-500 kg' in text
+    assert lines[0].index('run.exchange_period') == header.index('parameter')
 
 
 def test_tune_prints_the_default_gains(capsys):
