@@ -166,6 +166,7 @@ def test_rise_and_cruise_error_wherever_the_chunks_are_cut(cuts):
     got = in_chunks(hand_run(), cuts)
     assert got['profile'] == 'trapezoid'
     assert got['rise_time_s'] == pytest.approx(0.080, abs=1e-12)      # 10 % at 10, 90 % at 90
+    assert got['overshoot_pct'] == 0.0                                # never above 0.1 m/s
     assert got['cruise_following_error_m'] == pytest.approx(7e-6, rel=1e-9)
 
 
