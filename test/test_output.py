@@ -304,29 +304,36 @@ def test_force_deletes_only_what_it_checked(tmp_path, earlier, monkeypatch):
     assert (tmp_path / beside[0] / 'metrics.json').read_text() == '{}'
 
 
+SIGNAL_DURING_RENAMES = r"""
+import os, signal, sys, threading
+sys.path.insert(0, sys.argv[1])
+from axis_drive_ros.output import _signals_held
+go, sent = threading.Event(), threading.Event()
+
+def send():
+    go.wait()
+    os.kill(os.getpid(), signal.SIGINT)    # delivered to this thread, at once
+    sent.set()
+
+other = threading.Thread(target=send)
+other.start()
+steps = []
+try:
+    with _signals_held():
+        go.set()
+        sent.wait(60)
+        for k in range(100):               # the handler would run between these
+            steps.append(k)
+except KeyboardInterrupt:
+    print('interrupted after', len(steps))
+other.join()
+"""
+
+
 def test_a_signal_during_the_renames_waits_for_them():
     """SIGINT sent to the process by another thread (as DDS's or tqdm's are there): that
-    thread gets it, as it does not block it, yet it must still wait for the renames' end."""
-    import threading
-
-    from axis_drive_ros.output import _signals_held
-    go, sent = threading.Event(), threading.Event()
-
-    def send():
-        go.wait()
-        os.kill(os.getpid(), signal.SIGINT)    # delivered to this thread, at once
-        sent.set()
-    other = threading.Thread(target=send)
-    other.start()
-    steps = []
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            with _signals_held():
-                go.set()
-                sent.wait(60)
-                for k in range(100):           # the handler would run between these
-                    steps.append(k)
-    finally:
-        go.set()
-        other.join()
-    assert len(steps) == 100
+    thread gets it, as it does not block it, yet it must still wait for the renames' end.
+    (In a fresh interpreter: nothing another test left can change the signal state.)"""
+    r = subprocess.run([sys.executable, '-c', SIGNAL_DURING_RENAMES, str(REPO)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == 'interrupted after 100', r.stdout + r.stderr
