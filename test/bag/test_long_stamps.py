@@ -104,6 +104,14 @@ def test_metadata_of_a_3_s_run(long_run):
     assert meta['message_count'] == 6 * 3001
     assert meta['custom_data']['axis_drive_ros.final_step'] == '3000'
     assert meta['custom_data']['axis_drive_ros.steps_recorded'] == '3001'
+    assert meta['files'] == [{'path': 'bag_0.mcap',
+                              'starting_time': {'nanoseconds_since_epoch': 0},
+                              'duration': {'nanoseconds': 3_000_000_000},
+                              'message_count': 6 * 3001}]
+    with open(long_run / 'bag' / 'bag_0.mcap', 'rb') as f:
+        records = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    assert records['axis_drive_ros'] == {'format': '1', 'exchange_period_ns': '1000000',
+                                         'final_step': '3000', 'chunk_steps': '200'}
 
 
 def test_read_run_of_a_3_s_run(long_run):
