@@ -308,6 +308,9 @@ SIGNAL_DURING_RENAMES = r"""
 import os, signal, sys, threading
 sys.path.insert(0, sys.argv[1])
 from axis_drive_ros.output import _signals_held
+# As an interactive shell has it (a shell's background job starts with SIGINT ignored).
+signal.signal(signal.SIGINT, signal.default_int_handler)
+signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 go, sent = threading.Event(), threading.Event()
 
 def send():
@@ -333,7 +336,7 @@ other.join()
 def test_a_signal_during_the_renames_waits_for_them():
     """SIGINT sent to the process by another thread (as DDS's or tqdm's are there): that
     thread gets it, as it does not block it, yet it must still wait for the renames' end.
-    (In a fresh interpreter: nothing another test left can change the signal state.)"""
+    (In a fresh interpreter, SIGINT handled as in an interactive shell.)"""
     r = subprocess.run([sys.executable, '-c', SIGNAL_DURING_RENAMES, str(REPO)],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == 'interrupted after 100', r.stdout + r.stderr
