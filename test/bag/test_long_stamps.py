@@ -16,8 +16,10 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
 from axis_drive_ros import cli
+from axis_drive_ros.bag.definitions import bag_topics
 from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.bag.reader import read_run
+from axis_drive_ros.bag.writer import bag_metadata
 from axis_drive_ros.model.scheduler import Trace
 from axis_drive_ros.nodes.topics import stamp_of, step_of
 
@@ -141,3 +143,10 @@ def test_writer_log_times_past_one_second(long_run, tmp_path):
     assert (stamps[1001].sec, stamps[1001].nanosec) == (2, 502_500_000)
     assert (stamps[3000].sec, stamps[3000].nanosec) == (7, 500_000_000)
     assert np.diff([s.sec * 10**9 + s.nanosec for s in stamps]).tolist() == [2_500_000] * 3000
+
+
+def test_metadata_of_a_bag_with_no_step():
+    topics = bag_topics('/x_axis')
+    meta = bag_metadata(topics, [0] * len(topics), MS, 0, 3000, 'stopped after step -1')
+    assert meta['duration'] == {'nanoseconds': 0} and meta['message_count'] == 0
+    assert meta['files'][0]['duration'] == {'nanoseconds': 0}
