@@ -92,8 +92,9 @@ PARAMETERS = (
     NodeParameter('stats_file', '', 'JSON file for the stepping wall time and counts (optional)'),
     PEER_TIMEOUT)
 """The recorder's own parameters besides the run settings."""
-SUBSCRIPTION_DEPTH = 100
-"""Reader-side queue depth: far more than the steps the recorder may trail."""
+SUBSCRIPTION_DEPTH = 1000
+"""Reader-side queue depth: far more than the steps the recorder may trail in a run, and
+as deep as a replay's history (nodes/replay.py), which runs ahead of its readers."""
 
 
 def _deep(profile: QoSProfile) -> QoSProfile:

@@ -39,9 +39,19 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
+REPLAY_DEPTH = 1000
+"""History kept by each replay publisher: a reliable reader may trail the replay by this
+many messages (1 s of a 1 kHz run) before the oldest is overwritten and lost to it.  The
+recorded depth (the lockstep's 20) was for peers in lockstep; a replay runs ahead of its
+readers, and a loaded machine's recorder fell 20 behind."""
+
+
 def recorded_qos(channel) -> QoSProfile:
-    """The QoS a channel's publisher offered (rosbag2's ``offered_qos_profiles``)."""
-    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20)
+    """The QoS a channel's publisher offered (rosbag2's ``offered_qos_profiles``).
+
+    Its history is at least :data:`REPLAY_DEPTH`.
+    """
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REPLAY_DEPTH)
     try:
         profiles = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '')) or []
     except yaml.YAMLError:
@@ -52,7 +62,7 @@ def recorded_qos(channel) -> QoSProfile:
                            (2, 'best_effort') else ReliabilityPolicy.RELIABLE)
         qos.durability = (DurabilityPolicy.TRANSIENT_LOCAL if p.get('durability') in
                           (1, 'transient_local') else DurabilityPolicy.VOLATILE)
-        qos.depth = max(int(p.get('depth', 20) or 20), 20)
+        qos.depth = max(int(p.get('depth', 0) or 0), REPLAY_DEPTH)
     return qos
 
 
@@ -67,7 +77,11 @@ class Replay(Node):
         self.wait_subscribers = wait_subscribers
         self.topics = set(topics) if topics else None
         self.publishers_by_channel: dict[int, object] = {}
-        self.clock = self.create_publisher(Clock, CLOCK_TOPIC, 10)
+        # Reliable and transient-local: heard by every /clock reader, ours (the recorder's
+        # transient-local one) as well as a default volatile one.
+        self.clock = self.create_publisher(Clock, CLOCK_TOPIC, QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=REPLAY_DEPTH,
+            reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.count = 0
 
     def publisher_for(self, schema, channel):

@@ -5,6 +5,7 @@
 import subprocess
 import sys
 
+import pytest
 from mcap.reader import make_reader
 
 from axis_drive_ros.nodes.replay import locate_mcap
@@ -16,7 +17,8 @@ def messages(path):
                       for _, c, m in make_reader(f).iter_messages())
 
 
-def test_replayed_bag_recorded_again_is_the_same(tmp_path):
+@pytest.mark.parametrize('rate', ['2', '0'])   # 0: as fast as possible, ahead of the reader
+def test_replayed_bag_recorded_again_is_the_same(tmp_path, rate):
     run = tmp_path / 'run'
     subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
                     '--duration', '0.3', '--quiet', '--out', str(run)], check=True, timeout=120)
@@ -27,10 +29,11 @@ def test_replayed_bag_recorded_again_is_the_same(tmp_path):
         stderr=subprocess.PIPE, text=True)
     try:
         replay = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'replay', str(run),
-                                 '--rate', '2', '--wait-subscribers', '30'],
+                                 '--rate', rate, '--wait-subscribers', '30'],
                                 capture_output=True, text=True, timeout=120)
         assert replay.returncode == 0, replay.stderr
         assert recorder.wait(timeout=60) == 0, recorder.stderr.read()
+        assert 'incompatible QoS' not in recorder.stderr.read()   # replay's /clock is heard
     finally:
         if recorder.poll() is None:
             recorder.kill()
