@@ -4,6 +4,8 @@
 
 import struct
 
+import numpy as np
+import pytest
 import yaml
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2.metadata import parse_qos
@@ -108,3 +110,76 @@ def test_padding_is_zeroed_even_once_the_canonical_form_is_known():
 def test_unknown_layout_is_left_untouched():
     data = serialize_message(joint_state(['a']))
     assert cdr.canonical(JOINT_STATE, data[:-3]) == data[:-3]
+
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+def rosbags_joint_state(names, sizes, frame_id):
+    """A JointState serialized by rosbags, which writes its padding as zeros."""
+    t = STORE.types
+    stamp = t['builtin_interfaces/msg/Time'](sec=3, nanosec=7)
+    position, velocity, effort = (np.arange(n, dtype=np.float64) + 0.5 for n in sizes)
+    msg = t[JOINT_STATE](header=t[cdr.HEADER](stamp=stamp, frame_id=frame_id),
+                         name=list(names), position=position, velocity=velocity, effort=effort)
+    return bytes(STORE.serialize_cdr(msg, JOINT_STATE))
+
+
+def ignored_bytes(data, type_name):
+    """The positions whose value rosbags' deserializer ignores (the padding), by trial."""
+    found = []
+    for i in range(4, len(data)):
+        changed = bytearray(data)
+        changed[i] ^= 0xa5
+        try:
+            again = STORE.serialize_cdr(STORE.deserialize_cdr(bytes(changed), type_name),
+                                        type_name)
+        except Exception:  # noqa: BLE001 - a length or count byte: not padding
+            continue
+        if bytes(again) == data:
+            found.append(i)
+    return found
+
+
+SHAPES = [([], (0, 0, 0), ''), (['a'], (1, 1, 1), ''), (['ab', 'c'], (2, 0, 1), 'xyz'),
+          (['abcde'] * 3, (3, 3, 0), 'fr'), (['q'] * 5, (0, 5, 5), 'frame')]
+
+
+@pytest.mark.parametrize('names, sizes, frame_id', SHAPES)
+def test_padding_and_canonical_form_agree_with_rosbags(names, sizes, frame_id, monkeypatch):
+    # Forget the layouts other tests taught it, so this one is parsed here.
+    monkeypatch.setattr(cdr, '_LAYOUTS', {})
+    monkeypatch.setattr(cdr, '_CANONICAL_FORMS', {})
+    clean = rosbags_joint_state(names, sizes, frame_id)
+    pads = ignored_bytes(clean, JOINT_STATE)
+    assert [i for a, b in cdr.padding(JOINT_STATE, clean) for i in range(a, b)] == pads
+    dirty = bytearray(clean)
+    for i in pads:
+        dirty[i] = 0xee
+    other = bytearray(dirty)
+    other[4:12] = bytes(range(8))   # another stamp: the structure is what is cached
+    # First sight (layout parsed), then the layout known, then the clean form known.
+    assert cdr.canonical(JOINT_STATE, bytes(dirty)) == clean
+    assert cdr.canonical(JOINT_STATE, dirty) == clean
+    assert cdr.canonical(JOINT_STATE, clean) == clean
+    assert cdr.canonical(JOINT_STATE, bytes(other)) == clean[:4] + bytes(range(8)) + clean[12:]
+    assert cdr.stamp_nanoseconds(clean) == 3_000_000_007
+
+
+def test_a_header_padded_to_its_end_and_a_clock_with_no_padding():
+    t = STORE.types
+    stamp = t['builtin_interfaces/msg/Time'](sec=-2, nanosec=999_999_999)
+    header = bytes(STORE.serialize_cdr(t[cdr.HEADER](stamp=stamp, frame_id='a'), cdr.HEADER))
+    assert len(header) == 18 and ignored_bytes(header, cdr.HEADER) == []
+    # The body (14 bytes) padded to its 4-byte alignment, as rclpy sends it.
+    padded = header + b'\x01\x02'
+    assert cdr.padding(cdr.HEADER, padded) == [(18, 20)]
+    assert cdr.canonical(cdr.HEADER, padded) == header + bytes(2)
+    assert cdr.padding(cdr.HEADER, header + bytes(7)) == [(18, 25)]   # to an 8-byte end
+    assert cdr.padding(cdr.HEADER, header + bytes(8)) is None   # more than padding
+    clock = bytes(STORE.serialize_cdr(t[CLOCK](clock=stamp), CLOCK))
+    assert cdr.padding(CLOCK, clock) == []
+    assert cdr.stamp_nanoseconds(clock) == -1_000_000_001
+    big_endian = bytes(STORE.serialize_cdr(t[CLOCK](clock=stamp), CLOCK, little_endian=False))
+    assert big_endian[:4] == bytes(4) and big_endian != clock
+    assert cdr.stamp_nanoseconds(big_endian) == -1_000_000_001

@@ -76,6 +76,16 @@ def test_a_step_is_one_message_per_channel_written_whole():
     writer.add_step(0, [b'one'])
     with pytest.raises(ValueError, match='a channel registered after the first step'):
         writer.register_channel('/b', 'cdr', 1, {})
+    with pytest.raises(ValueError, match='a schema registered after the first step'):
+        writer.register_schema('t', 'ros2msg', b'')
+
+
+def test_chunks_are_zstd_by_default():
+    got = io.BytesIO()
+    script(StepWriter(got), 3, 2, StepWriter.add_step)
+    got.seek(0)
+    summary = make_reader(got).get_summary()
+    assert [c.compression for c in summary.chunk_indexes] == ['zstd', 'zstd']
 
 
 def test_unknown_compression():
