@@ -8,12 +8,13 @@ import shutil
 import numpy as np
 import pytest
 import yaml
+from mcap.writer import Writer
 from rosbags.rosbag2 import Reader
 
 from axis_drive_ros.bag.definitions import bag_topics
 from axis_drive_ros.bag.messages import TraceMessages
-from axis_drive_ros.bag.reader import BagError, read_run
-from axis_drive_ros.bag.writer import BagExists, BagWriter
+from axis_drive_ros.bag.reader import BagError, read_run, run_length
+from axis_drive_ros.bag.writer import INFO_RECORD, BagExists, BagWriter
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -130,3 +131,53 @@ def test_no_bag_is_a_one_line_error(tmp_path):
     (tmp_path / 'x.mcap').write_bytes(b'not an mcap file')
     with pytest.raises(BagError, match='not an MCAP file'):
         read_run(str(tmp_path / 'x.mcap'))
+
+
+def test_metadata_without_counts_or_bag_information_is_reported(tmp_path, messages):
+    start(tmp_path / 'bag', messages, 201).close()
+    meta = tmp_path / 'bag' / 'metadata.yaml'
+    info = yaml.safe_load(meta.read_text())
+    del info['rosbag2_bagfile_information']['topics_with_message_count']
+    meta.write_text(yaml.safe_dump(info))
+    assert read_run(str(tmp_path)).problem == 'metadata.yaml does not match the MCAP message counts'
+    meta.write_text(yaml.safe_dump({'other': 1}))
+    assert read_run(str(tmp_path)).problem == 'unreadable metadata.yaml (KeyError)'
+
+
+def foreign_mcap(path, info: bool, late_channel: bool):
+    """An MCAP written by mcap's own Writer: a clock message, maybe no info record before
+    it, maybe a second channel registered after it."""
+    with open(path, 'wb') as f:
+        writer = Writer(f)
+        writer.start('ros2', 'test')
+        schema = writer.register_schema('rosgraph_msgs/msg/Clock', 'ros2msg', b'')
+        clock = writer.register_channel('/clock', 'cdr', schema)
+        if info:
+            writer.add_metadata(INFO_RECORD, {'exchange_period_ns': '1000000', 'final_step': '3'})
+        writer.add_message(clock, log_time=0, data=bytes(12), publish_time=0)
+        if late_channel:
+            other = writer.register_channel('/x', 'cdr', schema)
+            writer.add_message(other, log_time=0, data=bytes(12), publish_time=0)
+        writer.finish()
+    return str(path)
+
+
+def test_a_bag_not_written_by_the_recorder_is_a_one_line_error(tmp_path):
+    path = foreign_mcap(tmp_path / 'a.mcap', info=False, late_channel=False)
+    with pytest.raises(BagError) as err:
+        read_run(path)
+    assert str(err.value) == (f"{path}: not an axis_drive_ros bag (no 'axis_drive_ros' record "
+                              'before the first message)')
+    with pytest.raises(BagError) as err:
+        run_length(path)
+    assert str(err.value) == f"{path}: no 'axis_drive_ros' record before the first message"
+    path = foreign_mcap(tmp_path / 'b.mcap', info=True, late_channel=True)
+    assert run_length(path) == 3
+    with pytest.raises(BagError) as err:
+        read_run(path)
+    assert str(err.value) == f'{path}: channel 2 registered after the first message'
+    damaged = tmp_path / 'c.mcap'
+    damaged.write_bytes(b'\x89MCAP0\r\n' + b'garbage!' * 4)
+    with pytest.raises(BagError) as err:
+        run_length(str(damaged))
+    assert str(err.value) == f'{damaged}: unreadable (RecordLengthLimitExceeded)'
