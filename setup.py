@@ -27,15 +27,12 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.11',   # Popen(process_group=)
     tests_require=['pytest'],
+    # The node executables are plain scripts (see scripts/drive), installed beside
+    # axis-sim and, by setup.cfg, to lib/axis_drive_ros for ros2 run.
+    scripts=sorted(glob('scripts/*')),
     entry_points={
         'console_scripts': [
             'axis-sim = axis_drive_ros.cli:main',
-            'controller = axis_drive_ros.nodes.entry:controller',
-            'drive = axis_drive_ros.nodes.entry:drive',
-            'load = axis_drive_ros.nodes.entry:load',
-            'lockstep_clock = axis_drive_ros.nodes.entry:lockstep_clock',
-            'replay = axis_drive_ros.nodes.entry:replay',
-            'recorder = axis_drive_ros.nodes.entry:recorder',
         ],
     },
 )

@@ -12,6 +12,7 @@ checked by hand with the real tools, see the README's workspace section).
 """
 
 import configparser
+import os
 import re
 import sys
 import types
@@ -64,11 +65,9 @@ def test_launch_file_starts_the_runners_nodes_with_the_config(launch_file):
     assert args['params_file'] == '/opt/share/axis_drive_ros/config/axis.yaml'
     # A new bag name each launch, of the form ros2 bag record gives (never the last one's).
     assert re.fullmatch(r'axis_bag_\d{4}_\d\d_\d\d-\d\d_\d\d_\d\d', args['bag'])
-    # Every launched executable is a console script of the package.
-    with open('setup.py', encoding='utf-8') as f:
-        setup = f.read()
+    # Every launched executable is one of the package's installed node scripts.
     for n in nodes:
-        assert f"'{n['executable']} = axis_drive_ros.nodes." in setup
+        assert os.access(os.path.join('scripts', n['executable']), os.X_OK), n['executable']
     cfg = configparser.ConfigParser()
     cfg.read('setup.cfg')
     assert cfg['install']['install_scripts'] == '$base/lib/axis_drive_ros'

@@ -46,28 +46,12 @@ def run(node: str) -> int:
     return code
 
 
-def controller() -> int:
-    return run('controller')
-
-
-def drive() -> int:
-    return run('drive')
-
-
-def load() -> int:
-    return run('load')
-
-
-def lockstep_clock() -> int:
-    return run('lockstep_clock')
-
-
-def recorder() -> int:
-    return run('recorder')
-
-
-def replay() -> int:
-    return run('replay')
+def main() -> None:
+    """The executable ``scripts/NODE`` (named by its file): run node NODE, exit its status."""
+    name = os.path.basename(sys.argv[0])
+    if name not in NODES:
+        sys.exit(f'{name}: not a node executable (one of {", ".join(NODES)})')
+    sys.exit(run(name))
 
 
 if __name__ == '__main__':
