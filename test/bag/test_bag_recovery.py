@@ -13,7 +13,7 @@ from rosbags.rosbag2 import Reader
 
 from axis_drive_ros.bag.definitions import bag_topics
 from axis_drive_ros.bag.messages import TraceMessages
-from axis_drive_ros.bag.reader import BagError, read_run, run_length
+from axis_drive_ros.bag.reader import BagError, build_trace, inspect_run, read_run, run_length
 from axis_drive_ros.bag.writer import INFO_RECORD, BagExists, BagWriter
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
@@ -181,3 +181,51 @@ def test_a_bag_not_written_by_the_recorder_is_a_one_line_error(tmp_path):
     with pytest.raises(BagError) as err:
         run_length(str(damaged))
     assert str(err.value) == f'{damaged}: unreadable (RecordLengthLimitExceeded)'
+
+
+def test_inspect_run_reads_the_whole_bag_and_keeps_no_step(tmp_path, messages):
+    start(tmp_path / 'bag', messages, 201).close()
+    run = inspect_run(str(tmp_path))
+    assert (run.trace, run.steps, run.final_step, run.complete) == (None, 200, 200, True)
+
+
+def test_a_bag_and_a_temporary_one_beside_it(tmp_path, messages, monkeypatch):
+    start(tmp_path / 'bag', messages, 201).close()
+    (tmp_path / 'bag.partial').mkdir()   # an empty leftover: the closed bag is the one
+    assert read_run(str(tmp_path / 'bag')).complete
+    elsewhere = tmp_path / 'cwd'
+    elsewhere.mkdir()
+    (elsewhere / 'bag_0.mcap').write_bytes(b'')   # found only relative to the run
+    monkeypatch.chdir(elsewhere)
+    assert read_run(str(tmp_path)).complete
+
+
+def test_a_bag_never_closed_says_so(tmp_path, messages):
+    start(tmp_path / 'bag', messages, 80)
+    run = read_run(str(tmp_path))
+    assert run.problem.startswith("bag still under its temporary name 'bag.partial' "
+                                  '(never closed: recorder killed?); bag cut short')
+
+
+def test_a_damaged_chunk_fails_its_crc(tmp_path, messages):
+    _, msgs = messages
+    writer = BagWriter(str(tmp_path / 'bag'), bag_topics('/x_axis'), msgs.dt_ns, msgs.steps - 1,
+                       compression='none', chunk_steps=40)
+    for k in range(msgs.steps):
+        writer.write_step(k, msgs.step(k))
+    writer.close()
+    mcap = tmp_path / 'bag' / 'bag_0.mcap'
+    data = bytearray(mcap.read_bytes())
+    third = [pos for op, pos in record_offsets(data) if op == 0x06][2]
+    end = third + 9 + int.from_bytes(data[third + 1:third + 9], 'little')
+    data[end - 3] ^= 0x01   # a value of the chunk's last message: only the CRC tells
+    mcap.write_bytes(bytes(data))
+    run = read_run(str(tmp_path))
+    assert run.steps == 79
+    assert 'bag cut short (no footer, last record incomplete: CRCValidationError)' in run.problem
+
+
+def test_a_trace_needs_every_axis_topic():
+    with pytest.raises(BagError) as err:
+        build_trace(['/clock'], [[bytes(12)]], 0.001)
+    assert str(err.value).startswith('no topic .../') and str(err.value).endswith(' in the bag')
