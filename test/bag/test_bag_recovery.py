@@ -140,11 +140,15 @@ def test_metadata_without_counts_or_bag_information_is_reported(tmp_path, messag
     del info['rosbag2_bagfile_information']['topics_with_message_count']
     meta.write_text(yaml.safe_dump(info))
     assert read_run(str(tmp_path)).problem == 'metadata.yaml does not match the MCAP message counts'
+    del info['rosbag2_bagfile_information']['custom_data']
+    meta.write_text(yaml.safe_dump(info))
+    assert read_run(str(tmp_path)).problem == ('metadata.yaml does not match the MCAP message '
+                                               'counts; recording ended early: None')
     meta.write_text(yaml.safe_dump({'other': 1}))
     assert read_run(str(tmp_path)).problem == 'unreadable metadata.yaml (KeyError)'
 
 
-def foreign_mcap(path, info: bool, late_channel: bool):
+def foreign_mcap(path, info: bool, late_channel: bool, message: bool = True):
     """An MCAP written by mcap's own Writer: a clock message, maybe no info record before
     it, maybe a second channel registered after it."""
     with open(path, 'wb') as f:
@@ -154,7 +158,8 @@ def foreign_mcap(path, info: bool, late_channel: bool):
         clock = writer.register_channel('/clock', 'cdr', schema)
         if info:
             writer.add_metadata(INFO_RECORD, {'exchange_period_ns': '1000000', 'final_step': '3'})
-        writer.add_message(clock, log_time=0, data=bytes(12), publish_time=0)
+        if message:
+            writer.add_message(clock, log_time=0, data=bytes(12), publish_time=0)
         if late_channel:
             other = writer.register_channel('/x', 'cdr', schema)
             writer.add_message(other, log_time=0, data=bytes(12), publish_time=0)
@@ -171,6 +176,10 @@ def test_a_bag_not_written_by_the_recorder_is_a_one_line_error(tmp_path):
     with pytest.raises(BagError) as err:
         run_length(path)
     assert str(err.value) == f"{path}: no 'axis_drive_ros' record before the first message"
+    path = foreign_mcap(tmp_path / 'empty.mcap', info=False, late_channel=False, message=False)
+    with pytest.raises(BagError) as err:
+        read_run(path)
+    assert str(err.value) == f"{path}: not an axis_drive_ros bag (no 'axis_drive_ros' record)"
     path = foreign_mcap(tmp_path / 'b.mcap', info=True, late_channel=True)
     assert run_length(path) == 3
     with pytest.raises(BagError) as err:
@@ -200,11 +209,25 @@ def test_a_bag_and_a_temporary_one_beside_it(tmp_path, messages, monkeypatch):
     assert read_run(str(tmp_path)).complete
 
 
-def test_a_bag_never_closed_says_so(tmp_path, messages):
-    start(tmp_path / 'bag', messages, 80)
+NEVER_CLOSED = ("bag still under its temporary name 'bag.partial' (never closed: recorder "
+                'killed?); bag cut short (no footer); recovered ')
+
+
+@pytest.mark.parametrize('steps, recovered', [
+    (0, 'no complete step of 0..200 (sim time 0 s of 0.2 s)'),
+    (1, 'steps 0..0 of 0..200 (sim time 0 s of 0.2 s)'),
+    (80, 'steps 0..79 of 0..200 (sim time 0.079 s of 0.2 s)')])
+def test_a_bag_never_closed_says_so(tmp_path, messages, steps, recovered):
+    start(tmp_path / 'bag', messages, steps, chunk_steps=1)
     run = read_run(str(tmp_path))
-    assert run.problem.startswith("bag still under its temporary name 'bag.partial' "
-                                  '(never closed: recorder killed?); bag cut short')
+    assert run.problem == NEVER_CLOSED + recovered
+    assert (run.path, run.steps, run.complete) == (str(tmp_path / 'bag.partial'), steps - 1, False)
+    assert run.info == {'format': '1', 'exchange_period_ns': '1000000', 'final_step': '200',
+                        'chunk_steps': '1'}
+    if steps:
+        assert run.topics == [t.name for t in bag_topics('/x_axis')] == [
+            '/clock', '/x_axis/setpoint', '/x_axis/demand', '/x_axis/velocity',
+            '/x_axis/reaction_torque', '/x_axis/load/torques']
 
 
 def test_a_damaged_chunk_fails_its_crc(tmp_path, messages):
