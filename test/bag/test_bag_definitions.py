@@ -115,14 +115,14 @@ def test_unknown_layout_is_left_untouched():
 STORE = get_typestore(Stores.ROS2_JAZZY)
 
 
-def rosbags_joint_state(names, sizes, frame_id):
+def rosbags_joint_state(names, sizes, frame_id, little_endian=True):
     """A JointState serialized by rosbags, which writes its padding as zeros."""
     t = STORE.types
     stamp = t['builtin_interfaces/msg/Time'](sec=3, nanosec=7)
     position, velocity, effort = (np.arange(n, dtype=np.float64) + 0.5 for n in sizes)
     msg = t[JOINT_STATE](header=t[cdr.HEADER](stamp=stamp, frame_id=frame_id),
                          name=list(names), position=position, velocity=velocity, effort=effort)
-    return bytes(STORE.serialize_cdr(msg, JOINT_STATE))
+    return bytes(STORE.serialize_cdr(msg, JOINT_STATE, little_endian=little_endian))
 
 
 def ignored_bytes(data, type_name):
@@ -133,7 +133,7 @@ def ignored_bytes(data, type_name):
         changed[i] ^= 0xa5
         try:
             again = STORE.serialize_cdr(STORE.deserialize_cdr(bytes(changed), type_name),
-                                        type_name)
+                                        type_name, little_endian=data[1] == 1)
         except Exception:  # noqa: BLE001 - a length or count byte: not padding
             continue
         if bytes(again) == data:
@@ -146,11 +146,11 @@ SHAPES = [([], (0, 0, 0), ''), (['a'], (1, 1, 1), ''), (['ab', 'c'], (2, 0, 1), 
 
 
 @pytest.mark.parametrize('names, sizes, frame_id', SHAPES)
-def test_padding_and_canonical_form_agree_with_rosbags(names, sizes, frame_id, monkeypatch):
-    # Forget the layouts other tests taught it, so this one is parsed here.
-    monkeypatch.setattr(cdr, '_LAYOUTS', {})
-    monkeypatch.setattr(cdr, '_CANONICAL_FORMS', {})
-    clean = rosbags_joint_state(names, sizes, frame_id)
+@pytest.mark.parametrize('little_endian', [True, False])
+def test_padding_and_canonical_form_agree_with_rosbags(names, sizes, frame_id, little_endian,
+                                                       monkeypatch):
+    forget_layouts(monkeypatch)
+    clean = rosbags_joint_state(names, sizes, frame_id, little_endian)
     pads = ignored_bytes(clean, JOINT_STATE)
     assert [i for a, b in cdr.padding(JOINT_STATE, clean) for i in range(a, b)] == pads
     dirty = bytearray(clean)
@@ -164,6 +164,29 @@ def test_padding_and_canonical_form_agree_with_rosbags(names, sizes, frame_id, m
     assert cdr.canonical(JOINT_STATE, clean) == clean
     assert cdr.canonical(JOINT_STATE, bytes(other)) == clean[:4] + bytes(range(8)) + clean[12:]
     assert cdr.stamp_nanoseconds(clean) == 3_000_000_007
+
+
+def forget_layouts(monkeypatch):
+    """Forget the layouts other tests taught canonical(), so a test's are parsed there."""
+    monkeypatch.setattr(cdr, '_LAYOUTS', {})
+    monkeypatch.setattr(cdr, '_CANONICAL_FORMS', {})
+
+
+def dirtied(clean, type_name):
+    dirty = bytearray(clean)
+    for i in ignored_bytes(clean, type_name):
+        dirty[i] = 0xee
+    return bytes(dirty)
+
+
+def test_two_layouts_of_one_size_and_values_are_told_apart(monkeypatch):
+    forget_layouts(monkeypatch)
+    first = rosbags_joint_state(['abc'], (1, 1, 1), 'a')
+    second = rosbags_joint_state(['a'], (1, 1, 1), 'abc')
+    assert len(first) == len(second) and first != second
+    assert cdr.canonical(JOINT_STATE, dirtied(first, JOINT_STATE)) == first
+    assert cdr.canonical(JOINT_STATE, dirtied(second, JOINT_STATE)) == second
+    assert cdr.canonical(JOINT_STATE, dirtied(first, JOINT_STATE)) == first
 
 
 def test_a_header_padded_to_its_end_and_a_clock_with_no_padding():
