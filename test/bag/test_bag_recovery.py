@@ -148,7 +148,7 @@ def test_metadata_without_counts_or_bag_information_is_reported(tmp_path, messag
     assert read_run(str(tmp_path)).problem == 'unreadable metadata.yaml (KeyError)'
 
 
-def foreign_mcap(path, info: bool, late_channel: bool, message: bool = True):
+def foreign_mcap(path, info: bool, late_channel: bool, message: bool = True, others=()):
     """An MCAP written by mcap's own Writer: a clock message, maybe no info record before
     it, maybe a second channel registered after it."""
     with open(path, 'wb') as f:
@@ -158,6 +158,8 @@ def foreign_mcap(path, info: bool, late_channel: bool, message: bool = True):
         clock = writer.register_channel('/clock', 'cdr', schema)
         if info:
             writer.add_metadata(INFO_RECORD, {'exchange_period_ns': '1000000', 'final_step': '3'})
+        for name, data in others:
+            writer.add_metadata(name, data)
         if message:
             writer.add_message(clock, log_time=0, data=bytes(12), publish_time=0)
         if late_channel:
@@ -252,3 +254,13 @@ def test_a_trace_needs_every_axis_topic():
     with pytest.raises(BagError) as err:
         build_trace(['/clock'], [[bytes(12)]], 0.001)
     assert str(err.value).startswith('no topic .../') and str(err.value).endswith(' in the bag')
+
+
+def test_other_metadata_records_are_ignored(tmp_path):
+    # A rosbag2 record without the serialized metadata, another record with text that is
+    # no YAML: neither matters; the bag still lacks the axis topics.
+    others = [('rosbag2', {}), ('other', {'serialized_metadata': '{'})]
+    path = foreign_mcap(tmp_path / 'a.mcap', info=True, late_channel=False, others=others)
+    with pytest.raises(BagError) as err:
+        read_run(path)
+    assert str(err.value) == 'no topic .../setpoint in the bag'
