@@ -14,6 +14,7 @@ from rosbags.rosbag2 import Reader
 from axis_drive_ros.bag.definitions import bag_topics
 from axis_drive_ros.bag.messages import TraceMessages
 from axis_drive_ros.bag.reader import BagError, build_trace, inspect_run, read_run, run_length
+from axis_drive_ros.bag.steps import StepWriter
 from axis_drive_ros.bag.writer import INFO_RECORD, BagExists, BagWriter
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
@@ -264,3 +265,22 @@ def test_other_metadata_records_are_ignored(tmp_path):
     with pytest.raises(BagError) as err:
         read_run(path)
     assert str(err.value) == 'no topic .../setpoint in the bag'
+
+
+def test_run_length_checks_the_crc_of_what_it_reads(tmp_path):
+    path = tmp_path / 'a.mcap'
+    with open(path, 'wb') as f:   # no info record: run_length reads on into the chunk
+        writer = StepWriter(f, '')
+        writer.start('ros2', 'test')
+        writer.register_channel('/clock', 'cdr', writer.register_schema('c', 'ros2msg', b''), {})
+        writer.add_step(0, [bytes(12)])
+        writer.flush()
+        writer.finish()
+    data = bytearray(path.read_bytes())
+    chunk = next(pos for op, pos in record_offsets(data) if op == 0x06)
+    end = chunk + 9 + int.from_bytes(data[chunk + 1:chunk + 9], 'little')
+    data[end - 1] ^= 0x01   # the message's last byte: only the CRC tells
+    path.write_bytes(bytes(data))
+    with pytest.raises(BagError) as err:
+        run_length(str(path))
+    assert str(err.value) == f'{path}: unreadable (CRCValidationError)'
