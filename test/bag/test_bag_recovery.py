@@ -10,6 +10,7 @@ import pytest
 import yaml
 from mcap.writer import Writer
 from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
 
 from axis_drive_ros.bag.definitions import bag_topics
 from axis_drive_ros.bag.messages import TraceMessages
@@ -284,3 +285,18 @@ def test_run_length_checks_the_crc_of_what_it_reads(tmp_path):
     with pytest.raises(BagError) as err:
         run_length(str(path))
     assert str(err.value) == f'{path}: unreadable (CRCValidationError)'
+
+
+def test_a_message_of_other_joints_is_a_one_line_error(messages):
+    _, msgs = messages
+    row = list(msgs.step(0))
+    store = get_typestore(Stores.ROS2_JAZZY)   # a setpoint naming a joint of its own
+    types = store.types
+    stamp = types['builtin_interfaces/msg/Time'](sec=0, nanosec=0)
+    msg = types['sensor_msgs/msg/JointState'](
+        header=types['std_msgs/msg/Header'](stamp=stamp, frame_id=''),
+        name=['a'], position=np.zeros(1), velocity=np.zeros(1), effort=np.zeros(1))
+    row[1] = bytes(store.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+    with pytest.raises(BagError) as err:
+        build_trace([t.name for t in bag_topics('/x_axis')], [row], 0.001)
+    assert str(err.value) == ".../setpoint: unexpected names ['a'] (expected ['command'])"
