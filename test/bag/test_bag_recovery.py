@@ -111,7 +111,9 @@ def test_a_bag_closed_early_says_how_the_recording_ended(tmp_path, messages):
         info = yaml.safe_load(f)['rosbag2_bagfile_information']
     assert info['message_count'] == 6 * 57
     assert info['duration']['nanoseconds'] == 56 * 1_000_000
-    assert info['custom_data']['axis_drive_ros.steps_recorded'] == '57'
+    assert info['custom_data'] == {
+        'axis_drive_ros.exchange_period_ns': '1000000', 'axis_drive_ros.final_step': '200',
+        'axis_drive_ros.steps_recorded': '57', 'axis_drive_ros.end': 'interrupted by SIGTERM'}
     with Reader(tmp_path / 'bag') as reader:
         assert [c.msgcount for c in reader.connections] == [57] * 6
         assert sum(1 for _ in reader.messages()) == 6 * 57
@@ -300,3 +302,10 @@ def test_a_message_of_other_joints_is_a_one_line_error(messages):
     with pytest.raises(BagError) as err:
         build_trace([t.name for t in bag_topics('/x_axis')], [row], 0.001)
     assert str(err.value) == ".../setpoint: unexpected names ['a'] (expected ['command'])"
+
+
+def test_a_bag_closed_before_its_last_step_says_where_it_stopped(tmp_path, messages):
+    start(tmp_path / 'bag', messages, 57).close()
+    run = read_run(str(tmp_path))
+    assert run.problem == ('recording ended early: stopped after step 56; '
+                           'recovered steps 0..56 of 0..200 (sim time 0.056 s of 0.2 s)')
