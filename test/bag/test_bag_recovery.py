@@ -13,10 +13,10 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
 from axis_drive_ros.bag.definitions import bag_topics
-from axis_drive_ros.bag.messages import TraceMessages
+from axis_drive_ros.bag.messages import TraceBag, TraceMessages
 from axis_drive_ros.bag.reader import BagError, build_trace, inspect_run, read_run, run_length
 from axis_drive_ros.bag.steps import StepWriter
-from axis_drive_ros.bag.writer import INFO_RECORD, BagExists, BagWriter
+from axis_drive_ros.bag.writer import INFO_RECORD, MAX_CHUNK_STEPS, BagExists, BagWriter
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -309,3 +309,27 @@ def test_a_bag_closed_before_its_last_step_says_where_it_stopped(tmp_path, messa
     run = read_run(str(tmp_path))
     assert run.problem == ('recording ended early: stopped after step 56; '
                            'recovered steps 0..56 of 0..200 (sim time 0.056 s of 0.2 s)')
+
+
+def test_bad_writer_arguments_are_one_line_errors(tmp_path, messages):
+    _, msgs = messages
+    topics = bag_topics('/x_axis')
+    with pytest.raises(ValueError) as err:
+        BagWriter(str(tmp_path / 'a'), topics, msgs.dt_ns, 10, compression='bz2')
+    assert str(err.value) == "compression 'bz2': expected one of none, lz4, zstd"
+    with pytest.raises(ValueError) as err:
+        BagWriter(str(tmp_path / 'a'), topics, msgs.dt_ns, 10, chunk_steps=0)
+    assert str(err.value) == f'chunk_steps 0: must be 1..{MAX_CHUNK_STEPS}'
+    BagWriter(str(tmp_path / 'b'), topics, msgs.dt_ns, 10, chunk_steps=MAX_CHUNK_STEPS).close()
+    with pytest.raises(BagExists) as err:
+        BagWriter(str(tmp_path / 'b'), topics, msgs.dt_ns, 10)
+    assert str(err.value) == f'{tmp_path / "b"}: already exists'
+
+
+def test_a_failed_write_closes_the_bag_as_writing_failed(tmp_path, messages):
+    trace, _ = messages
+    bag = TraceBag(str(tmp_path / 'bag'), trace.dt, len(trace) - 1)
+    bag.add(trace)
+    with pytest.raises(ValueError):
+        bag.add(trace)   # the same steps again
+    assert 'recording ended early: writing failed' in read_run(str(tmp_path)).problem
