@@ -102,6 +102,7 @@ def test_a_bag_closed_early_says_how_the_recording_ended(tmp_path, messages):
     trace, _ = messages
     writer = start(tmp_path / 'bag', messages, 57)
     writer.close('interrupted by SIGTERM')
+    assert writer.bytes == sum(len(p) for k in range(57) for p in messages[1].step(k))
     run = read_run(str(tmp_path))
     assert not run.complete
     assert run.problem == ('recording ended early: interrupted by SIGTERM; '
@@ -330,6 +331,7 @@ def test_a_failed_write_closes_the_bag_as_writing_failed(tmp_path, messages):
     trace, _ = messages
     bag = TraceBag(str(tmp_path / 'bag'), trace.dt, len(trace) - 1)
     bag.add(trace)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError) as err:
         bag.add(trace)   # the same steps again
+    assert str(err.value) == f'step 0 written after step {len(trace) - 1}'
     assert 'recording ended early: writing failed' in read_run(str(tmp_path)).problem
