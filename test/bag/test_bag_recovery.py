@@ -103,6 +103,9 @@ def test_a_bag_closed_early_says_how_the_recording_ended(tmp_path, messages):
     writer = start(tmp_path / 'bag', messages, 57)
     writer.close('interrupted by SIGTERM')
     assert writer.bytes == sum(len(p) for k in range(57) for p in messages[1].step(k))
+    before = (tmp_path / 'bag' / 'metadata.yaml').read_bytes()
+    writer.close('closed again')   # closing twice does nothing
+    assert (tmp_path / 'bag' / 'metadata.yaml').read_bytes() == before
     run = read_run(str(tmp_path))
     assert not run.complete
     assert run.problem == ('recording ended early: interrupted by SIGTERM; '
