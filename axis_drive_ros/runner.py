@@ -34,7 +34,7 @@ NODES = (*PARTICIPANTS, 'lockstep_clock', *OBSERVERS)
 DEFAULT_NAMESPACE = '/x_axis'
 BAG = 'bag'
 RECORDER_STATS = 'recorder.stats.json'
-SHM_SCAN_PERIOD = 0.5
+SHM_SCAN_PERIOD = 0.2
 """Seconds between two looks at the shared-memory files the running nodes hold."""
 
 

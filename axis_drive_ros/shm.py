@@ -26,6 +26,7 @@ import contextlib
 import fcntl
 import os
 import re
+import time
 
 SHM_DIR = '/dev/shm'
 LOCK_FILE = re.compile(r'^fastrtps_(port\d{1,5}|[0-9a-f]{16})_el$')
@@ -49,28 +50,40 @@ def companions(lock: str) -> list[str]:
     return [base, lock] + ([f'sem.{base}_mutex'] if base.startswith('fastrtps_port') else [])
 
 
-def remove_abandoned(locks, shm_dir: str = SHM_DIR) -> list[str]:
+def remove_abandoned(locks, shm_dir: str = SHM_DIR, patience: float = 1.0) -> list[str]:
     """Remove the files of each lock in ``locks`` that no process holds; the names removed.
 
     The lock is taken (the file is never created) while its files are removed, so a
     process that tries to take the same port meanwhile finds it in use and picks another.
+    A lock still held is tried again for ``patience`` seconds: the kernel may release a
+    killed process's locks a little after its parent has reaped it.
     """
-    removed = []
-    for lock in sorted(locks):
-        try:
-            fd = os.open(os.path.join(shm_dir, lock), os.O_RDWR)
-        except OSError:
-            continue   # gone: its owner closed it
+    removed: list[str] = []
+    pending = sorted(locks)
+    deadline = time.monotonic() + patience
+    while pending:
+        pending = [lock for lock in pending if not _remove_if_free(lock, shm_dir, removed)]
+        if not pending or time.monotonic() >= deadline:
+            break
+        time.sleep(0.1)
+    return removed
+
+
+def _remove_if_free(lock: str, shm_dir: str, removed: list[str]) -> bool:
+    """Remove ``lock``'s files if no process holds it; False if one does."""
+    try:   # read-only: flock needs no write access, and the file may be mode 0444
+        fd = os.open(os.path.join(shm_dir, lock), os.O_RDONLY)
+    except OSError:
+        return True   # gone: its owner closed it
+    try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            os.close(fd)
-            continue   # held: a live process owns it (a port number taken again)
-        try:
-            for name in companions(lock):
-                with contextlib.suppress(FileNotFoundError):
-                    os.unlink(os.path.join(shm_dir, name))
-                    removed.append(name)
-        finally:
-            os.close(fd)
-    return removed
+            return False   # held: a live process owns it (a port number taken again)
+        for name in companions(lock):
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(os.path.join(shm_dir, name))
+                removed.append(name)
+        return True
+    finally:
+        os.close(fd)
