@@ -8,7 +8,7 @@ runner's table, in order), their package, executable, namespace and parameters, 
 launch arguments and their defaults, that every node has an exit handler, and what that
 handler does with an exit status.  What it does not: launch itself (that a raised error
 shuts the system down and makes ``ros2 launch`` return 1 is launch_service's behaviour,
-checked by hand with the real tools, see the README's workspace section).
+checked by hand with the real tools, see docs/ros.md).
 """
 
 import configparser

@@ -1,22 +1,30 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""The README's set-up commands and generated tables agree with the code."""
+"""The README's set-up commands and the generated tables (in the README and in docs/)
+agree with the code, and every relative link of the README and docs/ leads somewhere."""
 
 import re
+from pathlib import Path
 
 from axis_drive_ros.nodes.topics import check_table, markdown_table
 
+ROOT = Path(__file__).resolve().parents[1]
+DOCUMENTS = [ROOT / 'README.md', *sorted((ROOT / 'docs').glob('*.md'))]
+
+
+def read(name: str) -> str:
+    return (ROOT / name).read_text(encoding='utf-8')
+
 
 def readme():
-    with open('README.md', encoding='utf-8') as f:
-        return f.read()
+    return read('README.md')
 
 
 def test_readme_starts_with_the_two_setup_commands():
     block = re.search(r'```sh\n(.*?)```', readme(), re.S).group(1)
     commands = [line.split('#')[0].strip() for line in block.strip().splitlines()]
     assert commands == ['make run', 'make test']
-    with open('.ci/run', encoding='utf-8') as f:
+    with open(ROOT / '.ci' / 'run', encoding='utf-8') as f:
         lines = [ln.strip() for ln in f if ln.strip() and not ln.startswith('#')]
     assert lines[-1] == 'make test'
 
@@ -29,4 +37,35 @@ def test_topic_table_is_the_generated_one():
 def test_parameter_table_is_the_generated_one(capsys):
     from axis_drive_ros.cli import main
     assert main(['params', '--markdown']) == 0
-    assert capsys.readouterr().out.strip() in readme()
+    assert capsys.readouterr().out.strip() in read('docs/parameters.md')
+
+
+def anchors(document: Path) -> set[str]:
+    """The anchors GitHub gives ``document``'s headings: lower case, punctuation other
+    than ``-`` and ``_`` dropped, spaces as ``-``."""
+    text = re.sub(r'```.*?```', '', document.read_text(encoding='utf-8'), flags=re.S)
+    headings = re.findall(r'^#+ (.+)$', text, re.M)
+    return {re.sub(r'[^\w\- ]', '', h.strip().lower()).replace(' ', '-') for h in headings}
+
+
+def relative_links(document: Path) -> list[str]:
+    text = re.sub(r'```.*?```', '', document.read_text(encoding='utf-8'), flags=re.S)
+    links = re.findall(r'\]\(([^)\s]+)\)', text)
+    return [link for link in links if not re.match(r'[a-z]+:', link)]
+
+
+def test_every_relative_link_leads_to_a_file_and_heading():
+    broken = []
+    for document in DOCUMENTS:
+        for link in relative_links(document):
+            path, _, anchor = link.partition('#')
+            target = (document.parent / path).resolve() if path else document
+            if not target.is_file() or (anchor and anchor not in anchors(target)):
+                broken.append(f'{document.relative_to(ROOT)}: {link}')
+    assert broken == []
+
+
+def test_the_readme_links_every_document():
+    links = relative_links(ROOT / 'README.md')
+    linked = {(ROOT / link.partition('#')[0]).resolve() for link in links}
+    assert set(DOCUMENTS[1:]) <= linked

@@ -11,7 +11,7 @@ energy split), ``metrics.json`` and ``response.png``; a bag given on its own is 
 with a ``config.yaml`` in its parent directory.
 
 Energy split (:func:`energy_split`), on the 1 ms samples by the trapezoidal rule, with
-``J = J_m + J_L`` the model inertia (the constant-efficiency form, README) and
+``J = J_m + J_L`` the model inertia (the constant-efficiency form, docs/model.md) and
 ``T_load`` the non-inertial load torque the drive applied over each step:
 
 * armature: ``int V i dt = dE_mag + int R i^2 dt + int Ke i w dt``;

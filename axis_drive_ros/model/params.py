@@ -4,8 +4,8 @@
 
 Each component has one frozen dataclass of parameters built from :func:`param` fields.
 Construction validates every field, so an out-of-range value never reaches the physics.
-The YAML defaults, ROS parameter descriptors and the README table are generated from
-these declarations.
+The YAML defaults, ROS parameter descriptors and the parameter table of
+docs/parameters.md are generated from these declarations.
 """
 
 from __future__ import annotations

@@ -113,7 +113,7 @@ def test_phase_branch_follows_the_model_for_sparse_frequencies():
 def test_sine_sweep_fits_whole_cycles_after_the_transient():
     m = linear_machine()
     settle = frequency.settle_time(m)
-    # Slowest closed-loop pole of the tuned loop: -29 1/s (README), 12 time constants.
+    # Slowest closed-loop pole of the tuned loop: -29 1/s (docs/model.md), 12 time constants.
     assert settle == pytest.approx(12 / 29.2, rel=0.01)
     for f in FREQS:
         plan = frequency.plan_sine(m, f, settle)

@@ -1,11 +1,11 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""The five nodes started by hand as the README's "In a ROS 2 workspace" section shows
-(read from the README at test time), in any order, record the bag ``axis-sim run`` does.
+"""The five nodes started by hand as docs/ros.md's "The nodes by hand" section shows
+(read from docs/ros.md at test time), in any order, record the bag ``axis-sim run`` does.
 
 ``ros2 run`` only executes the installed console script with its arguments, so the
 installed executables are run directly, from a directory laid out as a colcon workspace
-(the README's ``install/...`` path leads to the installed package's share directory).
+(docs/ros.md's ``install/...`` path leads to the installed package's share directory).
 """
 
 import random
@@ -18,15 +18,15 @@ from pathlib import Path
 import pytest
 from rosbags.rosbag2 import Reader
 
-README = Path(__file__).resolve().parents[2] / 'README.md'
+ROS_DOC = Path(__file__).resolve().parents[2] / 'docs' / 'ros.md'
 WORKSPACE_SHARE = Path('install/axis_drive_ros/share/axis_drive_ros')
 NODES = ['controller', 'drive', 'load', 'lockstep_clock', 'recorder']
 
 
-def readme_commands() -> dict[str, list[str]]:
-    """Executable -> its arguments, for every ``ros2 run axis_drive_ros`` line of the
-    README's "In a ROS 2 workspace" section."""
-    section = README.read_text(encoding='utf-8').split('\n## In a ROS 2 workspace\n')[1]
+def documented_commands() -> dict[str, list[str]]:
+    """Executable -> its arguments, for every ``ros2 run axis_drive_ros`` line of
+    docs/ros.md's "The nodes by hand" section."""
+    section = ROS_DOC.read_text(encoding='utf-8').split('\n## The nodes by hand\n')[1]
     section = section.split('\n## ')[0]
     commands = {}
     for line in section.splitlines():
@@ -42,7 +42,7 @@ def bag_output(args: list[str]) -> str:
 
 
 def workspace(root: Path) -> Path:
-    """A directory where the README's ``install/...`` path leads to the installed package."""
+    """A directory where docs/ros.md's ``install/...`` path leads to the installed package."""
     share = Path(sys.prefix) / 'share' / 'axis_drive_ros'
     assert (share / 'config' / 'axis.yaml').is_file(), 'package not installed: make venv'
     (root / WORKSPACE_SHARE).parent.mkdir(parents=True)
@@ -69,8 +69,8 @@ def processes_run(tmp_path_factory):
     return _reference[0]
 
 
-def test_the_readme_starts_every_node_by_hand():
-    commands = readme_commands()
+def test_the_ros_doc_starts_every_node_by_hand():
+    commands = documented_commands()
     assert sorted(commands) == NODES
     assert bag_output(commands['recorder'])
 
@@ -80,7 +80,7 @@ def test_the_readme_starts_every_node_by_hand():
     ['load', 'lockstep_clock', 'drive', 'controller', 'recorder']])
 def test_nodes_started_by_hand_record_the_runners_bag(tmp_path, order, processes_run):
     ws = workspace(tmp_path / 'ws')
-    commands = readme_commands()
+    commands = documented_commands()
     bin_dir = Path(sys.executable).parent
     stagger = random.Random(' '.join(order))
     procs = {}

@@ -3,7 +3,7 @@
 """A ROS user's habit: ``-p NAME:=VALUE`` after the shipped ``--params-file`` wins, for a
 physics parameter of every node; out of range it is refused naming the node and the range.
 
-The installed executables are run with the README's arguments (what ``ros2 run`` does), and
+The installed executables are run with docs/ros.md's arguments (what ``ros2 run`` does), and
 the values are read back over each node's ``get_parameters`` service, as ``ros2 param get``
 reads them.
 """
@@ -44,7 +44,7 @@ def namespace(name: str) -> str:
 
 
 def start(name: str, *extra: str) -> subprocess.Popen:
-    """The installed executable ``name`` with the README's arguments and ``extra``."""
+    """The installed executable ``name`` with docs/ros.md's arguments and ``extra``."""
     return subprocess.Popen([installed(name), *readme_args(name, *extra)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
