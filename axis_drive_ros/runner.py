@@ -24,9 +24,9 @@ import time
 import yaml
 
 from . import shm
+from .interface import topics
 from .model.machine import Machine
 from .model.params import ParameterError
-from .nodes import topics
 
 PARTICIPANTS = list(topics.PARTICIPANTS)
 OBSERVERS = list(topics.OBSERVERS)

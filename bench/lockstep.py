@@ -8,7 +8,7 @@ from step 1, the first after the start barrier, to the last, in the floor as in 
 modes (their recorder's ``stepping_wall_time``).  The floor is a bare rclpy ping-pong
 among the same number of processes (clock, controller, drive, load, recorder) sending the
 same message types and sizes in the same dependency pattern (grants, done reports, the
-recorder on every topic), serialized the same way (nodes/wire.py), with no physics, no
+recorder on every topic), serialized the same way (interface/wire.py), with no physics, no
 bookkeeping and no bag.  Each scheduling policy (``run.batch_scheduling``) is measured for
 the floor and the processes mode alike: the floor's processes run under the policy the
 nodes use.
@@ -46,6 +46,8 @@ def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
+    from axis_drive_ros.interface.topics import codec_by_topic
+    from axis_drive_ros.interface.wire import JointStateWire, clock_bytes
     from axis_drive_ros.nodes.lockstep import (
         CLOCK_QOS,
         LOCKSTEP_QOS,
@@ -53,8 +55,6 @@ def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
         grant_interval,
         use_batch_scheduling,
     )
-    from axis_drive_ros.nodes.topics import codec_by_topic
-    from axis_drive_ros.nodes.wire import JointStateWire, clock_bytes
 
     wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
     rclpy.init(args=['--ros-args', '-r', '__ns:=/bench'])
@@ -158,14 +158,14 @@ def floor(steps: int, window: int, batch: bool) -> float:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
+    from axis_drive_ros.interface.topics import codec_by_topic
+    from axis_drive_ros.interface.wire import HeaderWire
     from axis_drive_ros.nodes.lockstep import (
         CLOCK_QOS,
         LOCKSTEP_QOS,
         OBSERVER_REPORT_EVERY,
         use_batch_scheduling,
     )
-    from axis_drive_ros.nodes.topics import codec_by_topic
-    from axis_drive_ros.nodes.wire import HeaderWire
 
     procs = [subprocess.Popen([sys.executable, __file__, '--floor-role', role,
                                '--steps', str(steps), '--window', str(window),

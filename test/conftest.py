@@ -94,8 +94,9 @@ def join_start_barrier(node, executor, ready, machine, stop) -> bool:
     ``stop`` is set first (the run has ended)."""
     from std_msgs.msg import Header
 
-    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS, step_nanoseconds
-    from axis_drive_ros.nodes.topics import DONE_TOPIC
+    from axis_drive_ros.interface.stamps import step_nanoseconds
+    from axis_drive_ros.interface.topics import DONE_TOPIC
+    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
     pub = node.create_publisher(Header, f'/x_axis/{DONE_TOPIC}', LOCKSTEP_QOS)
     while not ready():
         if stop.is_set():

@@ -6,7 +6,7 @@ agree with the code, and every relative link of the README and docs/ leads somew
 import re
 from pathlib import Path
 
-from axis_drive_ros.nodes.topics import check_table, markdown_table
+from axis_drive_ros.interface.topics import check_table, markdown_table
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCUMENTS = [ROOT / 'README.md', *sorted((ROOT / 'docs').glob('*.md'))]

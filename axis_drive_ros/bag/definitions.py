@@ -25,16 +25,14 @@ import functools
 import json
 import os
 import re
-import sys
 from dataclasses import dataclass
 
 import yaml
 
-from ..nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS
-from ..nodes.topics import CLOCK_TOPIC, codec_by_topic
+from ..interface import qos
+from ..interface.cdr import CLOCK, JOINT_STATE, SHARE
+from ..interface.topics import CLOCK_TOPIC, codec_by_topic
 
-JOINT_STATE = 'sensor_msgs/msg/JointState'
-CLOCK = 'rosgraph_msgs/msg/Clock'
 DELIMITER = '=' * 80 + '\n'
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}   # RMW_DURATION_INFINITE
 PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
@@ -72,21 +70,20 @@ class TopicSpec:
                 'type_description_hash': self.type_description_hash}
 
 
-def _duration(d) -> dict:
-    ns = d.nanoseconds
+def _duration(ns: int) -> dict:
     return dict(INFINITE) if ns == 0 else {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
 
 
-def offered_qos(profile) -> dict:
-    """A publisher's rclpy QoSProfile as the rmw reports it for the endpoint (version 9)."""
-    liveliness = profile.liveliness.name.lower()
+def offered_qos(profile: qos.Qos) -> dict:
+    """A publisher's QoS as the rmw reports it for the endpoint (version 9)."""
+    liveliness = profile.liveliness
     return {'history': 'unknown', 'depth': 0,
-            'reliability': profile.reliability.name.lower(),
-            'durability': profile.durability.name.lower(),
-            'deadline': _duration(profile.deadline),
-            'lifespan': _duration(profile.lifespan),
+            'reliability': profile.reliability,
+            'durability': profile.durability,
+            'deadline': _duration(profile.deadline_ns),
+            'lifespan': _duration(profile.lifespan_ns),
             'liveliness': 'automatic' if liveliness == 'system_default' else liveliness,
-            'liveliness_lease_duration': _duration(profile.liveliness_lease_duration),
+            'liveliness_lease_duration': _duration(profile.liveliness_lease_duration_ns),
             'avoid_ros_namespace_conventions': bool(profile.avoid_ros_namespace_conventions)}
 
 
@@ -99,8 +96,8 @@ def full_name(namespace: str, topic: str) -> str:
 
 def bag_topics(namespace: str) -> list[TopicSpec]:
     """Every recorded topic in the order a step's messages are written: /clock first."""
-    specs = [TopicSpec(CLOCK_TOPIC, CLOCK, (offered_qos(CLOCK_QOS),))]
-    specs += [TopicSpec(full_name(namespace, topic), JOINT_STATE, (offered_qos(LOCKSTEP_QOS),))
+    specs = [TopicSpec(CLOCK_TOPIC, CLOCK, (offered_qos(qos.CLOCK),))]
+    specs += [TopicSpec(full_name(namespace, topic), JOINT_STATE, (offered_qos(qos.LOCKSTEP),))
               for topic in codec_by_topic()]
     return specs
 
@@ -115,28 +112,9 @@ def normalize(type_name: str, package: str | None = None) -> str:
     return '/'.join(parts)
 
 
-@functools.lru_cache(maxsize=None)
-def share_directory(package: str) -> str:
-    """``<prefix>/share/<package>``: from the ament index, else beside the Python package."""
-    candidates = [os.path.join(p, 'share', package)
-                  for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
-    try:
-        module = __import__(package)
-        site = os.path.dirname(os.path.dirname(os.path.abspath(module.__file__)))
-        # <prefix>/lib/pythonX.Y/site-packages/<package>/__init__.py
-        candidates.append(os.path.join(site, '..', '..', '..', 'share', package))
-    except ImportError:
-        pass
-    candidates.append(os.path.join(sys.prefix, 'share', package))
-    for path in candidates:
-        if os.path.isdir(path):
-            return os.path.normpath(path)
-    raise FileNotFoundError(f'no share directory for ROS package {package!r}')
-
-
 def _interface_file(type_name: str, suffix: str) -> str:
     package, kind, name = normalize(type_name).split('/')
-    return os.path.join(share_directory(package), kind, name + suffix)
+    return os.path.join(SHARE, package, kind, name + suffix)
 
 
 @functools.lru_cache(maxsize=None)

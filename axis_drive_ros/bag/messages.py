@@ -4,16 +4,16 @@
 
 Pure mode has no nodes, so its bag is written from the Trace (whole, or a chunk at a time
 as the scheduler produces it: :class:`TraceBag`) with the hosts' and the clock's own
-serialization (:mod:`axis_drive_ros.nodes.wire`): the payloads are the bytes the nodes
+serialization (:mod:`axis_drive_ros.interface.wire`): the payloads are the bytes the nodes
 publish.
 """
 
 from __future__ import annotations
 
+from ..interface.stamps import stamp_of, step_nanoseconds
+from ..interface.topics import MODULES, codecs
+from ..interface.wire import JointStateWire, clock_bytes
 from ..model.scheduler import Trace
-from ..nodes.lockstep import step_nanoseconds
-from ..nodes.topics import MODULES, codecs, stamp_of
-from ..nodes.wire import JointStateWire, clock_bytes
 from .definitions import bag_topics
 from .writer import DEFAULT_CHUNK_STEPS, BagWriter
 

@@ -21,9 +21,9 @@ from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Footer, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
 
+from ..interface.topics import CLOCK_TOPIC, MODULES, codecs
+from ..interface.wire import JointStateWire
 from ..model.scheduler import Trace
-from ..nodes.topics import CLOCK_TOPIC, MODULES, codecs
-from ..nodes.wire import JointStateWire
 from .writer import COMPLETE, INFO_RECORD, MCAP_FILE, METADATA_FILE, PARTIAL
 
 

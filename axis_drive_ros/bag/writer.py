@@ -23,7 +23,7 @@ import yaml
 from mcap.writer import LIBRARY_IDENTIFIER
 
 from .. import __version__
-from .cdr import canonical
+from ..interface.cdr import canonical
 from .definitions import TopicSpec, message_definition
 from .steps import StepWriter
 

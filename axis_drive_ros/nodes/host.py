@@ -33,6 +33,16 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from ..interface.stamps import stamp_of, step_nanoseconds, step_of
+from ..interface.topics import (
+    LAST_TOPIC,
+    STEP_TOPIC,
+    codec_by_topic,
+    codecs,
+    host_readers,
+    input_sources,
+)
+from ..interface.wire import JointStateWire, clock_stamp, picker
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
@@ -50,7 +60,6 @@ from .lockstep import (
     on_clock_stop,
     ros_session,
     silent_peer,
-    step_nanoseconds,
     stopped,
     subscribe,
     use_batch_scheduling,
@@ -62,17 +71,6 @@ from .parameters import (
     declare_section,
     machine_from_node,
 )
-from .topics import (
-    LAST_TOPIC,
-    STEP_TOPIC,
-    codec_by_topic,
-    codecs,
-    host_readers,
-    input_sources,
-    stamp_of,
-    step_of,
-)
-from .wire import JointStateWire, clock_stamp, picker
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}

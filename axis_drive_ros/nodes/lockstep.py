@@ -10,23 +10,39 @@ import signal
 import sys
 import time
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.duration import Duration
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 from std_msgs.msg import Header
 
-from ..model.params import ParameterError
+from ..interface import qos as plain_qos
+from ..interface.qos import Qos
+from ..interface.stamps import stamp_of
+from ..interface.topics import ANOTHER_RUN, CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of
 from .entry import STOP_SIGNALS, STOPPED
 from .parameters import NodeParameter
-from .topics import ANOTHER_RUN, CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of, stamp_of
 
-# Reliable and transient-local: a subscriber matched after a message was sent still
-# gets it, so the first messages after discovery cannot be lost.  The depth covers the
-# steps one participant can be ahead of another (one) with a wide margin.
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# The clock keeps as deep a history, so an observer trailing by a few steps (the
-# recorder) still gets every /clock message.
-CLOCK_QOS = LOCKSTEP_QOS
+
+def qos_profile(qos: Qos) -> QoSProfile:
+    """The rclpy profile of the interface's plain-data QoS (what the bag records)."""
+    return QoSProfile(
+        history=HistoryPolicy[qos.history.upper()], depth=qos.depth,
+        reliability=ReliabilityPolicy[qos.reliability.upper()],
+        durability=DurabilityPolicy[qos.durability.upper()],
+        deadline=Duration(nanoseconds=qos.deadline_ns),
+        lifespan=Duration(nanoseconds=qos.lifespan_ns),
+        liveliness=LivelinessPolicy[qos.liveliness.upper()],
+        liveliness_lease_duration=Duration(nanoseconds=qos.liveliness_lease_duration_ns),
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
+
+
+LOCKSTEP_QOS = qos_profile(plain_qos.LOCKSTEP)
+CLOCK_QOS = qos_profile(plain_qos.CLOCK)
 
 
 def subscribe(node, msg_type, topic: str, callback, qos: QoSProfile):
@@ -71,20 +87,11 @@ OBSERVER_REPORT_EVERY = 4
 first and the last step: the clock lets it trail by RECORDER_LAG steps anyway."""
 
 
-def step_nanoseconds(exchange_period: float) -> int:
-    """The exchange period as a whole number of nanoseconds (the wire's time unit)."""
-    dt_ns = round(exchange_period * 1e9)
-    if dt_ns < 1 or abs(dt_ns - exchange_period * 1e9) > 1e-6:
-        raise ParameterError('exchange_period', exchange_period,
-                             'must be a whole number of nanoseconds')
-    return dt_ns
-
-
 class DoneReporter:
     """Publishes ``lockstep/done``: "participant ``name`` has published step k"."""
 
     def __init__(self, node, dt_ns: int, final_step: int):
-        from .wire import HeaderWire
+        from ..interface.wire import HeaderWire
         self.pub = node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS)
         self.wire = HeaderWire(node.get_name())
         self.dt_ns = dt_ns

@@ -29,6 +29,17 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
 
+from ..interface.stamps import step_nanoseconds, step_of
+from ..interface.topics import (
+    CLOCK_TOPIC,
+    DONE_TOPIC,
+    LAST_TOPIC,
+    OBSERVERS,
+    PARTICIPANTS,
+    STEP_TOPIC,
+    codec_by_topic,
+)
+from ..interface.wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
@@ -40,7 +51,6 @@ from .lockstep import (
     grant_interval,
     guard_interruption,
     ros_session,
-    step_nanoseconds,
     stop_publisher,
     stopped,
     subscribe,
@@ -52,17 +62,6 @@ from .parameters import (
     declare_section,
     machine_from_node,
 )
-from .topics import (
-    CLOCK_TOPIC,
-    DONE_TOPIC,
-    LAST_TOPIC,
-    OBSERVERS,
-    PARTICIPANTS,
-    STEP_TOPIC,
-    codec_by_topic,
-    step_of,
-)
-from .wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 
 RECORDER_LAG = 8
 """Steps an observer (the recorder) may trail the clock: well inside the QoS depth."""

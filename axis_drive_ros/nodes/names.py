@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import string
 
-from .topics import DONE_TOPIC, STEP_TOPIC, TOPICS
+from ..interface.topics import DONE_TOPIC, STEP_TOPIC, TOPICS
 
 TOPIC_MAX_LENGTH = 247       # RMW_TOPIC_MAX_NAME_LENGTH (255 - 8)
 NAMESPACE_MAX_LENGTH = 245   # RMW_NAMESPACE_MAX_LENGTH (TOPIC_MAX_LENGTH - 2)

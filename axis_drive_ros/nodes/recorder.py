@@ -36,8 +36,7 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from ..bag.cdr import stamp_nanoseconds
-from ..bag.definitions import CLOCK, bag_topics
+from ..bag.definitions import bag_topics
 from ..bag.messages import clock_message
 from ..bag.writer import (
     COMPLETE,
@@ -47,6 +46,9 @@ from ..bag.writer import (
     BagExists,
     BagWriter,
 )
+from ..interface.cdr import CLOCK, JOINT_STATE, stamp_nanoseconds
+from ..interface.stamps import step_nanoseconds
+from ..interface.topics import CLOCK_TOPIC, codec_by_topic
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
@@ -63,7 +65,6 @@ from .lockstep import (
     on_clock_stop,
     ros_session,
     silent_peer,
-    step_nanoseconds,
     stopped,
     subscribe,
     use_batch_scheduling,
@@ -75,9 +76,8 @@ from .parameters import (
     declare_section,
     machine_from_node,
 )
-from .topics import CLOCK_TOPIC, codec_by_topic
 
-TYPES = {CLOCK: Clock, 'sensor_msgs/msg/JointState': JointState}
+TYPES = {CLOCK: Clock, JOINT_STATE: JointState}
 def default_output() -> str:
     """A bag name new every second, of the form ``ros2 bag record`` gives its bags."""
     return time.strftime('axis_bag_%Y_%m_%d-%H_%M_%S')

@@ -28,9 +28,9 @@ from rosgraph_msgs.msg import Clock
 
 from ..bag.reader import BagError, Records, inspect_run
 from ..bag.writer import PARTIAL
+from ..interface.topics import CLOCK_TOPIC
 from ..model.params import ParameterError, check_option
 from .lockstep import exit_guard, guard_interruption, ros_session, stopped
-from .topics import CLOCK_TOPIC
 
 
 def message_class(type_name: str):

@@ -13,7 +13,6 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from axis_drive_ros.bag import cdr
 from axis_drive_ros.bag.definitions import (
     CLOCK,
     JOINT_STATE,
@@ -22,7 +21,8 @@ from axis_drive_ros.bag.definitions import (
     msg_text,
     type_hash,
 )
-from axis_drive_ros.nodes.topics import codec_by_topic
+from axis_drive_ros.interface import cdr
+from axis_drive_ros.interface.topics import codec_by_topic
 
 SEPARATOR = '\n' + '=' * 80 + '\n'
 
@@ -206,3 +206,19 @@ def test_a_header_padded_to_its_end_and_a_clock_with_no_padding():
     big_endian = bytes(STORE.serialize_cdr(t[CLOCK](clock=stamp), CLOCK, little_endian=False))
     assert big_endian[:4] == bytes(4) and big_endian != clock
     assert cdr.stamp_nanoseconds(big_endian) == -1_000_000_001
+
+
+def test_the_copied_definitions_are_the_installed_ros_packages_files():
+    # The bag's schemas and hashes come from interface/share, so that a pure run writes
+    # the same bag without ROS installed; they must be ROS's own files, byte for byte.
+    import sys
+    from pathlib import Path
+
+    from axis_drive_ros.interface.cdr import SHARE
+    copies = sorted(Path(SHARE).glob('*/msg/*'))
+    assert {p.stem for p in copies} == {'JointState', 'Header', 'Time', 'Clock'}
+    assert len(copies) == 8
+    for copy in copies:
+        package = copy.parent.parent.name
+        installed = Path(sys.prefix, 'share', package, 'msg', copy.name)   # the ROS wheels
+        assert copy.read_bytes() == installed.read_bytes(), copy

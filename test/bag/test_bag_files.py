@@ -9,7 +9,6 @@ byte for byte, in test/nodes/test_recorder.py).
 import hashlib
 import math
 import warnings
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -26,9 +25,9 @@ from axis_drive_ros.bag.definitions import bag_topics, message_definition
 from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.bag.reader import read_run
 from axis_drive_ros.bag.writer import LIBRARY
+from axis_drive_ros.interface.topics import MODULES, codecs
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
-from axis_drive_ros.nodes.topics import MODULES, codecs
 
 CHUNK_STEPS = 50
 DT_NS = 1_000_000
@@ -77,9 +76,8 @@ class Checker:
             return
         assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == stamp
         codec, rows = self.want[topic]
-        view = SimpleNamespace(name=list(msg.name), position=msg.position,
-                               velocity=msg.velocity, effort=msg.effort)
-        assert same_bits(codec.values(view), rows[k]), f'{topic} step {k}'
+        arrays = {f: getattr(msg, f) for f in ('position', 'velocity', 'effort')}
+        assert same_bits(codec.values(msg.name, arrays), rows[k]), f'{topic} step {k}'
         # Every array has one entry per name, NaN where the signal is not that field.
         for i, field in enumerate(codec.fields):
             for other in ('position', 'velocity', 'effort'):

@@ -20,8 +20,8 @@ from axis_drive_ros.bag.definitions import bag_topics
 from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.bag.reader import read_run
 from axis_drive_ros.bag.writer import bag_metadata
+from axis_drive_ros.interface.stamps import stamp_of, step_of
 from axis_drive_ros.model.scheduler import Trace
-from axis_drive_ros.nodes.topics import stamp_of, step_of
 
 MS = 1_000_000
 # (step, dt_ns, (sec, nanosec)), worked out by hand.

@@ -112,8 +112,8 @@ def test_a_rejected_message_ends_every_node(tmp_path, side_node):
     # and the load and the recorder end with it.
     from sensor_msgs.msg import JointState
 
+    from axis_drive_ros.interface.topics import CLOCK_STOPPED, codec_by_topic
     from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
-    from axis_drive_ros.nodes.topics import CLOCK_STOPPED, codec_by_topic
     machine = Machine.default().with_overrides(['run.duration=60'])
     procs, logs = start_five(tmp_path, machine)
     try:

@@ -20,6 +20,7 @@ from axis_drive_ros import runner
 from axis_drive_ros.bag.definitions import offered_qos
 from axis_drive_ros.bag.messages import TraceMessages, write_trace
 from axis_drive_ros.bag.reader import read_run
+from axis_drive_ros.interface import qos
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS
@@ -98,7 +99,8 @@ def test_offered_qos_is_what_the_middleware_reports_for_the_publishers():
         node = Node('qos_probe')
         node.create_publisher(JointState, 'probe_state', LOCKSTEP_QOS)
         node.create_publisher(Clock, 'probe_clock', CLOCK_QOS)
-        for topic, profile in (('/probe_state', LOCKSTEP_QOS), ('/probe_clock', CLOCK_QOS)):
+        # The profiles the nodes use, built from the interface's plain data, as the bag says.
+        for topic, profile in (('/probe_state', qos.LOCKSTEP), ('/probe_clock', qos.CLOCK)):
             (info,) = node.get_publishers_info_by_topic(topic)
             q = info.qos_profile
 

@@ -7,9 +7,10 @@ so from one step to the next its CDR bytes differ only in the stamp and the floa
 values.  The hosts, the clock and the recorder publish and take those bytes (``raw=True``)
 instead of building Python messages for rclpy to convert: that conversion was the largest
 cost of a lockstep step (bench/lockstep.py measures both).  The bytes are rclpy's own
-serialization with the padding zeroed (see :mod:`axis_drive_ros.bag.cdr`), which is what
-the bag stores.  A message in any other form (another publisher's padding, other names,
-big-endian) is deserialized the usual way, so nothing a standard publisher sends is lost.
+serialization with the padding zeroed (see :mod:`axis_drive_ros.interface.cdr`), which is
+what the bag stores.  A message in any other form (another publisher's padding, other
+names, big-endian) is read by the general CDR reader, so nothing a standard publisher sends
+is lost.  Pure Python: the pure run and the bag use the same bytes without ROS installed.
 """
 
 from __future__ import annotations
@@ -17,13 +18,7 @@ from __future__ import annotations
 import operator
 import struct
 
-from rclpy.serialization import deserialize_message, serialize_message
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Header
-
-from ..bag.cdr import HEADER, canonical, layout
-from ..bag.definitions import JOINT_STATE
+from .cdr import CLOCK, HEADER, JOINT_STATE, LITTLE_ENDIAN, deserialize, layout, serialize
 from .topics import FIELDS, NAN, TopicCodec
 
 STAMP = slice(4, 12)
@@ -36,9 +31,9 @@ class JointStateWire:
     def __init__(self, codec: TopicCodec):
         self.codec = codec
         n = len(codec.signals)
-        msg = JointState()
-        codec.fill(msg, [0.0] * n)
-        template = canonical(JOINT_STATE, serialize_message(msg))
+        arrays = codec.arrays([0.0] * n)
+        template = serialize(JOINT_STATE, [(0, 0), '', codec.signals,
+                                           *(arrays[f] for f in FIELDS)])
         _, arrays = layout(JOINT_STATE, template)
         # The message as constant chunks around the stamp and the three value arrays.
         cuts = [(STAMP.start, STAMP.stop)] + arrays
@@ -76,8 +71,8 @@ class JointStateWire:
             fields = self.struct.unpack(data)
             if self.constants_of(fields) == self.expected:
                 return fields[1], fields[2], self.values_of(fields)
-        msg = _deserialize(data, JointState)
-        return msg.header.stamp.sec, msg.header.stamp.nanosec, self.codec.values(msg)
+        (sec, nanosec), _, names, *arrays = deserialize(JOINT_STATE, data)
+        return sec, nanosec, self.codec.values(names, dict(zip(FIELDS, arrays)))
 
 
 def picker(indices):
@@ -89,30 +84,27 @@ def picker(indices):
 
 
 _CLOCK = struct.Struct('<4siI')
-_LITTLE_ENDIAN_CDR = b'\x00\x01\x00\x00'
 
 
 def clock_bytes(sec: int, nanosec: int) -> bytes:
     """A serialized rosgraph_msgs/Clock."""
-    return _CLOCK.pack(_LITTLE_ENDIAN_CDR, sec, nanosec)
+    return _CLOCK.pack(LITTLE_ENDIAN, sec, nanosec)
 
 
 def clock_stamp(data: bytes) -> tuple[int, int]:
     """(sec, nanosec) of a serialized Clock; ValueError if it is none."""
-    if len(data) == _CLOCK.size and data[:4] == _LITTLE_ENDIAN_CDR:
+    if len(data) == _CLOCK.size and data[:4] == LITTLE_ENDIAN:
         return _CLOCK.unpack(data)[1:]
-    msg = _deserialize(data, Clock)
-    return msg.clock.sec, msg.clock.nanosec
+    ((sec, nanosec),) = deserialize(CLOCK, data)
+    return sec, nanosec
 
 
 class HeaderWire:
     """Serialized std_msgs/Header with a fixed ``frame_id`` (the done report)."""
 
     def __init__(self, frame_id: str):
-        msg = Header()
-        msg.frame_id = frame_id
         self.frame_id = frame_id
-        self.template = bytearray(canonical(HEADER, serialize_message(msg)))
+        self.template = bytearray(serialize(HEADER, [(0, 0), frame_id]))
         self.tail = bytes(self.template[STAMP.stop:])
         # Between processes Fast DDS pads the payload with zeros to a multiple of 4 bytes.
         n, pad = len(self.template), -len(self.template) % 4
@@ -124,7 +116,7 @@ class HeaderWire:
 
     def matches(self, data: bytes) -> bool:
         """``data`` is this report (as sent, or padded to a multiple of 4 bytes)."""
-        return (data[:4] == _LITTLE_ENDIAN_CDR
+        return (data[:4] == LITTLE_ENDIAN
                 and data[STAMP.stop:] == self.tails.get(len(data)))
 
 
@@ -136,12 +128,5 @@ def header_fields(data: bytes, known: tuple[HeaderWire, ...] = ()) -> tuple[str,
     for wire in known:
         if wire.matches(data):
             return (wire.frame_id, *_CLOCK.unpack(data[:_CLOCK.size])[1:])
-    msg = _deserialize(data, Header)
-    return msg.frame_id, msg.stamp.sec, msg.stamp.nanosec
-
-
-def _deserialize(data: bytes, msg_type):
-    try:
-        return deserialize_message(data, msg_type)
-    except Exception:  # rclpy's own exception type for a failed deserialization
-        raise ValueError(f'not a serialized {msg_type.__name__} ({len(data)} bytes)') from None
+    (sec, nanosec), frame_id = deserialize(HEADER, data)
+    return frame_id, sec, nanosec

@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""The two CDR facts the recorder relies on: where the stamp is, and which bytes are padding.
+"""The CDR of the three lockstep message types, in pure Python: layout, canonical form, codec.
 
 A serialized message is a 4-byte encapsulation header (``00 01 00 00`` for little-endian
 CDR) and the body, each field aligned to its size *relative to the body*.  Both recorded
@@ -11,16 +11,26 @@ The serializer leaves alignment padding uninitialised (two serializations of one
 can differ in those bytes), so the bag stores every message in its canonical form, padding
 zeroed.  The values, and what any CDR reader decodes, are unchanged; the bytes of a step
 are then the same in every mode and every run.
+
+:func:`serialize` writes that canonical form and :func:`deserialize` reads any form
+(either byte order, any padding), so neither a node nor a bag needs rclpy to encode or
+decode these messages; test/interface/test_wire.py holds both against rclpy's serializer
+and rosbags' reader.
 """
 
 from __future__ import annotations
 
+import os
 import struct
 
-from .definitions import CLOCK, JOINT_STATE
-
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+CLOCK = 'rosgraph_msgs/msg/Clock'
 HEADER = 'std_msgs/msg/Header'
-"""Not recorded; the lockstep done report (see nodes/wire.py)."""
+"""Not recorded; the lockstep done report (see :mod:`axis_drive_ros.interface.wire`)."""
+SHARE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'share')
+"""The ``.msg`` and ``.json`` files of these types as ROS installs them (a copy)."""
+LITTLE_ENDIAN = b'\x00\x01\x00\x00'
+"""The encapsulation header of little-endian (plain) CDR."""
 
 LAYOUTS = {
     CLOCK: ('time',),
@@ -148,3 +158,90 @@ def canonical(type_name: str, data) -> bytes:
         fmt += f'{size - at}x' if size > at else ''
         forms.append((struct.Struct(fmt), tuple(out[a:b] for a, b in kept)))
     return out
+
+
+def serialize(type_name: str, fields) -> bytes:
+    """``fields`` (one value per :data:`LAYOUTS` entry) as canonical little-endian CDR.
+
+    A ``time`` is (sec, nanosec), a ``string`` a str, a ``string[]`` a sequence of str,
+    a ``float64[]`` a sequence of floats.  Padding is zero and there is none after the
+    last field: rclpy's bytes for these types once :func:`canonical` has zeroed its padding.
+    """
+    body = bytearray()
+
+    def align(n):
+        body.extend(bytes(-len(body) % n))
+
+    def string(text):
+        raw = text.encode() + b'\x00'
+        align(4)
+        body.extend(struct.pack('<I', len(raw)) + raw)
+
+    for kind, value in zip(LAYOUTS[type_name], fields, strict=True):
+        if kind == 'time':
+            align(4)
+            body.extend(struct.pack('<iI', *value))
+        elif kind == 'string':
+            string(value)
+        elif kind == 'string[]':
+            align(4)
+            body.extend(struct.pack('<I', len(value)))
+            for text in value:
+                string(text)
+        else:   # float64[]
+            align(4)
+            body.extend(struct.pack('<I', len(value)))
+            if len(value):
+                align(8)
+                body.extend(struct.pack(f'<{len(value)}d', *value))
+    return LITTLE_ENDIAN + bytes(body)
+
+
+def deserialize(type_name: str, data: bytes) -> list:
+    """The fields of a serialized ``type_name`` (either byte order), as :func:`serialize` takes.
+
+    ValueError naming the type if ``data`` is not one.
+    """
+    data = bytes(data)
+    try:
+        return _read_fields(type_name, data)
+    except (struct.error, UnicodeDecodeError, ValueError):
+        raise ValueError(f"not a serialized {type_name.rsplit('/', 1)[-1]} "
+                         f'({len(data)} bytes)') from None
+
+
+def _read_fields(type_name: str, data: bytes) -> list:
+    if data[:1] != b'\x00' or data[1:2] not in (b'\x00', b'\x01'):
+        raise ValueError('not plain CDR')
+    order = '<' if data[1] == 1 else '>'
+    pos = 0   # relative to the body, which starts after the 4-byte encapsulation header
+
+    def take(fmt, alignment):
+        nonlocal pos
+        pos += -pos % alignment
+        values = struct.unpack_from(order + fmt, data, 4 + pos)
+        pos += struct.calcsize(order + fmt)
+        return values
+
+    def string():
+        nonlocal pos
+        (n,) = take('I', 4)
+        raw = data[4 + pos:4 + pos + n]
+        if n < 1 or len(raw) != n or raw[-1:] != b'\x00':
+            raise ValueError('bad string')
+        pos += n
+        return raw[:-1].decode()
+
+    fields = []
+    for kind in LAYOUTS[type_name]:
+        if kind == 'time':
+            fields.append(take('iI', 4))
+        elif kind == 'string':
+            fields.append(string())
+        elif kind == 'string[]':
+            (n,) = take('I', 4)
+            fields.append([string() for _ in range(n)])
+        else:   # float64[]
+            (n,) = take('I', 4)
+            fields.append(list(take(f'{n}d', 8)) if n else [])
+    return fields

@@ -13,10 +13,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from axis_drive_ros.bag.cdr import HEADER, canonical
-from axis_drive_ros.bag.definitions import JOINT_STATE
-from axis_drive_ros.nodes.topics import FIELDS, codec_by_topic
-from axis_drive_ros.nodes.wire import (
+from axis_drive_ros.interface.cdr import HEADER, JOINT_STATE, canonical
+from axis_drive_ros.interface.topics import FIELDS, codec_by_topic
+from axis_drive_ros.interface.wire import (
     HeaderWire,
     JointStateWire,
     clock_bytes,

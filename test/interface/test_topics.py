@@ -1,14 +1,14 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""The topic table's look-ups (nodes/topics.py) against the table written out by hand.
+"""The topic table's look-ups (interface/topics.py) against the table written out by hand.
 
 No ROS here: topics.py imports only the model.
 """
 
 import pytest
 
-from axis_drive_ros.nodes import topics
-from axis_drive_ros.nodes.topics import check_table, publisher_of, topic_of
+from axis_drive_ros.interface import topics
+from axis_drive_ros.interface.topics import check_table, publisher_of, topic_of
 
 
 @pytest.mark.parametrize('topic, node', [

@@ -79,24 +79,27 @@ class TopicCodec:
     signals: tuple[str, ...]
     fields: tuple[str, ...]
 
-    def fill(self, msg, values) -> None:
-        """Write ``values`` (in ``signals`` order) into ``msg``'s arrays and names."""
+    def arrays(self, values) -> dict[str, list[float]]:
+        """Field -> its JointState array for ``values`` (``signals`` order), NaN elsewhere."""
         arrays = {f: [NAN] * len(values) for f in FIELDS}
         for i, (field, value) in enumerate(zip(self.fields, values)):
             arrays[field][i] = value
+        return arrays
+
+    def fill(self, msg, values) -> None:
+        """Write ``values`` (in ``signals`` order) into a JointState's arrays and names."""
         if len(msg.name) != len(self.signals):
             msg.name = list(self.signals)
-        msg.position = arrays['position']
-        msg.velocity = arrays['velocity']
-        msg.effort = arrays['effort']
+        for field, array in self.arrays(values).items():
+            setattr(msg, field, array)
 
-    def values(self, msg) -> tuple[float, ...]:
-        """Signal values from a received JointState (``signals`` order)."""
-        if list(msg.name) != list(self.signals):
-            raise ValueError(f'unexpected names {list(msg.name)} (expected '
+    def values(self, names, arrays) -> tuple[float, ...]:
+        """Signal values (``signals`` order) from a JointState's names and field arrays."""
+        if list(names) != list(self.signals):
+            raise ValueError(f'unexpected names {list(names)} (expected '
                              f'{list(self.signals)})')
         try:
-            return tuple(float(getattr(msg, f)[i]) for i, f in enumerate(self.fields))
+            return tuple(float(arrays[f][i]) for i, f in enumerate(self.fields))
         except IndexError:
             raise ValueError(f'arrays shorter than the {len(self.signals)} names') from None
 
@@ -154,20 +157,6 @@ def check_table() -> None:
         published = [s for c in codecs(module) for s in c.signals]
         if sorted(published) != sorted(klass.output_names()):
             raise AssertionError(f'{module}: topics do not cover its outputs exactly once')
-
-
-def step_of(sec: int, nanosec: int, dt_ns: int) -> int:
-    """Step index of a stamp; raises ValueError when it is not on the step grid."""
-    t = sec * 1_000_000_000 + nanosec
-    k, rest = divmod(t, dt_ns)
-    if rest:
-        raise ValueError(f'stamp {t} ns is not a whole step of {dt_ns} ns')
-    return k
-
-
-def stamp_of(k: int, dt_ns: int) -> tuple[int, int]:
-    """(sec, nanosec) of step ``k``: integer arithmetic, no float time."""
-    return divmod(k * dt_ns, 1_000_000_000)
 
 
 def markdown_table(namespace: str = '/x_axis') -> str:
