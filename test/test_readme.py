@@ -4,6 +4,7 @@
 agree with the code, and every relative link of the README and docs/ leads somewhere."""
 
 import re
+import warnings
 from pathlib import Path
 
 from axis_drive_ros.interface.topics import check_table, markdown_table
@@ -69,3 +70,22 @@ def test_the_readme_links_every_document():
     links = relative_links(ROOT / 'README.md')
     linked = {(ROOT / link.partition('#')[0]).resolve() for link in links}
     assert set(DOCUMENTS[1:]) <= linked
+
+
+def test_the_readmes_bag_example_reads_the_signal_a_third_party_reader_reads(tmp_path):
+    with warnings.catch_warnings():  # the module's docstring is a deprecation warning
+        warnings.simplefilter('ignore', DeprecationWarning)
+        from mcap_ros2.reader import read_ros2_messages
+    from axis_drive_ros.cli import main
+    assert main(['run', '--mode', 'pure', '--out', str(tmp_path / 'c'), '--quiet']) == 0
+    bag = tmp_path / 'c' / 'bag'
+    code = re.search(r'```python\n(.*?)```', readme(), re.S).group(1)
+    assert "'runs/c/bag'" in code
+    scope = {}
+    exec(code.replace("'runs/c/bag'", repr(str(bag))), scope)
+    last = None
+    for m in read_ros2_messages(str(bag / 'bag_0.mcap'), topics=['/x_axis/load/torques']):
+        last = m
+    msg = last.ros_msg
+    assert scope['t_ns'] == last.log_time_ns > 0
+    assert scope['slide_speed'] == msg.velocity[list(msg.name).index('slide_speed')]
