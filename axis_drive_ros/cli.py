@@ -13,32 +13,24 @@ import signal
 import sys
 import time
 
+from .commands.common import (
+    EXIT_USAGE,
+    SUMMARY,
+    CliError,
+    RunError,
+    Terminated,
+    load_machine,
+    machine_options,
+    print_metrics,
+    require_ros,
+    simulate_in_mode,
+)
 from .model.machine import ConfigError, Machine
 from .model.params import ParameterError, check_option
 from .output import FORCE_HELP, Output, OutputError, OutputRefused, size_text, tree_size
 
-EXIT_USAGE = 2
-SUMMARY = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'max_following_error_m',
-           'steady_state_error_m', 'peak_current_a', 'peak_torque_nm', 'wall_time_s',
-           'real_time_factor')
-
-
-class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
-
-
-def load_machine(args, ros_sets: list[str] = ()) -> Machine:
-    """Configuration file (or built-in default machine) with the command-line overrides.
-
-    ``ros_sets``: the machine parameters given with ``--ros-param``, applied as ``--set``.
-    """
-    machine = Machine.load(args.config, own_parameters) if args.config else Machine.default()
-    overrides = list(args.set or []) + list(ros_sets)
-    if getattr(args, 'profile', None):
-        overrides.append(f'controller.demand.profile={args.profile}')
-    if getattr(args, 'duration', None) is not None:
-        overrides.append(f'run.duration={args.duration!r}')
-    return machine.with_overrides(overrides) if overrides else machine
+RUN_TIMING = ('wall_time_s', 'real_time_factor')
+"""What ``run`` prints after the :data:`SUMMARY` metrics: how fast it stepped."""
 
 
 PATH_OPTIONS = {'config': '--config', 'out': '--out', 'path': 'BAG_OR_RUN_DIR', 'bag': 'BAG'}
@@ -49,12 +41,6 @@ def refuse_empty_paths(args) -> None:
     for dest, option in PATH_OPTIONS.items():
         if getattr(args, dest, None) == '':
             raise CliError(f"{option} '': empty path")
-
-
-def own_parameters(node: str):
-    """Names node ``node`` declares besides the machine's (read only when a file has them)."""
-    from . import runner
-    return runner.node_parameter_table().get(node, {})
 
 
 def ros_params(args) -> tuple[list[str], dict]:
@@ -96,31 +82,6 @@ def progress_bar(total_steps: int, dt: float, enabled: bool):
         if wall > 0:
             bar.set_postfix_str(f'sim {k * dt:.2f} s, RTF {k * dt / wall:.1f}x', refresh=False)
     return update, bar.close
-
-
-def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
-                     node_params=None, namespace=None, sink=None):
-    """Run with the pure scheduler or the ROS nodes, the run going to ``sink`` in chunks.
-
-    Returns the stepping wall time the ROS modes measure (None in pure mode).
-    """
-    if mode == 'pure':
-        from .model.scheduler import simulate
-        return simulate(machine, progress=progress, sink=sink)
-    from . import runner
-    run = runner.run_processes if mode == 'processes' else runner.run_in_process
-    try:
-        return run(machine, workdir, namespace=namespace or runner.DEFAULT_NAMESPACE,
-                   progress=progress, extra_params=node_params, sink=sink)
-    except runner.RunFailed as err:
-        raise RunError(str(err)) from None
-    except runner.Interrupted as err:
-        raise KeyboardInterrupt if err.signum == signal.SIGINT else Terminated(
-            err.signum) from None
-
-
-class RunError(Exception):
-    """A run that failed (a node died or did not answer): exit status 1."""
 
 
 def open_pure_bag(machine: Machine, staging: str, args, node_params: dict):
@@ -243,11 +204,7 @@ def cmd_run(args) -> int:
     if warning:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)
     if not args.quiet:
-        width = max(map(len, SUMMARY))
-        for key in SUMMARY:
-            value = metrics.get(key)
-            text = 'n/a' if value is None else f'{value:.6g}'
-            print(f'{key:<{width}}  {text}')
+        print_metrics((key, metrics.get(key)) for key in SUMMARY + RUN_TIMING)
         print(f'written: {os.path.abspath(args.out)}/'
               '{metrics.json,response.png,config.yaml,bag/}')
     return 0
@@ -333,6 +290,7 @@ def cmd_params(args) -> int:
 
 
 def cmd_replay(args) -> int:
+    require_ros('replay')
     from .nodes.replay import main as replay_main
     argv = ['axis-sim', args.bag, '--rate', repr(args.rate),
             '--wait-subscribers', repr(args.wait_subscribers)]
@@ -371,15 +329,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='axis-sim', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
 
-    def common(p):
-        p.add_argument('--config', metavar='PATH',
-                       help='ROS 2 parameters file (default: the built-in default machine, '
-                            'identical to config/axis.yaml)')
-        p.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
-                       help='override one parameter, e.g. load.coupling.ratio=2 (repeatable)')
-
     run = sub.add_parser('run', help='simulate one run and write metrics.json, response.png')
-    common(run)
+    machine_options(run)
     run.add_argument('--mode', choices=('processes', 'in-process', 'pure'), default='processes',
                      help='processes: every node its own process (default); in-process: all '
                           'nodes on one executor here; pure: the core scheduler, no ROS')
@@ -401,14 +352,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
 
     params = sub.add_parser('params', help='list every parameter with unit, value, range, source')
-    common(params)
+    machine_options(params)
     fmt = params.add_mutually_exclusive_group()
     fmt.add_argument('--yaml', action='store_true', help='print as a ROS 2 parameters file')
     fmt.add_argument('--markdown', action='store_true', help='print as a Markdown table')
     params.set_defaults(func=cmd_params)
 
     tune = sub.add_parser('tune', help='compute the loop gains by the documented method')
-    common(tune)
+    machine_options(tune)
     tune.add_argument('--crossover-hz', type=float, default=50.0,
                       help='velocity loop crossover (Hz, default 50)')
     tune.add_argument('--a', type=float, default=3.0,
@@ -418,7 +369,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help='target 10-90 %% rise of the slide speed (s, default 0.08)')
     tune.set_defaults(func=cmd_tune)
 
-    from .analysis.subcommands import add_analyze, add_sweep
+    from .commands.analysis import add_analyze, add_sweep
     add_analyze(sub)
     add_sweep(sub)
 
@@ -439,14 +390,6 @@ def build_parser() -> argparse.ArgumentParser:
 def _kept_note(err) -> str:
     kept = getattr(err, 'kept', None)
     return f'; {kept}' if kept else ''
-
-
-class Terminated(Exception):
-    """SIGTERM (or SIGHUP during a ROS run): stop cleanly, exit status 128 + the signal."""
-
-    def __init__(self, signum: int = signal.SIGTERM):
-        super().__init__(signal.Signals(signum).name)
-        self.status = 128 + signum
 
 
 def _on_sigterm(signum, frame):
@@ -482,6 +425,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    # Run the package's module, not this __main__ copy: the subcommands raise its CliError.
-    from axis_drive_ros.cli import main as package_main
-    sys.exit(package_main())
+    sys.exit(main())

@@ -19,6 +19,7 @@ import pytest
 
 from axis_drive_ros import cli
 from axis_drive_ros.analysis import frequency, linear
+from axis_drive_ros.commands import analysis as commands
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -265,7 +266,7 @@ def test_ros_modes_run_each_frequency_and_read_its_bag(tmp_path, main, monkeypat
         trace = simulate(runs[path])
         return types.SimpleNamespace(trace=trace, complete=True, problem=None,
                                      steps=len(trace.time) - 1)
-    monkeypatch.setattr(cli, 'simulate_in_mode', fake_simulate_in_mode)
+    monkeypatch.setattr(commands, 'simulate_in_mode', fake_simulate_in_mode)
     monkeypatch.setitem(sys.modules, 'axis_drive_ros.bag.reader',
                         types.SimpleNamespace(read_run=read_run))
     out = tmp_path / 'sweep'

@@ -3,8 +3,8 @@
 """``axis-sim analyze`` and ``axis-sim sweep``: argparse wiring and the two commands.
 
 ``cli.build_parser`` registers them with :func:`add_analyze` and :func:`add_sweep`; each
-command returns its exit status and raises :class:`axis_drive_ros.cli.CliError` for a
-user error (one line, exit status 2).
+command returns its exit status and raises :class:`~axis_drive_ros.commands.common.CliError`
+for a user error (one line, exit status 2).
 
 Exit status of ``analyze``: 0 analysed; 1 the bag is incomplete (its problem is printed
 as one warning line on stderr and what was recovered is analysed); 2 missing or
@@ -22,21 +22,20 @@ import time
 import numpy as np
 
 from ..model.params import check_option
+from .common import (
+    SUMMARY,
+    CliError,
+    RunError,
+    load_machine,
+    machine_options,
+    print_metrics,
+    simulate_in_mode,
+)
 
-SUMMARY = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'max_following_error_um',
-           'steady_state_error_um', 'peak_current_a', 'rms_current_a', 'peak_torque_nm',
-           'rms_torque_nm')
 MAX_POINTS = 1000   # frequencies of one sweep (each a run of its own for sine sweeps)
 ENERGY_SUMMARY = ('electrical_input_j', 'copper_loss_j', 'motor_viscous_loss_j',
                   'load_work_j', 'kinetic_energy_change_j', 'magnetic_energy_change_j',
                   'shaft_work_j', 'shaft_residual_rel', 'balance_residual_rel')
-
-
-def _machine_options(p) -> None:
-    p.add_argument('--config', metavar='PATH',
-                   help='ROS 2 parameters file (default: the built-in default machine)')
-    p.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
-                   help='override one parameter, e.g. load.slide.mass=450 (repeatable)')
 
 
 def add_analyze(subparsers) -> None:
@@ -64,8 +63,7 @@ def _warn(text: str) -> None:
 
 
 def cmd_analyze(args) -> int:
-    from ..cli import CliError
-    from .analyze import AnalysisError, analyze
+    from ..analysis.analyze import AnalysisError, analyze
     try:
         result = analyze(args.path, args.out, args.config)
     except AnalysisError as err:
@@ -81,10 +79,8 @@ def cmd_analyze(args) -> int:
         json.dump(m, sys.stdout, indent=2)
         print()
     else:
-        rows = [(k, m.get(k)) for k in SUMMARY] + [(k, m['energy'][k]) for k in ENERGY_SUMMARY]
-        width = max(len(k) for k, _ in rows)
-        for key, value in rows:
-            print(f'{key:<{width}}  {"n/a" if value is None else format(value, ".6g")}')
+        print_metrics([(k, m.get(k)) for k in SUMMARY]
+                      + [(k, m['energy'][k]) for k in ENERGY_SUMMARY])
         names = ','.join(os.path.basename(p) for p in result.plots)
         print(f'written: {result.out}/{{{names}}}')
     return 0 if result.complete else 1
@@ -92,15 +88,15 @@ def cmd_analyze(args) -> int:
 
 def add_sweep(subparsers) -> None:
     """Register ``sweep [--freqs F ... | --chirp F0 F1] --out DIR ...``."""
+    from ..analysis.frequency import DEFAULT_POINTS, DEFAULT_RANGE_HZ
     from ..output import FORCE_HELP
-    from .frequency import DEFAULT_POINTS, DEFAULT_RANGE_HZ
     p = subparsers.add_parser(
         'sweep', help='closed-loop gain and phase against frequency (paper Fig. 7)',
         description='Sine demands at the peak velocity over a range of frequencies (or one '
                     'chirp); gain and phase of slide speed against demand velocity by a '
                     'least-squares fit of the fundamental, with the linear model overlaid. '
                     'Writes DIR/bode.png, DIR/sweep.csv and DIR/sweep.json.')
-    _machine_options(p)
+    machine_options(p)
     how = p.add_mutually_exclusive_group()
     how.add_argument('--freqs', nargs='+', type=float, metavar='F',
                      help=f'sine frequencies (Hz; default {DEFAULT_POINTS} log-spaced from '
@@ -124,8 +120,6 @@ def _runner(mode: str, workdir: str):
     if mode == 'pure':
         from ..model.scheduler import simulate
         return lambda machine, index: simulate(machine)
-    from ..cli import RunError, simulate_in_mode
-
     def run(machine, index):
         where = os.path.join(workdir, 'runs', f'{index:02d}')
         os.makedirs(where)
@@ -133,7 +127,7 @@ def _runner(mode: str, workdir: str):
         bag = os.path.join(where, 'bag')
         if not os.path.isdir(bag):
             return trace                      # no recorder bag yet: the in-memory run
-        from .analyze import read_bag
+        from ..analysis.analyze import read_bag
         recorded = read_bag(bag)
         if not recorded.complete:
             raise RunError(f'{bag}: {recorded.problem or "incomplete bag"}')
@@ -143,7 +137,7 @@ def _runner(mode: str, workdir: str):
 
 def _plan(args, machine):
     """Validate the request before anything is written; ``(kind, freqs)``."""
-    from . import frequency
+    from ..analysis import frequency
     check_option('--points', args.points, '', 2, MAX_POINTS, integer=True)
     frequency.settle_time(machine)                       # a stable linear loop
     if args.chirp:
@@ -158,10 +152,9 @@ def _plan(args, machine):
 
 
 def cmd_sweep(args) -> int:
-    from ..cli import CliError, load_machine
+    from ..analysis import frequency
+    from ..analysis.plots_more import plot_bode
     from ..output import Output
-    from . import frequency
-    from .plots_more import plot_bode
     machine = load_machine(args)
     try:
         kind, freqs = _plan(args, machine)
