@@ -76,9 +76,9 @@ SET_BY_THE_RUNNER = {'recorder': ('output', 'stats_file'),
 
 def node_parameter_table() -> dict[str, dict]:
     """Node -> {name: NodeParameter}: what each node declares besides the machine."""
-    from .nodes import host, lockstep_clock, recorder
-    tables = {name: host.PARAMETERS for name in PARTICIPANTS}
-    tables.update(lockstep_clock=lockstep_clock.PARAMETERS, recorder=recorder.PARAMETERS)
+    from .nodes import declarations as declared
+    tables = {name: declared.HOST_PARAMETERS for name in PARTICIPANTS}
+    tables.update(lockstep_clock=declared.CLOCK_PARAMETERS, recorder=declared.RECORDER_PARAMETERS)
     return {node: {p.name: p for p in table} for node, table in tables.items()}
 
 

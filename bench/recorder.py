@@ -98,8 +98,8 @@ def recorder_dds(machine, steps, path) -> float:
     from std_msgs.msg import Header
 
     from axis_drive_ros.interface.topics import DONE_TOPIC
+    from axis_drive_ros.nodes.declarations import RECORDER_LAG
     from axis_drive_ros.nodes.lockstep import CLOCK_QOS, LOCKSTEP_QOS
-    from axis_drive_ros.nodes.lockstep_clock import RECORDER_LAG
     node = recorder_node(machine, path)
     feeder = Node('feeder', namespace='/x_axis')
     pubs = [feeder.create_publisher(Clock if s.type.endswith('Clock') else JointState, s.name,

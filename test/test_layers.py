@@ -45,6 +45,9 @@ THIRD_PARTY = {
 }
 """Layer -> the only third-party modules it may import (other layers: any, ROS aside)."""
 ROS_FREE = {'model', 'interface', 'bag', 'analysis', 'support'}
+ROS_FREE_NODES = ('axis_drive_ros.nodes', 'axis_drive_ros.nodes.names',
+                  'axis_drive_ros.nodes.declarations')
+"""The modules of nodes/ a pure run reads (the namespace rules, the nodes' own parameters)."""
 
 
 def is_ros(module: str) -> bool:
@@ -170,6 +173,20 @@ def test_the_lower_layers_import_no_ros_and_only_their_third_party_modules():
 
 
 STDLIB = sys.stdlib_module_names
+
+
+def test_what_a_pure_run_reads_of_nodes_needs_no_ros():
+    graph: dict[str, set[str]] = {}
+    for a, b in import_graph():
+        graph.setdefault(a, set()).add(b)
+    seen, todo = set(), list(ROS_FREE_NODES)
+    while todo:
+        module = todo.pop()
+        if module not in seen:
+            seen.add(module)
+            todo += [b for b in graph.get(module, ()) if layer_of(b) is not None]
+    wrong = sorted(f'{a} imports {b}' for a in seen for b in graph.get(a, ()) if is_ros(b))
+    assert 'axis_drive_ros.bag.writer' in seen and not wrong, wrong
 
 
 @pytest.mark.parametrize('source, problem', [

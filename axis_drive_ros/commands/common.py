@@ -58,7 +58,6 @@ def machine_options(p) -> None:
 
 def own_parameters(node: str):
     """Names node ``node`` declares besides the machine's (read only when a file has them)."""
-    require_ros(f'a parameters file with node parameters ({node})')
     from .. import runner
     return runner.node_parameter_table().get(node, {})
 

@@ -46,12 +46,11 @@ from ..interface.wire import JointStateWire, clock_stamp, picker
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
+from .declarations import HOST_PARAMETERS, START_ALLOWANCE
 from .diagnostics import DiagnosticsReporter
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
-    PEER_TIMEOUT,
-    START_ALLOWANCE,
     ProgressWatch,
     StopSignal,
     another_run,
@@ -66,7 +65,6 @@ from .lockstep import (
 )
 from .parameters import (
     BAD_PARAMETER,
-    NodeParameter,
     declare_node_parameters,
     declare_section,
     machine_from_node,
@@ -74,10 +72,6 @@ from .parameters import (
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
-PARAMETERS = (NodeParameter('diagnostics_period', 100,
-                            'steps between two /diagnostics publications [step]', 1, 10 ** 9),
-              PEER_TIMEOUT)
-"""A host's own parameters besides the machine's."""
 READERS_TIMEOUT = 5.0
 """Wall time [s] a finished host waits for its readers to be matched (see spin_until_finished)."""
 
@@ -92,7 +86,7 @@ class ModuleHost(Node):
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
         declare_section(self, module)
-        declare_node_parameters(self, PARAMETERS)
+        declare_node_parameters(self, HOST_PARAMETERS)
         machine = machine_from_node(self, module)
         self.machine = machine
         self.module = BUILDERS[module](machine)

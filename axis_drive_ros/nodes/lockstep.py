@@ -25,7 +25,6 @@ from ..interface.qos import Qos
 from ..interface.stamps import stamp_of
 from ..interface.topics import ANOTHER_RUN, CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of
 from .entry import STOP_SIGNALS, STOPPED
-from .parameters import NodeParameter
 
 
 def qos_profile(qos: Qos) -> QoSProfile:
@@ -123,18 +122,6 @@ def use_batch_scheduling(enabled: bool) -> None:
             with contextlib.suppress(OSError):   # a thread that has just ended
                 os.sched_setscheduler(int(tid), policy, os.sched_param(0))
         done |= new
-
-
-START_ALLOWANCE = 30.0
-"""Wall time [s] a node waiting for peers gets on top of ``peer_timeout`` before step 1:
-the nodes may be started by hand one after another, and discovery is slow under load."""
-
-
-PEER_TIMEOUT = NodeParameter(
-    'peer_timeout', 8.0, 'wall time without a step after which the node gives up, naming '
-    'what it waits for (the clock reports a silent participant sooner) [s]; '
-    f'{START_ALLOWANCE:g} s more at the start', 0.1, 3600.0)
-"""A host's and the recorder's."""
 
 
 RESUME_GRACE = 3.0

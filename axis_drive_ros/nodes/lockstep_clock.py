@@ -34,8 +34,6 @@ from ..interface.topics import (
     CLOCK_TOPIC,
     DONE_TOPIC,
     LAST_TOPIC,
-    OBSERVERS,
-    PARTICIPANTS,
     STEP_TOPIC,
     codec_by_topic,
 )
@@ -43,6 +41,7 @@ from ..interface.wire import HeaderWire, JointStateWire, clock_bytes, header_fie
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
+from .declarations import CLOCK_PARAMETERS, RECORDER_LAG
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
@@ -57,23 +56,10 @@ from .lockstep import (
 )
 from .parameters import (
     BAD_PARAMETER,
-    NodeParameter,
     declare_node_parameters,
     declare_section,
     machine_from_node,
 )
-
-RECORDER_LAG = 8
-"""Steps an observer (the recorder) may trail the clock: well inside the QoS depth."""
-PARAMETERS = (
-    NodeParameter('participants', list(PARTICIPANTS), 'node names that must report every step'),
-    NodeParameter('observers', list(OBSERVERS), 'node names that must report every step but '
-                  f"may trail by {RECORDER_LAG} steps (the recorder); [''] for none"),
-    NodeParameter('participant_timeout', 2.0,
-                  'wall time a participant may take for one step [s]'),
-    NodeParameter('startup_timeout', 30.0,
-                  'wall time allowed for every participant to start and take step 1 [s]'))
-"""The clock's own parameters besides the run settings."""
 
 
 class LockstepClock(Node):
@@ -82,7 +68,7 @@ class LockstepClock(Node):
     def __init__(self, **kwargs):
         super().__init__('lockstep_clock', **kwargs)
         declare_section(self, 'run')
-        declare_node_parameters(self, PARAMETERS)
+        declare_node_parameters(self, CLOCK_PARAMETERS)
         machine: Machine = machine_from_node(self, 'run')
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps

@@ -5,65 +5,35 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
 from ..model.machine import RUN, SECTIONS, Machine
-from ..model.params import ParameterError, Spec, shown
+from ..model.params import ParameterError, Spec
+from .declarations import NodeParameter
 
 BAD_PARAMETER = (ParameterError, InvalidParameterTypeException, InvalidParameterValueException)
 """What a node's constructor raises for a parameter of the wrong type or out of range."""
 
 
-@dataclass(frozen=True)
-class NodeParameter:
-    """A read-only node parameter that is not the machine's (a timeout, the bag's file).
-
-    Each node declares its own from a module-level ``PARAMETERS`` table, which the runner
-    reads too, so ``--ros-param`` is checked against what the nodes really declare.
-    """
-
-    name: str
-    default: Any
-    description: str
-    lo: float | None = None
-    hi: float | None = None
-    constraints: str = ''
-
-    def descriptor(self) -> ParameterDescriptor:
-        d = ParameterDescriptor(name=self.name, description=self.description, read_only=True,
-                                additional_constraints=self.constraints)
-        if self.lo is not None and isinstance(self.default, int):
-            d.integer_range = [IntegerRange(from_value=int(self.lo), to_value=int(self.hi),
-                                            step=1)]
-        elif self.lo is not None:
-            d.floating_point_range = [FloatingPointRange(from_value=float(self.lo),
-                                                         to_value=float(self.hi), step=0.0)]
-        return d
-
-    def checked(self, value: Any) -> Any:
-        """``value`` as the declared type (an integer taken for a double); TypeError if not."""
-        kind = type(self.default)
-        if kind is float and isinstance(value, int) and not isinstance(value, bool):
-            return float(value)
-        if kind is list and isinstance(value, list) and all(isinstance(v, str) for v in value):
-            return value
-        if type(value) is not kind or kind is list:
-            raise TypeError(f'expected {TYPE_NAMES[kind]}, got {shown(value)}')
-        return value
-
-
-TYPE_NAMES = {float: 'a floating-point number', int: 'an integer', str: 'a string',
-              bool: 'true or false', list: 'a list of strings'}
+def own_descriptor(p: NodeParameter) -> ParameterDescriptor:
+    """The read-only descriptor of a node's own parameter, with its range."""
+    d = ParameterDescriptor(name=p.name, description=p.description, read_only=True,
+                            additional_constraints=p.constraints)
+    if p.lo is not None and isinstance(p.default, int):
+        d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi),
+                                        step=1)]
+    elif p.lo is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.lo),
+                                                     to_value=float(p.hi), step=0.0)]
+    return d
 
 
 def declare_node_parameters(node, table) -> None:
     """Declare every :class:`NodeParameter` of ``table`` on ``node``."""
     for p in table:
-        node.declare_parameter(p.name, p.default, p.descriptor())
+        node.declare_parameter(p.name, p.default, own_descriptor(p))
 
 
 def ros_name(component: str, name: str) -> str:

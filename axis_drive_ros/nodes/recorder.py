@@ -41,8 +41,6 @@ from ..bag.messages import clock_message
 from ..bag.writer import (
     COMPLETE,
     COMPRESSION,
-    DEFAULT_CHUNK_STEPS,
-    MAX_CHUNK_STEPS,
     BagExists,
     BagWriter,
 )
@@ -52,11 +50,10 @@ from ..interface.topics import CLOCK_TOPIC, codec_by_topic
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
+from .declarations import RECORDER_PARAMETERS, START_ALLOWANCE
 from .lockstep import (
     CLOCK_QOS,
     LOCKSTEP_QOS,
-    PEER_TIMEOUT,
-    START_ALLOWANCE,
     STOP_SIGNALS,
     DoneReporter,
     ProgressWatch,
@@ -71,7 +68,6 @@ from .lockstep import (
 )
 from .parameters import (
     BAD_PARAMETER,
-    NodeParameter,
     declare_node_parameters,
     declare_section,
     machine_from_node,
@@ -83,15 +79,6 @@ def default_output() -> str:
     return time.strftime('axis_bag_%Y_%m_%d-%H_%M_%S')
 
 
-PARAMETERS = (
-    NodeParameter('output', '', 'bag directory to write (default: axis_bag_<date-time>)'),
-    NodeParameter('compression', 'zstd', 'MCAP chunk compression',
-                  constraints='none, lz4, zstd'),
-    NodeParameter('chunk_steps', DEFAULT_CHUNK_STEPS,
-                  'steps per MCAP chunk, flushed to disk when full [step]', 1, MAX_CHUNK_STEPS),
-    NodeParameter('stats_file', '', 'JSON file for the stepping wall time and counts (optional)'),
-    PEER_TIMEOUT)
-"""The recorder's own parameters besides the run settings."""
 SUBSCRIPTION_DEPTH = 1000
 """Reader-side queue depth: far more than the steps the recorder may trail in a run, and
 as deep as a replay's history (nodes/replay.py), which runs ahead of its readers."""
@@ -108,7 +95,7 @@ class Recorder(Node):
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         declare_section(self, 'run')
-        declare_node_parameters(self, PARAMETERS)
+        declare_node_parameters(self, RECORDER_PARAMETERS)
         self.peer_timeout = float(self.get_parameter('peer_timeout').value)
         machine: Machine = machine_from_node(self, 'run')
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
