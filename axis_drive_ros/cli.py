@@ -8,6 +8,8 @@ import argparse
 import contextlib
 import json
 import os
+import re
+import shlex
 import shutil
 import signal
 import sys
@@ -65,6 +67,34 @@ def run_node_params(args, given: dict) -> dict:
     for node, params in given.items():
         node_params.setdefault(node, {}).update(params)
     return node_params
+
+
+NOT_PARTICIPANTS = ('lockstep_clock', 'recorder', 'replay')
+
+
+def participant_commands(args) -> dict[str, list[str]]:
+    """``--participant NAME=COMMAND`` as {NAME: argv}; CliError, one line, if bad."""
+    commands: dict[str, list[str]] = {}
+    for text in args.participant or []:
+        name, sep, command = text.partition('=')
+        where = f'--participant {text}'
+        if args.mode != 'processes':
+            raise CliError(f'{where}: needs --mode processes (the participant is a process '
+                           f'of its own), not --mode {args.mode}')
+        if not sep or not re.fullmatch(r'[A-Za-z_][A-Za-z0-9_]*', name):
+            raise CliError(f'{where}: expected NAME=COMMAND, NAME a node name '
+                           '(letters, digits, _)')
+        if name in NOT_PARTICIPANTS or name in commands:
+            raise CliError(f'{where}: {name} is ' + ('given twice' if name in commands else
+                                                     'not a lockstep participant'))
+        try:
+            argv = shlex.split(command)
+        except ValueError as err:
+            raise CliError(f'{where}: {err}') from None
+        if not argv or shutil.which(argv[0]) is None:
+            raise CliError(f'{where}: no program ' + (repr(argv[0]) if argv else 'given'))
+        commands[name] = argv
+    return commands
 
 
 def progress_bar(total_steps: int, dt: float, enabled: bool):
@@ -146,6 +176,7 @@ def cmd_run(args) -> int:
     ros_sets, given = ros_params(args)
     machine = load_machine(args, ros_sets)
     node_params = run_node_params(args, given)
+    commands = participant_commands(args)
     warning = long_run_warning(machine, args.mode, args.out)
     if warning:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)
@@ -170,7 +201,7 @@ def cmd_run(args) -> int:
         start = time.perf_counter()
         try:
             stepping = simulate_in_mode(machine, args.mode, staging, progress, node_params,
-                                        args.namespace, sink)
+                                        args.namespace, sink, commands)
         finally:
             close()
         wall = time.perf_counter() - start
@@ -181,6 +212,8 @@ def cmd_run(args) -> int:
         metrics = digest.result(stepping or wall)
         metrics['total_wall_time_s'] = wall
         metrics['mode'] = args.mode
+        if commands:
+            metrics['participants'] = {n: shlex.join(c) for n, c in commands.items()}
         with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
             json.dump(metrics, f, indent=2)
         with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
@@ -341,6 +374,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help='a parameter of one node, e.g. lockstep_clock.participant_timeout=5, '
                           'in every mode and recorded in config.yaml (repeatable; a machine '
                           'parameter such as load.slide.mass=450 is the same as --set)')
+    run.add_argument('--participant', action='append', metavar='NAME=COMMAND',
+                     help="start participant NAME with COMMAND instead of the stock node, e.g. "
+                          "'controller=.venv/bin/python examples/p_controller.py' (processes "
+                          'mode; the run\'s ROS arguments are appended; a new NAME adds a '
+                          'participant; repeatable; see docs/participant.md)')
     run.add_argument('--duration', type=float, metavar='S',
                      help='simulated time (s; default: run.duration, 0.6), rounded up to '
                           'whole exchange steps')

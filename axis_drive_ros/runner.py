@@ -167,10 +167,11 @@ def config_text(machine: Machine, node_params: dict | None = None) -> str:
     return text
 
 
-def write_params(machine: Machine, path: str, extra: dict | None = None) -> str:
+def write_params(machine: Machine, path: str, extra: dict | None = None,
+                 participants=PARTICIPANTS) -> str:
     """The run's ROS 2 parameters file: the machine plus the clock's participants."""
     extra = dict(extra or {})
-    extra['lockstep_clock'] = {'participants': PARTICIPANTS, 'observers': OBSERVERS,
+    extra['lockstep_clock'] = {'participants': list(participants), 'observers': OBSERVERS,
                                **extra.get('lockstep_clock', {})}
     with open(path, 'w', encoding='utf-8') as f:
         f.write(config_text(machine, extra))
@@ -225,9 +226,12 @@ def stop_on_signals():
 
 def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
                   progress=None, extra_params: dict | None = None, log_dir: str | None = None,
-                  sink=None):
+                  sink=None, commands: dict[str, list[str]] | None = None):
     """Start every node (the recorder too) as its own process; return the recorded Trace.
 
+    ``commands``: participant name -> the command that starts it instead of the stock node
+    of that name (another name adds a participant the clock waits for), with the run's ROS
+    arguments appended, ``-r __node:=NAME`` among them (see ``nodes/participant.py``).
     The recorder writes ``workdir/bag``; the Trace is read back from it.  On SIGINT,
     SIGTERM or SIGHUP every child gets the same signal (then SIGKILL after a grace period)
     and :class:`Interrupted` is raised, whatever the nodes' exit statuses (a node stopped
@@ -235,7 +239,7 @@ def run_processes(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMES
     """
     with stop_on_signals():
         return _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
-                              sink)
+                              sink, commands or {})
 
 
 def recorder_params(extra: dict | None, bag_dir: str, stats_file: str = '') -> dict:
@@ -278,34 +282,41 @@ def node_command(name: str) -> list[str]:
     return [sys.executable, '-m', 'axis_drive_ros.nodes.entry', name]
 
 
-def start_node(name: str, args: list[str], log, env: dict | None = None) -> subprocess.Popen:
+def start_node(name: str, args: list[str], log, env: dict | None = None,
+               command: list[str] | None = None) -> subprocess.Popen:
     """Start node ``name`` as its own process, output to the file ``log``.
 
-    The node leads its own process group, so a terminal's Ctrl-C reaches the runner
-    alone (it forwards the stop), but stays in the runner's session: where the kernel
+    ``command`` starts it (default: its executable, :func:`node_command`).  The node leads
+    its own process group, so a terminal's Ctrl-C reaches the runner alone (it forwards
+    the stop), but stays in the runner's session: where the kernel
     groups scheduling by session (autogroup), a session per node would make each node its
     own scheduling group, preempted mid-step to share the cores among groups (about 20 %
     fewer steps/s on two cores).  No stdin: a background process group reading the
     terminal would be stopped.
     """
-    return subprocess.Popen([*node_command(name), *args], env=env, stdin=subprocess.DEVNULL,
-                            stdout=log, stderr=subprocess.STDOUT, process_group=0)
+    return subprocess.Popen([*(command or node_command(name)), *args], env=env,
+                            stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                            process_group=0)
 
 
-def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir, sink):
+def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir, sink,
+                   commands):
     log_dir = log_dir or workdir
     stats = os.path.join(log_dir, RECORDER_STATS)
     extra = recorder_params(extra_params, os.path.join(workdir, BAG), stats)
-    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra)
+    added = [name for name in commands if name not in PARTICIPANTS]
+    params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra,
+                          PARTICIPANTS + added)
     args = ros_args(params, namespace)
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
     shm_locks: set[str] = set()   # the Fast DDS lock files the nodes held (see shm.py)
     scanned = [0.0]
     try:
-        for name in NODES:
+        for name in (*NODES, *added):
             logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'w+', encoding='utf-8')
-            procs[name] = start_node(name, args, logs[name])
+            own = ['-r', f'__node:={name}'] if name in commands else []
+            procs[name] = start_node(name, args + own, logs[name], command=commands.get(name))
 
         def wait(timeout):   # the recorder rewrites its stats file at every chunk
             time.sleep(timeout)

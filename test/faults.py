@@ -23,7 +23,8 @@ import time
 from axis_drive_ros.model.params import ParameterError
 from axis_drive_ros.nodes import host, lockstep_clock, recorder
 
-HOST, CLOCK, RECORDER = host.ModuleHost, lockstep_clock.LockstepClock, recorder.Recorder
+PARTICIPANT, CLOCK, RECORDER = (host.Participant, lockstep_clock.LockstepClock,
+                                recorder.Recorder)
 
 
 class Faults:
@@ -57,12 +58,14 @@ def faults(node) -> Faults:
     return node._faults
 
 
-class FaultyHost(HOST):
+class FaultyParticipant(PARTICIPANT):
+    """A module host's lockstep participant with the hooks."""
+
     def publish_outputs(self) -> None:
-        f = faults(self)
+        f = faults(self.node)
         f.signal_at(self.k)
         if self.k == f.stall_at:
-            self.get_logger().warning(f'test hook: not answering from step {self.k} on')
+            self.node.get_logger().warning(f'test hook: not answering from step {self.k} on')
             self.window = -10 ** 9  # never advance again
             return
         if f.max_delay:
@@ -89,8 +92,8 @@ class FaultyRecorder(RECORDER):
         self.bag.write_step = write_and_signal
 
 
-FAULTY = {(host, 'ModuleHost'): FaultyHost, (lockstep_clock, 'LockstepClock'): FaultyClock,
-          (recorder, 'Recorder'): FaultyRecorder}
+FAULTY = {(host, 'Participant'): FaultyParticipant,
+          (lockstep_clock, 'LockstepClock'): FaultyClock, (recorder, 'Recorder'): FaultyRecorder}
 """Where each node class is looked up when a node is made -> its faulty form."""
 
 

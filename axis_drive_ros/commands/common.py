@@ -77,9 +77,10 @@ def load_machine(args, ros_sets: list[str] = ()) -> Machine:
 
 
 def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
-                     node_params=None, namespace=None, sink=None):
+                     node_params=None, namespace=None, sink=None, commands=None):
     """Run with the pure scheduler or the ROS nodes, the run going to ``sink`` in chunks.
 
+    ``commands``: participants started by the user's commands (processes mode).
     Returns the stepping wall time the ROS modes measure (None in pure mode).
     """
     if mode == 'pure':
@@ -88,9 +89,10 @@ def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
     require_ros(f'--mode {mode}')
     from .. import runner
     run = runner.run_processes if mode == 'processes' else runner.run_in_process
+    own = {'commands': commands} if commands else {}
     try:
         return run(machine, workdir, namespace=namespace or runner.DEFAULT_NAMESPACE,
-                   progress=progress, extra_params=node_params, sink=sink)
+                   progress=progress, extra_params=node_params, sink=sink, **own)
     except runner.RunFailed as err:
         raise RunError(str(err)) from None
     except runner.Interrupted as err:

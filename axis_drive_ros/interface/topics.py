@@ -133,6 +133,35 @@ def input_sources(module: str) -> list[tuple[str, int]]:
     return out
 
 
+def ports(names) -> tuple[tuple[str, str], ...]:
+    """``(signal, unit)`` of each ``'topic/signal'``: a law's INPUTS or OUTPUTS.
+
+    A participant's law (``nodes/participant.py``) named by its topics gets its ports
+    this way, so that the pure scheduler wires it by these names as well.
+    """
+    units = {(module, name): unit for module, klass in MODULES.items()
+             for name, unit in klass.OUTPUTS}
+    out = []
+    for name in names:
+        topic, i = signal_of(name)
+        signal = codec_by_topic()[topic].signals[i]
+        out.append((signal, units[(publisher_of(topic), signal)]))
+    return tuple(out)
+
+
+def signal_of(name: str) -> tuple[str, int]:
+    """(topic, index) of ``'topic/signal'``; ValueError naming it if there is none."""
+    topic, _, signal = name.rpartition('/')
+    codec = codec_by_topic().get(topic)
+    if codec is None:
+        raise ValueError(f'{name!r}: {topic!r} is not an axis topic '
+                         f"(one of {', '.join(codec_by_topic())})")
+    if signal not in codec.signals:
+        raise ValueError(f"{name!r}: no signal {signal!r} on {topic} "
+                         f"(its signals: {', '.join(codec.signals)})")
+    return topic, codec.signals.index(signal)
+
+
 def publisher_of(topic: str) -> str:
     """The node that publishes ``topic`` (relative to the axis namespace, or /clock)."""
     if topic in (CLOCK_TOPIC, STEP_TOPIC, STOP_TOPIC):

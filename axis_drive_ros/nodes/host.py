@@ -2,65 +2,36 @@
 # SPDX-License-Identifier: Apache-2.0
 """One generic rclpy host for any core module on the lockstep clock.
 
-At step ``k`` the host holds the module state ``x[k]`` and has published ``y[k]``.  When
-the clock allows step ``k + 1`` and the inputs stamped ``k`` have all arrived (in any
-order), it computes ``x[k+1] = update(k, x[k], u[k])`` and publishes ``y[k+1]`` stamped
-``t_{k+1}``; its last topic (:data:`~.topics.LAST_TOPIC`) tells the clock the step is done.  That
-is exactly the pure scheduler's schedule, so a ROS run is bit-identical to
-``axis-sim run --mode pure``.
-
-No host computes step 1 before the clock's grant of step 1 (the start barrier: every
-participant and observer is up and has published step 0).  After that the clock allows
-step ``k + 1`` once it has granted step ``k + 2 - lockstep_window`` on ``lockstep/clock``:
-with window 1 a host waits for the grant of ``k + 1``; with a window of 2 or more it
-computes as soon as its inputs are in, the data dependencies alone keeping the hosts
-together (one message hop per step instead of two), and the clock grants only every
-``window - 1`` steps (:func:`~.lockstep.grant_interval`).
-
-Messages travel serialized (``raw=True``), packed and unpacked by :mod:`.wire`.
+The host is a :class:`~.participant.Participant` (the lockstep protocol, shared with any
+user's node) hosting the module: at step ``k`` it holds the module state ``x[k]`` and has
+published ``y[k]``; once the clock allows it and the inputs stamped ``k`` are in, it
+computes ``x[k+1] = update(k, x[k], u[k])`` and publishes ``y[k+1]`` stamped ``t_{k+1}``.
+That is exactly the pure scheduler's schedule, so a ROS run is bit-identical to
+``axis-sim run --mode pure``.  The host adds the module's parameters, their changes
+during a run (applied between two steps) and /diagnostics.
 """
 
 from __future__ import annotations
 
-import functools
-import math
 import time
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.task import Future
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
 
-from ..interface.stamps import stamp_of, step_nanoseconds, step_of
-from ..interface.topics import (
-    LAST_TOPIC,
-    STEP_TOPIC,
-    codec_by_topic,
-    codecs,
-    host_readers,
-    input_sources,
-)
-from ..interface.wire import JointStateWire, clock_stamp, picker
+from ..interface.stamps import stamp_of, step_nanoseconds
+from ..interface.topics import codec_by_topic, input_sources, topic_of
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
-from .declarations import HOST_PARAMETERS, START_ALLOWANCE
+from .declarations import HOST_PARAMETERS
 from .diagnostics import DiagnosticsReporter
 from .lockstep import (
-    CLOCK_QOS,
-    LOCKSTEP_QOS,
-    ProgressWatch,
     StopSignal,
-    another_run,
     exit_guard,
     guard_interruption,
-    on_clock_stop,
     ros_session,
-    silent_peer,
     stopped,
-    subscribe,
     use_batch_scheduling,
 )
 from .parameters import (
@@ -69,6 +40,7 @@ from .parameters import (
     declare_section,
     machine_from_node,
 )
+from .participant import Participant
 
 BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
             'load': Machine.build_load}
@@ -77,11 +49,11 @@ READERS_TIMEOUT = 5.0
 
 
 class ModuleHost(Node):
-    """Hosts the core module ``module`` ('controller', 'drive' or 'load')."""
+    """Hosts the core module ``module`` ('controller', 'drive' or 'load').
 
-    HISTORY = 10000
-    """Applied steps remembered, each with its inputs (10 s at 1 kHz, a few MB), to recognise
-    an exact repeat; an older repeat cannot be checked and is rejected as stale."""
+    The lockstep protocol is its :class:`~.participant.Participant`'s (``lockstep``); the
+    host adds the module's parameters, their changes during a run and /diagnostics.
+    """
 
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
@@ -90,138 +62,49 @@ class ModuleHost(Node):
         machine = machine_from_node(self, module)
         self.machine = machine
         self.module = BUILDERS[module](machine)
-        self.dt_ns = step_nanoseconds(machine.run.exchange_period)
-        self.final_step = machine.run.steps
-        names = self.module.output_names()
-        # The last topic's arrival means the whole step is published.
-        order = sorted(codecs(module), key=lambda c: c.topic == LAST_TOPIC[module])
-        self.outputs = [(JointStateWire(c), picker([names.index(s) for s in c.signals]),
-                         self.create_publisher(JointState, c.topic, LOCKSTEP_QOS))
-                        for c in order]
-        self.window = machine.run.lockstep_window
-        self.wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
-        self.sources = input_sources(module)
-        self.input_topics = sorted({t for t, _ in self.sources})
-        # Serialized messages in and out (raw): see wire.py.
-        self.subs = [subscribe(self, JointState, topic, functools.partial(self.on_input, topic),
-                               LOCKSTEP_QOS) for topic in self.input_topics]
-        self.clock_sub = subscribe(self, Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS)
-        self.finished = Future()
-        self.running = True   # until finished is done: the cheap test, every message
+        dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.section = module
         self.pending: list[tuple[str, object]] = []
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.diagnostics = DiagnosticsReporter(
             self, self.get_namespace().strip('/') or 'axis',
             int(self.get_parameter('diagnostics_period').value),
-            lambda k: stamp_of(k, self.dt_ns), self.module.levels, self.module.diagnose)
-        self.inbox: dict[int, dict[str, tuple]] = {}
-        # A ring of the last HISTORY applied (step, {topic: values}).
-        self.applied: list[tuple | None] = [None] * self.HISTORY
-        self.error: str | None = None
-        self.k = 0
-        self.requested = 0
-        self.x = self.module.initial_state()
-        self.peer_timeout = float(self.get_parameter('peer_timeout').value)
-        self.watch = ProgressWatch(0.5)
-        on_clock_stop(self, self.stop)
-        self.watchdog = self.create_timer(0.5, self.check_progress)
-        self.publish_outputs()
+            lambda k: stamp_of(k, dt_ns), self.module.levels, self.module.diagnose)
+        outputs = [f'{topic_of(module, name)[0]}/{name}' for name in self.module.output_names()]
+        inputs = [f'{topic}/{codec_by_topic()[topic].signals[i]}'
+                  for topic, i in input_sources(module)]
+        self.lockstep = Participant(self, self, inputs, outputs, self.on_reject)
+        self.finished = self.lockstep.finished
 
-    def finish(self, ok: bool) -> None:
-        """End the run (``ok``: it completed); only the first call counts."""
-        self.running = False
-        if not self.finished.done():
-            self.finished.set_result(ok)
+    @property
+    def k(self) -> int:
+        """The step whose outputs are published."""
+        return self.lockstep.k
+
+    @property
+    def error(self) -> str | None:
+        return self.lockstep.error
 
     def awaited_readers(self) -> dict:
-        """Publishers -> the host readers they must have reached before a finished host exits."""
-        if not (self.finished.done() and self.finished.result()):
-            return {}
-        readers = host_readers()
-        return {pub: len(readers.get(wire.codec.topic, ())) for wire, _, pub in self.outputs}
+        return self.lockstep.awaited_readers()
 
-    def check_progress(self) -> None:
-        """Give up (exit 1) when no step has been taken for too long.
+    # The law the participant hosts: the module, retuned and diagnosed between steps.
+    def initial_state(self):
+        return self.module.initial_state()
 
-        A host must not wait for ever on a clock or a peer that has gone.
-        """
-        limit = self.peer_timeout + (START_ALLOWANCE if self.k == 0 else 0.0)
-        if self.finished.done() or not self.watch.expired(limit):
-            return
-        box = self.inbox.get(self.k, {})
-        missing = [(t, sub) for t, sub in zip(self.input_topics, self.subs) if t not in box]
-        waits = '; '.join(silent_peer(t, sub, f'{t} of step {self.k}') for t, sub in missing) \
-            or silent_peer(STEP_TOPIC, self.clock_sub, f'the grant of step {self.k + 1}')
-        self.stop(f'no step for {limit:g} s of wall time at step {self.k}: waiting for {waits}')
+    def output(self, k: int, x):
+        y = self.module.output(k, x)
+        self.diagnostics.observe(k, y)
+        return y
 
-    def stop(self, error: str) -> None:
-        """End the run unfinished, ``error`` saying why (the first reason counts)."""
-        if not self.finished.done():
-            self.error = error
-            self.get_logger().error(error)
-        self.finish(False)
+    def update(self, k: int, x, u):
+        if self.pending:
+            self.apply_pending(k)
+        return self.module.update(k, x, u)
 
-    def publish_outputs(self) -> None:
-        y = self.module.output(self.k, self.x)
-        sec, nanosec = stamp_of(self.k, self.dt_ns)
-        for wire, pick, pub in self.outputs:
-            pub.publish(wire.encode(sec, nanosec, pick(y)))
-        self.diagnostics.observe(self.k, y)
-        if self.k >= self.final_step:
-            self.finish(True)
-
-    def on_clock(self, data: bytes) -> None:
-        try:
-            step = step_of(*clock_stamp(data), self.dt_ns)
-        except ValueError as err:
-            return self.reject(f'{STEP_TOPIC}: {err}')
-        if step > self.k + 1 and self.running:
-            # This run's clock grants k + 1 only once every host has done k.
-            return self.reject(f'{STEP_TOPIC}: grant of step {step} while at step {self.k}: '
-                               f'{another_run(self)}')
-        if step > self.requested:
-            self.requested = step
-            self.advance()
-
-    def on_input(self, topic: str, data: bytes) -> None:
-        if not self.running:
-            return
-        wire = self.wires[topic]
-        try:
-            sec, nanosec, values = wire.decode(data)
-            step = step_of(sec, nanosec, self.dt_ns)
-        except ValueError as err:
-            return self.reject(f'{topic}: {err}')
-        if not all(map(math.isfinite, values)):
-            name, value = next((n, v) for n, v in zip(wire.codec.signals, values)
-                               if not math.isfinite(v))
-            return self.reject(f'{topic} step {step}: non-finite {name} = {value!r}')
-        if step < self.k:
-            # A valid repeat of a recently applied step is ignored; anything else is not.
-            applied = self.applied[step % self.HISTORY]
-            if applied is not None and applied[0] == step and applied[1].get(topic) == values:
-                return
-            return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
-                               f'repeat what was applied (probably {another_run(self)})')
-        if step > self.k + 2:
-            return self.reject(f'{topic}: future step {step} while at step {self.k} '
-                               f'(probably {another_run(self)})')
-        box = self.inbox.setdefault(step, {})
-        if topic in box:
-            if box[topic] == values:
-                return
-            return self.reject(f'{topic}: two different messages for step {step} '
-                               f'(probably {another_run(self)})')
-        box[topic] = values
-        self.advance()
-
-    def reject(self, problem: str) -> None:
-        """A bad input message: report it, ERROR on /diagnostics, stop this node."""
-        self.error = f'rejected input: {problem}'
-        self.get_logger().error(self.error)
-        self.diagnostics.publish_now(self.k, [('input messages', 2, self.error, {})])
-        self.finish(False)
+    def on_reject(self, error: str) -> None:
+        """A bad input message: ERROR on /diagnostics (the participant stops the node)."""
+        self.diagnostics.publish_now(self.k, [('input messages', 2, error, {})])
 
     def on_set_parameters(self, params) -> SetParametersResult:
         """Validate a change of the tunable gains; it is applied at the next step boundary."""
@@ -240,39 +123,21 @@ class ModuleHost(Node):
             self.pending.append((component, new))
         return SetParametersResult(successful=True)
 
-    def apply_pending(self) -> None:
-        """Retune the module between two steps (before its update of step ``self.k``)."""
+    def apply_pending(self, k: int) -> None:
+        """Retune the module between two steps (before its update of step ``k``)."""
         for component, params in self.pending:
             self.module.retune(component, params)
             self.machine.values[self.section][component] = params
             self.get_logger().info(f'{self.section}.{component} retuned before the update of '
-                                   f'step {self.k}: {params.as_dict()}')
+                                   f'step {k}: {params.as_dict()}')
         self.pending.clear()
 
-    def advance(self) -> None:
-        # Nothing before the start barrier (the clock's grant of step 1), then up to
-        # window - 1 steps past the latest grant.
-        limit = min(self.requested + self.window - 1 if self.requested else 0, self.final_step)
-        inputs = len(self.input_topics)
-        while self.k < limit:
-            box = self.inbox.get(self.k)
-            if box is None or len(box) < inputs:
-                return
-            del self.inbox[self.k]
-            if self.pending:
-                self.apply_pending()
-            self.applied[self.k % self.HISTORY] = (self.k, box)
-            u = [box[topic][i] for topic, i in self.sources]
-            self.x = self.module.update(self.k, self.x, u)
-            self.k += 1
-            self.watch.progress()
-            self.publish_outputs()
 
-
-def spin_until_finished(nodes, futures, executor=None):
+def spin_until_finished(nodes, futures, executor=None, states=None):
     """Spin ``nodes`` on one executor until every future is done, then flush publishers.
 
-    A stop signal ends the spin at once, leaving the futures pending.
+    A stop signal ends the spin at once, leaving the futures pending.  ``states``: for
+    each node what has its ``finished`` and ``awaited_readers`` (default: the node).
 
     Returns the executor: the caller arms :func:`~.lockstep.exit_guard` before it lets the
     executor go, since tearing it down is already part of rclpy's teardown.
@@ -294,24 +159,26 @@ def spin_until_finished(nodes, futures, executor=None):
     # In a run of a few steps a host can finish before a peer has discovered it; it waits
     # (a while) until every host that reads its topics is matched, so nothing is lost.
     deadline = time.monotonic() + READERS_TIMEOUT
-    for node in nodes:
-        for pub, count in getattr(node, 'awaited_readers', dict)().items():
+    states = nodes if states is None else states
+    for state in states:
+        for pub, count in getattr(state, 'awaited_readers', dict)().items():
             while pub.get_subscription_count() < count and time.monotonic() < deadline:
                 time.sleep(0.01)
-    for node in nodes:
-        for pub in delivered(node):
+    for node, state in zip(nodes, states):
+        for pub in delivered(node, state):
             pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
     return executor
 
 
-def delivered(node) -> list:
+def delivered(node, state=None) -> list:
     """The publishers whose last messages a finished node waits to see acknowledged.
 
     All of them after a complete run; after a failed one only those that say why
     (``failure_publishers``, the clock's ``lockstep/stop``): the other messages are of no
     use any more, and a dead reader would hold each for the whole acknowledgement timeout.
+    ``state`` has the node's ``finished`` (default: the node).
     """
-    if node.finished.result():
+    if (state or node).finished.result():
         return node.publishers
     return list(getattr(node, 'failure_publishers', ()))
 
@@ -334,20 +201,21 @@ def main_for(module: str, args=None) -> int:
         return stopped(module)
 
 
-def serve(node, name: str) -> int:
+def serve(node, name: str, state=None) -> int:
     """Run a lockstep node to its end, then tear it down under the exit guard: its status.
 
-    The node has ``finished`` (a Future: True on success) and ``error``.
+    ``state`` (default: the node) has ``finished`` (a Future: True on success) and ``error``.
     """
     import sys
+    state = state or node
     use_batch_scheduling(node.get_parameter('run.batch_scheduling').value)
-    executor = spin_until_finished([node], [node.finished])
-    if not node.finished.done():
+    executor = spin_until_finished([node], [state.finished], states=[state])
+    if not state.finished.done():
         return stopped(name)   # the signal's handler has armed the exit guard
-    ok = node.finished.result()
+    ok = state.finished.result()
     exit_guard(0 if ok else 1)
     if not ok:
-        print(f'{name}: error: {node.error}', file=sys.stderr, flush=True)
+        print(f'{name}: error: {state.error}', file=sys.stderr, flush=True)
     del executor
     node.destroy_node()
     return 0 if ok else 1

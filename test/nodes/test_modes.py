@@ -67,7 +67,8 @@ def test_no_host_passes_the_start_barrier_while_an_observer_is_missing(tmp_path,
         assert clock.finished.done() and not clock.finished.result()
         assert "'recorder' did not start" in clock.error
         assert [h.k for h in hosts] == [0, 0, 0]   # each has its step-0 inputs, yet waits
-        assert all(len(h.inbox.get(0, {})) == len(h.input_topics) for h in hosts)
+        assert all(len(h.lockstep.inbox.get(0, {})) == len(h.lockstep.input_topics)
+                   for h in hosts)
         for node in hosts + [clock]:
             executor.remove_node(node)
             node.destroy_node()
@@ -123,7 +124,7 @@ def test_a_finished_host_waits_for_its_readers_to_be_matched(tmp_path, monkeypat
         drive = ModuleHost('drive')
         readers = Node('late_readers', namespace='/late')
         assert drive.awaited_readers() == {}   # not finished yet
-        drive.finish(True)   # as if its last step were done
+        drive.lockstep.finish(True)   # as if its last step were done
         velocity = next(p for p in drive.publishers if p.topic_name == '/late/velocity')
         assert drive.awaited_readers()[velocity] == 2
 
