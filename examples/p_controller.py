@@ -1,9 +1,8 @@
-#!/usr/bin/env python3
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
 """Bring your own controller: a plain P position controller in place of the stock one.
 
-    axis-sim run --participant 'controller=python3 examples/p_controller.py' --out runs/p
+    axis-sim run --participant 'controller=.venv/bin/python examples/p_controller.py' --out runs/p
 
 ``u = kp (x_demand - x)``, clipped to the D/A range, x the slide position from the
 encoder.  The node joins the run through the public participant API
