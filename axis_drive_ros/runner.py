@@ -437,7 +437,7 @@ def create_node(name: str, factory):
     from rclpy.exceptions import ParameterException
 
     from .bag.writer import BagExists
-    from .nodes.host import one_line
+    from .nodes.lockstep import one_line
     try:
         return factory()
     except (ParameterError, ParameterException, BagExists) as err:

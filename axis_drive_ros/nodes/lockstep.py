@@ -337,3 +337,83 @@ def _native_exit_timer(code: int, seconds: float) -> bool:
         return libc.timer_settime(timer, 0, ctypes.byref(spec), None) == 0
     except (AttributeError, OSError):
         return False
+
+
+READERS_TIMEOUT = 5.0
+"""Wall time [s] a finished host waits for its readers to be matched (see spin_until_finished)."""
+
+
+def spin_until_finished(nodes, futures, executor=None, states=None):
+    """Spin ``nodes`` on one executor until every future is done, then flush publishers.
+
+    A stop signal ends the spin at once, leaving the futures pending.  ``states``: for
+    each node what has its ``finished`` and ``awaited_readers`` (default: the node).
+
+    Returns the executor: the caller arms :func:`~.lockstep.exit_guard` before it lets the
+    executor go, since tearing it down is already part of rclpy's teardown.
+    """
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    executor = executor or EventsExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    StopSignal.spinning = True
+    try:
+        for future in futures:
+            while rclpy.ok() and not future.done() and StopSignal.signum is None:
+                executor.spin_until_future_complete(future, timeout_sec=0.05)
+    finally:
+        StopSignal.spinning = False
+    if StopSignal.signum is not None:
+        return executor
+    # In a run of a few steps a host can finish before a peer has discovered it; it waits
+    # (a while) until every host that reads its topics is matched, so nothing is lost.
+    deadline = time.monotonic() + READERS_TIMEOUT
+    states = nodes if states is None else states
+    for state in states:
+        for pub, count in getattr(state, 'awaited_readers', dict)().items():
+            while pub.get_subscription_count() < count and time.monotonic() < deadline:
+                time.sleep(0.01)
+    for node, state in zip(nodes, states):
+        for pub in delivered(node, state):
+            pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
+    return executor
+
+
+def delivered(node, state=None) -> list:
+    """The publishers whose last messages a finished node waits to see acknowledged.
+
+    All of them after a complete run; after a failed one only those that say why
+    (``failure_publishers``, the clock's ``lockstep/stop``): the other messages are of no
+    use any more, and a dead reader would hold each for the whole acknowledgement timeout.
+    ``state`` has the node's ``finished`` (default: the node).
+    """
+    if (state or node).finished.result():
+        return node.publishers
+    return list(getattr(node, 'failure_publishers', ()))
+
+
+def serve(node, name: str, state=None) -> int:
+    """Run a lockstep node to its end, then tear it down under the exit guard: its status.
+
+    ``state`` (default: the node) has ``finished`` (a Future: True on success) and ``error``.
+    """
+    import sys
+    state = state or node
+    use_batch_scheduling(node.get_parameter('run.batch_scheduling').value)
+    executor = spin_until_finished([node], [state.finished], states=[state])
+    if not state.finished.done():
+        return stopped(name)   # the signal's handler has armed the exit guard
+    ok = state.finished.result()
+    exit_guard(0 if ok else 1)
+    if not ok:
+        print(f'{name}: error: {state.error}', file=sys.stderr, flush=True)
+    del executor
+    node.destroy_node()
+    return 0 if ok else 1
+
+
+def one_line(err: Exception) -> str:
+    """A parameter error as one line (rclpy's own messages carry the range already)."""
+    return ' '.join(str(err).split())
+

@@ -183,7 +183,7 @@ class LockstepClock(Node):
 def main(args=None) -> int:
     from rclpy.executors import ExternalShutdownException
 
-    from .host import one_line, serve
+    from .lockstep import one_line, serve
     end_with_parent('lockstep_clock')
     try:
         with ros_session(args), guard_interruption():

@@ -65,7 +65,9 @@ from .lockstep import (
     another_run,
     guard_interruption,
     on_clock_stop,
+    one_line,
     ros_session,
+    serve,
     silent_peer,
     stopped,
     subscribe,
@@ -323,7 +325,6 @@ def main(name: str, build, args=None) -> int:
     """
     from rclpy.executors import ExternalShutdownException
 
-    from .host import one_line, serve
     end_with_parent(name)
     try:
         with ros_session(args), guard_interruption():

@@ -254,7 +254,7 @@ def main(args=None) -> int:
     from rclpy.duration import Duration
     from rclpy.experimental import EventsExecutor
 
-    from .host import one_line
+    from .lockstep import one_line
     _Stop.signum = None
     previous = {s: signal.signal(s, _Stop.handler) for s in STOP_SIGNALS}
     end_with_parent('recorder')

@@ -115,10 +115,10 @@ def test_a_finished_host_waits_for_its_readers_to_be_matched(tmp_path, monkeypat
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from axis_drive_ros.nodes import host as host_module
-    from axis_drive_ros.nodes.host import ModuleHost, spin_until_finished
-    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
-    monkeypatch.setattr(host_module, 'READERS_TIMEOUT', 1.5)
+    from axis_drive_ros.nodes import lockstep as lockstep_module
+    from axis_drive_ros.nodes.host import ModuleHost
+    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS, spin_until_finished
+    monkeypatch.setattr(lockstep_module, 'READERS_TIMEOUT', 1.5)
     params = runner.write_params(Machine.default(), str(tmp_path / 'params.yaml'))
     with ros_session(runner.ros_args(params, '/late'), signal_handlers=False):
         drive = ModuleHost('drive')
