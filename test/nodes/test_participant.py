@@ -108,3 +108,24 @@ def test_a_declaration_that_does_not_fit_the_topic_table_is_refused():
     # A module host's last topic goes out last, whatever the order declared.
     plan = output_plan('controller', example().OUTPUTS[1:] + example().OUTPUTS[:1])
     assert [codec.topic for codec, _ in plan] == ['setpoint', 'demand']
+
+
+def test_a_participant_of_a_new_name_is_waited_for_at_every_step(tmp_path):
+    # test/data/speed_watch.py publishes no topic: the clock hears it on lockstep/done.
+    out, seen = tmp_path / 'w', tmp_path / 'seen.npy'
+    watch = ROOT / 'test' / 'data' / 'speed_watch.py'
+    done = axis_sim('--participant', f'speed_watch={sys.executable} {watch} {seen}',
+                    '--out', str(out), '--quiet')
+    assert done.returncode == 0, done.stderr
+    assert 'participants: [controller, drive, load, speed_watch]' in (
+        out / 'params.yaml').read_text()
+    machine = Machine.default()
+    pure = simulate(machine)
+    # It was given the speed of every step it computed, 0 .. steps - 1, and held back none.
+    assert np.array_equal(np.load(seen).view(np.uint64),
+                          pure['drive.speed'][:-1].view(np.uint64))
+    recorded = signals(out / 'bag')
+    for key, (_, values) in recorded.items():
+        topic, signal = key.split(':')
+        expected = pure[f'{publisher_of(topic.removeprefix("/x_axis/"))}.{signal}']
+        assert np.array_equal(values.view(np.uint64), expected.view(np.uint64)), key
