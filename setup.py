@@ -18,8 +18,13 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
-    install_requires=['setuptools'],
-    zip_safe=True,
+    # requirements.txt lists the same names, pinned (test_package checks they agree).
+    install_requires=['numpy', 'mcap', 'lz4', 'zstandard', 'scipy', 'control', 'matplotlib',
+                      'tqdm', 'PyYAML'],
+    # Without the ROS wheels: the pure run, analyze, sweep, params, tune and the bags
+    # (docs/architecture.md); the nodes and the ROS modes need this extra.
+    extras_require={'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces']},
+    zip_safe=False,   # interface/share is read as files
     maintainer='axis_drive_ros developers',
     maintainer_email='axis_drive_ros@example.com',
     description=(

@@ -66,3 +66,38 @@ def test_dependencies_match_imports():
 def _stdlib(module):
     import sys
     return module in sys.stdlib_module_names or module == '__future__'
+
+
+def setup_keywords():
+    """install_requires and extras_require, read from setup.py's call (ast)."""
+    tree = ast.parse((REPO / 'setup.py').read_text())
+    call = next(n for n in ast.walk(tree) if isinstance(n, ast.Call)
+                and getattr(n.func, 'id', '') == 'setup')
+    return {k.arg: ast.literal_eval(k.value) for k in call.keywords
+            if k.arg in ('install_requires', 'extras_require')}
+
+
+def requirement_names(lines):
+    import re
+    return [re.split(r'[\[=<>]', line)[0] for line in lines
+            if line.strip() and not line.startswith('#')]
+
+
+def test_install_requires_and_the_ros_extra_are_what_the_package_imports():
+    from importlib.metadata import packages_distributions
+    keywords = setup_keywords()
+    requires, ros = keywords['install_requires'], keywords['extras_require']['ros']
+    # Every third-party module outside the ROS wheels that the package imports, by the
+    # distribution that installs it here; the ROS ones come with the extra alone.
+    owners = packages_distributions()
+    imports = imported_modules() - {'axis_drive_ros', 'launch', 'launch_ros'}
+    third_party = {m for m in imports if not _stdlib(m)}
+    ros_wheels = {m for m in third_party if any(d.startswith('ros-') for d in owners[m])}
+    found = {owners[m][0] for m in third_party - ros_wheels}
+    assert {'rclpy', 'sensor_msgs'} <= ros_wheels
+    assert sorted(found, key=str.lower) == sorted(requires, key=str.lower)
+    listed = (REPO / 'requirements.txt').read_text().splitlines()
+    names = requirement_names(listed)
+    assert names[:len(requires)] == requires   # the first section, in order
+    assert names[len(requires):len(requires) + len(ros)] == requirement_names(ros)
+    assert all(n.startswith('ros-') for n in requirement_names(ros))
