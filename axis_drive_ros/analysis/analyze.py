@@ -29,7 +29,6 @@ way, misses the same amount).  Both sides are reported, with their residuals.
 
 from __future__ import annotations
 
-import copy
 import math
 import os
 from dataclasses import dataclass
@@ -82,7 +81,7 @@ class EnergySplit:
             'electrical_input_j', 'copper_loss_j', 'motor_viscous_loss_j', 'shaft_work_j',
             'back_emf_work_j', *(f'load_work_{t}_j' for t in NON_INERTIAL_TERMS))}
         self.load_work = 0.0
-        self.first = self.last = None          # (w, i, T_term...) of the first and last step
+        self.first = self.last = None          # (w, i) of the first and last step
         self.reflected_inertia = 0.0
 
     def add(self, chunk) -> None:
@@ -101,11 +100,8 @@ class EnergySplit:
         self.load_work = ordered_sum(self.load_work, applied[len(applied) + 1 - len(w_before):]
                                      * 0.5 * (w_before[1:] + w_before[:-1]))
         for t, tt in terms.items():
-            # T(w_k) is reported at step k + 1: pair each torque with the speed before it.
-            self.integrals[f'load_work_{t}_j'].add(tt[len(tt) + 1 - len(w_before):]
-                                                   * w_before[:-1])
-        row = {'w': float(w[-1]), 'i': float(i[-1]), **{t: float(tt[-1])
-                                                        for t, tt in terms.items()}}
+            self.integrals[f'load_work_{t}_j'].add(tt * w)   # T(w_k) is stamped t_k
+        row = {'w': float(w[-1]), 'i': float(i[-1])}
         if self.first is None:
             self.first = {'w': float(w[0]), 'i': float(i[0])}
         self.last = row
@@ -123,11 +119,7 @@ class EnergySplit:
         for name in ('shaft_work_j', 'back_emf_work_j'):
             e[name] = self.integrals[name].integral(dt)
         for term in NON_INERTIAL_TERMS:
-            # The last speed has no later report: its own step's torque stands in.
-            integral = self.integrals[f'load_work_{term}_j']
-            closing = copy.copy(integral)
-            closing.add(np.array([last[term] * last['w']]))
-            e[f'load_work_{term}_j'] = closing.integral(dt)
+            e[f'load_work_{term}_j'] = self.integrals[f'load_work_{term}_j'].integral(dt)
         mech = e['kinetic_energy_change_j'] + e['motor_viscous_loss_j'] + e['load_work_j']
         arm = e['magnetic_energy_change_j'] + e['copper_loss_j']
         residuals = {
@@ -158,8 +150,8 @@ def energy_split(trace, machine) -> dict:
     dict
         ``electrical_input_j`` (``int V i``), ``copper_loss_j``, ``motor_viscous_loss_j``,
         ``load_work_j`` (applied torque, held over each step, times the step's mean
-        speed), ``load_work_<term>_j`` for the non-inertial eq. 5 terms (each reported
-        one step after the speed it belongs to), ``kinetic_energy_change_j``,
+        speed), ``load_work_<term>_j`` for the non-inertial eq. 5 terms,
+        ``kinetic_energy_change_j``,
         ``magnetic_energy_change_j``, ``shaft_work_j`` (``int Kt i w``),
         ``back_emf_work_j`` (``int Ke i w``), and for the armature, shaft and whole
         balances ``*_residual_j`` and ``*_residual_rel`` (residual over the electrical

@@ -149,8 +149,8 @@ def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
         ``controller.*``, ``drive.*`` and ``load.*`` at ``t = k dt``, ``k = 0..steps``,
         with the names of the modules' outputs, plus ``energy.*``: the integrals
         :data:`ENERGY_STATES` and ``magnetic`` (``La i^2 / 2``) and ``kinetic``
-        (``(J_m + J_L) w^2 / 2``).  Unlike the scheduler's, the ``load.*`` values at
-        index ``k`` are the load at ``t_k`` (no exchange lag), computed with
+        (``(J_m + J_L) w^2 / 2``).  As the scheduler's, the ``load.*`` values at
+        index ``k`` are the load at ``t_k``, computed with
         :meth:`LoadModule.update` from the reference state and its true acceleration;
         ``drive.load_torque_applied`` is ``T(w(t_k))``.  ``controller.*`` follows the
         controller's own timing: ``command[k]`` is the value held over ``[t_k, t_k+1]``.

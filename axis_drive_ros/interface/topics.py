@@ -38,14 +38,15 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
                      ('preamp_t3', 'position')),
     },
     'load': {
-        'reaction_torque': (('reaction_torque', 'effort'), ('load_torque', 'effort'),
+        'reaction_torque': (('load_torque', 'effort'),
                             ('load_torque_slope', 'position'), ('reference_speed', 'velocity'),
                             ('reflected_inertia', 'position'),
                             ('motor_angle_per_metre', 'position')),
         'load/torques': (tuple(('torque_' + t, 'effort') for t in LOAD_TERMS)
                          + tuple(('force_' + t, 'effort') for t in LOAD_TERMS)
                          + (('slide_position', 'position'), ('slide_speed', 'velocity'),
-                            ('slide_acceleration', 'position'), ('slide_force', 'effort'))),
+                            ('slide_acceleration', 'position'), ('slide_force', 'effort'),
+                            ('reaction_torque', 'effort'))),
     },
 }
 """module -> topic (relative to the axis namespace) -> ((signal, field), ...)."""
@@ -55,11 +56,28 @@ PARTICIPANTS = tuple(MODULES)
 OBSERVERS = ('recorder',)
 """The nodes the clock waits for at the start and the end, and lets trail a few steps."""
 
-LAST_TOPIC = {'controller': 'demand', 'drive': 'velocity', 'load': 'load/torques'}
+LAST_TOPIC = {'controller': 'demand', 'drive': 'velocity', 'load': 'reaction_torque'}
 """The topic each module publishes last in a step: the clock takes it as "step done".
 
-The topics other modules read (setpoint, reaction_torque) go out first, so a host's
-recorder-only topic never delays the next module's step."""
+The topics other modules read (setpoint) go out first, so a host's recorder-only topic
+never delays the next module's step.  The topics of outputs that describe a module's
+inputs (``Module.FROM_INPUTS``: load/torques) are published after its update, stamped with
+the step updated, so they go out with the next step's: never a module's last topic."""
+
+STAMPS = {
+    'setpoint': 'the command held over [t_k, t_k+1], computed from the encoder count of '
+                't_k-1 (eq. 1)',
+    'demand': 'the demand at t_k; `following_error`: the error at t_k-1 that `command` '
+              'at t_k is computed from',
+    'velocity': 'the motor and sensors at t_k; `load_torque_applied`: the load torque at '
+                'the speed of t_k',
+    'reaction_torque': 'what the drive applies over [t_k, t_k+1], from the motion of t_k-1: '
+                       '`load_torque` and its slope at `reference_speed`, the speed '
+                       'predicted for t_k+1; constants',
+    'load/torques': 'the load at t_k, from the motion of t_k (published after the step\'s '
+                    'update)',
+}
+"""What a message stamped ``t_k`` describes, per topic (and per signal where it differs)."""
 
 DONE_TOPIC = 'lockstep/done'   # std_msgs/Header: frame_id = participant, stamp = step time
 CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock: sim time for ROS tools
@@ -181,11 +199,21 @@ def host_readers() -> dict[str, set[str]]:
 
 
 def check_table() -> None:
-    """Every module output is published exactly once."""
+    """Every module output is published exactly once, and with the stamp it describes.
+
+    A topic carries outputs of the module's inputs (``FROM_INPUTS``) only or none; its
+    last topic none; every topic says what its stamp describes.
+    """
     for module, klass in MODULES.items():
         published = [s for c in codecs(module) for s in c.signals]
         if sorted(published) != sorted(klass.output_names()):
             raise AssertionError(f'{module}: topics do not cover its outputs exactly once')
+        for codec in codecs(module):
+            of_inputs = {s in klass.FROM_INPUTS for s in codec.signals}
+            if len(of_inputs) > 1 or (True in of_inputs and codec.topic == LAST_TOPIC[module]):
+                raise AssertionError(f'{codec.topic}: mixes the stamps of two steps')
+            if codec.topic not in STAMPS:
+                raise AssertionError(f'{codec.topic}: what its stamp describes is not said')
 
 
 def markdown_table(namespace: str = '/x_axis') -> str:
@@ -194,22 +222,23 @@ def markdown_table(namespace: str = '/x_axis') -> str:
     readers = host_readers()
     for module, topic in LAST_TOPIC.items():
         readers.setdefault(topic, set()).add('lockstep_clock')
-    rows = ['| topic | type | signals: field (unit) | publisher | subscribers |',
-            '|---|---|---|---|---|']
+    rows = ['| topic | type | signals: field (unit) | stamp t_k: what it describes '
+            '| publisher | subscribers |',
+            '|---|---|---|---|---|---|']
     for module in MODULES:
         for codec in codecs(module):
             signals = ', '.join(f'`{s}`: {f} ({units[(module, s)]})'
                                 for s, f in zip(codec.signals, codec.fields))
             subs = ', '.join(sorted(readers.get(codec.topic, set()) | {'recorder'}))
             rows.append(f'| `{namespace}/{codec.topic}` | sensor_msgs/JointState | {signals} '
-                        f'| {module} | {subs} |')
+                        f'| {STAMPS[codec.topic]} | {module} | {subs} |')
     rows.append(f'| `{namespace}/{DONE_TOPIC}` | std_msgs/Header | `frame_id`: participant, '
-                '`stamp`: step completed | recorder | lockstep_clock |')
+                '`stamp`: step completed | the step completed | recorder | lockstep_clock |')
     rows.append(f'| `{namespace}/{STEP_TOPIC}` | rosgraph_msgs/Clock | `clock`: step k as '
-                't = k dt | lockstep_clock | controller, drive, load |')
+                't = k dt | the step granted | lockstep_clock | controller, drive, load |')
     rows.append(f'| `{namespace}/{STOP_TOPIC}` | std_msgs/String | `data`: why the clock gave '
-                'up on the run, naming the node | lockstep_clock | controller, drive, load, '
-                'recorder |')
+                'up on the run, naming the node | (no stamp) | lockstep_clock | controller, '
+                'drive, load, recorder |')
     rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
-                'tools (`use_sim_time`) | lockstep_clock | recorder |')
+                'tools (`use_sim_time`) | the step announced | lockstep_clock | recorder |')
     return '\n'.join(rows)

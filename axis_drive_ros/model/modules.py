@@ -22,6 +22,11 @@ predicted end-of-step speed ``w_ref = w + 2 dt dw/dt``, which leaves the implici
 correction only the prediction error to absorb.  The load reports its inertial torques
 from the acceleration it is sent.  No root at ``z = -J_L/J_m`` arises, whatever the
 inertia ratio, and stiff friction near zero speed cannot chatter.
+
+Stamps: an output describes the instant of its step.  Those a module computes from the
+step's inputs (:attr:`Module.FROM_INPUTS`: the load's torque breakdown and slide motion,
+from the motor motion of step ``k``) are recorded with step ``k`` although the update of
+step ``k`` makes them; nothing is wired from them, so they feed nothing through.
 """
 
 from __future__ import annotations
@@ -54,6 +59,10 @@ class Module:
     NAME = ''
     INPUTS: tuple[tuple[str, str], ...] = ()
     OUTPUTS: tuple[tuple[str, str], ...] = ()
+    FROM_INPUTS: tuple[str, ...] = ()
+    """Outputs that describe the step's inputs ``u[k]``: their value of step ``k`` is the
+    one ``output(k + 1, update(k, x[k], u[k]))`` returns, recorded (and stamped) with
+    step ``k``.  Recorded only: a module wired from them would feed through."""
 
     @classmethod
     def input_names(cls) -> tuple[str, ...]:
@@ -381,6 +390,10 @@ class LoadModule(Module):
                 ('slide_acceleration', 'm/s^2'), ('slide_force', 'N'))
                + tuple(('torque_' + t, 'N*m') for t in LOAD_TERMS)
                + tuple(('force_' + t, 'N') for t in LOAD_TERMS))
+    FROM_INPUTS = ('reaction_torque', 'slide_position', 'slide_speed', 'slide_acceleration',
+                   'slide_force', *('torque_' + t for t in LOAD_TERMS),
+                   *('force_' + t for t in LOAD_TERMS))
+    """The reaction torque, its breakdown and the slide's motion: of the motion it is sent."""
 
     def __init__(self, coupling: Coupling, ballscrew: Ballscrew, bearings: SupportBearings,
                  slide: Slide, dt: float):

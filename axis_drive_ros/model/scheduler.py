@@ -24,6 +24,8 @@ def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int,
         dm, di = dst.split('.')
         if sm not in index or so not in modules[index[sm]].output_names():
             raise ValueError(f'wiring: no output {src}')
+        if so in modules[index[sm]].FROM_INPUTS:
+            raise ValueError(f'wiring: {src} describes its module\'s inputs, it can feed nothing')
         if dm not in index or di not in modules[index[dm]].input_names():
             raise ValueError(f'wiring: no input {dst}')
         if (dm, di) in sources:
@@ -41,6 +43,9 @@ def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int,
 @dataclass
 class Trace:
     """Module outputs of consecutive steps: ``outputs[module][name][i]`` is step first_step + i.
+
+    Every value describes the instant of its step, ``t = k dt``: the outputs a module
+    computes from the step's inputs (``Module.FROM_INPUTS``) included.
 
     A whole run has ``first_step`` 0 and rows for k = 0..steps; a chunk of a run streamed
     in pieces (:meth:`LockstepScheduler.run` with ``sink``) starts at its first step.
@@ -107,26 +112,41 @@ class LockstepScheduler:
                 states = self._step_with_changes(stop, states, record.extend, at[stop])
                 start = stop + 1
             if sink is not None and start > first:
-                sink(self._trace(record, first))
+                sink(self._trace(record, first, states))
                 del record[:]
                 first = start
             if progress is not None:
                 progress(start)
-        for m, x in zip(modules, states):
-            record.extend(m.output(steps, x))
+        ys = [m.output(steps, x) for m, x in zip(modules, states)]
+        for y in ys:
+            record.extend(y)
+        # The last step's outputs of its inputs: its update, whose state is not used.
+        states = [m.update(steps, x, tuple(ys[i][j] for i, j in src)) if m.FROM_INPUTS else x
+                  for m, x, src in zip(modules, states, self.plan)]
         if sink is None:
-            return self._trace(record, 0)
-        sink(self._trace(record, first))
+            return self._trace(record, 0, states)
+        sink(self._trace(record, first, states))
         return None
 
-    def _trace(self, record: array.array, first_step: int) -> Trace:
-        """The Trace of ``record``'s rows (every output of a step, row after row)."""
+    def _trace(self, record: array.array, first_step: int, states) -> Trace:
+        """The Trace of ``record``'s rows (every output of a step, row after row).
+
+        ``states`` are the modules' states after the last row's update: the outputs of
+        its inputs (``Module.FROM_INPUTS``) of each row are read from the row after it.
+        """
         widths = [len(m.OUTPUTS) for m in self.modules]
         table = np.frombuffer(record, dtype=float).reshape(-1, sum(widths))
         edges = np.cumsum([0] + widths)
-        return Trace(self.dt, {m.NAME: dict(zip(m.output_names(),
-                                                table[:, edges[i]:edges[i + 1]].T.copy()))
-                               for i, m in enumerate(self.modules)}, first_step=first_step)
+        outputs = {m.NAME: dict(zip(m.output_names(), table[:, edges[i]:edges[i + 1]].T.copy()))
+                   for i, m in enumerate(self.modules)}
+        for m, x in zip(self.modules, states):
+            if m.FROM_INPUTS:
+                after_last = m.output(first_step + len(table), x)
+                for name in m.FROM_INPUTS:
+                    column = outputs[m.NAME][name]
+                    column[:-1] = column[1:]
+                    column[-1] = after_last[m.output_index(name)]
+        return Trace(self.dt, outputs, first_step=first_step)
 
     def _step_with_changes(self, k, states, keep, changes):
         """Step ``k`` with the generic gather: outputs, retune, update."""

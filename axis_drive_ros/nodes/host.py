@@ -6,7 +6,9 @@ The host is a :class:`~.participant.Participant` (the lockstep protocol, shared 
 user's node) hosting the module: at step ``k`` it holds the module state ``x[k]`` and has
 published ``y[k]``; once the clock allows it and the inputs stamped ``k`` are in, it
 computes ``x[k+1] = update(k, x[k], u[k])`` and publishes ``y[k+1]`` stamped ``t_{k+1}``.
-That is exactly the pure scheduler's schedule, so a ROS run is bit-identical to
+The outputs that describe the module's inputs (``Module.FROM_INPUTS``: the load's
+``load/torques``) are stamped with the step they describe (see the participant).  That is
+exactly the pure scheduler's schedule, so a ROS run is bit-identical to
 ``axis-sim run --mode pure``.  The host adds the module's parameters, their changes
 during a run (applied between two steps) and /diagnostics.
 """
@@ -18,6 +20,7 @@ from rclpy.node import Node
 
 from ..interface.stamps import stamp_of, step_nanoseconds
 from ..interface.topics import codec_by_topic, input_sources, topic_of
+from ..interface.wire import picker
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
@@ -67,7 +70,14 @@ class ModuleHost(Node):
         outputs = [f'{topic_of(module, name)[0]}/{name}' for name in self.module.output_names()]
         inputs = [f'{topic}/{codec_by_topic()[topic].signals[i]}'
                   for topic, i in input_sources(module)]
-        self.lockstep = Participant(self, self, inputs, outputs, self.on_reject)
+        of_inputs = {topic_of(module, name)[0] for name in self.module.FROM_INPUTS}
+        # A step's outputs for its diagnostics: of its state, and of its inputs from the
+        # next step's (see Module.FROM_INPUTS).
+        names = self.module.output_names()
+        self.step_outputs = picker([len(names) + i if n in self.module.FROM_INPUTS else i
+                                    for i, n in enumerate(names)]) if of_inputs else None
+        self.previous = ()
+        self.lockstep = Participant(self, self, inputs, outputs, self.on_reject, of_inputs)
         self.finished = self.lockstep.finished
 
     @property
@@ -88,7 +98,11 @@ class ModuleHost(Node):
 
     def output(self, k: int, x):
         y = self.module.output(k, x)
-        self.diagnostics.observe(k, y)
+        if self.step_outputs is None:
+            self.diagnostics.observe(k, y)
+        elif k:
+            self.diagnostics.observe(k - 1, self.step_outputs(self.previous + y))
+        self.previous = y
         return y
 
     def update(self, k: int, x, u):

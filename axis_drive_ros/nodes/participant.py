@@ -13,12 +13,18 @@ can run as well::
 
 :class:`Participant` publishes ``y[0]`` at once; then, once the clock has granted the
 step and every input stamped ``t_k`` has arrived (in any order), it calls ``update`` and
-publishes ``y[k+1]`` stamped ``t_{k+1}``, until the run's last step.  Its last topic
+publishes ``y[k+1]`` stamped ``t_{k+1}``, until the run's last step.  Outputs that
+describe the step's inputs (``of_inputs``, a module's ``FROM_INPUTS``: the load's
+``load/torques``) are stamped with the step they describe: their values of step ``k``
+are those ``output(k + 1, update(k, x[k], u[k]))`` returns, published with ``y[k+1]``;
+after the last step one more update is made for them.  Its last topic
 (:data:`~.topics.LAST_TOPIC`, for a module host's name) or its report on
 ``lockstep/done`` tells the clock the step is done.
 
 No participant computes step 1 before the clock's grant of step 1 (the start barrier:
-every participant and observer is up and has published step 0).  After that the clock
+every participant and observer is up and has published step 0), but one with
+``of_inputs`` makes its update of step 0, without which its step 0 is not complete.
+After that the clock
 allows step ``k + 1`` once it has granted step ``k + 2 - lockstep_window`` on
 ``lockstep/clock``: with window 1 a participant waits for the grant of ``k + 1``; with a
 window of 2 or more it computes as soon as its inputs are in, the data dependencies alone
@@ -103,6 +109,9 @@ class Participant:
     on_reject : callable, optional
         ``on_reject(problem)``, called with a bad input's description before the run
         ends because of it.
+    of_inputs : collection of str, optional
+        The topics among ``outputs`` whose signals describe the step's inputs (see the
+        module docstring); never the topic that ends a module host's step.
 
     Raises
     ------
@@ -115,7 +124,7 @@ class Participant:
     """Applied steps remembered, each with its inputs (10 s at 1 kHz, a few MB), to recognise
     an exact repeat; an older repeat cannot be checked and is rejected as stale."""
 
-    def __init__(self, node: Node, law, inputs, outputs, on_reject=None):
+    def __init__(self, node: Node, law, inputs, outputs, on_reject=None, of_inputs=()):
         self.node, self.law, self.on_reject = node, law, on_reject
         run = run_settings(node)
         self.dt_ns = step_nanoseconds(run.exchange_period)
@@ -124,9 +133,13 @@ class Participant:
         self.peer_timeout = float(node.get_parameter(PEER_TIMEOUT.name).value)
         self.sources = [signal_of(name) for name in inputs]
         self.input_topics = sorted({t for t, _ in self.sources})
-        self.outputs = [(JointStateWire(codec), pick,
-                         node.create_publisher(JointState, codec.topic, LOCKSTEP_QOS))
-                        for codec, pick in output_plan(node.get_name(), outputs)]
+        outputs = [(JointStateWire(codec), pick,
+                    node.create_publisher(JointState, codec.topic, LOCKSTEP_QOS))
+                   for codec, pick in output_plan(node.get_name(), outputs, of_inputs)]
+        self.outputs = [o for o in outputs if o[0].codec.topic not in of_inputs]
+        self.outputs_of_inputs = [o for o in outputs if o[0].codec.topic in of_inputs]
+        self.last_update = self.final_step - (1 if not of_inputs else 0)
+        self.updates_before_start = 1 if of_inputs else 0
         # A participant the clock does not know by its last topic reports each step.
         self.done = None if node.get_name() in LAST_TOPIC else (
             HeaderWire(node.get_name()), node.create_publisher(Header, DONE_TOPIC,
@@ -161,14 +174,16 @@ class Participant:
         if not (self.finished.done() and self.finished.result()):
             return {}
         readers = host_readers()
-        return {pub: len(readers.get(wire.codec.topic, ())) for wire, _, pub in self.outputs}
+        return {pub: len(readers.get(wire.codec.topic, ()))
+                for wire, _, pub in self.outputs + self.outputs_of_inputs}
 
     def check_progress(self) -> None:
         """Give up (exit 1) when no step has been taken for too long.
 
         A participant must not wait for ever on a clock or a peer that has gone.
         """
-        limit = self.peer_timeout + (START_ALLOWANCE if self.k == 0 else 0.0)
+        limit = self.peer_timeout + (START_ALLOWANCE if self.k <= self.updates_before_start
+                                     else 0.0)
         if self.finished.done() or not self.watch.expired(limit):
             return
         box = self.inbox.get(self.k, {})
@@ -185,13 +200,20 @@ class Participant:
         self.finish(False)
 
     def publish_outputs(self) -> None:
-        y = self.law.output(self.k, self.x)
-        sec, nanosec = stamp_of(self.k, self.dt_ns)
-        for wire, pick, pub in self.outputs:
-            pub.publish(wire.encode(sec, nanosec, pick(y)))
-        if self.done is not None:
-            self.done[1].publish(self.done[0].encode(sec, nanosec))
-        if self.k >= self.final_step:
+        """Publish ``y[k]``, and the outputs of step ``k - 1``'s inputs that came with it."""
+        k = self.k
+        y = self.law.output(k, self.x)
+        if k <= self.final_step:
+            sec, nanosec = stamp_of(k, self.dt_ns)
+            for wire, pick, pub in self.outputs:
+                pub.publish(wire.encode(sec, nanosec, pick(y)))
+            if self.done is not None:
+                self.done[1].publish(self.done[0].encode(sec, nanosec))
+        if k and self.outputs_of_inputs:
+            sec, nanosec = stamp_of(k - 1, self.dt_ns)
+            for wire, pick, pub in self.outputs_of_inputs:
+                pub.publish(wire.encode(sec, nanosec, pick(y)))
+        if k > self.last_update:
             self.finish(True)
 
     def on_clock(self, data: bytes) -> None:
@@ -248,9 +270,12 @@ class Participant:
         self.finish(False)
 
     def advance(self) -> None:
-        # Nothing before the start barrier (the clock's grant of step 1), then up to
-        # window - 1 steps past the latest grant.
-        limit = min(self.requested + self.window - 1 if self.requested else 0, self.final_step)
+        # Nothing before the start barrier (the clock's grant of step 1) but what completes
+        # step 0, then up to window - 1 steps past the latest grant.
+        limit = min(self.requested + self.window - 1 if self.requested
+                    else self.updates_before_start, self.final_step)
+        if limit == self.final_step:
+            limit = self.last_update + 1   # with the update made for the last step's outputs
         inputs = len(self.input_topics)
         while self.k < limit:
             box = self.inbox.get(self.k)
@@ -288,11 +313,12 @@ def machine_of(node: Node, section: str) -> Machine:
     return machine_from_node(node, section)
 
 
-def output_plan(participant: str, outputs) -> list:
+def output_plan(participant: str, outputs, of_inputs=()) -> list:
     """(codec, picker of its values from ``y``) per topic, in publishing order.
 
     The topics go out in the order first named, the one that tells the clock the step is
-    done (a module host's :data:`~.topics.LAST_TOPIC`) last.
+    done (a module host's :data:`~.topics.LAST_TOPIC`) last; ``of_inputs``, topics of
+    outputs that describe the step's inputs, must be among them and not that one.
     """
     where: dict[str, dict[int, int]] = {}
     for j, name in enumerate(outputs):
@@ -308,6 +334,10 @@ def output_plan(participant: str, outputs) -> list:
     if last is not None and last not in where:
         raise ValueError(f'participant {participant!r} must publish {last} '
                          f'(the clock takes it as the end of its step)')
+    for topic in of_inputs:
+        if topic not in where or topic == last:
+            raise ValueError(f'of_inputs {topic!r}: not an output topic, or the one that '
+                             'ends the step')
     order = sorted(where, key=lambda t: t == last)
     return [(codecs[t], picker([where[t][i] for i in range(len(codecs[t].signals))]))
             for t in order]

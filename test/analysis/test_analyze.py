@@ -195,7 +195,7 @@ def synthetic(machine, dt=1e-5, duration=0.37, W=40.0, freq=3.3, c=0.02, C=0.8, 
     ``w = W sin(om t)``; load torque ``c w`` (drag) + ``C`` (slideway) + ``beta cos(om t)``
     (bearings); ``Kt i = J w' + b w + T_load``; ``V = R i + La i' + Ke w``.  The drive's
     applied torque is held over each step (midpoint value), the load's terms are
-    reported one step late, as in the modules.
+    stamped with the instant they describe, as in the modules.
     """
     mot = machine['drive.motor']
     R, La, Kt, Ke, b = (mot.resistance, mot.inductance, mot.torque_constant,
@@ -217,8 +217,7 @@ def synthetic(machine, dt=1e-5, duration=0.37, W=40.0, freq=3.3, c=0.02, C=0.8, 
         return c * w(t), C + 0 * t, beta * np.cos(om * t)
 
     di = A * om * np.cos(om * t) - B * om * np.sin(om * t)
-    late = np.concatenate([[0.0], t[:-1]])
-    drag, slideway, bearings = terms(late)
+    drag, slideway, bearings = terms(t)
     mid = np.concatenate([[0.0], t[1:] - dt / 2])
     applied = sum(terms(mid))
     zeros = np.zeros_like(t)

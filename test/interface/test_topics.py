@@ -23,7 +23,7 @@ def test_publisher_of_each_topic(topic, node):
 @pytest.mark.parametrize('module, signal, where', [
     ('controller', 'command', ('setpoint', 0)), ('controller', 'following_error', ('demand', 3)),
     ('drive', 'angle', ('velocity', 0)), ('drive', 'current', ('velocity', 7)),
-    ('load', 'reaction_torque', ('reaction_torque', 0)),
+    ('load', 'reaction_torque', ('load/torques', 18)),   # with its terms, of their stamp
     ('load', 'slide_speed', ('load/torques', 15)),   # after 7 torques, 7 forces, position
 ])
 def test_topic_of_literal(module, signal, where):
@@ -43,3 +43,20 @@ def test_check_table_names_the_module_whose_outputs_are_not_covered(monkeypatch)
     with pytest.raises(AssertionError) as broken:
         check_table()
     assert str(broken.value) == 'drive: topics do not cover its outputs exactly once'
+
+
+def test_check_table_refuses_a_topic_mixing_the_stamps_of_two_steps(monkeypatch):
+    # load_torque (applied over the next step) beside slide_speed (of the motion sent).
+    load = topics.TOPICS['load']
+    table = dict(topics.TOPICS, load={
+        'reaction_torque': load['reaction_torque'][1:],
+        'load/torques': load['load/torques'] + load['reaction_torque'][:1]})
+    monkeypatch.setattr(topics, 'TOPICS', table)
+    with pytest.raises(AssertionError) as broken:
+        check_table()
+    assert str(broken.value) == 'load/torques: mixes the stamps of two steps'
+
+
+def test_the_table_says_what_every_stamp_describes():
+    check_table()
+    assert set(topics.STAMPS) == set(topics.codec_by_topic())

@@ -58,9 +58,9 @@ def test_reaction_torque_terms_sum_and_slide_kinematics(default_run):
     machine, trace, _ = default_run
     total = sum(trace['load.torque_' + t] for t in LOAD_TERMS)
     np.testing.assert_allclose(trace['load.reaction_torque'], total, rtol=1e-12, atol=1e-12)
-    # The load's outputs at step k describe the drive motion of step k - 1.
+    # The load's outputs at step k describe the drive motion of step k.
     _, v = slide_motion(trace)
-    np.testing.assert_allclose(trace['load.slide_speed'][1:], v[:-1], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(trace['load.slide_speed'], v, rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize('coupling', sorted(COUPLINGS))

@@ -73,10 +73,9 @@ def sampled(m, trace, torque):
 
 
 def load_torque(sched):
-    """T(w_k) on the drive's time base: the load's non-inertial terms, one step later."""
-    terms = sum(sched['load.torque_' + t] for t in ('ballscrew_drag', 'slideway_friction',
-                                                     'bearings'))
-    return np.append(terms[1:], terms[-1])
+    """T(w_k): the load's non-inertial terms, at the drive's stamps."""
+    return sum(sched['load.torque_' + t] for t in ('ballscrew_drag', 'slideway_friction',
+                                                    'bearings'))
 
 
 def test_reference_energy_balance(both):

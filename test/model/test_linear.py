@@ -84,7 +84,7 @@ def test_scheduler_matches_discrete_closed_loop(lin):
     sched = simulate(m)
     np.testing.assert_allclose(sched['drive.speed'] * linear.LinearAxis.from_machine(m)
                                .metres_per_rad, v, rtol=0, atol=1e-8 * peak)
-    np.testing.assert_allclose(sched['load.slide_speed'][1:], v[:-1], rtol=0, atol=1e-8 * peak)
+    np.testing.assert_allclose(sched['load.slide_speed'], v, rtol=0, atol=1e-8 * peak)
     # measured 5.5e-10 of peak
 
 

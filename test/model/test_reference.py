@@ -30,11 +30,11 @@ BOUND = 1e-3          # 0.1 % of the peak slide speed
 RATIOS = (0.1, 1.0, 10.0, 100.0)
 
 def speed_error(machine, steps=None):
-    """Max |slide speed (scheduler) - slide speed (reference)| / peak, lag aligned."""
+    """Max |slide speed (scheduler) - slide speed (reference)| / peak, at the same stamps."""
     ref = simulate_reference(machine, steps=steps, rtol=RTOL)
     sched = simulate(machine, steps=steps)
     peak = machine['controller.demand'].peak_velocity
-    err = sched['load.slide_speed'][1:] - ref['load.slide_speed'][:-1]
+    err = sched['load.slide_speed'] - ref['load.slide_speed']
     return float(np.max(np.abs(err)) / peak), sched, ref
 
 

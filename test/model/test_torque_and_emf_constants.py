@@ -69,11 +69,11 @@ def test_acceleration_is_the_shaft_balance(runs, source):
 
 
 def test_scheduler_matches_reference(runs):
-    # As test_reference.py: slide speed lag aligned, within 0.1 % of the peak; the speed
-    # and current of the drive itself on the same time base.
+    # As test_reference.py: slide speed within 0.1 % of the peak; the speed and current of
+    # the drive itself, all at the same stamps.
     m, ref, sched = runs
     peak = m['controller.demand'].peak_velocity
-    err = sched['load.slide_speed'][1:] - ref['load.slide_speed'][:-1]
+    err = sched['load.slide_speed'] - ref['load.slide_speed']
     assert np.max(np.abs(err)) < 1e-3 * peak                         # measured 4.0e-4
     w_peak = np.max(np.abs(ref['drive.speed']))
     np.testing.assert_allclose(sched['drive.speed'], ref['drive.speed'], rtol=0,

@@ -66,9 +66,13 @@ def test_no_host_passes_the_start_barrier_while_an_observer_is_missing(tmp_path,
         executor.spin_until_future_complete(clock.finished, timeout_sec=10.0)
         assert clock.finished.done() and not clock.finished.result()
         assert "'recorder' did not start" in clock.error
-        assert [h.k for h in hosts] == [0, 0, 0]   # each has its step-0 inputs, yet waits
+        # Each has its step-0 inputs, yet waits; the load has made its update of step 0
+        # alone, for its outputs of step 0's motion (load/torques stamped 0).
+        assert [h.k for h in hosts] == [0, 0, 1]
         assert all(len(h.lockstep.inbox.get(0, {})) == len(h.lockstep.input_topics)
-                   for h in hosts)
+                   for h in hosts[:2])
+        load = hosts[2].lockstep
+        assert load.inbox.get(1, {}).keys() <= {'velocity'} and 0 not in load.inbox
         for node in hosts + [clock]:
             executor.remove_node(node)
             node.destroy_node()
