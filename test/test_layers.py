@@ -46,8 +46,9 @@ THIRD_PARTY = {
 """Layer -> the only third-party modules it may import (other layers: any, ROS aside)."""
 ROS_FREE = {'model', 'interface', 'bag', 'analysis', 'support'}
 ROS_FREE_NODES = ('axis_drive_ros.nodes', 'axis_drive_ros.nodes.names',
-                  'axis_drive_ros.nodes.declarations')
-"""The modules of nodes/ a pure run reads (the namespace rules, the nodes' own parameters)."""
+                  'axis_drive_ros.nodes.declarations', 'axis_drive_ros.nodes.entry')
+"""The modules of nodes/ a pure run reads (the namespace rules, the nodes' own parameters,
+whether ROS is installed)."""
 
 
 def is_ros(module: str) -> bool:

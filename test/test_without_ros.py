@@ -7,7 +7,7 @@ of the ROS wheels (the ``ros-*`` distributions: rclpy, rcl*, rosidl*, *_msgs, am
 each by the files its RECORD lists) and this package's source tree, as a ``pip install``
 without the ``[ros]`` extra would leave it.  Each command run there is compared with the
 same command run here, with ROS: same bag bytes, same metrics, same sweep, same tables.
-The commands that need ROS say in one line what to install.
+The commands and node executables that need ROS say in one line what to install.
 """
 
 import importlib.metadata
@@ -116,6 +116,16 @@ def test_what_needs_ros_says_in_one_line_what_to_install(python, tmp_path, args,
     r = axis_sim(python, *args, cwd=tmp_path)
     assert r.returncode == 2 and 'Traceback' not in r.stderr
     assert r.stderr.splitlines() == [
-        f"axis-sim: error: {what} needs ROS 2 (rclpy), which is not installed here (No module "
-        f"named 'rclpy'): pip install 'axis_drive_ros[ros]'"]
+        f"axis-sim: error: {what} needs ROS 2 (rclpy), which is not installed here: "
+        "pip install 'axis_drive_ros[ros]'"]
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize('node', ['controller', 'recorder'])
+def test_a_node_executable_says_in_one_line_what_to_install(python, tmp_path, node):
+    env = {k: v for k, v in os.environ.items() if k not in ROS_HIDDEN}
+    r = subprocess.run([str(python), str(REPO / 'scripts' / node)], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and r.stderr.splitlines() == [
+        f"{node} needs ROS 2 (rclpy), which is not installed here: "
+        "pip install 'axis_drive_ros[ros]'"]

@@ -11,6 +11,7 @@ yet.  Once the node runs, its own handlers take over (:func:`.lockstep.ros_sessi
 """
 
 import importlib
+import importlib.util
 import os
 import signal
 import sys
@@ -28,6 +29,18 @@ STOPPED = 0
 in the bag's metadata and in the node's last line (``NODE: stopped by SIGNAL``)."""
 
 NODES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder', 'replay')
+ROS_EXTRA = "pip install 'axis_drive_ros[ros]'"
+"""What brings the ROS 2 wheels (rclpy and the message packages) when they are missing."""
+
+
+def ros_missing(what: str) -> str | None:
+    """The one line saying that ``what`` needs ROS and what to install; None if it is here.
+
+    Looked up, not imported: this module runs before rclpy is imported (see above).
+    """
+    if importlib.util.find_spec('rclpy') is None:
+        return f'{what} needs ROS 2 (rclpy), which is not installed here: {ROS_EXTRA}'
+    return None
 
 
 def _stopped_while_starting(signum, frame):
@@ -39,6 +52,10 @@ def run(node: str) -> int:
     for s in STOP_SIGNALS:
         signal.signal(s, _stopped_while_starting)
     end_with_parent(node)   # before the slow imports: the shortest window for an orphan
+    problem = ros_missing(node)
+    if problem:
+        print(problem, file=sys.stderr)
+        return 1
     main = importlib.import_module(f'{__package__}.{node}').main
     code = main()
     for s in STOP_SIGNALS:   # the node has ended: its status stands
