@@ -4,7 +4,8 @@
 
 model <- interface <- bag <- nodes <- runner <- cli, and analysis beside nodes on model,
 interface and bag only.  Every import counts, also one inside a function: a lower layer
-never reaches up.  model imports only numpy, the stdlib and itself; nothing below nodes
+never reaches up.  model imports only numpy, the stdlib and itself (and PyYAML for its
+parameters files, in two named modules); nothing below nodes
 imports ROS (rclpy, the message packages), so the pure run, the bag and the analysis work
 without ROS installed (test_without_ros.py runs them so).
 """
@@ -38,12 +39,12 @@ MAY_IMPORT = {
     'support': set(),
 }
 """Layer -> the other layers it may import."""
-THIRD_PARTY = {
-    'model': {'numpy', 'yaml'},   # yaml: the parameters file format (model/yamlfile.py)
-    'interface': set(),
-    'support': set(),
-}
+THIRD_PARTY = {'model': {'numpy'}, 'interface': set(), 'support': set()}
 """Layer -> the only third-party modules it may import (other layers: any, ROS aside)."""
+THIRD_PARTY_EXCEPTIONS = {'axis_drive_ros.model.yamlfile': {'yaml'},
+                          'axis_drive_ros.model.machine': {'yaml'}}
+"""The parameters files' format, read and written by the machine (Machine.load, to_yaml,
+--set values): PyYAML in these two modules of model/ and nowhere else in it."""
 ROS_FREE = {'model', 'interface', 'bag', 'analysis', 'support'}
 ROS_FREE_NODES = ('axis_drive_ros.nodes', 'axis_drive_ros.nodes.names',
                   'axis_drive_ros.nodes.declarations', 'axis_drive_ros.nodes.entry')
@@ -167,8 +168,9 @@ def test_the_lower_layers_import_no_ros_and_only_their_third_party_modules():
         layer = layer_of(a)
         if layer_of(b) is not None or b == '__future__' or b.split('.')[0] in STDLIB:
             continue
+        allowed = THIRD_PARTY.get(layer, set()) | THIRD_PARTY_EXCEPTIONS.get(a, set())
         if layer in ROS_FREE and is_ros(b) or (
-                layer in THIRD_PARTY and b.split('.')[0] not in THIRD_PARTY[layer]):
+                layer in THIRD_PARTY and b.split('.')[0] not in allowed):
             wrong.append(f'{a} imports {b}')
     assert not wrong, 'imports the layer may not make:\n' + '\n'.join(sorted(wrong))
 
@@ -190,19 +192,25 @@ def test_what_a_pure_run_reads_of_nodes_needs_no_ros():
     assert 'axis_drive_ros.bag.writer' in seen and not wrong, wrong
 
 
-@pytest.mark.parametrize('source, problem', [
-    ('from ..nodes.lockstep import LOCKSTEP_QOS\n', 'axis_drive_ros.bag.x imports '
-                                                    'axis_drive_ros.nodes.lockstep'),
-    ('def f():\n    from .. import cli\n', 'axis_drive_ros.bag.x imports axis_drive_ros.cli'),
-    ('import rclpy\n', 'axis_drive_ros.bag.x imports rclpy'),
+@pytest.mark.parametrize('where, source, problem', [
+    ('bag', 'from ..nodes.lockstep import LOCKSTEP_QOS\n', 'bag.x imports axis_drive_ros.nodes'),
+    ('bag', 'def f():\n    from .. import cli\n', 'bag.x imports axis_drive_ros.cli'),
+    ('bag', 'import rclpy\n', 'bag.x imports rclpy'),
+    ('analysis', 'from .. import runner\n', 'analysis.x imports axis_drive_ros.runner'),
+    ('interface', 'from ..bag import writer\n', 'interface.x imports axis_drive_ros.bag'),
+    ('interface', 'import numpy\n', 'interface.x imports numpy'),
+    ('model', 'from ..interface import topics\n', 'model.x imports axis_drive_ros.interface'),
+    ('model', 'import scipy.linalg\n', 'model.x imports scipy.linalg'),
+    ('model', 'import yaml\n', 'model.x imports yaml'),
 ])
-def test_the_contract_catches_an_upward_or_ros_import(tmp_path, monkeypatch, source, problem):
-    # The checks above, on a copy of the package with one bad module added to bag/.
+def test_the_contract_catches_an_upward_or_foreign_import(tmp_path, monkeypatch, where, source,
+                                                          problem):
+    # The checks above, on a copy of the package with one bad module added.
     import shutil
     copy = tmp_path / 'axis_drive_ros'
     shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns('__pycache__'))
-    (copy / 'bag' / 'x.py').write_text(source)
+    (copy / where / 'x.py').write_text(source)
     monkeypatch.setattr(sys.modules[__name__], 'PACKAGE', copy)
-    with pytest.raises(AssertionError, match=problem.replace('.', r'\.')):
+    with pytest.raises(AssertionError, match='axis_drive_ros.' + problem.replace('.', r'\.')):
         test_each_layer_imports_only_the_layers_below_it()
         test_the_lower_layers_import_no_ros_and_only_their_third_party_modules()
