@@ -18,7 +18,7 @@ describe the step's inputs (``of_inputs``, a module's ``FROM_INPUTS``: the load'
 ``load/torques``) are stamped with the step they describe: their values of step ``k``
 are those ``output(k + 1, update(k, x[k], u[k]))`` returns, published with ``y[k+1]``;
 after the last step one more update is made for them.  Its last topic
-(:data:`~.topics.LAST_TOPIC`, for a module host's name) or its report on
+(:data:`~axis_drive_ros.interface.topics.LAST_TOPIC`, for a module host's name) or its report on
 ``lockstep/done`` tells the clock the step is done.
 
 No participant computes step 1 before the clock's grant of step 1 (the start barrier:
@@ -317,8 +317,9 @@ def output_plan(participant: str, outputs, of_inputs=()) -> list:
     """(codec, picker of its values from ``y``) per topic, in publishing order.
 
     The topics go out in the order first named, the one that tells the clock the step is
-    done (a module host's :data:`~.topics.LAST_TOPIC`) last; ``of_inputs``, topics of
-    outputs that describe the step's inputs, must be among them and not that one.
+    done (a module host's :data:`~axis_drive_ros.interface.topics.LAST_TOPIC`) last;
+    ``of_inputs``, topics of outputs that describe the step's inputs, must be among them
+    and not that one.
     """
     where: dict[str, dict[int, int]] = {}
     for j, name in enumerate(outputs):
