@@ -132,6 +132,7 @@ class Participant:
         self.window = run.lockstep_window
         self.peer_timeout = float(node.get_parameter(PEER_TIMEOUT.name).value)
         self.sources = [signal_of(name) for name in inputs]
+        self.width = len(outputs)
         self.input_topics = sorted({t for t, _ in self.sources})
         outputs = [(JointStateWire(codec), pick,
                     node.create_publisher(JointState, codec.topic, LOCKSTEP_QOS))
@@ -203,6 +204,9 @@ class Participant:
         """Publish ``y[k]``, and the outputs of step ``k - 1``'s inputs that came with it."""
         k = self.k
         y = self.law.output(k, self.x)
+        if len(y) != self.width:
+            raise ValueError(f'{type(self.law).__name__}.output gives {len(y)} values at step '
+                             f'{k} for the {self.width} outputs declared')
         if k <= self.final_step:
             sec, nanosec = stamp_of(k, self.dt_ns)
             for wire, pick, pub in self.outputs:
@@ -279,9 +283,14 @@ class Participant:
         inputs = len(self.input_topics)
         while self.k < limit:
             box = self.inbox.get(self.k)
-            if box is None or len(box) < inputs:
+            if box is None:
+                if inputs:
+                    return
+                box = {}   # a participant without inputs waits for the grant alone
+            elif len(box) < inputs:
                 return
-            del self.inbox[self.k]
+            else:
+                del self.inbox[self.k]
             self.applied[self.k % self.HISTORY] = (self.k, box)
             u = [box[topic][i] for topic, i in self.sources]
             self.x = self.law.update(self.k, self.x, u)

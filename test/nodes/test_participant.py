@@ -110,22 +110,44 @@ def test_a_declaration_that_does_not_fit_the_topic_table_is_refused():
     assert [codec.topic for codec, _ in plan] == ['setpoint', 'demand']
 
 
-def test_a_participant_of_a_new_name_is_waited_for_at_every_step(tmp_path):
-    # test/data/speed_watch.py publishes no topic: the clock hears it on lockstep/done.
-    out, seen = tmp_path / 'w', tmp_path / 'seen.npy'
-    watch = ROOT / 'test' / 'data' / 'speed_watch.py'
-    done = axis_sim('--participant', f'speed_watch={sys.executable} {watch} {seen}',
-                    '--out', str(out), '--quiet')
+@pytest.mark.parametrize('watched', [['velocity/speed'], []])
+def test_a_participant_of_a_new_name_is_waited_for_at_every_step(tmp_path, watched):
+    # test/data/watcher.py publishes no topic: the clock hears it on lockstep/done.  Without
+    # inputs it steps on the clock's grants alone.
+    out, seen = tmp_path / 'w', tmp_path / 'seen.npz'
+    watcher = ROOT / 'test' / 'data' / 'watcher.py'
+    done = axis_sim('--participant', f'watch={sys.executable} {watcher} watch {seen} '
+                    + ' '.join(watched), '--out', str(out), '--quiet')
     assert done.returncode == 0, done.stderr
-    assert 'participants: [controller, drive, load, speed_watch]' in (
-        out / 'params.yaml').read_text()
+    assert 'participants: [controller, drive, load, watch]' in (out / 'params.yaml').read_text()
     machine = Machine.default()
     pure = simulate(machine)
-    # It was given the speed of every step it computed, 0 .. steps - 1, and held back none.
-    assert np.array_equal(np.load(seen).view(np.uint64),
-                          pure['drive.speed'][:-1].view(np.uint64))
+    steps, inputs = np.load(seen)['k'], np.load(seen)['u']
+    assert np.array_equal(steps, np.arange(machine.run.steps))   # every step, in order
+    if watched:   # the speed of each step it computed, bit for bit
+        assert np.array_equal(inputs[:, 0].view(np.uint64),
+                              pure['drive.speed'][:-1].view(np.uint64))
     recorded = signals(out / 'bag')
     for key, (_, values) in recorded.items():
         topic, signal = key.split(':')
         expected = pure[f'{publisher_of(topic.removeprefix("/x_axis/"))}.{signal}']
         assert np.array_equal(values.view(np.uint64), expected.view(np.uint64)), key
+
+
+def test_a_law_with_the_wrong_number_of_outputs_is_one_line_exit_2(tmp_path):
+    # The module host's law gives 7 values; declared as the drive's 15 outputs they do not fit.
+    script = tmp_path / 'wrong.py'
+    script.write_text(
+        'import sys\n'
+        'from axis_drive_ros.model.machine import Machine\n'
+        'from axis_drive_ros.nodes.participant import Participant, main\n'
+        'from axis_drive_ros.interface.topics import codecs\n'
+        'law = Machine.default().build_controller()\n'
+        "outputs = [f'velocity/{s}' for s in codecs('drive')[0].signals]\n"
+        "sys.exit(main('drive', lambda node: Participant(node, law, [], outputs)))\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    done = subprocess.run([sys.executable, str(script), '--ros-args', '-r', '__ns:=/wrong'],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert (done.returncode, done.stderr) == (
+        2, 'drive: error: ControllerModule.output gives 7 values at step 0 for the 15 '
+           'outputs declared\n')

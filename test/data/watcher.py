@@ -1,0 +1,41 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""A participant the stock run does not have: it reads one signal, or none, and publishes
+nothing.
+
+``python watcher.py NAME OUT.npz [TOPIC/SIGNAL] --ros-args ...`` joins the run as ``NAME``
+(the clock waits for its ``lockstep/done`` at every step) and saves the steps it computed
+(``k``) and the values it was given (``u``).
+"""
+
+import sys
+
+import numpy as np
+
+from axis_drive_ros.nodes.participant import Participant, main
+
+
+class Watcher:
+    """A law without outputs: it keeps the step and the inputs of every update."""
+
+    def __init__(self):
+        self.steps, self.inputs = [], []
+
+    def initial_state(self):
+        return None
+
+    def output(self, k, x):
+        return ()
+
+    def update(self, k, x, u):
+        self.steps.append(k)
+        self.inputs.append(list(u))
+        return x
+
+
+if __name__ == '__main__':
+    name, out, *signal = [a for a in sys.argv[1:4] if a != '--ros-args']
+    law = Watcher()
+    code = main(name, lambda node: Participant(node, law, signal, []))
+    np.savez(out, k=np.array(law.steps), u=np.array(law.inputs, dtype=np.float64))
+    sys.exit(code)
