@@ -6,6 +6,7 @@ import math
 import random
 import struct
 
+import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
 from rosbags.typesys import Stores, get_typestore
@@ -142,3 +143,32 @@ def test_stamp_alone_from_either_form(topic):
     assert wire.stamp(serialize_message(rclpy_message(codec, 8, 9, values))) == (8, 9)
     with pytest.raises(ValueError):
         wire.stamp(b'\x00\x01\x00\x00' + bytes(8))
+
+
+SHAPES = [([], (0, 0, 0), ''), (['a'], (1, 1, 1), ''), (['ab', 'c'], (2, 0, 1), 'xyz'),
+          (['abcde'] * 3, (3, 3, 0), 'fr'), (['q', 'rs'] * 3, (0, 6, 5), 'frame')]
+
+
+@pytest.mark.parametrize('names, sizes, frame_id', SHAPES)
+@pytest.mark.parametrize('little_endian', [True, False])
+def test_the_cdr_reader_reads_rosbags_serialization_in_either_byte_order(names, sizes,
+                                                                         frame_id,
+                                                                         little_endian):
+    # The reader that replaced rclpy's deserialize_message for messages in another form.
+    from axis_drive_ros.interface.cdr import CLOCK, deserialize, serialize
+    ros = TYPESTORE.types
+    arrays = [np.array(sample_values(n, n), dtype=np.float64) for n in sizes]
+    msg = ros[JOINT_STATE](header=ros[HEADER](stamp=ros['builtin_interfaces/msg/Time'](
+        sec=-7, nanosec=999), frame_id=frame_id), name=names, position=arrays[0],
+        velocity=arrays[1], effort=arrays[2])
+    data = bytes(TYPESTORE.serialize_cdr(msg, JOINT_STATE, little_endian=little_endian))
+    (sec, nanosec), frame, got_names, *got = deserialize(JOINT_STATE, data)
+    assert ((sec, nanosec), frame, got_names) == ((-7, 999), frame_id, names)
+    assert [bits(g) for g in got] == [bits(a) for a in arrays]
+    if little_endian and all(sizes):   # what serialize writes is rosbags' bytes, padding 0
+        assert serialize(JOINT_STATE, [(-7, 999), frame_id, names, *arrays]) == data
+    clock = ros[CLOCK](clock=ros['builtin_interfaces/msg/Time'](sec=3, nanosec=4))
+    assert deserialize(CLOCK, bytes(TYPESTORE.serialize_cdr(
+        clock, CLOCK, little_endian=little_endian))) == [(3, 4)]
+    with pytest.raises(ValueError, match=r'^not a serialized JointState \(\d+ bytes\)$'):
+        deserialize(JOINT_STATE, data[:-1] if any(sizes) else data[:13])
