@@ -72,6 +72,14 @@ def test_the_example_controller_in_processes_mode_equals_the_pure_scheduler(tmp_
     assert metrics['participants'] == {'controller': f'{sys.executable} {EXAMPLE}'}
 
 
+def test_a_participant_that_fails_fails_the_run_naming_it(tmp_path):
+    done = axis_sim('--participant', f'controller={sys.executable} -c "raise SystemExit(3)"',
+                    '--out', str(tmp_path / 'run'), '--quiet')
+    assert done.returncode == 1
+    assert done.stderr.startswith("axis-sim: error: node 'controller' failed (exit status 3)")
+    # The isolated_dds fixture then checks that every process of the run has ended.
+
+
 @pytest.mark.parametrize('args, problem', [
     (['--mode', 'pure', '--participant', 'controller=true'],
      "--participant controller=true: needs --mode processes (the participant is a process "
