@@ -33,9 +33,16 @@ _GRID = 1e-6   # an instant within a millionth of a step of a sample is on that 
 
 
 def slide_motion(trace) -> tuple[np.ndarray, np.ndarray]:
-    """Slide position (m) and speed (m/s) at the sample instants ``t_k``."""
+    """Slide position (m) and speed (m/s) at the sample instants ``t_k``.
+
+    From the drive's ``second_*`` (beyond a compliant transmission's spring; the motor's
+    own motion for a rigid one), or the motor's in a bag recorded before they existed.
+    """
     rad_per_m = trace['load.motor_angle_per_metre']
-    return trace['drive.angle'] / rad_per_m, trace['drive.speed'] / rad_per_m
+    second = 'second_angle' in trace.outputs['drive']
+    angle, speed = ('drive.second_angle', 'drive.second_speed') if second else (
+        'drive.angle', 'drive.speed')
+    return trace[angle] / rad_per_m, trace[speed] / rad_per_m
 
 
 def first_step_at_or_after(time: float, dt: float) -> int:

@@ -35,13 +35,18 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
                      ('current', 'effort'), ('voltage', 'effort'), ('current_demand', 'effort'),
                      ('load_torque_applied', 'effort'), ('preamp_gain', 'position'),
                      ('preamp_t1', 'position'), ('preamp_t2', 'position'),
-                     ('preamp_t3', 'position')),
+                     ('preamp_t3', 'position'), ('second_angle', 'position'),
+                     ('second_speed', 'velocity')),
     },
     'load': {
         'reaction_torque': (('load_torque', 'effort'),
                             ('load_torque_slope', 'position'), ('reference_speed', 'velocity'),
                             ('reflected_inertia', 'position'),
-                            ('motor_angle_per_metre', 'position')),
+                            ('motor_angle_per_metre', 'position'),
+                            ('stiffness', 'position'), ('damping', 'position'),
+                            ('second_inertia', 'position'), ('second_torque', 'effort'),
+                            ('second_torque_slope', 'position'),
+                            ('second_reference_speed', 'velocity')),
         'load/torques': (tuple(('torque_' + t, 'effort') for t in LOAD_TERMS)
                          + tuple(('force_' + t, 'effort') for t in LOAD_TERMS)
                          + (('slide_position', 'position'), ('slide_speed', 'velocity'),
@@ -70,10 +75,11 @@ STAMPS = {
     'demand': 'the demand at t_k; `following_error`: the error at t_k-1 that `command` '
               'at t_k is computed from',
     'velocity': 'the motor and sensors at t_k; `load_torque_applied`: the load torque at '
-                'the speed of t_k',
+                'the speed of t_k; `second_*`: beyond a compliant transmission, at t_k',
     'reaction_torque': 'what the drive applies over [t_k, t_k+1], from the motion of t_k-1: '
                        '`load_torque` and its slope at `reference_speed`, the speed '
-                       'predicted for t_k+1; constants',
+                       'predicted for t_k+1, `second_torque` at `second_reference_speed`, '
+                       'predicted for t_k; constants',
     'load/torques': 'the load at t_k, from the motion of t_k (published after the step\'s '
                     'update)',
 }

@@ -24,6 +24,7 @@ from . import yamlfile
 from .amplifier import Amplifier, AmplifierParams
 from .ballscrew import Ballscrew, BallscrewParams
 from .bearings import BearingParams, SupportBearings
+from .compliance import ComplianceParams, check_mode, mode_frequency
 from .controller import PositionController, PositionControllerParams
 from .coupling import Coupling, CouplingParams
 from .demand import DemandGenerator, DemandParams
@@ -84,7 +85,7 @@ SECTIONS: dict[str, dict[str, type[Params]]] = {
     'drive': {'preamplifier': PreamplifierParams, 'amplifier': AmplifierParams,
               'motor': MotorParams, 'tachometer': TachometerParams, 'encoder': EncoderParams},
     'load': {'coupling': CouplingParams, 'ballscrew': BallscrewParams,
-             'bearings': BearingParams, 'slide': SlideParams},
+             'bearings': BearingParams, 'slide': SlideParams, 'compliance': ComplianceParams},
 }
 """Node -> component -> parameter class.  ``run`` is the ``/**`` block all nodes share."""
 
@@ -170,7 +171,18 @@ class Machine:
                 except TypeError as err:
                     raise ConfigError(f'{prefix}: {err}') from None
         check_demand_sampling(values['controller']['demand'], values['run'][''])
-        return cls(values)
+        machine = cls(values)
+        if not machine['load.compliance'].rigid:
+            check_mode(machine['load.compliance'], machine.mode_frequency(),
+                       machine.run.exchange_period, machine.run.internal_step)
+        return machine
+
+    def mode_frequency(self) -> float:
+        """Free-free frequency (Hz) of a compliant transmission's two inertias."""
+        load = self.build_load()
+        return mode_frequency(load.compliance.stiffness,
+                              self['drive.motor'].rotor_inertia + load.first_inertia,
+                              load.second_inertia)
 
     def nested(self) -> dict[str, dict[str, dict[str, Any]]]:
         return {s: {c: p.as_dict() for c, p in comps.items()} for s, comps in self.values.items()}
@@ -283,7 +295,7 @@ class Machine:
         ld = self.values['load']
         return LoadModule(Coupling(ld['coupling']), Ballscrew(ld['ballscrew']),
                           SupportBearings(ld['bearings']), Slide(ld['slide']),
-                          self.run.exchange_period)
+                          self.run.exchange_period, ld['compliance'])
 
 
 def check_demand_sampling(demand: DemandParams, run: RunParams) -> None:
