@@ -66,8 +66,16 @@ class LinearAxis:
     resistance: float         # ohm
     back_emf_constant: float  # V*s/rad
     torque_constant: float    # N*m/A
-    inertia: float            # kg*m^2, J_m + J_L
-    damping: float            # N*m*s/rad, b_m + reflected linear load drag
+    inertia: float            # kg*m^2, J_m + J_L (J_m + J1 with a compliant transmission)
+    damping: float            # N*m*s/rad, b_m + reflected linear load drag on the motor side
+    second_inertia: float = 0.0    # kg*m^2, J2 beyond a compliant transmission's spring
+    stiffness: float = 0.0         # N*m/rad, the spring at the motor shaft (0: rigid)
+    spring_damping: float = 0.0    # N*m*s/rad, its damping at the motor shaft
+    second_damping: float = 0.0    # N*m*s/rad, linear drag on J2
+
+    @property
+    def compliant(self) -> bool:
+        return self.stiffness > 0.0
 
     @classmethod
     def from_machine(cls, machine) -> 'LinearAxis':
@@ -79,6 +87,11 @@ class LinearAxis:
         reflect2 = 1.0 / (cp.ratio ** 2 * cp.efficiency)      # screw side -> motor, eq. 6-7
         j_load = (cp.driving_inertia + (cp.driven_inertia + bs.inertia) * reflect2
                   + sl.mass * screw_m_per_rad ** 2 * reflect2 / bs.efficiency)   # eq. 9
+        drag = bs.viscous_drag * reflect2
+        fields = dict(inertia=mot.rotor_inertia + j_load, damping=mot.viscous_friction + drag)
+        compliance = machine['load.compliance']
+        if compliance.kind != 'rigid':
+            fields = _two_inertias(compliance, mot, cp, bs, sl, drag)
         return cls(
             dt=machine.run.exchange_period,
             controller_gain=pc.dac_gain * pc.dac_scaling * pc.pot_setting,
@@ -90,12 +103,34 @@ class LinearAxis:
             current_sense_gain=amp.current_sense_gain,
             inductance=mot.inductance, resistance=mot.resistance,
             back_emf_constant=mot.back_emf_constant, torque_constant=mot.torque_constant,
-            inertia=mot.rotor_inertia + j_load,
-            damping=mot.viscous_friction + bs.viscous_drag * reflect2)
+            **fields)
 
     def replace(self, **changes) -> 'LinearAxis':
         """A copy with some coefficients changed."""
         return dataclasses.replace(self, **changes)
+
+
+def _two_inertias(compliance, mot, cp, bs, sl, drag) -> dict:
+    """Motor-side and far-side inertia, the spring and the drags at the motor shaft.
+
+    Axial: the slide ``M`` alone beyond the spring, ``k g^2 / eta`` with
+    ``g = lead / (2 pi i)``, ``eta = eta_c eta_BS``.  Torsional: driven pulley, screw
+    and slide beyond it, ``g = 1 / i``, ``eta = eta_c`` (docs/compliance.md).
+    """
+    reflect2 = 1.0 / (cp.ratio ** 2 * cp.efficiency)
+    screw_m_per_rad = bs.lead / (2.0 * math.pi)
+    slide = sl.mass * screw_m_per_rad ** 2 * reflect2 / bs.efficiency
+    screw_side = (cp.driven_inertia + bs.inertia) * reflect2
+    if compliance.kind == 'axial':
+        scale = (screw_m_per_rad / cp.ratio) ** 2 / (cp.efficiency * bs.efficiency)
+        return dict(inertia=mot.rotor_inertia + cp.driving_inertia + screw_side,
+                    damping=mot.viscous_friction + drag, second_inertia=slide,
+                    stiffness=compliance.axial_stiffness * scale,
+                    spring_damping=compliance.axial_damping * scale)
+    return dict(inertia=mot.rotor_inertia + cp.driving_inertia,
+                damping=mot.viscous_friction, second_inertia=screw_side + slide,
+                stiffness=compliance.torsional_stiffness * reflect2,
+                spring_damping=compliance.torsional_damping * reflect2, second_damping=drag)
 
 
 def linear_overrides(machine) -> list[str]:
@@ -147,12 +182,23 @@ def plant(axis) -> ct.StateSpace:
               name='armature'),                                                      # eq. 4
         ct.tf(a.back_emf_constant, 1.0, inputs='w', outputs='u_emf', name='back_emf'),
         ct.tf(a.torque_constant, 1.0, inputs='i', outputs='T_m', name='torque_constant'),
-        ct.summing_junction(inputs=['T_m', '-T_load'], output='T_net', name='shaft_torque'),
+        ct.summing_junction(inputs=['T_m', '-T_load'] + (['-T_s'] if a.compliant else []),
+                            output='T_net', name='shaft_torque'),
         ct.tf(1.0, [a.inertia, a.damping], inputs='T_net', outputs='w', name='mechanics'),
         ct.tf(1.0, [1.0, 0.0], inputs='w', outputs='theta', name='angle'),
         ct.tf(a.tacho_gain, 1.0, inputs='w', outputs='u_t', name='tachometer'),
     ]
-    return ct.interconnect(blocks, inputs=['u_c', 'T_load'], outputs=['w', 'theta'],
+    if not a.compliant:
+        return ct.interconnect(blocks, inputs=['u_c', 'T_load'], outputs=['w', 'theta'],
+                               name='plant')
+    blocks += [   # the spring and the second inertia (docs/compliance.md)
+        ct.summing_junction(inputs=['w', '-w2'], output='w_twist', name='twist_rate'),
+        ct.tf([a.spring_damping, a.stiffness], [1.0, 0.0], inputs='w_twist', outputs='T_s',
+              name='spring'),                                  # T_s = k twist + c twist'
+        ct.tf(1.0, [a.second_inertia, a.second_damping], inputs='T_s', outputs='w2',
+              name='second_inertia'),
+    ]
+    return ct.interconnect(blocks, inputs=['u_c', 'T_load'], outputs=['w', 'theta', 'w2'],
                            name='plant')
 
 
@@ -179,7 +225,8 @@ def closed_loop(axis) -> ct.StateSpace:
                             name='count_error'),
         ct.tf([a.controller_gain], [1.0, 0.0], a.dt, inputs='e_c', outputs='u_c',
               name='controller'),                                                   # eq. 1
-        ct.tf(a.metres_per_rad, 1.0, a.dt, inputs='w', outputs='v', name='slide'),
+        ct.tf(a.metres_per_rad, 1.0, a.dt, inputs='w2' if a.compliant else 'w', outputs='v',
+              name='slide'),
     ]
     return ct.interconnect(blocks, inputs=['x_dem', 'T_load'],
                            outputs=['v', 'w', 'theta', 'u_c'], name='position_loop')

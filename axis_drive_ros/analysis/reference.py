@@ -78,7 +78,7 @@ class _Plant:
             if clamped == demand:
                 dv[0:2] = amp.gain * self.c_p
         v = self.voltage(x)
-        torque, slope, _ = self.load.non_inertial_torque(w)
+        torque, slope = self.motor_side_torque(w)
         jac[2:5, 2:5] = self.a_m
         jac[2:5, :] += np.outer(self.b_m[:, 0], dv)
         jac[2:5, 3] += self.b_m[:, 1] * slope
@@ -89,10 +89,72 @@ class _Plant:
         jac[8, 3] = torque + slope * w
         return jac
 
+    def motor_side_torque(self, w: float) -> tuple[float, float]:
+        """Non-inertial torque on the motor's inertia and its slope at speed ``w``."""
+        return self.load.non_inertial_torque(w)[:2]
+
     def acceleration(self, x) -> float:
         """True shaft acceleration dw/dt at the state ``x`` (rad/s^2)."""
         torque = self.load.non_inertial_torque(x[3])[0]
         return float(self.motor.derivatives(x[2:5], self.voltage(x), torque, self.j_load)[1])
+
+
+class _CompliantPlant(_Plant):
+    """:class:`_Plant` with the spring and the second inertia as states 9 and 10.
+
+    ``x[9] = w2`` and ``x[10] = phi = theta - theta2`` (:mod:`..model.compliance`): the
+    motor side carries ``J1`` and its own terms plus the spring torque
+    ``T_s = k phi + c (w - w2)``, the second inertia ``J2 w2' = T_s - T2(w2)``;
+    ``int T w dt`` is the work of ``T1 + T_s`` on the motor shaft.
+    """
+
+    def __init__(self, drive, load):
+        self.j1, self.j2 = load.first_inertia, load.second_inertia
+        self.k, self.c = load.compliance.stiffness, load.compliance.damping
+        super().__init__(drive, load)
+        self.j_load = self.j1
+        self.a_m, self.b_m = self.motor.state_space(self.j1)
+
+    def motor_side_torque(self, w: float) -> tuple[float, float]:
+        return self.load._side_sum(self.load.non_inertial_terms(w), False)
+
+    def torques(self, x):
+        """``(T1, dT1/dw, T_s, T2, dT2/dw2)`` at the state ``x`` (N*m, N*m*s/rad)."""
+        load = self.load
+        t1, d1 = self.motor_side_torque(x[3])
+        t2, d2 = load._side_sum(load.non_inertial_terms(x[9]), True)
+        return t1, d1, self.k * x[10] + self.c * (x[3] - x[9]), t2, d2
+
+    def rhs(self, t, x, command):
+        m = self.motor.p
+        i, w, w2 = x[2], x[3], x[9]
+        dp = self.preamp.derivatives(x[0:2], command - self.tacho.voltage(w))   # eq. 2
+        v = self.voltage(x)                                                      # eq. 3
+        t1, _, spring, t2, _ = self.torques(x)
+        dm = self.motor.derivatives(x[2:5], v, t1 + spring, self.j1)             # eq. 4
+        return np.array([dp[0], dp[1], dm[0], dm[1], dm[2], v * i, m.resistance * i * i,
+                         m.viscous_friction * w * w, (t1 + spring) * w,
+                         (spring - t2) / self.j2, w - w2])
+
+    def jac(self, t, x, command):
+        jac = np.zeros((11, 11))
+        jac[:9, :9] = super().jac(t, x, command)   # with the motor side's T1 and slope
+        t1, d1, spring, t2, d2 = self.torques(x)
+        w = x[3]
+        spring_row = np.zeros(11)
+        spring_row[[3, 9, 10]] = self.c, -self.c, self.k    # dT_s/dx
+        jac[2:5, :] += np.outer(self.b_m[:, 1], spring_row)
+        jac[8] += w * spring_row
+        jac[8, 3] = t1 + spring + (d1 + self.c) * w
+        jac[9] = spring_row / self.j2
+        jac[9, 9] -= d2 / self.j2
+        jac[10, 3], jac[10, 9] = 1.0, -1.0
+        return jac
+
+    def acceleration(self, x) -> float:
+        t1, _, spring, _, _ = self.torques(x)
+        return float(self.motor.derivatives(x[2:5], self.voltage(x), t1 + spring,
+                                            self.j1)[1])
 
 
 def default_atol(machine, rtol: float) -> np.ndarray:
@@ -112,7 +174,7 @@ def default_atol(machine, rtol: float) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        Nine absolute tolerances, one per state.
+        Nine absolute tolerances, one per state (eleven with a compliant transmission).
     """
     _, drive, load = machine.build_modules()
     pre, mot = drive.preamp.p, drive.motor.p
@@ -123,7 +185,10 @@ def default_atol(machine, rtol: float) -> np.ndarray:
     p1 = u_s / pre.gain
     p2 = u_s / (pre.gain * max(pre.t1, machine.run.exchange_period))
     e_s = 0.5 * j * w_s ** 2
-    return rtol * np.array([p1, p2, i_s, w_s, w_s, e_s, e_s, e_s, e_s])
+    scales = [p1, p2, i_s, w_s, w_s, e_s, e_s, e_s, e_s]
+    if load.second_inertia:   # w2, and the twist of the torque that accelerates J2
+        scales += [w_s, load.second_inertia * w_s / 0.05 / load.compliance.stiffness]
+    return rtol * np.array(scales)
 
 
 def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
@@ -156,13 +221,13 @@ def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
         controller's own timing: ``command[k]`` is the value held over ``[t_k, t_k+1]``.
     """
     controller, drive, load = machine.build_modules()
-    plant = _Plant(drive, load)
+    plant = (_CompliantPlant if load.second_inertia else _Plant)(drive, load)
     dt = machine.run.exchange_period
     steps = machine.run.steps if steps is None else steps
     atol = default_atol(machine, rtol) if atol is None else atol
     counts_per_metre = drive.encoder.counts_per_rad / load.metres_per_rad
-    x = np.zeros(9)
-    states = np.empty((steps + 1, 9))
+    x = np.zeros(11 if load.second_inertia else 9)
+    states = np.empty((steps + 1, len(x)))
     commands = np.empty(steps + 1)
     errors = np.empty(steps + 1)
     command, error, first_step = 0.0, 0.0, None
@@ -196,16 +261,26 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
         p1, p2, i, w, theta = x[:5]
         u_p = drive.preamp.output(x[0:2])
         alpha = plant.acceleration(x)
+        applied = plant.motor_side_torque(w)[0]
+        w2, theta2 = w, theta
+        if len(x) > 9:
+            applied += plant.torques(x)[2]
+            w2, theta2 = x[9], theta - x[10]
         drive_rows.append((theta, w, alpha, drive.encoder.count(theta),
                            drive.encoder.counts_per_rad, drive.tacho.voltage(w), i,
                            amp.voltage(u_p, i), drive.motor.torque(x[2:5]),
-                           amp.clamped_demand(u_p), load.non_inertial_torque(w)[0],
-                           pre.gain, pre.t1, pre.t2, pre.t3))
-        load_rows.append(load.update(k, None, (theta, w, alpha)))
-    j = mot.rotor_inertia + load.reflected_inertia
+                           amp.clamped_demand(u_p), applied,
+                           pre.gain, pre.t1, pre.t2, pre.t3, theta2, w2))
+        load_rows.append(load.update(k, None, (theta, w, alpha, theta2, w2)))
     energy = dict(zip(ENERGY_STATES, states[:, 5:9].T))
     energy['magnetic'] = 0.5 * mot.inductance * states[:, 2] ** 2
-    energy['kinetic'] = 0.5 * j * states[:, 3] ** 2
+    if states.shape[1] > 9:
+        energy['kinetic'] = 0.5 * ((mot.rotor_inertia + load.first_inertia) * states[:, 3] ** 2
+                                   + load.second_inertia * states[:, 9] ** 2)
+        energy['spring'] = 0.5 * load.compliance.stiffness * states[:, 10] ** 2
+    else:
+        j = mot.rotor_inertia + load.reflected_inertia
+        energy['kinetic'] = 0.5 * j * states[:, 3] ** 2
     outputs = {
         'controller': dict(zip(controller.output_names(),
                                np.column_stack([commands, demand, errors, gains]).T)),

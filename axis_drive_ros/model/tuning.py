@@ -112,7 +112,15 @@ def rise_horizon(demand, target_rise_time: float, dt: float) -> int:
 
 
 def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
-    """Velocity loop by symmetric optimum, then the position gain for the rise target."""
+    """Velocity loop by symmetric optimum, then the position gain for the rise target.
+
+    On the rigid axis only: a compliant transmission is refused (ValueError).
+    """
+    kind = machine['load.compliance'].kind
+    if kind != 'rigid':
+        raise ValueError(f'load.compliance.kind = {kind!r}: the tuning model is the rigid '
+                         'axis; tune with kind rigid, then check the resonance with '
+                         'axis-sim sweep')
     wc = 2 * math.pi * targets.velocity_crossover_hz
     a = targets.symmetric_optimum_a
     t1, t2 = a / wc, a * wc
