@@ -181,10 +181,12 @@ class Participant:
     def check_progress(self) -> None:
         """Give up (exit 1) when no step has been taken for too long.
 
-        A participant must not wait for ever on a clock or a peer that has gone.
+        A participant must not wait for ever on a clock or a peer that has gone.  Until
+        the clock has granted step 2 it waits ``START_ALLOWANCE`` longer, as the clock
+        waits ``startup_timeout`` for steps 1 and 2: whoever is late at the start, the
+        clock names it first.
         """
-        limit = self.peer_timeout + (START_ALLOWANCE if self.k <= self.updates_before_start
-                                     else 0.0)
+        limit = self.peer_timeout + (START_ALLOWANCE if self.requested <= 1 else 0.0)
         if self.finished.done() or not self.watch.expired(limit):
             return
         box = self.inbox.get(self.k, {})

@@ -136,7 +136,8 @@ class Recorder(Node):
 
     def check_progress(self) -> None:
         """Give up when no step has been completed for too long (a node has gone)."""
-        limit = self.peer_timeout + (START_ALLOWANCE if self.k == 0 else 0.0)
+        # Steps 1 and 2 may take the clock its startup_timeout: it names whoever is late.
+        limit = self.peer_timeout + (START_ALLOWANCE if self.k <= 2 else 0.0)
         if self.finished.done() or not self.watch.expired(limit):
             return
         box = self.inbox.get(self.k, [None] * len(self.specs))

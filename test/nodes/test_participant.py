@@ -142,6 +142,20 @@ def test_a_participant_of_a_new_name_is_waited_for_at_every_step(tmp_path, watch
         assert np.array_equal(values.view(np.uint64), expected.view(np.uint64)), key
 
 
+def test_a_participant_stuck_at_the_start_is_named_by_the_clock(tmp_path):
+    # The clock allows the start (steps 1 and 2) its startup_timeout (here 15 s); the hosts
+    # and the recorder wait peer_timeout (8 s) + 30 s then, not giving up first blaming the
+    # clock (they waited 8 s).
+    watcher = ROOT / 'test' / 'data' / 'watcher.py'
+    done = axis_sim('--participant', f'watch={sys.executable} {watcher} watch '
+                    f'{tmp_path / "seen.npz"} --stall', '--out', str(tmp_path / 'run'),
+                    '--ros-param', 'lockstep_clock.startup_timeout=15', '--quiet')
+    assert done.returncode == 1
+    assert done.stderr.startswith(
+        "axis-sim: error: node 'lockstep_clock' failed (exit status 1): "), done.stderr
+    assert "participant 'watch' did not complete step 1 within 15 s" in done.stderr
+
+
 def test_a_law_with_the_wrong_number_of_outputs_is_one_line_exit_2(tmp_path):
     # The module host's law gives 7 values; declared as the drive's 15 outputs they do not fit.
     script = tmp_path / 'wrong.py'
