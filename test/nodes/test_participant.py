@@ -157,7 +157,7 @@ def test_a_participant_stuck_at_the_start_is_named_by_the_clock(tmp_path):
 
 
 def test_a_law_with_the_wrong_number_of_outputs_is_one_line_exit_2(tmp_path):
-    # The module host's law gives 7 values; declared as the drive's 15 outputs they do not fit.
+    # The controller's law gives 7 values; declared as the drive's outputs they do not fit.
     script = tmp_path / 'wrong.py'
     script.write_text(
         'import sys\n'
@@ -170,6 +170,9 @@ def test_a_law_with_the_wrong_number_of_outputs_is_one_line_exit_2(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     done = subprocess.run([sys.executable, str(script), '--ros-args', '-r', '__ns:=/wrong'],
                           capture_output=True, text=True, timeout=60, env=env)
+    from axis_drive_ros.interface.topics import codecs
+    declared = len(codecs('drive')[0].signals)
+    assert declared != 7
     assert (done.returncode, done.stderr) == (
-        2, 'drive: error: ControllerModule.output gives 7 values at step 0 for the 15 '
+        2, f'drive: error: ControllerModule.output gives 7 values at step 0 for the {declared} '
            'outputs declared\n')
