@@ -13,6 +13,7 @@ memory for a run of any length, and only the stepping wall time is returned.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
 import re
@@ -25,12 +26,13 @@ import yaml
 
 from . import shm
 from .interface import topics
+from .model import system
 from .model.machine import Machine
 from .model.params import ParameterError
 
-PARTICIPANTS = list(topics.PARTICIPANTS)
-OBSERVERS = list(topics.OBSERVERS)
-NODES = (*PARTICIPANTS, 'lockstep_clock', *OBSERVERS)
+PARTICIPANTS = list(system.PARTICIPANTS)
+OBSERVERS = list(system.OBSERVERS)
+NODES = system.NODES
 DEFAULT_NAMESPACE = '/x_axis'
 BAG = 'bag'
 RECORDER_STATS = 'recorder.stats.json'
@@ -465,11 +467,10 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params, sink):
     extra = recorder_params(extra_params, os.path.join(workdir, BAG))
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra)
     with ros_session(ros_args(params, namespace), signal_handlers=False):
-        nodes = [create_node(name, factory) for name, factory in (
-            ('controller', lambda: ModuleHost('controller')),
-            ('drive', lambda: ModuleHost('drive')), ('load', lambda: ModuleHost('load')),
-            ('lockstep_clock', LockstepClock), ('recorder', Recorder))]   # it opens the bag
-        clock, recorder = nodes[-2:]
+        factories = {**{p: functools.partial(ModuleHost, p) for p in PARTICIPANTS},
+                     system.CLOCK: LockstepClock, 'recorder': Recorder}   # it opens the bag
+        nodes = [create_node(name, factories[name]) for name in NODES]
+        clock, recorder = nodes[NODES.index(system.CLOCK)], nodes[NODES.index('recorder')]
         executor = EventsExecutor()
         for n in nodes:
             executor.add_node(n)

@@ -28,12 +28,11 @@ import sys
 import tempfile
 import time
 
-ROLES = {
-    # role: (topics published in order (last = step done), topics it waits for)
-    'controller': (('setpoint', 'demand'), ('velocity', 'reaction_torque')),
-    'drive': (('velocity',), ('setpoint', 'reaction_torque')),
-    'load': (('reaction_torque', 'load/torques'), ('velocity',)),
-}
+from axis_drive_ros.interface.topics import MODULES, input_topics, publishing_order
+
+ROLES = {module: (tuple(c.topic for c in publishing_order(module)), input_topics(module))
+         for module in MODULES}
+"""role: (topics published in order (last = step done), topics it waits for)."""
 
 
 def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
@@ -68,7 +67,7 @@ def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
     if role == 'clock':
         pub = node.create_publisher(Clock, 'lockstep/clock', CLOCK_QOS)
         ros_clock = node.create_publisher(Clock, '/clock', CLOCK_QOS)
-        latest = {'controller': -1, 'drive': -1, 'load': -1, 'recorder': -1}
+        latest = {name: -1 for name in (*ROLES, 'recorder')}
         every = grant_interval(window)
 
         def tick():

@@ -13,55 +13,32 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..model.modules import LOAD_TERMS, WIRING, ControllerModule, DriveModule, LoadModule, Module
+from ..model.modules import Module
+from ..model.system import MODULES as SYSTEM
+from ..model.system import OBSERVERS, PARTICIPANTS, WIRING  # noqa: F401 - re-exported
 
 FIELDS = ('position', 'velocity', 'effort')
 NAN = float('nan')
+VELOCITY_UNITS = ('rad/s', 'm/s')
+EFFORT_UNITS = ('N*m', 'N', 'V', 'A')
 
-MODULES: dict[str, type[Module]] = {
-    'controller': ControllerModule, 'drive': DriveModule, 'load': LoadModule}
+
+def field_of(unit: str) -> str:
+    """The JointState array a signal of ``unit`` travels in (see the module docstring)."""
+    return 'velocity' if unit in VELOCITY_UNITS else 'effort' if unit in EFFORT_UNITS \
+        else 'position'
+
+
+MODULES: dict[str, type[Module]] = {spec.name: spec.module for spec in SYSTEM}
+"""Module name -> its class, from the system table (:mod:`axis_drive_ros.model.system`)."""
 
 TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
-    'controller': {
-        'setpoint': (('command', 'effort'),),
-        'demand': (('demand_position', 'position'), ('demand_velocity', 'velocity'),
-                   ('demand_acceleration', 'position'), ('following_error', 'position'),
-                   ('command_gain', 'position'), ('following_error_limit', 'position')),
-    },
-    'drive': {
-        'velocity': (('angle', 'position'), ('speed', 'velocity'), ('acceleration', 'position'),
-                     ('motor_torque', 'effort'), ('encoder_count', 'position'),
-                     ('encoder_counts_per_rad', 'position'), ('tacho_voltage', 'effort'),
-                     ('current', 'effort'), ('voltage', 'effort'), ('current_demand', 'effort'),
-                     ('load_torque_applied', 'effort'), ('preamp_gain', 'position'),
-                     ('preamp_t1', 'position'), ('preamp_t2', 'position'),
-                     ('preamp_t3', 'position'), ('second_angle', 'position'),
-                     ('second_speed', 'velocity')),
-    },
-    'load': {
-        'reaction_torque': (('load_torque', 'effort'),
-                            ('load_torque_slope', 'position'), ('reference_speed', 'velocity'),
-                            ('reflected_inertia', 'position'),
-                            ('motor_angle_per_metre', 'position'),
-                            ('stiffness', 'position'), ('damping', 'position'),
-                            ('second_inertia', 'position'), ('second_torque', 'effort'),
-                            ('second_torque_slope', 'position'),
-                            ('second_reference_speed', 'velocity')),
-        'load/torques': (tuple(('torque_' + t, 'effort') for t in LOAD_TERMS)
-                         + tuple(('force_' + t, 'effort') for t in LOAD_TERMS)
-                         + (('slide_position', 'position'), ('slide_speed', 'velocity'),
-                            ('slide_acceleration', 'position'), ('slide_force', 'effort'),
-                            ('reaction_torque', 'effort'))),
-    },
-}
+    spec.name: {topic: tuple((s, field_of(dict(spec.module.OUTPUTS)[s])) for s in signals)
+                for topic, signals in spec.topics.items()}
+    for spec in SYSTEM}
 """module -> topic (relative to the axis namespace) -> ((signal, field), ...)."""
 
-PARTICIPANTS = tuple(MODULES)
-"""The nodes the clock waits for at every step: the module hosts."""
-OBSERVERS = ('recorder',)
-"""The nodes the clock waits for at the start and the end, and lets trail a few steps."""
-
-LAST_TOPIC = {'controller': 'demand', 'drive': 'velocity', 'load': 'reaction_torque'}
+LAST_TOPIC = {spec.name: spec.done_topic for spec in SYSTEM}
 """The topic each module publishes last in a step: the clock takes it as "step done".
 
 The topics other modules read (setpoint) go out first, so a host's recorder-only topic
@@ -132,6 +109,16 @@ def codecs(module: str) -> list[TopicCodec]:
     """The output topics of ``module``, each with its codec; in publishing order."""
     return [TopicCodec(topic, tuple(s for s, _ in entries), tuple(f for _, f in entries))
             for topic, entries in TOPICS[module].items()]
+
+
+def publishing_order(module: str) -> list[TopicCodec]:
+    """The output topics of ``module`` in the order a host publishes them: its last one last."""
+    return sorted(codecs(module), key=lambda c: c.topic == LAST_TOPIC[module])
+
+
+def input_topics(module: str) -> tuple[str, ...]:
+    """The topics ``module`` reads its inputs from, in the order of its first input on each."""
+    return tuple(dict.fromkeys(topic for topic, _ in input_sources(module)))
 
 
 def codec_by_topic() -> dict[str, TopicCodec]:

@@ -90,9 +90,6 @@ class Compliance:
     ================  ===========  =============================================
     """
 
-    INPUTS = ()
-    OUTPUTS = (('stiffness', 'N*m/rad'), ('damping', 'N*m*s/rad'))
-
     def __init__(self, params: ComplianceParams, coupling, ballscrew):
         self.p = params
         self.second_side = SECOND_SIDE[params.kind]

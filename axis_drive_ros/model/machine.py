@@ -21,19 +21,11 @@ from typing import Any
 import yaml
 
 from . import yamlfile
-from .amplifier import Amplifier, AmplifierParams
-from .ballscrew import Ballscrew, BallscrewParams
-from .bearings import BearingParams, SupportBearings
-from .compliance import ComplianceParams, check_mode, mode_frequency
-from .controller import PositionController, PositionControllerParams
-from .coupling import Coupling, CouplingParams
-from .demand import DemandGenerator, DemandParams
-from .modules import ControllerModule, DriveModule, LoadModule
-from .motor import DCMotor, MotorParams
+from .compliance import check_mode, mode_frequency
+from .demand import DemandParams
+from .modules import ControllerModule, DriveModule, LoadModule, Module
 from .params import ParameterError, Params, param, unknown_key_hint
-from .preamplifier import Preamplifier, PreamplifierParams
-from .sensors import Encoder, EncoderParams, Tachometer, TachometerParams
-from .slide import Slide, SlideParams
+from .system import CLOCK, MODULES, OBSERVERS, SPECS, TOOLS
 
 
 @dataclass(frozen=True)
@@ -80,13 +72,7 @@ class RunParams(Params):
 
 
 SECTIONS: dict[str, dict[str, type[Params]]] = {
-    'run': {'': RunParams},
-    'controller': {'demand': DemandParams, 'position_controller': PositionControllerParams},
-    'drive': {'preamplifier': PreamplifierParams, 'amplifier': AmplifierParams,
-              'motor': MotorParams, 'tachometer': TachometerParams, 'encoder': EncoderParams},
-    'load': {'coupling': CouplingParams, 'ballscrew': BallscrewParams,
-             'bearings': BearingParams, 'slide': SlideParams, 'compliance': ComplianceParams},
-}
+    'run': {'': RunParams}, **{spec.name: spec.parameters for spec in MODULES}}
 """Node -> component -> parameter class.  ``run`` is the ``/**`` block all nodes share."""
 
 
@@ -133,7 +119,7 @@ COMPONENT_SECTION = {comp: section for section, comps in SECTIONS.items()
 """Component -> the node (section) hosting it; each component name is used once."""
 
 
-OTHER_NODES = ('lockstep_clock', 'recorder', 'replay')
+OTHER_NODES = (CLOCK, *OBSERVERS, *TOOLS)
 """Nodes whose parameters a run's file may carry but the physics does not use."""
 
 
@@ -275,27 +261,22 @@ class Machine:
         return '\n'.join(lines) + '\n'
 
     # Building ------------------------------------------------------------------------
-    def build_modules(self) -> tuple[ControllerModule, DriveModule, LoadModule]:
-        """The three modules, in the order controller, drive, load."""
-        return (self.build_controller(), self.build_drive(), self.build_load())
+    def build_modules(self) -> tuple[Module, ...]:
+        """The modules, in the system table's order (controller, drive, load)."""
+        return tuple(self.build(name) for name in SPECS)
+
+    def build(self, module: str) -> Module:
+        """Module ``module`` with its components, from its section's parameters."""
+        return SPECS[module].build(self.values[module], self.run)
 
     def build_controller(self) -> ControllerModule:
-        c = self.values['controller']
-        return ControllerModule(DemandGenerator(c['demand']),
-                                PositionController(c['position_controller']),
-                                self.run.exchange_period)
+        return self.build('controller')
 
     def build_drive(self) -> DriveModule:
-        d = self.values['drive']
-        return DriveModule(Preamplifier(d['preamplifier']), Amplifier(d['amplifier']),
-                           DCMotor(d['motor']), Tachometer(d['tachometer']),
-                           Encoder(d['encoder']), self.run.exchange_period, self.run.substeps)
+        return self.build('drive')
 
     def build_load(self) -> LoadModule:
-        ld = self.values['load']
-        return LoadModule(Coupling(ld['coupling']), Ballscrew(ld['ballscrew']),
-                          SupportBearings(ld['bearings']), Slide(ld['slide']),
-                          self.run.exchange_period, ld['compliance'])
+        return self.build('load')
 
 
 def check_demand_sampling(demand: DemandParams, run: RunParams) -> None:

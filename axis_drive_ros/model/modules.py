@@ -642,26 +642,3 @@ class LoadModule(Module):
                 t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
                 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
-
-WIRING = (
-    ('drive.encoder_count', 'controller.encoder_count'),
-    ('drive.encoder_counts_per_rad', 'controller.encoder_counts_per_rad'),
-    ('load.motor_angle_per_metre', 'controller.motor_angle_per_metre'),
-    ('controller.command', 'drive.command'),
-    ('load.load_torque', 'drive.load_torque'),
-    ('load.load_torque_slope', 'drive.load_torque_slope'),
-    ('load.reference_speed', 'drive.load_reference_speed'),
-    ('load.reflected_inertia', 'drive.load_inertia'),
-    ('drive.angle', 'load.motor_angle'),
-    ('drive.speed', 'load.motor_speed'),
-    ('drive.acceleration', 'load.motor_acceleration'),
-    ('load.stiffness', 'drive.load_stiffness'),
-    ('load.damping', 'drive.load_damping'),
-    ('load.second_inertia', 'drive.second_inertia'),
-    ('load.second_torque', 'drive.second_torque'),
-    ('load.second_torque_slope', 'drive.second_torque_slope'),
-    ('load.second_reference_speed', 'drive.second_reference_speed'),
-    ('drive.second_angle', 'load.second_angle'),
-    ('drive.second_speed', 'load.second_speed'),
-)
-"""The one wiring table: which module output feeds which module input."""

@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .modules import WIRING, Module
+from .modules import Module
+from .system import WIRING
 
 
 def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int, int]]]:

@@ -28,7 +28,6 @@ STOPPED = 0
 "process has finished cleanly", not as "process has died".  Whether the run completed is
 in the bag's metadata and in the node's last line (``NODE: stopped by SIGNAL``)."""
 
-NODES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder', 'replay')
 ROS_EXTRA = "pip install 'axis_drive_ros[ros]'"
 """What brings the ROS 2 wheels (rclpy and the message packages) when they are missing."""
 
@@ -47,11 +46,21 @@ def _stopped_while_starting(signum, frame):
     os._exit(STOPPED)
 
 
-def run(node: str) -> int:
-    """Import node ``node``'s module under quiet stop handlers, then run its ``main``."""
+def executables() -> tuple[str, ...]:
+    """The node executables, from the system table: imports the model, so only once quiet."""
+    from ..model.system import EXECUTABLES
+    return EXECUTABLES
+
+
+def start_quietly(node: str) -> None:
+    """Quiet stop handlers, and end with the parent: before anything slow is imported."""
     for s in STOP_SIGNALS:
         signal.signal(s, _stopped_while_starting)
-    end_with_parent(node)   # before the slow imports: the shortest window for an orphan
+    end_with_parent(node)
+
+
+def run(node: str) -> int:
+    """Import node ``node``'s module (after :func:`start_quietly`), then run its ``main``."""
     problem = ros_missing(node)
     if problem:
         print(problem, file=sys.stderr)
@@ -66,12 +75,14 @@ def run(node: str) -> int:
 def main() -> None:
     """The executable ``scripts/NODE`` (named by its file): run node NODE, exit its status."""
     name = os.path.basename(sys.argv[0])
-    if name not in NODES:
-        sys.exit(f'{name}: not a node executable (one of {", ".join(NODES)})')
+    start_quietly(name)
+    if name not in executables():
+        sys.exit(f'{name}: not a node executable (one of {", ".join(executables())})')
     sys.exit(run(name))
 
 
 if __name__ == '__main__':
-    if len(sys.argv) < 2 or sys.argv[1] not in NODES:
-        sys.exit(f'usage: python -m {__spec__.name} {{{",".join(NODES)}}} [ARGS]')
+    start_quietly(sys.argv[1] if len(sys.argv) > 1 else __spec__.name)
+    if len(sys.argv) < 2 or sys.argv[1] not in executables():
+        sys.exit(f'usage: python -m {__spec__.name} {{{",".join(executables())}}} [ARGS]')
     sys.exit(run(sys.argv.pop(1)))

@@ -21,7 +21,6 @@ from rclpy.node import Node
 from ..interface.stamps import stamp_of, step_nanoseconds
 from ..interface.topics import codec_by_topic, input_sources, topic_of
 from ..interface.wire import picker
-from ..model.machine import Machine
 from ..model.params import ParameterError
 from . import end_with_parent
 from .declarations import HOST_PARAMETERS
@@ -41,9 +40,6 @@ from .parameters import (
 )
 from .participant import Participant
 
-BUILDERS = {'controller': Machine.build_controller, 'drive': Machine.build_drive,
-            'load': Machine.build_load}
-
 
 class ModuleHost(Node):
     """Hosts the core module ``module`` ('controller', 'drive' or 'load').
@@ -58,7 +54,7 @@ class ModuleHost(Node):
         declare_node_parameters(self, HOST_PARAMETERS)
         machine = machine_from_node(self, module)
         self.machine = machine
-        self.module = BUILDERS[module](machine)
+        self.module = machine.build(module)
         dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.section = module
         self.pending: list[tuple[str, object]] = []

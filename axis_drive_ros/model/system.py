@@ -1,0 +1,145 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The system table: the axis's modules, their components, topics and wiring, declared once.
+
+Everything else that lists the modules derives from :data:`MODULES` and :data:`WIRING`:
+the parameter sections (:data:`~.machine.SECTIONS`) and the building of the modules, the
+topic table (:mod:`axis_drive_ros.interface.topics`), the nodes a run starts and the
+lockstep clock waits for (:data:`NODES`, :data:`PARTICIPANTS`), the launch file, the node
+executables (``scripts/``, checked against :data:`EXECUTABLES` by a test), the recorder
+and the benchmarks.  A module's named ports are its class's ``INPUTS`` and ``OUTPUTS``.
+
+Adding a component: its own file (parameters and class), its module, and its line here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .amplifier import Amplifier, AmplifierParams
+from .ballscrew import Ballscrew, BallscrewParams
+from .bearings import BearingParams, SupportBearings
+from .compliance import ComplianceParams
+from .controller import PositionController, PositionControllerParams
+from .coupling import Coupling, CouplingParams
+from .demand import DemandGenerator, DemandParams
+from .modules import LOAD_TERMS, ControllerModule, DriveModule, LoadModule, Module
+from .motor import DCMotor, MotorParams
+from .params import Params
+from .preamplifier import Preamplifier, PreamplifierParams
+from .sensors import Encoder, EncoderParams, Tachometer, TachometerParams
+from .slide import Slide, SlideParams
+
+
+@dataclass(frozen=True)
+class ModuleSpec:
+    """One module of the axis: what it is made of and where its outputs are published.
+
+    ``components`` maps each component's name (its parameter section, unique across the
+    modules) to ``(parameter class, component class)``; a component class of None: the
+    module takes the parameters and builds the component itself (from other components).
+    ``arguments`` are the module constructor's, in order: component names and ``run.``
+    settings.
+    ``topics`` maps each output topic (relative to the axis namespace) to the signals it
+    carries, in publishing order; every output is on exactly one.  ``done_topic`` is the
+    topic the clock takes as "step done".
+    """
+
+    name: str
+    module: type[Module]
+    components: dict[str, tuple[type[Params], type | None]]
+    arguments: tuple[str, ...]
+    topics: dict[str, tuple[str, ...]]
+    done_topic: str
+
+    @property
+    def parameters(self) -> dict[str, type[Params]]:
+        """Component name -> its parameter class."""
+        return {name: p for name, (p, _) in self.components.items()}
+
+    def build(self, params: dict[str, Params], run) -> Module:
+        """The module, its components built from ``params`` (component -> parameters)."""
+        parts = {name: params[name] if klass is None else klass(params[name])
+                 for name, (_, klass) in self.components.items()}
+        return self.module(*(getattr(run, a.removeprefix('run.')) if a.startswith('run.')
+                             else parts[a] for a in self.arguments))
+
+
+MODULES: tuple[ModuleSpec, ...] = (
+    ModuleSpec(
+        'controller', ControllerModule,
+        {'demand': (DemandParams, DemandGenerator),
+         'position_controller': (PositionControllerParams, PositionController)},
+        ('demand', 'position_controller', 'run.exchange_period'),
+        {'setpoint': ('command',),
+         'demand': ('demand_position', 'demand_velocity', 'demand_acceleration',
+                    'following_error', 'command_gain', 'following_error_limit')},
+        done_topic='demand'),
+    ModuleSpec(
+        'drive', DriveModule,
+        {'preamplifier': (PreamplifierParams, Preamplifier),
+         'amplifier': (AmplifierParams, Amplifier), 'motor': (MotorParams, DCMotor),
+         'tachometer': (TachometerParams, Tachometer), 'encoder': (EncoderParams, Encoder)},
+        ('preamplifier', 'amplifier', 'motor', 'tachometer', 'encoder', 'run.exchange_period',
+         'run.substeps'),
+        {'velocity': ('angle', 'speed', 'acceleration', 'motor_torque', 'encoder_count',
+                      'encoder_counts_per_rad', 'tacho_voltage', 'current', 'voltage',
+                      'current_demand', 'load_torque_applied', 'preamp_gain', 'preamp_t1',
+                      'preamp_t2', 'preamp_t3', 'second_angle', 'second_speed')},
+        done_topic='velocity'),
+    ModuleSpec(
+        'load', LoadModule,
+        {'coupling': (CouplingParams, Coupling), 'ballscrew': (BallscrewParams, Ballscrew),
+         'bearings': (BearingParams, SupportBearings), 'slide': (SlideParams, Slide),
+         'compliance': (ComplianceParams, None)},
+        ('coupling', 'ballscrew', 'bearings', 'slide', 'run.exchange_period', 'compliance'),
+        {'reaction_torque': ('load_torque', 'load_torque_slope', 'reference_speed',
+                             'reflected_inertia', 'motor_angle_per_metre', 'stiffness',
+                             'damping', 'second_inertia', 'second_torque',
+                             'second_torque_slope', 'second_reference_speed'),
+         'load/torques': (*('torque_' + t for t in LOAD_TERMS),
+                          *('force_' + t for t in LOAD_TERMS),
+                          'slide_position', 'slide_speed', 'slide_acceleration', 'slide_force',
+                          'reaction_torque')},
+        done_topic='reaction_torque'),
+)
+"""The modules, in the order they are built, stepped, recorded and started."""
+
+WIRING = (
+    ('drive.encoder_count', 'controller.encoder_count'),
+    ('drive.encoder_counts_per_rad', 'controller.encoder_counts_per_rad'),
+    ('load.motor_angle_per_metre', 'controller.motor_angle_per_metre'),
+    ('controller.command', 'drive.command'),
+    ('load.load_torque', 'drive.load_torque'),
+    ('load.load_torque_slope', 'drive.load_torque_slope'),
+    ('load.reference_speed', 'drive.load_reference_speed'),
+    ('load.reflected_inertia', 'drive.load_inertia'),
+    ('drive.angle', 'load.motor_angle'),
+    ('drive.speed', 'load.motor_speed'),
+    ('drive.acceleration', 'load.motor_acceleration'),
+    ('load.stiffness', 'drive.load_stiffness'),
+    ('load.damping', 'drive.load_damping'),
+    ('load.second_inertia', 'drive.second_inertia'),
+    ('load.second_torque', 'drive.second_torque'),
+    ('load.second_torque_slope', 'drive.second_torque_slope'),
+    ('load.second_reference_speed', 'drive.second_reference_speed'),
+    ('drive.second_angle', 'load.second_angle'),
+    ('drive.second_speed', 'load.second_speed'),
+)
+"""Which module output feeds which module input: every input exactly once."""
+
+SPECS: dict[str, ModuleSpec] = {spec.name: spec for spec in MODULES}
+"""Module name -> its declaration."""
+
+PARTICIPANTS = tuple(SPECS)
+"""The nodes the clock waits for at every step: the module hosts."""
+CLOCK = 'lockstep_clock'
+"""The node that grants the steps."""
+OBSERVERS = ('recorder',)
+"""The nodes the clock waits for at the start and the end, and lets trail a few steps."""
+NODES = (*PARTICIPANTS, CLOCK, *OBSERVERS)
+"""The nodes of a run, in the order they are started."""
+TOOLS = ('replay',)
+"""Node executables a run does not start (a recorded bag played back)."""
+EXECUTABLES = (*NODES, *TOOLS)
+"""Every node executable the package installs (``scripts/``)."""
