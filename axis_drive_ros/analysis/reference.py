@@ -249,14 +249,24 @@ def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
     return _trace(machine, controller, drive, load, plant, states, commands, errors, dt)
 
 
+def in_declared_order(module, rows: list[dict[str, float]]) -> dict[str, np.ndarray]:
+    """``rows`` (one ``{output name: value}`` per step) as columns in ``module``'s order.
+
+    Every row must name exactly the module's declared outputs.
+    """
+    names = module.output_names()
+    for row in rows[:1]:
+        if set(row) != set(names):
+            raise AssertionError(f'{module.NAME}: reference outputs {sorted(row)} are not '
+                                 f'its declared outputs {sorted(names)}')
+    return {name: np.array([row[name] for row in rows], dtype=float) for name in names}
+
+
 def _trace(machine, controller, drive, load, plant, states, commands, errors, dt) -> Trace:
     mot, amp = drive.motor.p, drive.amp
     pre = drive.preamp.p
-    demand = np.array([controller.demand_at(k) for k in range(len(states))])
-    n = len(states)
-    gains = np.column_stack([np.full(n, controller.controller.gain),
-                             np.full(n, controller.controller.p.following_error_limit)])
-    drive_rows, load_rows = [], []
+    gain, limit = controller.controller.gain, controller.controller.p.following_error_limit
+    controller_rows, drive_rows, load_rows = [], [], []
     for k, x in enumerate(states):
         p1, p2, i, w, theta = x[:5]
         u_p = drive.preamp.output(x[0:2])
@@ -266,11 +276,21 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
         if len(x) > 9:
             applied += plant.torques(x)[2]
             w2, theta2 = x[9], theta - x[10]
-        drive_rows.append((theta, w, alpha, drive.encoder.count(theta),
-                           drive.encoder.counts_per_rad, drive.tacho.voltage(w), i,
-                           amp.voltage(u_p, i), drive.motor.torque(x[2:5]),
-                           amp.clamped_demand(u_p), applied,
-                           pre.gain, pre.t1, pre.t2, pre.t3, theta2, w2))
+        position, velocity, acceleration = controller.demand_at(k)
+        controller_rows.append({
+            'command': commands[k], 'demand_position': position,
+            'demand_velocity': velocity, 'demand_acceleration': acceleration,
+            'following_error': errors[k], 'command_gain': gain,
+            'following_error_limit': limit})
+        drive_rows.append({
+            'angle': theta, 'speed': w, 'acceleration': alpha,
+            'encoder_count': drive.encoder.count(theta),
+            'encoder_counts_per_rad': drive.encoder.counts_per_rad,
+            'tacho_voltage': drive.tacho.voltage(w), 'current': i,
+            'voltage': amp.voltage(u_p, i), 'motor_torque': drive.motor.torque(x[2:5]),
+            'current_demand': amp.clamped_demand(u_p), 'load_torque_applied': applied,
+            'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
+            'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2})
         load_rows.append(load.update(k, None, (theta, w, alpha, theta2, w2)))
     energy = dict(zip(ENERGY_STATES, states[:, 5:9].T))
     energy['magnetic'] = 0.5 * mot.inductance * states[:, 2] ** 2
@@ -282,9 +302,8 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
         j = mot.rotor_inertia + load.reflected_inertia
         energy['kinetic'] = 0.5 * j * states[:, 3] ** 2
     outputs = {
-        'controller': dict(zip(controller.output_names(),
-                               np.column_stack([commands, demand, errors, gains]).T)),
-        'drive': dict(zip(drive.output_names(), np.array(drive_rows, dtype=float).T)),
+        'controller': in_declared_order(controller, controller_rows),
+        'drive': in_declared_order(drive, drive_rows),
         'load': dict(zip(load.output_names(), np.array(load_rows, dtype=float).T)),
         'energy': energy,
     }

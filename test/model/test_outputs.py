@@ -1,0 +1,125 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Each module's outputs are what their declared names say, by name.
+
+A module returns a plain tuple (nothing per step beyond it); its ``OUTPUTS`` name the
+entries, and everything downstream (wiring, topics, bags, the reference) reads them by
+those names.  Here every named output of every module is computed again from the module's
+components, at a state where all of them differ, so a reordered, missing or extra entry
+(declaration and return out of step) fails.
+"""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.system import MODULES
+
+RTOL = 1e-12
+DT = Machine.default().run.exchange_period
+
+
+def _expected_controller(controller, k, x):
+    position, velocity, acceleration = (float(v[0]) for v in controller.demand.sample(
+        np.array([k * controller.dt])))
+    return {'command': x[0], 'demand_position': position, 'demand_velocity': velocity,
+            'demand_acceleration': acceleration, 'following_error': x[1],
+            'command_gain': controller.controller.gain,
+            'following_error_limit': controller.controller.p.following_error_limit}
+
+
+def _expected_drive(drive, k, x):
+    p1, p2, i, w, theta, t_applied, load_inertia = x
+    u_p = drive.preamp.output(np.array([p1, p2]))
+    pre = drive.preamp.p
+    return {'angle': theta, 'speed': w,
+            'acceleration': drive.motor.derivatives(np.array([i, w, theta]), 0.0, t_applied,
+                                                    load_inertia)[1],
+            'encoder_count': drive.encoder.count(theta),
+            'encoder_counts_per_rad': drive.encoder.counts_per_rad,
+            'tacho_voltage': drive.tacho.voltage(w), 'current': i,
+            'voltage': drive.amp.voltage(u_p, i),
+            'motor_torque': drive.motor.torque(np.array([i, w, theta])),
+            'current_demand': drive.amp.clamped_demand(u_p), 'load_torque_applied': t_applied,
+            'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
+            'preamp_t3': pre.t3}
+
+
+def _load_terms(load, w, alpha):
+    """The eq. 5 terms at the motor for motor speed ``w`` and acceleration ``alpha``."""
+    cp, bs, sl, br = load.coupling, load.ballscrew, load.slide, load.bearings
+    at_motor = cp.torque_at_a
+    w2, a2 = cp.speed_b(w), cp.speed_b(alpha)
+    return {'driving_pulley': cp.torque_p1(alpha),
+            'driven_pulley': at_motor(cp.torque_p2(a2)),
+            'ballscrew_inertia': at_motor(bs.torque_inertia(a2)),
+            'ballscrew_drag': at_motor(bs.torque_drag(w2)[0]),
+            'slide_inertia': at_motor(bs.torque_for_force(sl.force_inertia(
+                a2 * bs.metres_per_rad))),
+            'slideway_friction': at_motor(bs.torque_for_force(sl.force_friction(
+                w2 * bs.metres_per_rad)[0])),
+            'bearings': at_motor(br.torque(w2)[0])}
+
+
+def _load_torque(load, w):
+    terms = _load_terms(load, w, 0.0)
+    return terms['ballscrew_drag'] + terms['slideway_friction'] + terms['bearings']
+
+
+def _expected_load(load, k, u):
+    theta, w, alpha = u
+    cp, bs = load.coupling, load.ballscrew
+    metres_per_rad = cp.speed_b(bs.metres_per_rad)
+    newton_per_motor_torque = 1.0 / cp.torque_at_a(bs.torque_for_force(1.0))
+    terms = _load_terms(load, w, alpha)
+    inertial = _load_terms(load, w, 1.0)
+    w_ref = w + 2.0 * DT * alpha   # the speed predicted for the end of the step
+    h = 1e-6 * abs(w_ref)
+    out = {'reflected_inertia': sum(inertial[t] for t in ('driving_pulley', 'driven_pulley',
+                                                          'ballscrew_inertia', 'slide_inertia')),
+           'load_torque': _load_torque(load, w_ref),
+           'load_torque_slope': (_load_torque(load, w_ref + h)
+                                 - _load_torque(load, w_ref - h)) / (2 * h),
+           'reference_speed': w_ref, 'motor_angle_per_metre': 1.0 / metres_per_rad,
+           'reaction_torque': sum(terms.values()),
+           'slide_position': theta * metres_per_rad, 'slide_speed': w * metres_per_rad,
+           'slide_acceleration': alpha * metres_per_rad,
+           'slide_force': (terms['slide_inertia'] + terms['slideway_friction'])
+           * newton_per_motor_torque}
+    out.update({'torque_' + t: v for t, v in terms.items()})
+    out.update({'force_' + t: v * newton_per_motor_torque for t, v in terms.items()})
+    return out
+
+
+CASES = {
+    # module: (what the test computes, its outputs at step k for state / inputs)
+    'controller': (_expected_controller, 120, (0.37, 2.1e-5),
+                   lambda m, k, x: m.output(k, x)),
+    'drive': (_expected_drive, 7, (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4),
+              lambda m, k, x: m.output(k, x)),
+    'load': (_expected_load, 9, (3.3, 41.0, 260.0), lambda m, k, u: m.update(k, None, u)),
+}
+SLOPE_RTOL = 1e-6   # the load's slope against a central difference
+
+
+def test_every_module_is_checked():
+    assert set(CASES) == {spec.name for spec in MODULES}
+
+
+@pytest.mark.parametrize('spec', MODULES, ids=lambda s: s.name)
+def test_declared_outputs_are_what_the_module_returns(spec):
+    module = Machine.default().build(spec.name)
+    expect, k, x, outputs = CASES[spec.name]
+    returned = outputs(module, k, x)
+    expected = expect(module, k, x)
+    assert len(returned) == len(spec.module.OUTPUTS)
+    assert set(expected) == set(module.output_names())
+    # Distinct values: a swap of any two entries cannot go unnoticed.
+    for (a, va), (b, vb) in itertools.combinations(expected.items(), 2):
+        assert not math.isclose(va, vb, rel_tol=1e-6, abs_tol=1e-300), (a, b)
+    for name, value in zip(module.output_names(), returned, strict=True):
+        rtol = SLOPE_RTOL if name == 'load_torque_slope' else RTOL
+        assert value == pytest.approx(expected[name], rel=rtol, abs=0), name
