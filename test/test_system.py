@@ -138,3 +138,12 @@ def test_the_benchmarks_roles_are_the_system_tables(bench_lockstep):
         published, waits_for = roles[spec.name]
         assert set(published) == set(spec.topics) and published[-1] == spec.done_topic
         assert set(waits_for) == feeds[spec.name], spec.name
+
+
+def test_ports_are_declared_by_the_modules_only():
+    # A component's inputs and outputs are its methods' arguments and results; a separate
+    # declaration of them would be read by nothing and drift (it did: the ballscrew's and
+    # the coupling's left out the acceleration their methods take).
+    for spec in system.MODULES:
+        for name, (_, klass) in spec.components.items():
+            assert not {'INPUTS', 'OUTPUTS', 'STATES'} & set(vars(klass)), name

@@ -39,9 +39,6 @@ class Amplifier:
     ``Kia (u_p - K_cs i)`` to ``+-1``, so ``|V| <= Kbr``.
     """
 
-    INPUTS = (('demand', 'V'), ('current', 'A'))
-    OUTPUTS = (('voltage', 'V'),)
-
     def __init__(self, params: AmplifierParams):
         self.p = params
         self.demand_limit = params.current_sense_gain * params.current_limit

@@ -36,6 +36,7 @@ class Ballscrew:
     port                unit       meaning
     ==================  =========  ===============================================
     in speed            rad/s      screw speed w2
+    in accel            rad/s^2    screw acceleration dw2/dt
     in force            N          axial force the nut must deliver to the slide
     out slide_speed     m/s        slide speed v = w2 lead / 2 pi
     out torque_inertia  N*m        T_BSi = J_BS dw2/dt (eq. 7; the print swaps names)
@@ -43,10 +44,6 @@ class Ballscrew:
     out torque_force    N*m        torque for the axial force, (lead / 2 pi) F / eta
     ==================  =========  ===============================================
     """
-
-    INPUTS = (('speed', 'rad/s'), ('force', 'N'))
-    OUTPUTS = (('slide_speed', 'm/s'), ('torque_inertia', 'N*m'), ('torque_drag', 'N*m'),
-               ('torque_force', 'N*m'))
 
     def __init__(self, params: BallscrewParams):
         self.p = params

@@ -49,9 +49,6 @@ class SupportBearings:
     ==============  =====  ===========================
     """
 
-    INPUTS = (('speed', 'rad/s'),)
-    OUTPUTS = (('torque', 'N*m'),)
-
     def __init__(self, params: BearingParams):
         self.p = params
         dm3 = params.pitch_diameter ** 3

@@ -46,9 +46,6 @@ class PositionController:
     to ``+-dac_limit``.
     """
 
-    INPUTS = (('demand', 'count'), ('encoder', 'count'))
-    OUTPUTS = (('command', 'V'),)
-
     def __init__(self, params: PositionControllerParams):
         self.p = params
         self.gain = params.dac_gain * params.dac_scaling * params.pot_setting

@@ -42,14 +42,14 @@ class Coupling:
     port                 unit       meaning
     ===================  =========  ==========================================
     in speed_a           rad/s      motor shaft speed
+    in accel_a           rad/s^2    motor shaft acceleration (accel_b = accel_a / i)
+    in torque_b          N*m        torque needed on the screw side
     out speed_b          rad/s      ballscrew speed w2 = w / i
     out torque_p1        N*m        driving-half inertia torque J_p1 dw/dt
     out torque_p2        N*m        driven-half inertia torque, eq. 6, at flange b
+    out torque_at_a      N*m        torque_b felt at the motor, T_b / (i eta)
     ===================  =========  ==========================================
     """
-
-    INPUTS = (('speed_a', 'rad/s'),)
-    OUTPUTS = (('speed_b', 'rad/s'), ('torque_p1', 'N*m'), ('torque_p2', 'N*m'))
 
     def __init__(self, params: CouplingParams):
         self.p = params

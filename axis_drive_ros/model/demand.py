@@ -53,8 +53,6 @@ class DemandGenerator:
     not an accumulated sum.
     """
 
-    OUTPUTS = (('position', 'm'), ('velocity', 'm/s'), ('acceleration', 'm/s^2'))
-
     def __init__(self, params: DemandParams):
         self.p = params
 

@@ -49,10 +49,6 @@ class DCMotor:
     drive/load split stable for any inertia ratio (see modules.py).
     """
 
-    INPUTS = (('voltage', 'V'), ('load_torque', 'N*m'), ('load_inertia', 'kg*m^2'))
-    OUTPUTS = (('torque', 'N*m'),)
-    STATES = (('current', 'A'), ('speed', 'rad/s'), ('angle', 'rad'))
-
     def __init__(self, params: MotorParams):
         self.p = params
 

@@ -44,10 +44,6 @@ class Preamplifier:
     amplifier.
     """
 
-    INPUTS = (('error', 'V'),)
-    OUTPUTS = (('output', 'V'),)
-    STATES = (('p1', 'V*s^2'), ('p2', 'V*s'))
-
     def __init__(self, params: PreamplifierParams):
         self.p = params
 

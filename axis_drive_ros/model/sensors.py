@@ -19,9 +19,6 @@ class TachometerParams(Params):
 class Tachometer:
     """DC tachogenerator: ``u_t = K_tach w`` (V from rad/s)."""
 
-    INPUTS = (('speed', 'rad/s'),)
-    OUTPUTS = (('voltage', 'V'),)
-
     def __init__(self, params: TachometerParams):
         self.p = params
 
@@ -40,9 +37,6 @@ class EncoderParams(Params):
 
 class Encoder:
     """Incremental encoder: ``counts = floor(theta N / 2 pi)`` (feedback pulse train)."""
-
-    INPUTS = (('angle', 'rad'),)
-    OUTPUTS = (('count', 'count'),)
 
     def __init__(self, params: EncoderParams):
         self.p = params

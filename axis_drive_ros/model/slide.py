@@ -56,9 +56,6 @@ class Slide:
     The weight ``W = M g + normal_load`` sets the Coulomb level ``F_C = mu W + F_seal``.
     """
 
-    INPUTS = (('speed', 'm/s'), ('accel', 'm/s^2'))
-    OUTPUTS = (('force_inertia', 'N'), ('force_friction', 'N'))
-
     def __init__(self, params: SlideParams):
         self.p = params
         self.weight = params.mass * GRAVITY + params.normal_load
