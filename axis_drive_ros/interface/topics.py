@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..model.modules import Module
+from ..model.system import CLOCK, OBSERVERS, PARTICIPANTS, WIRING  # noqa: F401 - re-exported
 from ..model.system import MODULES as SYSTEM
-from ..model.system import OBSERVERS, PARTICIPANTS, WIRING  # noqa: F401 - re-exported
 
 FIELDS = ('position', 'velocity', 'effort')
 NAN = float('nan')
@@ -176,7 +176,7 @@ def signal_of(name: str) -> tuple[str, int]:
 def publisher_of(topic: str) -> str:
     """The node that publishes ``topic`` (relative to the axis namespace, or /clock)."""
     if topic in (CLOCK_TOPIC, STEP_TOPIC, STOP_TOPIC):
-        return 'lockstep_clock'
+        return CLOCK
     if topic == DONE_TOPIC:
         return ', '.join(OBSERVERS)
     return next(module for module, outputs in TOPICS.items() if topic in outputs)
@@ -214,7 +214,8 @@ def markdown_table(namespace: str = '/x_axis') -> str:
     units = {(m, n): u for m, k in MODULES.items() for n, u in k.OUTPUTS}
     readers = host_readers()
     for module, topic in LAST_TOPIC.items():
-        readers.setdefault(topic, set()).add('lockstep_clock')
+        readers.setdefault(topic, set()).add(CLOCK)
+    observers, participants = ', '.join(OBSERVERS), ', '.join(PARTICIPANTS)
     rows = ['| topic | type | signals: field (unit) | stamp t_k: what it describes '
             '| publisher | subscribers |',
             '|---|---|---|---|---|---|']
@@ -222,16 +223,16 @@ def markdown_table(namespace: str = '/x_axis') -> str:
         for codec in codecs(module):
             signals = ', '.join(f'`{s}`: {f} ({units[(module, s)]})'
                                 for s, f in zip(codec.signals, codec.fields))
-            subs = ', '.join(sorted(readers.get(codec.topic, set()) | {'recorder'}))
+            subs = ', '.join(sorted(readers.get(codec.topic, set()) | set(OBSERVERS)))
             rows.append(f'| `{namespace}/{codec.topic}` | sensor_msgs/JointState | {signals} '
                         f'| {STAMPS[codec.topic]} | {module} | {subs} |')
     rows.append(f'| `{namespace}/{DONE_TOPIC}` | std_msgs/Header | `frame_id`: participant, '
-                '`stamp`: step completed | the step completed | recorder | lockstep_clock |')
+                f'`stamp`: step completed | the step completed | {observers} | {CLOCK} |')
     rows.append(f'| `{namespace}/{STEP_TOPIC}` | rosgraph_msgs/Clock | `clock`: step k as '
-                't = k dt | the step granted | lockstep_clock | controller, drive, load |')
+                f't = k dt | the step granted | {CLOCK} | {participants} |')
     rows.append(f'| `{namespace}/{STOP_TOPIC}` | std_msgs/String | `data`: why the clock gave '
-                'up on the run, naming the node | (no stamp) | lockstep_clock | controller, '
-                'drive, load, recorder |')
+                f'up on the run, naming the node | (no stamp) | {CLOCK} | {participants}, '
+                f'{observers} |')
     rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
-                'tools (`use_sim_time`) | the step announced | lockstep_clock | recorder |')
+                f'tools (`use_sim_time`) | the step announced | {CLOCK} | {observers} |')
     return '\n'.join(rows)
