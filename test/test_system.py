@@ -8,7 +8,10 @@ and the benchmark's roles; and the system table itself is consistent (every outp
 topic, every input wired once, the components' parameter sections unique).
 """
 
+import importlib
+import inspect
 import os
+import pkgutil
 import sys
 
 import pytest
@@ -43,10 +46,10 @@ def test_components_are_named_once_across_the_modules_and_built_in_the_table_ord
     machine = Machine.default()
     for spec, module in zip(system.MODULES, machine.build_modules(), strict=True):
         assert type(module) is spec.module
-        parts = [v for v in vars(module).values() if type(v) in
-                 {klass for _, klass in spec.components.values()}]
+        classes = {klass for _, klass in spec.components.values() if klass is not None}
+        parts = [v for v in vars(module).values() if type(v) in classes]
         assert sorted(type(p).__name__ for p in parts) == sorted(
-            klass.__name__ for _, klass in spec.components.values()), spec.name
+            klass.__name__ for klass in classes), spec.name
 
 
 def test_the_topic_table_is_the_system_tables():
@@ -144,6 +147,10 @@ def test_ports_are_declared_by_the_modules_only():
     # A component's inputs and outputs are its methods' arguments and results; a separate
     # declaration of them would be read by nothing and drift (it did: the ballscrew's and
     # the coupling's left out the acceleration their methods take).
-    for spec in system.MODULES:
-        for name, (_, klass) in spec.components.items():
-            assert not {'INPUTS', 'OUTPUTS', 'STATES'} & set(vars(klass)), name
+    import axis_drive_ros.model as model
+    from axis_drive_ros.model.modules import Module
+    for info in pkgutil.iter_modules(model.__path__):
+        source = importlib.import_module(f'axis_drive_ros.model.{info.name}')
+        for name, klass in inspect.getmembers(source, inspect.isclass):
+            if klass.__module__ == source.__name__ and not issubclass(klass, Module):
+                assert not {'INPUTS', 'OUTPUTS', 'STATES'} & set(vars(klass)), name

@@ -32,7 +32,12 @@ def _expected_controller(controller, k, x):
 
 
 def _expected_drive(drive, k, x):
-    p1, p2, i, w, theta, t_applied, load_inertia = x
+    p1, p2, i, w, theta, t_applied, load_inertia = x[:7]
+    theta2, w2 = theta, w   # a rigid transmission: the motor's own motion
+    if len(x) > 7:   # compliant: the spring's torque on the motor side, the far motion
+        w2, twist, stiffness, damping = x[7], x[8], x[10], x[11]
+        t_applied += stiffness * twist + damping * (w - w2)
+        theta2 = theta - twist
     u_p = drive.preamp.output(np.array([p1, p2]))
     pre = drive.preamp.p
     return {'angle': theta, 'speed': w,
@@ -45,7 +50,7 @@ def _expected_drive(drive, k, x):
             'motor_torque': drive.motor.torque(np.array([i, w, theta])),
             'current_demand': drive.amp.clamped_demand(u_p), 'load_torque_applied': t_applied,
             'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
-            'preamp_t3': pre.t3}
+            'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2}
 
 
 def _load_terms(load, w, alpha):
@@ -69,57 +74,93 @@ def _load_torque(load, w):
     return terms['ballscrew_drag'] + terms['slideway_friction'] + terms['bearings']
 
 
+def _slope(torque, w):
+    h = 1e-6 * abs(w)
+    return (torque(w + h) - torque(w - h)) / (2 * h)
+
+
 def _expected_load(load, k, u):
-    theta, w, alpha = u
+    theta, w, alpha = u[:3]
     cp, bs = load.coupling, load.ballscrew
     metres_per_rad = cp.speed_b(bs.metres_per_rad)
     newton_per_motor_torque = 1.0 / cp.torque_at_a(bs.torque_for_force(1.0))
-    terms = _load_terms(load, w, alpha)
     inertial = _load_terms(load, w, 1.0)
     w_ref = w + 2.0 * DT * alpha   # the speed predicted for the end of the step
-    h = 1e-6 * abs(w_ref)
-    out = {'reflected_inertia': sum(inertial[t] for t in ('driving_pulley', 'driven_pulley',
-                                                          'ballscrew_inertia', 'slide_inertia')),
-           'load_torque': _load_torque(load, w_ref),
-           'load_torque_slope': (_load_torque(load, w_ref + h)
-                                 - _load_torque(load, w_ref - h)) / (2 * h),
+    if load.compliance.p.kind == 'torsional':
+        # Everything beyond the driving pulley turns with the second inertia.
+        theta2, w2 = u[3], u[4]
+        k_t, c_t = load.compliance.stiffness, load.compliance.damping
+        j2 = sum(inertial[t] for t in ('driven_pulley', 'ballscrew_inertia', 'slide_inertia'))
+        alpha2 = (k_t * (theta - theta2) + c_t * (w - w2) - _load_torque(load, w2)) / j2
+        terms = _load_terms(load, w2, alpha2)
+        terms['driving_pulley'] = cp.torque_p1(alpha)
+        w2_ref = w2 + DT * alpha2   # beyond the spring: the speed at the step's start
+        second = {'stiffness': k_t, 'damping': c_t, 'second_inertia': j2,
+                  'second_torque': _load_torque(load, w2_ref),
+                  'second_torque_slope': _slope(lambda v: _load_torque(load, v), w2_ref),
+                  'second_reference_speed': w2_ref}
+        near_torque = near_slope = 0.0
+        reflected, slide = inertial['driving_pulley'], (theta2, w2, alpha2)
+    else:
+        terms = _load_terms(load, w, alpha)
+        second = dict.fromkeys(('stiffness', 'damping', 'second_inertia', 'second_torque',
+                                'second_torque_slope', 'second_reference_speed'), 0.0)
+        near_torque = _load_torque(load, w_ref)
+        near_slope = _slope(lambda v: _load_torque(load, v), w_ref)
+        reflected = sum(inertial[t] for t in ('driving_pulley', 'driven_pulley',
+                                              'ballscrew_inertia', 'slide_inertia'))
+        slide = (theta, w, alpha)
+    out = {'reflected_inertia': reflected, 'load_torque': near_torque,
+           'load_torque_slope': near_slope,
            'reference_speed': w_ref, 'motor_angle_per_metre': 1.0 / metres_per_rad,
            'reaction_torque': sum(terms.values()),
-           'slide_position': theta * metres_per_rad, 'slide_speed': w * metres_per_rad,
-           'slide_acceleration': alpha * metres_per_rad,
+           'slide_position': slide[0] * metres_per_rad, 'slide_speed': slide[1] * metres_per_rad,
+           'slide_acceleration': slide[2] * metres_per_rad,
            'slide_force': (terms['slide_inertia'] + terms['slideway_friction'])
-           * newton_per_motor_torque}
+           * newton_per_motor_torque, **second}
     out.update({'torque_' + t: v for t, v in terms.items()})
     out.update({'force_' + t: v * newton_per_motor_torque for t, v in terms.items()})
     return out
 
 
-CASES = {
-    # module: (what the test computes, its outputs at step k for state / inputs)
-    'controller': (_expected_controller, 120, (0.37, 2.1e-5),
-                   lambda m, k, x: m.output(k, x)),
-    'drive': (_expected_drive, 7, (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4),
-              lambda m, k, x: m.output(k, x)),
-    'load': (_expected_load, 9, (3.3, 41.0, 260.0), lambda m, k, u: m.update(k, None, u)),
-}
-SLOPE_RTOL = 1e-6   # the load's slope against a central difference
+TORSIONAL = ['load.compliance.kind=torsional']
+CASES = [
+    # (module, overrides, what the test computes, step, state or inputs, the module's outputs)
+    ('controller', [], _expected_controller, 120, (0.37, 2.1e-5),
+     lambda m, k, x: m.output(k, x)),
+    ('drive', [], _expected_drive, 7, (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4),
+     lambda m, k, x: m.output(k, x)),
+    ('drive', TORSIONAL, _expected_drive, 7,
+     (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4, 40.2, 1.3e-3, 0.0, 1.1e3, 0.07, 0.0),
+     lambda m, k, x: m.output(k, x)),
+    ('load', [], _expected_load, 9, (3.3, 41.0, 260.0, 3.3, 41.0),
+     lambda m, k, u: m.update(k, None, u)),
+    ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2),
+     lambda m, k, u: m.update(k, None, u)),
+]
+SLOPES = ('load_torque_slope', 'second_torque_slope')
+SLOPE_RTOL = 1e-6   # a slope against a central difference
+EQUAL_BY_DESIGN = {('angle', 'second_angle'), ('speed', 'second_speed')}
+"""Outputs equal for a rigid transmission (the motor's own motion); zeros may coincide."""
 
 
 def test_every_module_is_checked():
-    assert set(CASES) == {spec.name for spec in MODULES}
+    assert {case[0] for case in CASES} == {spec.name for spec in MODULES}
 
 
-@pytest.mark.parametrize('spec', MODULES, ids=lambda s: s.name)
-def test_declared_outputs_are_what_the_module_returns(spec):
-    module = Machine.default().build(spec.name)
-    expect, k, x, outputs = CASES[spec.name]
+@pytest.mark.parametrize('case', CASES, ids=lambda c: '-'.join([c[0], *c[1]]))
+def test_declared_outputs_are_what_the_module_returns(case):
+    name, overrides, expect, k, x, outputs = case
+    module = Machine.default().with_overrides(overrides).build(name)
     returned = outputs(module, k, x)
     expected = expect(module, k, x)
-    assert len(returned) == len(spec.module.OUTPUTS)
+    assert len(returned) == len(type(module).OUTPUTS)
     assert set(expected) == set(module.output_names())
     # Distinct values: a swap of any two entries cannot go unnoticed.
     for (a, va), (b, vb) in itertools.combinations(expected.items(), 2):
-        assert not math.isclose(va, vb, rel_tol=1e-6, abs_tol=1e-300), (a, b)
-    for name, value in zip(module.output_names(), returned, strict=True):
-        rtol = SLOPE_RTOL if name == 'load_torque_slope' else RTOL
-        assert value == pytest.approx(expected[name], rel=rtol, abs=0), name
+        if va or vb:
+            assert (a, b) in EQUAL_BY_DESIGN or not math.isclose(
+                va, vb, rel_tol=1e-6, abs_tol=1e-300), (a, b)
+    for output, value in zip(module.output_names(), returned, strict=True):
+        rtol = SLOPE_RTOL if output in SLOPES else RTOL
+        assert value == pytest.approx(expected[output], rel=rtol, abs=0), output
