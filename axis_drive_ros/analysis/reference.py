@@ -151,6 +151,11 @@ class _CompliantPlant(_Plant):
         jac[10, 3], jac[10, 9] = 1.0, -1.0
         return jac
 
+    def second_acceleration(self, x) -> float:
+        """True acceleration dw2/dt of the second inertia at the state ``x`` (rad/s^2)."""
+        _, _, spring, t2, _ = self.torques(x)
+        return float((spring - t2) / self.j2)
+
     def acceleration(self, x) -> float:
         t1, _, spring, _, _ = self.torques(x)
         return float(self.motor.derivatives(x[2:5], self.voltage(x), t1 + spring,
@@ -272,10 +277,10 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
         u_p = drive.preamp.output(x[0:2])
         alpha = plant.acceleration(x)
         applied = plant.motor_side_torque(w)[0]
-        w2, theta2 = w, theta
+        w2, theta2, alpha2 = w, theta, alpha
         if len(x) > 9:
             applied += plant.torques(x)[2]
-            w2, theta2 = x[9], theta - x[10]
+            w2, theta2, alpha2 = x[9], theta - x[10], plant.second_acceleration(x)
         position, velocity, acceleration = controller.demand_at(k)
         controller_rows.append({
             'command': commands[k], 'demand_position': position,
@@ -290,8 +295,9 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
             'voltage': amp.voltage(u_p, i), 'motor_torque': drive.motor.torque(x[2:5]),
             'current_demand': amp.clamped_demand(u_p), 'load_torque_applied': applied,
             'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
-            'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2})
-        load_rows.append(load.update(k, None, (theta, w, alpha, theta2, w2)))
+            'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2,
+            'second_acceleration': alpha2})
+        load_rows.append(load.update(k, None, (theta, w, alpha, theta2, w2, alpha2)))
     energy = dict(zip(ENERGY_STATES, states[:, 5:9].T))
     energy['magnetic'] = 0.5 * mot.inductance * states[:, 2] ** 2
     if states.shape[1] > 9:

@@ -37,6 +37,7 @@ its friction linearised the same way.
 from __future__ import annotations
 
 import functools
+import math
 import operator
 
 import numpy as np
@@ -206,7 +207,8 @@ class DriveModule(Module):
                ('tacho_voltage', 'V'), ('current', 'A'), ('voltage', 'V'),
                ('motor_torque', 'N*m'), ('current_demand', 'V'), ('load_torque_applied', 'N*m'),
                ('preamp_gain', 'V/(V*s)'), ('preamp_t1', 's'), ('preamp_t2', '1/s'),
-               ('preamp_t3', '1/s^2'), ('second_angle', 'rad'), ('second_speed', 'rad/s'))
+               ('preamp_t3', '1/s^2'), ('second_angle', 'rad'), ('second_speed', 'rad/s'),
+               ('second_acceleration', 'rad/s^2'))
     """The preamplifier's (tunable) parameters are outputs, so a bag records changes.
     ``second_*``: the motion beyond a compliant transmission's spring, at the motor shaft
     (the motor's own for a rigid one)."""
@@ -376,14 +378,15 @@ class DriveModule(Module):
             motor.rotor_inertia + load_inertia)
         return (theta, w, accel, self.encoder.count(theta), self.encoder.counts_per_rad,
                 self.tacho.voltage(w), i, amp.voltage(demand, i), torque,
-                amp.clamped_demand(demand), t_applied, *self._preamp_params, theta, w)
+                amp.clamped_demand(demand), t_applied, *self._preamp_params, theta, w, accel)
 
     def _output_compliant(self, x):
         """``load_torque_applied`` is the motor side's: held ``T`` plus the spring's now."""
-        p1, p2, i, w, theta, t_applied, load_inertia, w2, twist, _, stiffness, damping, _ = x
+        (p1, p2, i, w, theta, t_applied, load_inertia, w2, twist, t2_applied, stiffness,
+         damping, second_inertia) = x
         spring = stiffness * twist + damping * (w - w2)
         y = self.output(0, (p1, p2, i, w, theta, t_applied + spring, load_inertia))
-        return (*y[:-2], theta - twist, w2)
+        return (*y[:-3], theta - twist, w2, (spring - t2_applied) / second_inertia)
 
     LINEAR_MARGIN = 0.8
     """A whole step is taken in one piece only while both its ends stay within this
@@ -492,7 +495,7 @@ class LoadModule(Module):
     NAME = 'load'
     INPUTS = (('motor_angle', 'rad'), ('motor_speed', 'rad/s'),
               ('motor_acceleration', 'rad/s^2'), ('second_angle', 'rad'),
-              ('second_speed', 'rad/s'))
+              ('second_speed', 'rad/s'), ('second_acceleration', 'rad/s^2'))
     OUTPUTS = ((('reflected_inertia', 'kg*m^2'), ('load_torque', 'N*m'),
                 ('load_torque_slope', 'N*m*s/rad'), ('reference_speed', 'rad/s'),
                 ('motor_angle_per_metre', 'rad/m'), ('reaction_torque', 'N*m'),
@@ -512,9 +515,6 @@ class LoadModule(Module):
             coupling, ballscrew, bearings, slide)
         self.compliance = Compliance(compliance, coupling, ballscrew)
         self.lookahead = 2.0 * dt  # from the motion sample to the end of the step it loads
-        # Beyond a spring: to the step's start, the least error at breakaway of a light
-        # slide (docs/compliance.md, "Accuracy with friction").
-        self.second_lookahead = dt
         cp, bs = coupling, ballscrew
         self.metres_per_rad = cp.speed_b(bs.metres_per_rad)
 
@@ -550,6 +550,13 @@ class LoadModule(Module):
         self.second_inertia = sum(c for c, far in zip(self._inertial, self._second_inertial)
                                   if far)
         self.first_inertia = self.reflected_inertia - self.second_inertia
+        # Stick: the spring below the far side's friction at the Stribeck peak, the slide
+        # slower than the Stribeck velocity.  A stuck slide's friction is linearised at its
+        # own speed: extrapolated, the stiff Coulomb slope pins it to the extrapolation
+        # (docs/compliance.md, "Accuracy with friction").
+        self._far_stribeck = self.slide.p.stribeck_velocity / self.metres_per_rad
+        self._far_breakaway = abs(self._side_sum(self.non_inertial_terms(
+            self._far_stribeck / math.sqrt(2.0)), True)[0]) if self.second_inertia else 0.0
 
     def levels(self, y):
         return (0,)   # stick or slip: information only
@@ -562,7 +569,7 @@ class LoadModule(Module):
                  else 'slip', {'slide_speed_m_per_s': speed, 'friction_force_n': friction})]
 
     def initial_state(self):
-        return self.update(0, None, (0.0,) * 5)
+        return self.update(0, None, (0.0,) * 6)
 
     def output(self, k, x):
         return x
@@ -602,18 +609,17 @@ class LoadModule(Module):
         return torque, slope
 
     def _update_compliant(self, u):
-        theta, w, alpha, theta2, w2 = u
+        theta, w, alpha, theta2, w2, alpha2 = u
         cp, far_terms = self.compliance, self._second_terms
         near_now, far_now = self.non_inertial_terms(w), self.non_inertial_terms(w2)
         t3, t5, t6 = (f[0] if beyond else n[0]
                       for n, f, beyond in zip(near_now, far_now, far_terms))
-        spring = cp.stiffness * (theta - theta2) + cp.damping * (w - w2)
-        far_torque = self._side_sum(far_now, True)[0]
-        alpha2 = (spring - far_torque) / self.second_inertia
         t0, t1, t2, t4 = (c * (alpha2 if beyond else alpha)
                           for c, beyond in zip(self._inertial, self._second_inertial))
         w_ref = w + self.lookahead * alpha
-        w2_ref = w2 + self.second_lookahead * alpha2
+        spring = cp.stiffness * (theta - theta2) + cp.damping * (w - w2)
+        stuck = abs(spring) < self._far_breakaway and abs(w2) < self._far_stribeck
+        w2_ref = w2 if stuck else w2 + self.lookahead * alpha2
         near, near_slope = self._side_sum(self.non_inertial_terms(w_ref), False)
         far, far_slope = self._side_sum(self.non_inertial_terms(w2_ref), True)
         f, mpr = self.force_per_torque, self.metres_per_rad

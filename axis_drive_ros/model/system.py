@@ -85,7 +85,8 @@ MODULES: tuple[ModuleSpec, ...] = (
         {'velocity': ('angle', 'speed', 'acceleration', 'motor_torque', 'encoder_count',
                       'encoder_counts_per_rad', 'tacho_voltage', 'current', 'voltage',
                       'current_demand', 'load_torque_applied', 'preamp_gain', 'preamp_t1',
-                      'preamp_t2', 'preamp_t3', 'second_angle', 'second_speed')},
+                      'preamp_t2', 'preamp_t3', 'second_angle', 'second_speed',
+                      'second_acceleration')},
         done_topic='velocity'),
     ModuleSpec(
         'load', LoadModule,
@@ -125,6 +126,7 @@ WIRING = (
     ('load.second_reference_speed', 'drive.second_reference_speed'),
     ('drive.second_angle', 'load.second_angle'),
     ('drive.second_speed', 'load.second_speed'),
+    ('drive.second_acceleration', 'load.second_acceleration'),
 )
 """Which module output feeds which module input: every input exactly once."""
 

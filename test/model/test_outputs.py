@@ -34,15 +34,18 @@ def _expected_controller(controller, k, x):
 def _expected_drive(drive, k, x):
     p1, p2, i, w, theta, t_applied, load_inertia = x[:7]
     theta2, w2 = theta, w   # a rigid transmission: the motor's own motion
+    acceleration = None
     if len(x) > 7:   # compliant: the spring's torque on the motor side, the far motion
-        w2, twist, stiffness, damping = x[7], x[8], x[10], x[11]
-        t_applied += stiffness * twist + damping * (w - w2)
+        w2, twist, t2_applied, stiffness, damping, j2 = x[7:13]
+        spring = stiffness * twist + damping * (w - w2)
+        t_applied += spring
         theta2 = theta - twist
+        acceleration = (spring - t2_applied) / j2
     u_p = drive.preamp.output(np.array([p1, p2]))
     pre = drive.preamp.p
+    alpha = drive.motor.derivatives(np.array([i, w, theta]), 0.0, t_applied, load_inertia)[1]
     return {'angle': theta, 'speed': w,
-            'acceleration': drive.motor.derivatives(np.array([i, w, theta]), 0.0, t_applied,
-                                                    load_inertia)[1],
+            'acceleration': alpha,
             'encoder_count': drive.encoder.count(theta),
             'encoder_counts_per_rad': drive.encoder.counts_per_rad,
             'tacho_voltage': drive.tacho.voltage(w), 'current': i,
@@ -50,7 +53,8 @@ def _expected_drive(drive, k, x):
             'motor_torque': drive.motor.torque(np.array([i, w, theta])),
             'current_demand': drive.amp.clamped_demand(u_p), 'load_torque_applied': t_applied,
             'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
-            'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2}
+            'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2,
+            'second_acceleration': alpha if acceleration is None else acceleration}
 
 
 def _load_terms(load, w, alpha):
@@ -88,13 +92,12 @@ def _expected_load(load, k, u):
     w_ref = w + 2.0 * DT * alpha   # the speed predicted for the end of the step
     if load.compliance.p.kind == 'torsional':
         # Everything beyond the driving pulley turns with the second inertia.
-        theta2, w2 = u[3], u[4]
+        theta2, w2, alpha2 = u[3:6]   # the far motion, as the drive integrates it
         k_t, c_t = load.compliance.stiffness, load.compliance.damping
         j2 = sum(inertial[t] for t in ('driven_pulley', 'ballscrew_inertia', 'slide_inertia'))
-        alpha2 = (k_t * (theta - theta2) + c_t * (w - w2) - _load_torque(load, w2)) / j2
         terms = _load_terms(load, w2, alpha2)
         terms['driving_pulley'] = cp.torque_p1(alpha)
-        w2_ref = w2 + DT * alpha2   # beyond the spring: the speed at the step's start
+        w2_ref = w2 + 2.0 * DT * alpha2   # sliding (41 rad/s): as the motor side
         second = {'stiffness': k_t, 'damping': c_t, 'second_inertia': j2,
                   'second_torque': _load_torque(load, w2_ref),
                   'second_torque_slope': _slope(lambda v: _load_torque(load, v), w2_ref),
@@ -131,16 +134,17 @@ CASES = [
     ('drive', [], _expected_drive, 7, (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4),
      lambda m, k, x: m.output(k, x)),
     ('drive', TORSIONAL, _expected_drive, 7,
-     (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4, 40.2, 1.3e-3, 0.0, 1.1e3, 0.07, 0.0),
+     (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4, 40.2, 1.3e-3, 0.031, 1.1e3, 0.07, 2.3e-3),
      lambda m, k, x: m.output(k, x)),
-    ('load', [], _expected_load, 9, (3.3, 41.0, 260.0, 3.3, 41.0),
+    ('load', [], _expected_load, 9, (3.3, 41.0, 260.0, 3.3, 41.0, 260.0),
      lambda m, k, u: m.update(k, None, u)),
-    ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2),
+    ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2, 255.0),
      lambda m, k, u: m.update(k, None, u)),
 ]
 SLOPES = ('load_torque_slope', 'second_torque_slope')
 SLOPE_RTOL = 1e-6   # a slope against a central difference
-EQUAL_BY_DESIGN = {('angle', 'second_angle'), ('speed', 'second_speed')}
+EQUAL_BY_DESIGN = {('angle', 'second_angle'), ('speed', 'second_speed'),
+                   ('acceleration', 'second_acceleration')}
 """Outputs equal for a rigid transmission (the motor's own motion); zeros may coincide."""
 
 
