@@ -83,7 +83,8 @@ def main():
         if all(label in r for r in old + new):
             a = statistics.median(r[label] for r in old)
             b = statistics.median(r[label] for r in new)
-            print(f'{label[:60]:<60} {a:12.4g} {b:12.4g} {b / a:6.2f}x')
+            ratio = f'{b / a:6.2f}x' if a else '      -'
+            print(f'{label[:60]:<60} {a:12.4g} {b:12.4g} {ratio}')
 
 
 if __name__ == '__main__':
