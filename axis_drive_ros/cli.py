@@ -27,7 +27,7 @@ from .commands.common import (
     require_ros,
     simulate_in_mode,
 )
-from .model.machine import ConfigError, Machine
+from .model.machine import OTHER_NODES, ConfigError, Machine
 from .model.params import ParameterError, check_option
 from .output import FORCE_HELP, Output, OutputError, OutputRefused, size_text, tree_size
 
@@ -69,7 +69,7 @@ def run_node_params(args, given: dict) -> dict:
     return node_params
 
 
-NOT_PARTICIPANTS = ('lockstep_clock', 'recorder', 'replay')
+NOT_PARTICIPANTS = OTHER_NODES
 
 
 def participant_commands(args) -> dict[str, list[str]]:

@@ -72,7 +72,7 @@ class StopRequest:
 
 
 SET_BY_THE_RUNNER = {'recorder': ('output', 'stats_file'),
-                     'lockstep_clock': ('participants', 'observers')}
+                     system.CLOCK: ('participants', 'observers')}
 """Node parameters a run sets itself (its bag, the nodes it starts)."""
 
 
@@ -173,8 +173,8 @@ def write_params(machine: Machine, path: str, extra: dict | None = None,
                  participants=PARTICIPANTS) -> str:
     """The run's ROS 2 parameters file: the machine plus the clock's participants."""
     extra = dict(extra or {})
-    extra['lockstep_clock'] = {'participants': list(participants), 'observers': OBSERVERS,
-                               **extra.get('lockstep_clock', {})}
+    extra[system.CLOCK] = {'participants': list(participants), 'observers': OBSERVERS,
+                           **extra.get(system.CLOCK, {})}
     with open(path, 'w', encoding='utf-8') as f:
         f.write(config_text(machine, extra))
     return path
@@ -369,7 +369,7 @@ def wait_for_processes(procs, logs, wait, exit_timeout: float = 10.0) -> None:
         running = [n for n, p in procs.items() if p.poll() is None]
         if not running:
             return
-        if deadline is None and procs['lockstep_clock'].poll() == 0:
+        if deadline is None and procs[system.CLOCK].poll() == 0:
             deadline = time.monotonic() + exit_timeout
         if deadline is not None and time.monotonic() > deadline:
             raise RunFailed(f'{running[0]}: did not exit after the run')
@@ -385,7 +385,7 @@ def failure_rank(name: str, log) -> int:
     lines = log_lines(log)
     if any(topics.ANOTHER_RUN in line for line in lines):
         return -1
-    if name == 'lockstep_clock':
+    if name == system.CLOCK:
         return 1
     return 2 if any(topics.CLOCK_STOPPED in line for line in lines) else 0
 
