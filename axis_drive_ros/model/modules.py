@@ -220,7 +220,7 @@ class DriveModule(Module):
         self.preamp, self.amp, self.motor = preamp, amplifier, motor
         self.tacho, self.encoder = tacho, encoder
         self.dt, self.substeps = dt, substeps
-        self._k, self._t1 = preamp.p.gain, preamp.p.t1
+        self._preamp_gain, self._t1 = preamp.p.gain, preamp.p.t1
         self._preamp_params = (preamp.p.gain, preamp.p.t1, preamp.p.t2, preamp.p.t3)
         self._k_cs = amplifier.p.current_sense_gain
         self._v_max = amplifier.p.bridge_voltage
@@ -319,7 +319,7 @@ class DriveModule(Module):
     def mode(self, p1: float, p2: float, i: float) -> tuple[int, int]:
         """Saturation mode ``(current, voltage)`` of the amplifier at this state."""
         amp = self.amp
-        demand = self._k * (p1 + self._t1 * p2)
+        demand = self._preamp_gain * (p1 + self._t1 * p2)
         lim = amp.demand_limit
         m_i = 1 if demand > lim else -1 if demand < -lim else 0
         v = amp.gain * (amp.clamped_demand(demand) - self._k_cs * i)
@@ -360,7 +360,7 @@ class DriveModule(Module):
         if component != 'preamplifier':
             super().retune(component, params)
         self.preamp = Preamplifier(params)
-        self._k, self._t1 = params.gain, params.t1
+        self._preamp_gain, self._t1 = params.gain, params.t1
         self._preamp_params = (params.gain, params.t1, params.t2, params.t3)
         self._cache.clear()
 
@@ -372,7 +372,7 @@ class DriveModule(Module):
             return self._output_compliant(x)
         p1, p2, i, w, theta, t_applied, load_inertia = x
         motor, amp = self.motor.p, self.amp
-        demand = self._k * (p1 + self._t1 * p2)
+        demand = self._preamp_gain * (p1 + self._t1 * p2)
         torque = motor.torque_constant * i
         accel = (torque - motor.viscous_friction * w - t_applied) / (
             motor.rotor_inertia + load_inertia)
@@ -395,7 +395,7 @@ class DriveModule(Module):
 
     def _linear(self, p1: float, p2: float, i: float) -> bool:
         # Both limits with margin: the per-step hot path.
-        demand = self._k * (p1 + self._t1 * p2)
+        demand = self._preamp_gain * (p1 + self._t1 * p2)
         lim, v_lim = self._margins
         return -lim <= demand <= lim and -v_lim <= self._amp_gain * (
             demand - self._k_cs * i) <= v_lim
