@@ -91,3 +91,11 @@
       axial_damping: 5000.0  # [0, 1e+09] N*s/m; c_ax, axial damping (kind axial) [damping ratio 0.01-0.05 of the slide mode]
       torsional_stiffness: 1500.0  # (0, 1e+09] N*m/rad; k_t, belt torsional stiffness at the driven pulley (kind torsional) [HTD belt, 40 mm pulley: 1e3-1e4 N*m/rad]
       torsional_damping: 0.1  # [0, 1e+06] N*m*s/rad; c_t, belt torsional damping at the driven pulley (kind torsional) [damping ratio 0.02-0.1 of the belt mode]
+    # node cutting_force
+    cutting:
+      profile: none  # one of none, step, pulses, csv; cutting force profile (none: no cutting_force participant, the force is zero)
+      force: 200.0  # [-1e+06, 1e+06] N; step: the force from start_time on; pulses: a tooth's peak force [feed force of a light face-milling cut, 0.1-1 kN]
+      start_time: 0.2  # [0, 1e+06] s; time at which the cut starts
+      tooth_frequency: 100.0  # (0, 100000] Hz; pulses: tooth-passing frequency (spindle speed times teeth) [3000 rpm, 2 teeth]
+      engagement: 0.5  # (0, 1]; pulses: fraction of a tooth period in the cut (a half-sine pulse)
+      csv_file: ''  # text; csv: a file of "time, force" rows (s, N), times increasing; linear between rows, the first and last force held beyond

@@ -26,6 +26,8 @@ def bad_values(spec):
         return st.sampled_from([0, 1, 'yes', 2.5])
     if spec.choices:
         return st.text(min_size=1, max_size=8).filter(lambda s: s not in spec.choices)
+    if spec.text:
+        return st.sampled_from([1.5, 3, True])
     options = [st.just(math.nan), st.just(math.inf), st.just(-math.inf), st.just('fast')]
     number = st.integers if spec.integer else st.floats
     if spec.lo is not None:

@@ -15,6 +15,7 @@ import pytest
 from axis_drive_ros import runner
 from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.modules import LOAD_TERMS
 from axis_drive_ros.model.scheduler import simulate
 
 sys.path.insert(0, str(Path(__file__).parent / 'data'))
@@ -63,7 +64,5 @@ def test_reaction_torque_and_its_terms_share_their_stamps_in_the_bag(tmp_path):
     machine = machine_with('belt')
     bag_signals = signals(write_trace(simulate(machine), str(tmp_path / 'bag')))
     stamps, total = bag_signals['/x_axis/load/torques:reaction_torque']
-    terms = [v for key, (_, v) in bag_signals.items()
-             if key.startswith('/x_axis/load/torques:torque_')]
-    assert len(terms) == 7
+    terms = [bag_signals[f'/x_axis/load/torques:torque_{t}'][1] for t in LOAD_TERMS]
     np.testing.assert_allclose(total, sum(terms), rtol=0, atol=1e-12 * np.max(np.abs(total)))

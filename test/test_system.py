@@ -78,10 +78,11 @@ def test_the_fields_follow_the_units():
 
 
 def test_the_parameter_sections_are_the_system_tables():
-    assert tuple(SECTIONS) == ('run', *NAMES)
-    for spec in system.MODULES:
+    optional = tuple(spec.name for spec in system.OPTIONAL)   # the cut: no node
+    assert tuple(SECTIONS) == ('run', *NAMES, *optional)
+    for spec in system.MODULES + system.OPTIONAL:
         assert SECTIONS[spec.name] == spec.parameters
-    assert set(COMPONENT_SECTION.values()) == set(NAMES)
+    assert set(COMPONENT_SECTION.values()) == set(NAMES + optional)
     assert set(OTHER_NODES) == set(system.EXECUTABLES) - set(NAMES)
 
 
@@ -135,6 +136,8 @@ def test_the_benchmarks_roles_are_the_system_tables(bench_lockstep):
     feeds = {dst.split('.')[0]: set() for _, dst in system.WIRING}
     for src, dst in system.WIRING:
         module, signal = src.split('.')
+        if module not in system.SPECS:
+            continue   # an optional module (the cut's profile): no node, no lockstep topic
         feeds[dst.split('.')[0]].add(next(t for t, s in system.SPECS[module].topics.items()
                                           if signal in s))
     for spec in system.MODULES:

@@ -9,7 +9,7 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ..model.modules import LOAD_TERMS  # noqa: E402
+from .view import shown_terms  # noqa: E402
 
 
 def plot_response(view, path: str, title: str = '') -> None:
@@ -26,7 +26,7 @@ def plot_response(view, path: str, title: str = '') -> None:
     ax[0].set_title(title or 'axis response')
     ax[1].plot(t, view['following_error'] * 1e6)
     ax[1].set_ylabel('following error (µm)')
-    for term in LOAD_TERMS:
+    for term in shown_terms(view):
         ax[2].plot(t, view['torque_' + term], label=term.replace('_', ' '))
     ax[2].plot(t, view['reaction_torque'], 'k--', lw=1, label='total (eq. 5)')
     ax[2].set_ylabel('reaction torque at motor (N·m)')

@@ -10,7 +10,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..model.modules import LOAD_TERMS  # noqa: E402
+from .view import shown_terms  # noqa: E402
 
 
 def _save(fig, ax, path: str) -> None:
@@ -30,10 +30,11 @@ def plot_torques(view, path: str, title: str = '') -> None:
     :class:`~axis_drive_ros.analysis.view.PlotView`.
     """
     t = view.time
-    terms = np.array([view['torque_' + term] for term in LOAD_TERMS])
-    labels = [term.replace('_', ' ') for term in LOAD_TERMS]
+    shown = shown_terms(view)
+    terms = np.array([view['torque_' + term] for term in shown])
+    labels = [term.replace('_', ' ') for term in shown]
     colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
-    colors = [colors[i % len(colors)] for i in range(len(LOAD_TERMS))]
+    colors = [colors[i % len(colors)] for i in range(len(shown))]
     fig, ax = plt.subplots(figsize=(9, 5))
     ax.stackplot(t, np.clip(terms, 0.0, None), labels=labels, colors=colors, alpha=0.8)
     ax.stackplot(t, np.clip(terms, None, 0.0), colors=colors, alpha=0.8)

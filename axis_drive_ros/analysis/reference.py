@@ -297,7 +297,8 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
             'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
             'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2,
             'second_acceleration': alpha2})
-        load_rows.append(load.update(k, None, (theta, w, alpha, theta2, w2, alpha2)))
+        load_rows.append(load.update(k, None, (theta, w, alpha, theta2, w2, alpha2,
+                                                0.0)))   # no cut
     energy = dict(zip(ENERGY_STATES, states[:, 5:9].T))
     energy['magnetic'] = 0.5 * mot.inductance * states[:, 2] ** 2
     if states.shape[1] > 9:

@@ -18,6 +18,9 @@ import numpy as np
 from ..model.modules import LOAD_TERMS
 from .metrics import slide_motion
 
+TORQUE_TERMS = (*LOAD_TERMS, 'cutting')
+"""The torque breakdown's terms: eq. 5's and the cutting force's."""
+
 PLOT_BINS = 4000
 
 
@@ -29,7 +32,7 @@ def plot_signals(chunk) -> dict[str, np.ndarray]:
                'reaction_torque': chunk['load.reaction_torque'],
                'motor_torque': chunk['drive.motor_torque'],
                'voltage': chunk['drive.voltage'], 'current': chunk['drive.current']}
-    signals.update({'torque_' + t: chunk['load.torque_' + t] for t in LOAD_TERMS})
+    signals.update({'torque_' + t: chunk['load.torque_' + t] for t in TORQUE_TERMS})
     return signals
 
 
@@ -116,3 +119,8 @@ class PlotView:
     def __getitem__(self, name: str) -> np.ndarray:
         self._close()
         return np.concatenate(self.parts[name])
+
+
+def shown_terms(view) -> list[str]:
+    """The breakdown's terms to plot: the cutting force's only in a run with a cut."""
+    return [t for t in TORQUE_TERMS if t != 'cutting' or np.any(view['torque_cutting'])]

@@ -46,6 +46,10 @@ never delays the next module's step.  The topics of outputs that describe a modu
 inputs (``Module.FROM_INPUTS``: load/torques) are published after its update, stamped with
 the step updated, so they go out with the next step's: never a module's last topic."""
 
+CUTTING_TOPIC = 'cutting_force'
+"""geometry_msgs/WrenchStamped, ``wrench.force.x``: the cutting force at the slide (N, positive
+against positive slide motion), from any node; the load applies the latest at each step."""
+
 STAMPS = {
     'setpoint': 'the command held over [t_k, t_k+1], computed from the encoder count of '
                 't_k-1 (eq. 1)',
@@ -58,7 +62,7 @@ STAMPS = {
                        'predicted for t_k+1, `second_torque` at `second_reference_speed`, '
                        'predicted for t_k; constants',
     'load/torques': 'the load at t_k, from the motion of t_k (published after the step\'s '
-                    'update)',
+                    'update); `*_cutting`: the cutting force applied in the update of step k',
 }
 """What a message stamped ``t_k`` describes, per topic (and per signal where it differs)."""
 
@@ -135,13 +139,31 @@ def topic_of(module: str, signal: str) -> tuple[str, int]:
 
 
 def input_sources(module: str) -> list[tuple[str, int]]:
-    """For each input of ``module`` (in order), the (topic, index) that carries it."""
+    """For each lockstep input of ``module`` (in order), the (topic, index) that carries it.
+
+    The inputs of :func:`external_inputs` are left out.
+    """
     feeds = {dst: src for src, dst in WIRING}
+    external = external_inputs(module)
     out = []
     for name in MODULES[module].input_names():
-        src_module, signal = feeds[f'{module}.{name}'].split('.')
-        out.append(topic_of(src_module, signal))
+        if name not in external:
+            src_module, signal = feeds[f'{module}.{name}'].split('.')
+            out.append(topic_of(src_module, signal))
     return out
+
+
+def external_inputs(module: str) -> dict[str, str]:
+    """Inputs of ``module`` no lockstep node feeds -> the topic any node may feed them on.
+
+    ``load.cutting_force``: the ``cutting_force`` module has no node (yet), so the load
+    host applies the latest geometry_msgs/WrenchStamped on :data:`CUTTING_TOPIC` at each
+    step boundary (zero until one comes).
+    """
+    feeds = {dst: src for src, dst in WIRING}
+    klass = MODULES[module]
+    return {name: CUTTING_TOPIC for name in klass.DEFAULTS
+            if feeds[f'{module}.{name}'].split('.')[0] not in MODULES}
 
 
 def ports(names) -> tuple[tuple[str, str], ...]:
@@ -233,6 +255,11 @@ def markdown_table(namespace: str = '/x_axis') -> str:
     rows.append(f'| `{namespace}/{STOP_TOPIC}` | std_msgs/String | `data`: why the clock gave '
                 f'up on the run, naming the node | (no stamp) | {CLOCK} | {participants}, '
                 f'{observers} |')
+    rows.append(f'| `{namespace}/{CUTTING_TOPIC}` | geometry_msgs/WrenchStamped | '
+                '`wrench.force.x`: cutting force at the slide (N), positive against positive '
+                'motion | any: the load applies the latest message at each step '
+                'boundary (not deterministic; recorded as `force_cutting`) | any node '
+                '(optional) | load |')
     rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
                 f'tools (`use_sim_time`) | the step announced | {CLOCK} | {observers} |')
     return '\n'.join(rows)

@@ -25,7 +25,7 @@ from .compliance import check_mode, mode_frequency
 from .demand import DemandParams
 from .modules import ControllerModule, DriveModule, LoadModule, Module
 from .params import ParameterError, Params, param, unknown_key_hint
-from .system import CLOCK, MODULES, OBSERVERS, SPECS, TOOLS
+from .system import CLOCK, MODULES, OBSERVERS, OPTIONAL, SPECS, TOOLS
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ class RunParams(Params):
 
 
 SECTIONS: dict[str, dict[str, type[Params]]] = {
-    'run': {'': RunParams}, **{spec.name: spec.parameters for spec in MODULES}}
+    'run': {'': RunParams}, **{spec.name: spec.parameters for spec in (*MODULES, *OPTIONAL)}}
 """Node -> component -> parameter class.  ``run`` is the ``/**`` block all nodes share."""
 
 
@@ -274,6 +274,12 @@ class Machine:
 
     def build_drive(self) -> DriveModule:
         return self.build('drive')
+
+    def build_cutting_force(self) -> tuple[Module, ...]:
+        """The cut's module when the run has a cutting force profile; none for ``none``."""
+        if self.values['cutting_force']['cutting'].profile == 'none':
+            return ()
+        return (OPTIONAL[0].build(self.values['cutting_force'], self.run),)
 
     def build_load(self) -> LoadModule:
         return self.build('load')

@@ -48,6 +48,7 @@ from .bearings import SupportBearings
 from .compliance import Compliance, ComplianceParams
 from .controller import PositionController
 from .coupling import Coupling
+from .cutting import CuttingForce
 from .demand import DemandGenerator
 from .linalg import zoh
 from .motor import DCMotor
@@ -70,6 +71,8 @@ class Module:
     """Outputs that describe the step's inputs ``u[k]``: their value of step ``k`` is the
     one ``output(k + 1, update(k, x[k], u[k]))`` returns, recorded (and stamped) with
     step ``k``.  Recorded only: a module wired from them would feed through."""
+    DEFAULTS: dict[str, float] = {}
+    """Inputs that may go unfed (their source module is not in the run): their value."""
 
     @classmethod
     def input_names(cls) -> tuple[str, ...]:
@@ -495,7 +498,10 @@ class LoadModule(Module):
     NAME = 'load'
     INPUTS = (('motor_angle', 'rad'), ('motor_speed', 'rad/s'),
               ('motor_acceleration', 'rad/s^2'), ('second_angle', 'rad'),
-              ('second_speed', 'rad/s'), ('second_acceleration', 'rad/s^2'))
+              ('second_speed', 'rad/s'), ('second_acceleration', 'rad/s^2'),
+              ('cutting_force', 'N'))
+    DEFAULTS = {'cutting_force': 0.0}
+    _CUT = tuple(zip(*INPUTS))[0].index('cutting_force')
     OUTPUTS = ((('reflected_inertia', 'kg*m^2'), ('load_torque', 'N*m'),
                 ('load_torque_slope', 'N*m*s/rad'), ('reference_speed', 'rad/s'),
                 ('motor_angle_per_metre', 'rad/m'), ('reaction_torque', 'N*m'),
@@ -503,10 +509,11 @@ class LoadModule(Module):
                 ('slide_acceleration', 'm/s^2'), ('slide_force', 'N'))
                + tuple(('torque_' + t, 'N*m') for t in LOAD_TERMS)
                + tuple(('force_' + t, 'N') for t in LOAD_TERMS)
-               + SECOND_INERTIA_PORTS)
+               + SECOND_INERTIA_PORTS
+               + (('torque_cutting', 'N*m'), ('force_cutting', 'N')))
     FROM_INPUTS = ('reaction_torque', 'slide_position', 'slide_speed', 'slide_acceleration',
                    'slide_force', *('torque_' + t for t in LOAD_TERMS),
-                   *('force_' + t for t in LOAD_TERMS))
+                   *('force_' + t for t in LOAD_TERMS), 'torque_cutting', 'force_cutting')
     """The reaction torque, its breakdown and the slide's motion: of the motion it is sent."""
 
     def __init__(self, coupling: Coupling, ballscrew: Ballscrew, bearings: SupportBearings,
@@ -569,7 +576,7 @@ class LoadModule(Module):
                  else 'slip', {'slide_speed_m_per_s': speed, 'friction_force_n': friction})]
 
     def initial_state(self):
-        return self.update(0, None, (0.0,) * 6)
+        return self.update(0, None, (0.0,) * len(self.INPUTS))
 
     def output(self, k, x):
         return x
@@ -609,7 +616,7 @@ class LoadModule(Module):
         return torque, slope
 
     def _update_compliant(self, u):
-        theta, w, alpha, theta2, w2, alpha2 = u
+        theta, w, alpha, theta2, w2, alpha2 = u[:6]
         cp, far_terms = self.compliance, self._second_terms
         near_now, far_now = self.non_inertial_terms(w), self.non_inertial_terms(w2)
         t3, t5, t6 = (f[0] if beyond else n[0]
@@ -628,12 +635,14 @@ class LoadModule(Module):
                 (t4 + t5) * f,
                 t0, t1, t2, t3, t4, t5, t6,
                 t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
-                cp.stiffness, cp.damping, self.second_inertia, far, far_slope, w2_ref)
+                cp.stiffness, cp.damping, self.second_inertia, far, far_slope, w2_ref,
+                0.0, 0.0)
 
     def update(self, k, x, u):
         if self.second_inertia:
-            return self._update_compliant(u)
-        theta, w, alpha = u[0], u[1], u[2]
+            y = self._update_compliant(u)
+            return self._with_cutting(y, u[self._CUT]) if u[self._CUT] else y
+        theta, w, alpha, cutting = u[0], u[1], u[2], u[self._CUT]
         _, _, (t3, t5, t6) = self.non_inertial_torque(w)
         w_ref = w + self.lookahead * alpha
         non_inertial, slope, _ = self.non_inertial_torque(w_ref)
@@ -641,10 +650,47 @@ class LoadModule(Module):
         t0, t1, t2, t4 = c0 * alpha, c1 * alpha, c2 * alpha, c4 * alpha
         f = self.force_per_torque
         mpr = self.metres_per_rad
-        return (self.reflected_inertia, non_inertial, slope, w_ref, 1.0 / mpr,
-                t0 + t1 + t2 + t4 + t3 + t5 + t6, theta * mpr, w * mpr, alpha * mpr,
-                (t4 + t5) * f,
-                t0, t1, t2, t3, t4, t5, t6,
-                t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
-                0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        y = (self.reflected_inertia, non_inertial, slope, w_ref, 1.0 / mpr,
+             t0 + t1 + t2 + t4 + t3 + t5 + t6, theta * mpr, w * mpr, alpha * mpr,
+             (t4 + t5) * f,
+             t0, t1, t2, t3, t4, t5, t6,
+             t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
+             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        # Without a cut the arithmetic is the same as before it existed (no + 0.0).
+        return self._with_cutting(y, cutting) if cutting else y
+
+    def _with_cutting(self, y, force: float) -> tuple:
+        """``y`` with the cutting force ``force`` (N, at the slide) added.
+
+        At the motor it is ``T = F lead / (2 pi eta_screw i eta_coupling)`` (eq. 5's slide
+        forces' path), speed-independent: no slope.  Beyond a compliant transmission's
+        spring, as the slide is, it loads the second inertia.
+        """
+        torque = force * self._force_to_motor
+        beyond = self.second_inertia and 'slideway_friction' in self.compliance.second_side
+        y = list(y)
+        for name, extra in (('second_torque' if beyond else 'load_torque', torque),
+                            ('reaction_torque', torque), ('slide_force', force),
+                            ('torque_cutting', torque), ('force_cutting', force)):
+            y[self.output_index(name)] += extra
+        return tuple(y)
+
+
+class CuttingForceModule(Module):
+    """The cut: plays the cutting force profile (:mod:`.cutting`), no inputs, no state."""
+
+    NAME = 'cutting_force'
+    OUTPUTS = (('cutting_force', 'N'),)
+
+    def __init__(self, cutting: CuttingForce, dt: float):
+        self.cutting, self.dt = cutting, dt
+
+    def initial_state(self):
+        return ()
+
+    def output(self, k, x):
+        return (self.cutting.force(k * self.dt),)
+
+    def update(self, k, x, u):
+        return ()
 

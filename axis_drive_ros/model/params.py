@@ -62,11 +62,14 @@ class Spec:
     integer: bool = False
     boolean: bool = False
     tunable: bool = False
+    text: bool = False
 
     def range_text(self) -> str:
         """Allowed values in interval notation, with the unit."""
         if self.boolean:
             return 'true or false'
+        if self.text:
+            return 'text'
         if self.choices:
             return 'one of ' + ', '.join(self.choices)
         lo = '-inf' if self.lo is None else f'{self.lo:g}'
@@ -85,6 +88,10 @@ class Spec:
         if self.choices:
             if value not in self.choices:
                 raise ParameterError(name, value, f'must be {self.range_text()}')
+            return value
+        if self.text:
+            if not isinstance(value, str):
+                raise ParameterError(name, value, 'must be text')
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             kind = 'an integer' if self.integer else 'a number'
@@ -113,13 +120,14 @@ def param(default, unit='', lo=None, hi=None, *, desc, source='', lo_open=False,
           hi_open=False, choices=(), integer=False, tunable=False):
     """Declare a dataclass field with its unit, range, description and source.
 
-    A boolean default declares a boolean parameter; ``choices`` a string enumeration;
+    A boolean default declares a boolean parameter; ``choices`` a string enumeration, a
+    string default without them free text (a file name);
     ``tunable`` a parameter that may change during a run (a loop gain), applied at a
     step boundary.
     """
     boolean = isinstance(default, bool)
     spec = Spec(unit, lo, hi, desc, source, lo_open, hi_open, tuple(choices), integer, boolean,
-                tunable)
+                tunable, isinstance(default, str) and not choices)
     return field(default=default, metadata={'spec': spec})
 
 

@@ -16,20 +16,26 @@ from .system import WIRING
 def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int, int]]]:
     """For each module, where each of its inputs comes from: ``(module index, output index)``.
 
-    Every input must be fed exactly once, from an existing output.
+    Every input must be fed exactly once, from an existing output; an input with a
+    default (``Module.DEFAULTS``) whose source module is not in the run gets
+    ``(None, default)``.
     """
     index = {m.NAME: i for i, m in enumerate(modules)}
-    sources: dict[tuple[str, str], tuple[int, int]] = {}
+    sources: dict[tuple[str, str], tuple[int | None, float]] = {}
+    for m in modules:
+        sources.update({(m.NAME, n): (None, v) for n, v in m.DEFAULTS.items()})
     for src, dst in wiring:
         sm, so = src.split('.')
         dm, di = dst.split('.')
+        if sm not in index and dm in index and di in modules[index[dm]].DEFAULTS:
+            continue
         if sm not in index or so not in modules[index[sm]].output_names():
             raise ValueError(f'wiring: no output {src}')
         if so in modules[index[sm]].FROM_INPUTS:
             raise ValueError(f'wiring: {src} describes its module\'s inputs, it can feed nothing')
         if dm not in index or di not in modules[index[dm]].input_names():
             raise ValueError(f'wiring: no input {dst}')
-        if (dm, di) in sources:
+        if (dm, di) in sources and sources[(dm, di)][0] is not None:
             raise ValueError(f'wiring: {dst} fed twice')
         sources[(dm, di)] = (index[sm], modules[index[sm]].output_names().index(so))
     plan = []
@@ -39,6 +45,11 @@ def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int,
             raise ValueError(f'wiring: {m.NAME}.{missing[0]} is not fed')
         plan.append([sources[(m.NAME, n)] for n in m.input_names()])
     return plan
+
+
+def gather(ys, sources) -> tuple:
+    """A module's inputs from the outputs ``ys`` of every module (see resolve_wiring)."""
+    return tuple(ys[i][j] if i is not None else j for i, j in sources)
 
 
 @dataclass
@@ -122,7 +133,7 @@ class LockstepScheduler:
         for y in ys:
             record.extend(y)
         # The last step's outputs of its inputs: its update, whose state is not used.
-        states = [m.update(steps, x, tuple(ys[i][j] for i, j in src)) if m.FROM_INPUTS else x
+        states = [m.update(steps, x, gather(ys, src)) if m.FROM_INPUTS else x
                   for m, x, src in zip(modules, states, self.plan)]
         if sink is None:
             return self._trace(record, 0, states)
@@ -156,7 +167,7 @@ class LockstepScheduler:
             keep(y)
         for module, component, params in changes:
             module.retune(component, params)
-        return [m.update(k, x, tuple(ys[i][j] for i, j in src))
+        return [m.update(k, x, gather(ys, src))
                 for m, x, src in zip(self.modules, states, self.plan)]
 
     def _compiled_loop(self):
@@ -173,8 +184,9 @@ class LockstepScheduler:
         lines += [f'        y{i} = out{i}(k, x{i})' for i in range(n)]
         lines += [f'        keep(y{i})' for i in range(n)]
         for i, src in enumerate(self.plan):
-            args = ', '.join(f'y{a}[{b}]' for a, b in src)
-            lines.append(f'        x{i} = upd{i}(k, x{i}, ({args},))')
+            args = ', '.join(f'y{a}[{b}]' if a is not None else repr(float(b))
+                             for a, b in src)
+            lines.append(f'        x{i} = upd{i}(k, x{i}, ({args}{"," if args else ""}))')
         lines.append('    return [' + ', '.join(f'x{i}' for i in range(n)) + ']')
         env = {f'out{i}': m.output for i, m in enumerate(self.modules)}
         env.update({f'upd{i}': m.update for i, m in enumerate(self.modules)})
@@ -191,8 +203,8 @@ def simulate(machine, steps: int | None = None, progress=None, changes=(),
     Returns the whole run's Trace; with ``sink``, hands it over a chunk at a time
     instead (bounded memory for a run of any length) and returns None.
     """
-    modules = machine.build_modules()
-    sched = LockstepScheduler(list(modules), machine.run.exchange_period)
+    modules = [*machine.build_modules(), *machine.build_cutting_force()]
+    sched = LockstepScheduler(modules, machine.run.exchange_period)
     resolved = []
     current = {}
     for step, key, value in sorted(changes, key=lambda c: c[0]):

@@ -22,8 +22,16 @@ from .bearings import BearingParams, SupportBearings
 from .compliance import ComplianceParams
 from .controller import PositionController, PositionControllerParams
 from .coupling import Coupling, CouplingParams
+from .cutting import CuttingForce, CuttingForceParams
 from .demand import DemandGenerator, DemandParams
-from .modules import LOAD_TERMS, ControllerModule, DriveModule, LoadModule, Module
+from .modules import (
+    LOAD_TERMS,
+    ControllerModule,
+    CuttingForceModule,
+    DriveModule,
+    LoadModule,
+    Module,
+)
 from .motor import DCMotor, MotorParams
 from .params import Params
 from .preamplifier import Preamplifier, PreamplifierParams
@@ -101,10 +109,20 @@ MODULES: tuple[ModuleSpec, ...] = (
          'load/torques': (*('torque_' + t for t in LOAD_TERMS),
                           *('force_' + t for t in LOAD_TERMS),
                           'slide_position', 'slide_speed', 'slide_acceleration', 'slide_force',
-                          'reaction_torque')},
+                          'reaction_torque', 'torque_cutting', 'force_cutting')},
         done_topic='reaction_torque'),
 )
 """The modules, in the order they are built, stepped, recorded and started."""
+
+OPTIONAL: tuple[ModuleSpec, ...] = (
+    ModuleSpec(
+        'cutting_force', CuttingForceModule, {'cutting': (CuttingForceParams, CuttingForce)},
+        ('cutting', 'run.exchange_period'), {}, done_topic=''),
+)
+"""Modules a run has only when configured, after :data:`MODULES`: the cut's profile
+(``cutting_force.cutting.profile``), played by the pure scheduler alone (no node yet: in
+the ROS modes any node may publish the force, see ``interface.topics.external_inputs``).
+The inputs they feed have defaults (``Module.DEFAULTS``) for a run without them."""
 
 WIRING = (
     ('drive.encoder_count', 'controller.encoder_count'),
@@ -127,6 +145,7 @@ WIRING = (
     ('drive.second_angle', 'load.second_angle'),
     ('drive.second_speed', 'load.second_speed'),
     ('drive.second_acceleration', 'load.second_acceleration'),
+    ('cutting_force.cutting_force', 'load.cutting_force'),
 )
 """Which module output feeds which module input: every input exactly once."""
 

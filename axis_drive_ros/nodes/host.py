@@ -15,11 +15,13 @@ during a run (applied between two steps) and /diagnostics.
 
 from __future__ import annotations
 
+import math
+
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
 from ..interface.stamps import stamp_of, step_nanoseconds
-from ..interface.topics import codec_by_topic, input_sources, topic_of
+from ..interface.topics import codec_by_topic, external_inputs, input_sources, topic_of
 from ..interface.wire import picker
 from ..model.params import ParameterError
 from . import end_with_parent
@@ -74,6 +76,7 @@ class ModuleHost(Node):
                                     for i, n in enumerate(names)]) if of_inputs else None
         self.previous = ()
         self.lockstep = Participant(self, self, inputs, outputs, self.on_reject, of_inputs)
+        self.external = ExternalInputs(self, module)
         self.finished = self.lockstep.finished
 
     @property
@@ -104,7 +107,7 @@ class ModuleHost(Node):
     def update(self, k: int, x, u):
         if self.pending:
             self.apply_pending(k)
-        return self.module.update(k, x, u)
+        return self.module.update(k, x, self.external.merged(u))
 
     def on_reject(self, error: str) -> None:
         """A bad input message: ERROR on /diagnostics (the participant stops the node)."""
@@ -135,6 +138,41 @@ class ModuleHost(Node):
             self.get_logger().info(f'{self.section}.{component} retuned before the update of '
                                    f'step {k}: {params.as_dict()}')
         self.pending.clear()
+
+
+class ExternalInputs:
+    """The module's inputs that no lockstep node feeds (:func:`~.topics.external_inputs`).
+
+    Any node may publish them (the cut's force: geometry_msgs/WrenchStamped,
+    ``wrench.force.x``, RELIABLE); the latest value received is applied at each step
+    boundary, its default until one comes.  Not deterministic: what a step applies depends
+    on when a message arrives; the load records it (``force_cutting``).
+    """
+
+    def __init__(self, host: ModuleHost, module: str):
+        from geometry_msgs.msg import WrenchStamped
+        names = host.module.input_names()
+        self.external = external_inputs(module)
+        self.values = {n: host.module.DEFAULTS[n] for n in self.external}
+        # Where each input comes from: the lockstep inputs in order, then these.
+        lockstep = [n for n in names if n not in self.external]
+        self.order = picker([lockstep.index(n) if n in lockstep
+                             else len(lockstep) + list(self.external).index(n) for n in names])
+        self.host = host
+        self.subs = [host.create_subscription(
+            WrenchStamped, topic, lambda msg, n=name: self.on_message(n, msg), 10)
+            for name, topic in self.external.items()]
+
+    def on_message(self, name: str, msg) -> None:
+        value = float(msg.wrench.force.x)
+        if not math.isfinite(value):
+            return self.host.lockstep.reject(f'{self.external[name]}: non-finite '
+                                             f'wrench.force.x = {value!r}')
+        self.values[name] = value
+
+    def merged(self, u):
+        """The module's inputs: the lockstep ones ``u`` and the latest external ones."""
+        return self.order((*u, *self.values.values())) if self.values else u
 
 
 def main_for(module: str, args=None) -> int:

@@ -50,7 +50,7 @@ def descriptor(name: str, spec: Spec, default) -> ParameterDescriptor:
     d = ParameterDescriptor(name=name, description=text, read_only=not spec.tunable)
     if spec.boolean:
         d.type = ParameterType.PARAMETER_BOOL
-    elif spec.choices:
+    elif spec.choices or spec.text:
         d.type = ParameterType.PARAMETER_STRING
         d.additional_constraints = spec.range_text()
     elif spec.integer:

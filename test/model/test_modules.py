@@ -42,7 +42,8 @@ def _hand_reflected_inertia(m):
 
 
 def _outputs(load, theta, w, alpha):
-    return dict(zip(load.output_names(), load.update(0, None, (theta, w, alpha))))
+    u = (theta, w, alpha, theta, w, alpha, 0.0)   # rigid: the far side moves with the motor
+    return dict(zip(load.output_names(), load.update(0, None, u)))
 
 
 @pytest.mark.parametrize('over', LOADS)

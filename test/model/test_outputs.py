@@ -123,6 +123,15 @@ def _expected_load(load, k, u):
            * newton_per_motor_torque, **second}
     out.update({'torque_' + t: v for t, v in terms.items()})
     out.update({'force_' + t: v * newton_per_motor_torque for t, v in terms.items()})
+    # The cut's force at the slide, through the screw and the coupling; on the slide's
+    # side of a spring.
+    force = u[6]
+    cut = cp.torque_at_a(bs.torque_for_force(force))
+    beyond = 'second_torque' if load.compliance.p.kind == 'torsional' else 'load_torque'
+    out[beyond] += cut
+    out['reaction_torque'] += cut
+    out['slide_force'] += force
+    out.update({'torque_cutting': cut, 'force_cutting': force})
     return out
 
 
@@ -136,9 +145,9 @@ CASES = [
     ('drive', TORSIONAL, _expected_drive, 7,
      (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4, 40.2, 1.3e-3, 0.031, 1.1e3, 0.07, 2.3e-3),
      lambda m, k, x: m.output(k, x)),
-    ('load', [], _expected_load, 9, (3.3, 41.0, 260.0, 3.3, 41.0, 260.0),
+    ('load', [], _expected_load, 9, (3.3, 41.0, 260.0, 3.3, 41.0, 260.0, 157.0),
      lambda m, k, u: m.update(k, None, u)),
-    ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2, 255.0),
+    ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2, 255.0, -157.0),
      lambda m, k, u: m.update(k, None, u)),
 ]
 SLOPES = ('load_torque_slope', 'second_torque_slope')

@@ -3,6 +3,7 @@
 """Parameter validation: ranges, types, unknown keys, YAML files and overrides."""
 
 import math
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -10,6 +11,7 @@ from hypothesis import strategies as st
 
 from axis_drive_ros.model.ballscrew import BallscrewParams
 from axis_drive_ros.model.coupling import CouplingParams
+from axis_drive_ros.model.cutting import CuttingForceParams
 from axis_drive_ros.model.machine import SECTIONS, ConfigError, Machine, RunParams
 from axis_drive_ros.model.motor import MotorParams
 from axis_drive_ros.model.params import ParameterError
@@ -17,7 +19,7 @@ from axis_drive_ros.model.slide import SlideParams
 
 CLASSES = [(f'{s}.{c}' if c else s, k) for s, comps in SECTIONS.items() for c, k in comps.items()]
 NUMERIC = [(where, cls, name, spec) for where, cls in CLASSES for name, spec in cls.specs().items()
-           if not spec.choices and not isinstance(getattr(cls(), name), bool)]
+           if not spec.choices and not spec.text and not isinstance(getattr(cls(), name), bool)]
 INTEGER = {(cls, name) for _, cls, name, spec in NUMERIC if spec.integer}
 FLAGS = [(cls, name) for _, cls in CLASSES for name in cls.specs()
          if isinstance(getattr(cls(), name), bool)]
@@ -122,11 +124,25 @@ def test_flags_accept_only_booleans(cls, name):
         _one_line(err.value, name, repr(value))
 
 
+TEXTS = [(cls, name) for _, cls in CLASSES for name, spec in cls.specs().items() if spec.text]
+
+
+@pytest.mark.parametrize('cls, name', TEXTS, ids=[f'{c.__name__}.{n}' for c, n in TEXTS])
+def test_text_accepts_only_strings(cls, name):
+    assert getattr(cls(**{name: 'any text'}), name) == 'any text'
+    for value in (1.0, 0, True, None, ['a']):
+        with pytest.raises(ParameterError) as err:
+            cls(**{name: value})
+        _one_line(err.value, name, repr(value), 'must be text')
+
+
 @pytest.mark.parametrize('cls, name, choices', CHOICES,
                          ids=[f'{c.__name__}.{n}' for c, n, _ in CHOICES])
 def test_choices(cls, name, choices):
     for value in choices:
         extra = {'ratio': 1.0} if (cls, value) == (CouplingParams, 'direct') else {}
+        if (cls, value) == (CuttingForceParams, 'csv'):
+            extra = {'csv_file': str(Path(__file__).parents[1] / 'data' / 'cutting_profile.csv')}
         assert getattr(cls(**{name: value}, **extra), name) == value
     for value in ('bogus', choices[0].upper(), 1.0, None):
         with pytest.raises(ParameterError) as err:
