@@ -232,6 +232,17 @@ def test_demand_above_nyquist_of_a_slower_exchange(capsys):
                  '--set', 'controller.demand.frequency=60']) == 0   # trapezoid: unused
 
 
+@pytest.mark.parametrize('frequency', ['500', '1000', '4000'])
+def test_tooth_pulses_above_nyquist(tmp_path, capsys, frequency):
+    # Sampled once a 1 ms step, 1000 Hz teeth are a zero force at every step: no cut.
+    refused(capsys, ['run', '--mode', 'pure', '--set', 'cutting_force.cutting.profile=pulses',
+                     '--set', f'cutting_force.cutting.tooth_frequency={frequency}',
+                     '--out', str(tmp_path / 'run')],
+            'cutting_force.cutting.tooth_frequency', 'must be below 500 Hz', 'Nyquist')
+    assert list(tmp_path.iterdir()) == []
+    assert main(['params', '--set', f'cutting_force.cutting.tooth_frequency={frequency}']) == 0
+
+
 def run_module(*args, timeout=60):
     return subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', *args],
                           capture_output=True, text=True, timeout=timeout)

@@ -22,6 +22,7 @@ import yaml
 
 from . import yamlfile
 from .compliance import check_mode, mode_frequency
+from .cutting import CuttingForceParams
 from .demand import DemandParams
 from .modules import ControllerModule, DriveModule, LoadModule, Module
 from .params import ParameterError, Params, param, unknown_key_hint
@@ -157,6 +158,7 @@ class Machine:
                 except TypeError as err:
                     raise ConfigError(f'{prefix}: {err}') from None
         check_demand_sampling(values['controller']['demand'], values['run'][''])
+        check_cutting_sampling(values['cutting_force']['cutting'], values['run'][''])
         machine = cls(values)
         if not machine['load.compliance'].rigid:
             check_mode(machine['load.compliance'], machine.mode_frequency(),
@@ -301,6 +303,20 @@ def check_demand_sampling(demand: DemandParams, run: RunParams) -> None:
                                  f'must be below {nyquist:g} Hz, the Nyquist frequency of '
                                  f'run.exchange_period = {run.exchange_period:g} s '
                                  f'({demand.profile} profile)')
+
+
+def check_cutting_sampling(cutting: CuttingForceParams, run: RunParams) -> None:
+    """Tooth pulses below the Nyquist frequency of the exchange.
+
+    The load takes the force once a step: at or above ``1 / (2 exchange_period)`` the
+    pulse train aliases (at a whole multiple of the exchange rate every sample falls at
+    a pulse's start, and the cut is zero throughout).
+    """
+    nyquist = 0.5 / run.exchange_period
+    if cutting.profile == 'pulses' and cutting.tooth_frequency >= nyquist:
+        raise ParameterError('cutting_force.cutting.tooth_frequency', cutting.tooth_frequency,
+                             f'must be below {nyquist:g} Hz, the Nyquist frequency of '
+                             f'run.exchange_period = {run.exchange_period:g} s (pulses profile)')
 
 
 def parse_parameter_file(doc: Any, node_parameters=None) -> dict[str, dict[str, dict[str, Any]]]:
