@@ -95,10 +95,16 @@ def test_the_profiles_step_pulses_and_csv(tmp_path):
     (None, 'must be a readable file'),
     ('time, force\n', 'must hold "time, force" rows'),
     ('0.1, 5\n0.1, 6\n', 'times increasing'),
-    ('0.1, nan\n', 'finite numbers')])
+    ('0.1, nan\n', 'finite numbers'),
+    ('time, force\n0.1; 100\n0.2, 200\n', 'line 2 is not a "time, force" row of numbers'),
+    ('0.1, 100\n0.2, abc\n0.3, 50\n', 'line 2 is not'),
+    ('0.1, 100\n0.2\n', 'line 2 is not'),
+    (b'0.1, 100\n\xff\xfe\n', 'must be a UTF-8 text file')])
 def test_a_bad_csv_profile_is_one_line_naming_it(tmp_path, text, problem):
     path = tmp_path / 'cut.csv'
-    if text is not None:
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    elif text is not None:
         path.write_text(text)
     with pytest.raises(ParameterError) as err:
         CuttingForceParams(profile='csv', csv_file=str(path))

@@ -50,21 +50,34 @@ class CuttingForceParams(Params):
 def read_profile(path: str) -> tuple[np.ndarray, np.ndarray]:
     """Times (s) and forces (N) of a CSV profile; ParameterError (one line) if unusable.
 
-    Lines that do not start with a number (a header, a comment) are skipped.
+    Blank lines, ``#`` comments and a header (the first other line, if not numbers) are
+    skipped; any other line that is not two numbers is refused, naming the line (skipped,
+    a mistyped row would silently change the profile).
     """
-    times, forces = [], []
+    times, forces, header = [], [], True
     try:
         with open(path, encoding='utf-8', newline='') as f:
-            for row in csv.reader(f):
+            for number, row in enumerate(csv.reader(f), 1):
+                if not ''.join(row).strip() or row[0].lstrip().startswith('#'):
+                    continue
                 try:
                     t, force = (float(v) for v in row[:2])
-                except (ValueError, IndexError, TypeError):
-                    continue
+                except ValueError:
+                    if header:
+                        header = False
+                        continue
+                    raise ParameterError('csv_file', path, f'line {number} is not a '
+                                                           f'"time, force" row of numbers') \
+                        from None
+                header = False
                 times.append(t)
                 forces.append(force)
     except OSError as err:
         raise ParameterError('csv_file', path, f'must be a readable file ({err.strerror})') \
             from None
+    except (UnicodeDecodeError, csv.Error):
+        raise ParameterError('csv_file', path, 'must be a UTF-8 text file of "time, force" '
+                                               'rows') from None
     values = np.array(times), np.array(forces)
     if not times or not all(map(math.isfinite, times + forces)) \
             or np.any(np.diff(values[0]) <= 0):
