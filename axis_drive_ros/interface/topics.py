@@ -60,7 +60,7 @@ STAMPS = {
     'reaction_torque': 'what the drive applies over [t_k, t_k+1], from the motion of t_k-1: '
                        '`load_torque` and its slope at `reference_speed`, the speed '
                        'predicted for t_k+1, `second_torque` at `second_reference_speed`, '
-                       'predicted for t_k; constants',
+                       'likewise (a stuck slide\'s: its speed at t_k-1); constants',
     'load/torques': 'the load at t_k, from the motion of t_k (published after the step\'s '
                     'update); `*_cutting`: the cutting force applied in the update of step k',
 }
