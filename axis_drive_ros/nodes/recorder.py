@@ -58,6 +58,7 @@ from .lockstep import (
     DoneReporter,
     ProgressWatch,
     StopSignal,
+    another_run,
     exit_guard,
     on_clock_stop,
     ros_session,
@@ -168,12 +169,14 @@ class Recorder(Node):
         """Fail: step ``k`` of topic ``i`` came before step ``self.k``, which will never come.
 
         A publisher delivers in order, and its history (the lockstep depth) no longer holds
-        a step this far back.
+        a step this far back.  In a run whose clock waits for the recorder (the default)
+        that cannot happen: the step then comes from another run.
         """
-        self.fail(f'step {self.k} of {self.topic_names[i]} is lost (step {k} came first): the '
-                  'recorder started after the run had passed it; start the recorder before the '
-                  "run starts, and keep 'recorder' in lockstep_clock's observers (the default) "
-                  'so that the clock waits for it')
+        self.fail(f'step {self.k} of {self.topic_names[i]} is lost (step {k} came first): '
+                  f'probably {another_run(self)}; or the recorder started after the run had '
+                  'passed it: start the recorder before the run starts, and keep '
+                  "'recorder' in lockstep_clock's observers (the default) so that the clock "
+                  'waits for it')
 
     def drain(self) -> None:
         """Write every step now complete, in order, and report each one done."""
