@@ -32,6 +32,7 @@ def test_every_output_is_on_exactly_one_topic_and_the_done_topic_is_one_of_them(
         assert sorted(published) == sorted(spec.module.output_names()), spec.name
         assert spec.done_topic in spec.topics, spec.name
         assert spec.module.NAME == spec.name
+        assert set(spec.stamps) == set(spec.topics), spec.name   # what each stamp describes
 
 
 def test_every_input_is_wired_once_from_an_existing_output():
@@ -58,6 +59,7 @@ def test_the_topic_table_is_the_system_tables():
     for spec in system.MODULES:
         assert {t: tuple(s for s, _ in entries) for t, entries in topics.TOPICS[spec.name].items()
                 } == spec.topics
+        assert {t: topics.STAMPS[t] for t in spec.topics} == spec.stamps
         assert topics.LAST_TOPIC[spec.name] == spec.done_topic
         assert topics.publishing_order(spec.name)[-1].topic == spec.done_topic
     topics.check_table()

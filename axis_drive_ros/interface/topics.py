@@ -50,21 +50,9 @@ CUTTING_TOPIC = 'cutting_force'
 """geometry_msgs/WrenchStamped, ``wrench.force.x``: the cutting force at the slide (N, positive
 against positive slide motion), from any node; the load applies the latest at each step."""
 
-STAMPS = {
-    'setpoint': 'the command held over [t_k, t_k+1], computed from the encoder count of '
-                't_k-1 (eq. 1)',
-    'demand': 'the demand at t_k; `following_error`: the error at t_k-1 that `command` '
-              'at t_k is computed from',
-    'velocity': 'the motor and sensors at t_k; `load_torque_applied`: the load torque at '
-                'the speed of t_k; `second_*`: beyond a compliant transmission, at t_k',
-    'reaction_torque': 'what the drive applies over [t_k, t_k+1], from the motion of t_k-1: '
-                       '`load_torque` and its slope at `reference_speed`, the speed '
-                       'predicted for t_k+1, `second_torque` at `second_reference_speed`, '
-                       'likewise (a stuck slide\'s: its speed at t_k-1); constants',
-    'load/torques': 'the load at t_k, from the motion of t_k (published after the step\'s '
-                    'update); `*_cutting`: the cutting force applied in the update of step k',
-}
-"""What a message stamped ``t_k`` describes, per topic (and per signal where it differs)."""
+STAMPS = {topic: text for spec in SYSTEM for topic, text in spec.stamps.items()}
+"""What a message stamped ``t_k`` describes, per topic (and per signal where it differs):
+the system table's ``stamps``."""
 
 DONE_TOPIC = 'lockstep/done'   # std_msgs/Header: frame_id = participant, stamp = step time
 CLOCK_TOPIC = '/clock'         # rosgraph_msgs/Clock: sim time for ROS tools

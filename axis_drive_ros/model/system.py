@@ -14,7 +14,7 @@ Adding a component: its own file (parameters and class), its module, and its lin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .amplifier import Amplifier, AmplifierParams
 from .ballscrew import Ballscrew, BallscrewParams
@@ -50,7 +50,8 @@ class ModuleSpec:
     settings.
     ``topics`` maps each output topic (relative to the axis namespace) to the signals it
     carries, in publishing order; every output is on exactly one.  ``done_topic`` is the
-    topic the clock takes as "step done".
+    topic the clock takes as "step done".  ``stamps`` says, per topic, what a message
+    stamped ``t_k`` describes (and per signal where it differs): the topic table's column.
     """
 
     name: str
@@ -59,6 +60,7 @@ class ModuleSpec:
     arguments: tuple[str, ...]
     topics: dict[str, tuple[str, ...]]
     done_topic: str
+    stamps: dict[str, str] = field(default_factory=dict)
 
     @property
     def parameters(self) -> dict[str, type[Params]]:
@@ -82,7 +84,11 @@ MODULES: tuple[ModuleSpec, ...] = (
         {'setpoint': ('command',),
          'demand': ('demand_position', 'demand_velocity', 'demand_acceleration',
                     'following_error', 'command_gain', 'following_error_limit')},
-        done_topic='demand'),
+        done_topic='demand',
+        stamps={'setpoint': 'the command held over [t_k, t_k+1], computed from the encoder '
+                            'count of t_k-1 (eq. 1)',
+                'demand': 'the demand at t_k; `following_error`: the error at t_k-1 that '
+                          '`command` at t_k is computed from'}),
     ModuleSpec(
         'drive', DriveModule,
         {'preamplifier': (PreamplifierParams, Preamplifier),
@@ -95,7 +101,10 @@ MODULES: tuple[ModuleSpec, ...] = (
                       'current_demand', 'load_torque_applied', 'preamp_gain', 'preamp_t1',
                       'preamp_t2', 'preamp_t3', 'second_angle', 'second_speed',
                       'second_acceleration')},
-        done_topic='velocity'),
+        done_topic='velocity',
+        stamps={'velocity': 'the motor and sensors at t_k; `load_torque_applied`: the load '
+                            'torque at the speed of t_k; `second_*`: beyond a compliant '
+                            'transmission, at t_k'}),
     ModuleSpec(
         'load', LoadModule,
         {'coupling': (CouplingParams, Coupling), 'ballscrew': (BallscrewParams, Ballscrew),
@@ -110,7 +119,15 @@ MODULES: tuple[ModuleSpec, ...] = (
                           *('force_' + t for t in LOAD_TERMS),
                           'slide_position', 'slide_speed', 'slide_acceleration', 'slide_force',
                           'reaction_torque', 'torque_cutting', 'force_cutting')},
-        done_topic='reaction_torque'),
+        done_topic='reaction_torque',
+        stamps={'reaction_torque': 'what the drive applies over [t_k, t_k+1], from the motion '
+                                   'of t_k-1: `load_torque` and its slope at '
+                                   '`reference_speed`, the speed predicted for t_k+1, '
+                                   '`second_torque` at `second_reference_speed`, likewise (a '
+                                   'stuck slide\'s: its speed at t_k-1); constants',
+                'load/torques': 'the load at t_k, from the motion of t_k (published after the '
+                                'step\'s update); `*_cutting`: the cutting force applied in '
+                                'the update of step k'}),
 )
 """The modules, in the order they are built, stepped, recorded and started."""
 
