@@ -159,3 +159,21 @@ def test_ports_are_declared_by_the_modules_only():
         for name, klass in inspect.getmembers(source, inspect.isclass):
             if klass.__module__ == source.__name__ and not issubclass(klass, Module):
                 assert not {'INPUTS', 'OUTPUTS', 'STATES'} & set(vars(klass)), name
+
+
+def test_a_check_declared_in_the_table_refuses_a_machine(monkeypatch):
+    """Conditions across components (the compliance's mode limit) are the table's checks:
+    machine.py runs whatever a module declares, it names no component."""
+    import dataclasses
+
+    from axis_drive_ros.model import machine as machine_module
+    from axis_drive_ros.model.params import ParameterError
+
+    def refuse(machine):
+        raise ParameterError('load.slide.mass', machine['load.slide'].mass, 'refused')
+    load = dataclasses.replace(system.SPECS['load'], checks=(refuse,))
+    monkeypatch.setattr(machine_module, 'MODULES', tuple(
+        load if spec.name == 'load' else spec for spec in system.MODULES))
+    with pytest.raises(ParameterError, match='load.slide.mass'):
+        Machine.default()
+    assert system.SPECS['load'].checks   # the compliance's mode limit

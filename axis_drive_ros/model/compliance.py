@@ -109,6 +109,22 @@ def mode_frequency(stiffness: float, j1: float, j2: float) -> float:
     return math.sqrt(stiffness * (1.0 / j1 + 1.0 / j2)) / (2.0 * math.pi)
 
 
+def machine_mode_frequency(machine) -> float:
+    """Free-free frequency (Hz) of ``machine``'s compliant transmission (a Machine)."""
+    load = machine.build('load')
+    return mode_frequency(load.compliance.stiffness,
+                          machine['drive.motor'].rotor_inertia + load.first_inertia,
+                          load.second_inertia)
+
+
+def check_machine(machine) -> None:
+    """Refuse ``machine`` if its compliant transmission's mode is beyond the limit."""
+    params = machine['load.compliance']
+    if not params.rigid:
+        check_mode(params, machine_mode_frequency(machine), machine.run.exchange_period,
+                   machine.run.internal_step)
+
+
 def check_mode(params: ComplianceParams, frequency: float, exchange_period: float,
                internal_step: float) -> None:
     """Refuse a mode above :data:`MODE_LIMIT_CYCLES` per exchange period, in one line.

@@ -21,7 +21,6 @@ from typing import Any
 import yaml
 
 from . import yamlfile
-from .compliance import check_mode, mode_frequency
 from .cutting import CuttingForceParams
 from .demand import DemandParams
 from .modules import ControllerModule, DriveModule, LoadModule, Module
@@ -160,17 +159,10 @@ class Machine:
         check_demand_sampling(values['controller']['demand'], values['run'][''])
         check_cutting_sampling(values['cutting_force']['cutting'], values['run'][''])
         machine = cls(values)
-        if not machine['load.compliance'].rigid:
-            check_mode(machine['load.compliance'], machine.mode_frequency(),
-                       machine.run.exchange_period, machine.run.internal_step)
+        for spec in (*MODULES, *OPTIONAL):
+            for check in spec.checks:
+                check(machine)
         return machine
-
-    def mode_frequency(self) -> float:
-        """Free-free frequency (Hz) of a compliant transmission's two inertias."""
-        load = self.build_load()
-        return mode_frequency(load.compliance.stiffness,
-                              self['drive.motor'].rotor_inertia + load.first_inertia,
-                              load.second_inertia)
 
     def nested(self) -> dict[str, dict[str, dict[str, Any]]]:
         return {s: {c: p.as_dict() for c, p in comps.items()} for s, comps in self.values.items()}

@@ -14,12 +14,13 @@ Adding a component: its own file (parameters and class), its module, and its lin
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from .amplifier import Amplifier, AmplifierParams
 from .ballscrew import Ballscrew, BallscrewParams
 from .bearings import BearingParams, SupportBearings
-from .compliance import ComplianceParams
+from .compliance import ComplianceParams, check_machine
 from .controller import PositionController, PositionControllerParams
 from .coupling import Coupling, CouplingParams
 from .cutting import CuttingForce, CuttingForceParams
@@ -52,6 +53,9 @@ class ModuleSpec:
     carries, in publishing order; every output is on exactly one.  ``done_topic`` is the
     topic the clock takes as "step done".  ``stamps`` says, per topic, what a message
     stamped ``t_k`` describes (and per signal where it differs): the topic table's column.
+    ``checks`` are run on every machine built (``check(machine)``, raising a
+    ``ParameterError``): the conditions across components a component's own ranges cannot
+    express.
     """
 
     name: str
@@ -61,6 +65,7 @@ class ModuleSpec:
     topics: dict[str, tuple[str, ...]]
     done_topic: str
     stamps: dict[str, str] = field(default_factory=dict)
+    checks: tuple[Callable[..., None], ...] = ()
 
     @property
     def parameters(self) -> dict[str, type[Params]]:
@@ -127,7 +132,8 @@ MODULES: tuple[ModuleSpec, ...] = (
                                    'stuck slide\'s: its speed at t_k-1); constants',
                 'load/torques': 'the load at t_k, from the motion of t_k (published after the '
                                 'step\'s update); `*_cutting`: the cutting force applied in '
-                                'the update of step k'}),
+                                'the update of step k'},
+        checks=(check_machine,)),
 )
 """The modules, in the order they are built, stepped, recorded and started."""
 

@@ -16,6 +16,7 @@ from scipy.optimize import minimize_scalar
 
 from axis_drive_ros.analysis import frequency
 from axis_drive_ros.analysis.linear import linear_overrides
+from axis_drive_ros.model.compliance import machine_mode_frequency
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -139,7 +140,7 @@ def test_the_resonance_converges_in_the_exchange_period():
     peaks = []
     for dt in (1e-3, 5e-4):
         m = machine_with_mode('axial', dt=dt)
-        peaks.append(peak(measured_gain(m), m.mode_frequency()))
+        peaks.append(peak(measured_gain(m), machine_mode_frequency(m)))
     (f1, g1), (f2, g2) = peaks
     assert abs(f2 / f1 - 1) < 0.01
     assert abs(g2 / g1 - 1) < 0.01
@@ -173,7 +174,7 @@ def test_a_mode_beyond_the_limit_is_refused_naming_the_limit_and_a_period_that_w
     period = float(line.split('use run.exchange_period = ')[1].split(' s')[0])
     assert not (tmp_path / 'run').exists()
     works = Machine.default().with_overrides(over + [f'run.exchange_period={period!r}'])
-    assert works.mode_frequency() * period <= 0.4
+    assert machine_mode_frequency(works) * period <= 0.4
     with pytest.raises(ValueError, match='above the limit'):
         Machine.default().with_overrides(over + [f'run.exchange_period={period + 1e-4!r}'])
 
