@@ -115,6 +115,14 @@ class Module:
         """Replace a tunable component's parameters; the state carries over."""
         raise ValueError(f'{self.NAME}.{component} cannot change during a run')
 
+    def beyond_the_paper(self) -> str:
+        """What of this module the paper's rigid axis does not have ('' if nothing).
+
+        One phrase naming the parameter, and what to do instead: the analyses written on
+        the paper's model (the tuning) refuse a module that names any.
+        """
+        return ''
+
 
 class ControllerModule(Module):
     """CNC block: demand generator and the eq. 1 position controller."""
@@ -567,6 +575,12 @@ class LoadModule(Module):
 
     def levels(self, y):
         return (0,)   # stick or slip: information only
+
+    def beyond_the_paper(self):
+        kind = self.compliance.p.kind
+        return '' if self.compliance.p.rigid else (
+            f'load.compliance.kind = {kind!r}: tune with kind rigid, then check the resonance '
+            'with axis-sim sweep')
 
     def diagnose(self, y):
         speed = abs(y[self.output_index('slide_speed')])

@@ -114,13 +114,12 @@ def rise_horizon(demand, target_rise_time: float, dt: float) -> int:
 def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     """Velocity loop by symmetric optimum, then the position gain for the rise target.
 
-    On the rigid axis only: a compliant transmission is refused (ValueError).
+    On the paper's rigid axis only: a module beyond it (a compliant transmission) is
+    refused (ValueError, naming what is beyond it).
     """
-    kind = machine['load.compliance'].kind
-    if kind != 'rigid':
-        raise ValueError(f'load.compliance.kind = {kind!r}: the tuning model is the rigid '
-                         'axis; tune with kind rigid, then check the resonance with '
-                         'axis-sim sweep')
+    for module in machine.build_modules():
+        if beyond := module.beyond_the_paper():
+            raise ValueError(f'the tuning model is the paper\'s rigid axis, without {beyond}')
     wc = 2 * math.pi * targets.velocity_crossover_hz
     a = targets.symmetric_optimum_a
     t1, t2 = a / wc, a * wc
