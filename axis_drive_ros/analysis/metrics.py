@@ -3,8 +3,8 @@
 """Run metrics from a recorded time series (paper Fig. 6 quantities and more).
 
 The load's outputs at step ``k`` describe the drive motion it was sent at ``k - 1``
-(one exchange of latency), so slide kinematics here are taken from the drive's own
-angle and speed at ``t_k`` and the load's (constant) transmission ratio.
+(one exchange of latency), so slide kinematics here are taken from the drive's motion at
+``t_k`` (the system table's ``SLIDE_MOTION``) and the load's (constant) transmission ratio.
 
 :class:`RunMetrics` takes a run one chunk of steps at a time, so a run of any length is
 summarised in bounded memory; its sums are added in step order, so the result does not
@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ..model.modules import LOAD_TERMS
+from ..model.system import RIGID_SLIDE_MOTION, SLIDE_MOTION
 
 SETTLING_BAND = 0.02
 """Settled: within +-2 % of the demanded speed."""
@@ -35,13 +36,13 @@ _GRID = 1e-6   # an instant within a millionth of a step of a sample is on that 
 def slide_motion(trace) -> tuple[np.ndarray, np.ndarray]:
     """Slide position (m) and speed (m/s) at the sample instants ``t_k``.
 
-    From the drive's ``second_*`` (beyond a compliant transmission's spring; the motor's
-    own motion for a rigid one), or the motor's in a bag recorded before they existed.
+    From the system table's :data:`~..model.system.SLIDE_MOTION` (beyond a compliant
+    transmission's spring), or the motor's motion in a bag recorded before they existed.
     """
     rad_per_m = trace['load.motor_angle_per_metre']
-    second = 'second_angle' in trace.outputs['drive']
-    angle, speed = ('drive.second_angle', 'drive.second_speed') if second else (
-        'drive.angle', 'drive.speed')
+    recorded = all(name.split('.')[1] in trace.outputs.get(name.split('.')[0], {})
+                   for name in SLIDE_MOTION)
+    angle, speed = SLIDE_MOTION if recorded else RIGID_SLIDE_MOTION
     return trace[angle] / rad_per_m, trace[speed] / rad_per_m
 
 

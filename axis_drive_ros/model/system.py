@@ -172,6 +172,13 @@ WIRING = (
 )
 """Which module output feeds which module input: every input exactly once."""
 
+SLIDE_MOTION = ('drive.second_angle', 'drive.second_speed')
+"""The outputs that carry the slide's position and speed at ``t_k``, as motor-shaft radians
+(``load.motor_angle_per_metre`` converts): the motion beyond a compliant transmission's
+spring, the motor's own for a rigid one.  The metrics, sweep and plots read them."""
+RIGID_SLIDE_MOTION = ('drive.angle', 'drive.speed')
+"""The same on the paper's rigid axis: a bag recorded without :data:`SLIDE_MOTION`."""
+
 SPECS: dict[str, ModuleSpec] = {spec.name: spec for spec in MODULES}
 """Module name -> its declaration."""
 
