@@ -89,8 +89,8 @@ class LinearAxis:
                   + sl.mass * screw_m_per_rad ** 2 * reflect2 / bs.efficiency)   # eq. 9
         drag = bs.viscous_drag * reflect2
         fields = dict(inertia=mot.rotor_inertia + j_load, damping=mot.viscous_friction + drag)
-        compliance = machine['load.compliance']
-        if compliance.kind != 'rigid':
+        compliance = machine.get('load.compliance')   # this model's own, from parameters
+        if compliance is not None and compliance.kind != 'rigid':
             fields = _two_inertias(compliance, mot, cp, bs, sl, drag)
         return cls(
             dt=machine.run.exchange_period,

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..model.scheduler import Trace
+from ..model.system import WIRING
 
 ENERGY_STATES = ('electrical_input', 'resistive_loss', 'motor_viscous_loss', 'load_work')
 """The integrals carried as states 5..8 (J)."""
@@ -191,7 +192,7 @@ def default_atol(machine, rtol: float) -> np.ndarray:
     p2 = u_s / (pre.gain * max(pre.t1, machine.run.exchange_period))
     e_s = 0.5 * j * w_s ** 2
     scales = [p1, p2, i_s, w_s, w_s, e_s, e_s, e_s, e_s]
-    if load.second_inertia:   # w2, and the twist of the torque that accelerates J2
+    if compliant(load):   # w2, and the twist of the torque that accelerates J2
         scales += [w_s, load.second_inertia * w_s / 0.05 / load.compliance.stiffness]
     return rtol * np.array(scales)
 
@@ -226,12 +227,12 @@ def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
         controller's own timing: ``command[k]`` is the value held over ``[t_k, t_k+1]``.
     """
     controller, drive, load = machine.build_modules()
-    plant = (_CompliantPlant if load.second_inertia else _Plant)(drive, load)
+    plant = (_CompliantPlant if compliant(load) else _Plant)(drive, load)
     dt = machine.run.exchange_period
     steps = machine.run.steps if steps is None else steps
     atol = default_atol(machine, rtol) if atol is None else atol
     counts_per_metre = drive.encoder.counts_per_rad / load.metres_per_rad
-    x = np.zeros(11 if load.second_inertia else 9)
+    x = np.zeros(11 if compliant(load) else 9)
     states = np.empty((steps + 1, len(x)))
     commands = np.empty(steps + 1)
     errors = np.empty(steps + 1)
@@ -254,17 +255,34 @@ def simulate_reference(machine, steps: int | None = None, rtol: float = 1e-10,
     return _trace(machine, controller, drive, load, plant, states, commands, errors, dt)
 
 
+def compliant(load) -> bool:
+    """Whether the load has a compliant transmission (a second inertia beyond a spring)."""
+    return bool(getattr(load, 'second_inertia', 0.0))
+
+
 def in_declared_order(module, rows: list[dict[str, float]]) -> dict[str, np.ndarray]:
     """``rows`` (one ``{output name: value}`` per step) as columns in ``module``'s order.
 
-    Every row must name exactly the module's declared outputs.
+    Every row must name every declared output of the module.  It may name more: the
+    reference keeps its own model of what the modules may leave out (the motion beyond a
+    compliant transmission, the motor's own on a rigid axis).
     """
     names = module.output_names()
     for row in rows[:1]:
-        if set(row) != set(names):
-            raise AssertionError(f'{module.NAME}: reference outputs {sorted(row)} are not '
-                                 f'its declared outputs {sorted(names)}')
+        if not set(names) <= set(row):
+            raise AssertionError(f'{module.NAME}: the reference does not compute its declared '
+                                 f'outputs {sorted(set(names) - set(row))}')
     return {name: np.array([row[name] for row in rows], dtype=float) for name in names}
+
+
+def load_inputs(load, drive_row: dict[str, float]) -> tuple[float, ...]:
+    """The load's inputs from the drive's outputs, by name, as the system table wires them.
+
+    An input no drive output feeds (the cutting force) takes its default.
+    """
+    fed = {dst.split('.')[1]: drive_row[src.split('.')[1]] for src, dst in WIRING
+           if src.startswith('drive.') and dst.startswith('load.')}
+    return tuple(fed[n] if n in fed else load.DEFAULTS[n] for n in load.input_names())
 
 
 def _trace(machine, controller, drive, load, plant, states, commands, errors, dt) -> Trace:
@@ -297,8 +315,7 @@ def _trace(machine, controller, drive, load, plant, states, commands, errors, dt
             'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
             'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2,
             'second_acceleration': alpha2})
-        load_rows.append(load.update(k, None, (theta, w, alpha, theta2, w2, alpha2,
-                                                0.0)))   # no cut
+        load_rows.append(load.update(k, None, load_inputs(load, drive_rows[-1])))  # no cut
     energy = dict(zip(ENERGY_STATES, states[:, 5:9].T))
     energy['magnetic'] = 0.5 * mot.inductance * states[:, 2] ** 2
     if states.shape[1] > 9:

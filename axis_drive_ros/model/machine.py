@@ -171,6 +171,11 @@ class Machine:
         section, _, comp = dotted.partition('.')
         return self.values[section][comp]
 
+    def get(self, dotted: str) -> Params | None:
+        """The parameters of ``section.component``, None if the system has no such one."""
+        section, _, comp = dotted.partition('.')
+        return self.values.get(section, {}).get(comp)
+
     @property
     def run(self) -> RunParams:
         return self.values['run']['']
