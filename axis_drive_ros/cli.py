@@ -420,6 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
     from .commands.analysis import add_analyze, add_sweep
     add_analyze(sub)
     add_sweep(sub)
+    from .commands.measured import add_compare
+    add_compare(sub)
 
     replay = sub.add_parser('replay', help="publish a bag's messages back on their topics, "
                                            'with /clock (as ros2 bag play --clock)',

@@ -443,3 +443,40 @@ class Output:
             self.discard()
             raise self.write_failed(err) from None
         return f'{what} are kept in {beside}; the earlier output {self.out} is untouched'
+
+
+def write_files(directory: str, names, kind: str, write) -> list[str]:
+    """Write the files ``names`` into ``directory`` with ``write(name, path)``; their paths.
+
+    As :func:`prepare_files` allows (a missing directory is created and marked ``kind``;
+    an existing file replaced only if provably ours).  Each file is written under a
+    temporary name and renamed into place, so none is ever half-written; the new names
+    are added to the marker.  On a write error every file this call created is removed.
+
+    Raises
+    ------
+    OutputRefused
+        A file of one of those names is there that this program did not write.
+    OutputError
+        A file could not be written (nothing this call wrote is left).
+    """
+    try:
+        new = prepare_files(directory, names, kind)
+    except OSError as err:
+        raise OutputRefused(f'--out {directory}: cannot write: {err.strerror}') from None
+    paths = [os.path.join(directory, name) for name in names]
+    temporary = [os.path.join(directory, '.{0}.partial-{2}{1}'.format(
+        *os.path.splitext(name), os.getpid())) for name in names]   # the extension kept
+    try:
+        for name, path in zip(names, temporary):
+            write(name, path)
+        for path, final in zip(temporary, paths):
+            os.replace(path, final)
+        record_files(directory, names)
+    except BaseException as err:          # an interrupt too: nothing half-written is left
+        remove_files(directory, [os.path.basename(p) for p in temporary] + new)
+        if isinstance(err, OSError):
+            raise OutputError(f'--out {directory}: cannot write: {err.strerror or err}; '
+                              'what this command wrote is removed') from None
+        raise
+    return paths

@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Without the ROS wheels: the pure run, analyze, sweep, params and tune work, the same.
+"""Without the ROS wheels: the pure run, analyze, compare, sweep, params, tune work, the same.
 
 A venv made in tmp_path sees every distribution of the project's environment except those
 of the ROS wheels (the ``ros-*`` distributions: rclpy, rcl*, rosidl*, *_msgs, ament*, ...,
@@ -93,6 +93,12 @@ def test_pure_run_writes_the_same_bag_and_analyze_reads_it_the_same(python, tmp_
                     str(tmp_path / 'plots_with_ros'))
     assert json.loads(r.stdout) == json.loads(with_ros)
     assert sorted(os.listdir(tmp_path / 'plots')) == sorted(os.listdir(tmp_path / 'plots_with_ros'))
+    r = axis_sim(python, 'compare', 'run', 'with_ros', '--json', '--out', 'cmp', cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    with_ros = json.loads(here(capsys, 'compare', str(tmp_path / 'run'), str(tmp_path / 'with_ros'),
+                               '--json', '--out', str(tmp_path / 'cmp_with_ros')))
+    assert {**json.loads(r.stdout), 'sim': '', 'measured': ''} == {**with_ros, 'sim': '',
+                                                                  'measured': ''}
 
 
 def test_sweep_params_and_tune_are_the_same(python, tmp_path, capsys):

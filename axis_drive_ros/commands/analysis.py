@@ -30,6 +30,7 @@ from .common import (
     machine_options,
     print_metrics,
     simulate_in_mode,
+    warn,
 )
 
 MAX_POINTS = 1000   # frequencies of one sweep (each a run of its own for sine sweeps)
@@ -57,11 +58,6 @@ def add_analyze(subparsers) -> None:
     p.set_defaults(func=cmd_analyze)
 
 
-def _warn(text: str) -> None:
-    lines = str(text).strip().splitlines() or ['(no reason given)']
-    print(f'axis-sim: warning: {lines[0]}', file=sys.stderr)
-
-
 def cmd_analyze(args) -> int:
     from ..analysis.analyze import AnalysisError, analyze
     try:
@@ -69,12 +65,12 @@ def cmd_analyze(args) -> int:
     except AnalysisError as err:
         raise CliError(str(err)) from None
     if result.config is None:
-        _warn('no config.yaml beside the bag: the default machine is assumed')
+        warn('no config.yaml beside the bag: the default machine is assumed')
     if not result.complete:
-        _warn(result.problem or 'the bag is incomplete')
+        warn(result.problem or 'the bag is incomplete')
     m = result.metrics
     if result.warning:
-        _warn(result.warning)
+        warn(result.warning)
     if args.json:
         json.dump(m, sys.stdout, indent=2)
         print()

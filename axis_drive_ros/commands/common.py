@@ -9,6 +9,7 @@ both import it, and neither imports the other's commands back.
 from __future__ import annotations
 
 import signal
+import sys
 
 from ..model.machine import Machine
 from ..nodes.entry import ros_missing
@@ -35,6 +36,12 @@ class Terminated(Exception):
     def __init__(self, signum: int = signal.SIGTERM):
         super().__init__(signal.Signals(signum).name)
         self.status = 128 + signum
+
+
+def warn(text: str) -> None:
+    """``axis-sim: warning: ...`` on stderr: the first line of ``text``."""
+    lines = str(text).strip().splitlines() or ['(no reason given)']
+    print(f'axis-sim: warning: {lines[0]}', file=sys.stderr)
 
 
 def require_ros(what: str) -> None:
