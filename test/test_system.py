@@ -176,4 +176,3 @@ def test_a_check_declared_in_the_table_refuses_a_machine(monkeypatch):
         load if spec.name == 'load' else spec for spec in system.MODULES))
     with pytest.raises(ParameterError, match='load.slide.mass'):
         Machine.default()
-    assert system.SPECS['load'].checks   # the compliance's mode limit

@@ -42,8 +42,11 @@ def _hand_reflected_inertia(m):
 
 
 def _outputs(load, theta, w, alpha):
-    u = (theta, w, alpha, theta, w, alpha, 0.0)   # rigid: the far side moves with the motor
-    return dict(zip(load.output_names(), load.update(0, None, u)))
+    # By name; rigid: a compliant transmission's far side (second_*) moves with the motor.
+    motion = {'angle': theta, 'speed': w, 'acceleration': alpha}
+    u = {n: motion[n.split('_', 1)[1]] if n.split('_', 1)[1] in motion else load.DEFAULTS[n]
+         for n in load.input_names()}
+    return dict(zip(load.output_names(), load.update(0, None, tuple(u.values()))))
 
 
 @pytest.mark.parametrize('over', LOADS)
