@@ -85,6 +85,12 @@
       coulomb_velocity: 0.0002  # (0, 1] m/s; v_C, speed scale of tanh(v/v_C) standing in for sign(v) [v_St / 10]
       viscous_friction: 50.0  # [0, 1e+06] N*s/m; f_v, guideway viscous friction [estimate]
       variable_friction: true  # true or false; false: the slideway has no friction at all
+    compliance:
+      kind: rigid  # one of rigid, axial, torsional; rigid: the paper model; axial: ballscrew axial stiffness with the slide on it; torsional: belt (coupling) torsional stiffness at the driven pulley [ballscrew axial mode 50-150 Hz (docs/compliance.md)]
+      axial_stiffness: 100000000.0  # (0, 1e+12] N/m; k_ax, screw + nut + support bearing axial stiffness (kind axial) [32 mm screw, 1 m, fixed-fixed: 1e8-4e8 N/m]
+      axial_damping: 5000.0  # [0, 1e+09] N*s/m; c_ax, axial damping (kind axial) [damping ratio 0.01-0.05 of the slide mode]
+      torsional_stiffness: 1500.0  # (0, 1e+09] N*m/rad; k_t, belt torsional stiffness at the driven pulley (kind torsional) [HTD belt, 40 mm pulley: 1e3-1e4 N*m/rad]
+      torsional_damping: 0.1  # [0, 1e+06] N*m*s/rad; c_t, belt torsional damping at the driven pulley (kind torsional) [damping ratio 0.02-0.1 of the belt mode]
     # node cutting_force
     cutting:
       profile: none  # one of none, step, pulses, csv; cutting force profile (none: no cutting_force participant, the force is zero)

@@ -44,7 +44,8 @@ def with_step(machine: Machine, force: float) -> Machine:
 @pytest.mark.parametrize('coupling, force', [
     ([], 300.0), ([], -500.0),
     (['load.coupling.kind=gear', 'load.coupling.ratio=3', 'load.coupling.efficiency=0.95'],
-     1500.0)])
+     1500.0),
+    (['load.compliance.kind=axial'], 500.0)])   # beyond the screw's spring, as the slide
 def test_a_force_step_changes_the_steady_motor_torque_by_f_lead_over_2_pi_eta_i(
         tmp_path, coupling, force):
     machine = Machine.default().with_overrides(CRUISE + coupling)

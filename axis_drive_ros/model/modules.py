@@ -27,11 +27,17 @@ Stamps: an output describes the instant of its step.  Those a module computes fr
 step's inputs (:attr:`Module.FROM_INPUTS`: the load's torque breakdown and slide motion,
 from the motor motion of step ``k``) are recorded with step ``k`` although the update of
 step ``k`` makes them; nothing is wired from them, so they feed nothing through.
+
+A compliant transmission (``load.compliance``, docs/compliance.md) is not split either:
+the drive integrates the spring and the inertia beyond it (``second_*``) exactly with its
+own states, and the load supplies that inertia, the reflected stiffness and damping and
+its friction linearised the same way.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import operator
 
 import numpy as np
@@ -39,6 +45,7 @@ import numpy as np
 from .amplifier import Amplifier
 from .ballscrew import Ballscrew
 from .bearings import SupportBearings
+from .compliance import Compliance, ComplianceParams
 from .controller import PositionController
 from .coupling import Coupling
 from .cutting import CuttingForce
@@ -183,6 +190,13 @@ class ControllerModule(Module):
         return (self.controller.command(error), error / counts_per_metre)
 
 
+SECOND_INERTIA_PORTS = (('stiffness', 'N*m/rad'), ('damping', 'N*m*s/rad'),
+                        ('second_inertia', 'kg*m^2'), ('second_torque', 'N*m'),
+                        ('second_torque_slope', 'N*m*s/rad'),
+                        ('second_reference_speed', 'rad/s'))
+"""A compliant transmission's spring and second inertia, at the motor shaft (all 0: rigid)."""
+
+
 class DriveModule(Module):
     """Axis actuator: preamplifier (eq. 2), current loop (eq. 3), motor (eq. 4), sensors.
 
@@ -195,15 +209,20 @@ class DriveModule(Module):
     """
 
     NAME = 'drive'
-    INPUTS = (('command', 'V'), ('load_torque', 'N*m'), ('load_torque_slope', 'N*m*s/rad'),
-              ('load_reference_speed', 'rad/s'), ('load_inertia', 'kg*m^2'))
+    INPUTS = ((('command', 'V'), ('load_torque', 'N*m'), ('load_torque_slope', 'N*m*s/rad'),
+               ('load_reference_speed', 'rad/s'), ('load_inertia', 'kg*m^2'),
+               ('load_stiffness', 'N*m/rad'), ('load_damping', 'N*m*s/rad'))
+              + SECOND_INERTIA_PORTS[2:])
     OUTPUTS = (('angle', 'rad'), ('speed', 'rad/s'), ('acceleration', 'rad/s^2'),
                ('encoder_count', 'count'), ('encoder_counts_per_rad', 'count/rad'),
                ('tacho_voltage', 'V'), ('current', 'A'), ('voltage', 'V'),
                ('motor_torque', 'N*m'), ('current_demand', 'V'), ('load_torque_applied', 'N*m'),
                ('preamp_gain', 'V/(V*s)'), ('preamp_t1', 's'), ('preamp_t2', '1/s'),
-               ('preamp_t3', '1/s^2'))
-    """The preamplifier's (tunable) parameters are outputs, so a bag records changes."""
+               ('preamp_t3', '1/s^2'), ('second_angle', 'rad'), ('second_speed', 'rad/s'),
+               ('second_acceleration', 'rad/s^2'))
+    """The preamplifier's (tunable) parameters are outputs, so a bag records changes.
+    ``second_*``: the motion beyond a compliant transmission's spring, at the motor shaft
+    (the motor's own for a rigid one)."""
     STATES = (('p1', 'V*s^2'), ('p2', 'V*s'), ('current', 'A'), ('speed', 'rad/s'),
               ('angle', 'rad'), ('load_torque_applied', 'N*m'), ('load_inertia', 'kg*m^2'))
 
@@ -253,6 +272,50 @@ class DriveModule(Module):
         a[2:5, :] += np.outer(bm[:, 0], cv)
         b[2:5, 2] += bm[:, 0] * dv
         return a, b
+
+    def compliant_system(self, structure, mode=(0, 0)):
+        """``z' = A z + B w``, ``z = [p1, p2, i, w, theta, w2, phi]``, ``w = [u_c, T, 1, T2]``.
+
+        :meth:`linear_system` with a second inertia ``J2`` on a spring: ``structure =
+        (J1_load, k, c, J2)`` at the motor shaft, ``phi = theta - theta2`` the spring's
+        twist, ``T2`` the second inertia's non-inertial torque:
+        ``J1 w' = ... - T - k phi - c (w - w2)``, ``J2 w2' = k phi + c (w - w2) - T2``.
+        """
+        load_inertia, stiffness, damping, second_inertia = structure
+        a5, b5 = self.linear_system(load_inertia, mode)
+        a, b = np.zeros((7, 7)), np.zeros((7, 4))
+        a[:5, :5], b[:5, :3] = a5, b5
+        j1 = self.motor.p.rotor_inertia + load_inertia
+        a[3, 3] -= damping / j1
+        a[3, 5] += damping / j1
+        a[3, 6] -= stiffness / j1
+        a[5, 3], a[5, 5], a[5, 6] = (damping / second_inertia, -damping / second_inertia,
+                                     stiffness / second_inertia)
+        a[6, 3], a[6, 5] = 1.0, -1.0
+        b[5, 3] = -1.0 / second_inertia
+        return a, b
+
+    def _discrete_compliant(self, structure, mode, h: float):
+        key = (structure, mode, h)
+        hit = self._cache.get(key)
+        if hit is None:
+            phi, gamma = zoh(*self.compliant_system(structure, mode), h)
+            hit = (np.hstack([phi, gamma]), gamma[:, 1], gamma[:, 3])
+            self._cache[key] = hit
+        return hit
+
+    @staticmethod
+    def _advance_compliant(z, inputs, slopes, system):
+        # As _advance, implicit in both end-of-step speeds w1 = z1[3] and w21 = z1[5].
+        matrix, g1, g2 = system
+        d1, d2 = slopes
+        pred = matrix @ np.concatenate((z, inputs))
+        a, b = 1.0 - g1[3] * d1, -g2[3] * d2
+        c, d = -g1[5] * d1, 1.0 - g2[5] * d2
+        det = a * d - b * c
+        w1 = (d * pred[3] - b * pred[5]) / det
+        w21 = (a * pred[5] - c * pred[3]) / det
+        return pred + g1 * (d1 * w1) + g2 * (d2 * w21), (w1, w21)
 
     def _discrete(self, load_inertia: float, mode, h: float):
         key = (load_inertia, mode, h)
@@ -316,6 +379,8 @@ class DriveModule(Module):
         return (0.0,) * 7
 
     def output(self, k, x):
+        if len(x) > 7:
+            return self._output_compliant(x)
         p1, p2, i, w, theta, t_applied, load_inertia = x
         motor, amp = self.motor.p, self.amp
         demand = self._preamp_gain * (p1 + self._t1 * p2)
@@ -324,7 +389,15 @@ class DriveModule(Module):
             motor.rotor_inertia + load_inertia)
         return (theta, w, accel, self.encoder.count(theta), self.encoder.counts_per_rad,
                 self.tacho.voltage(w), i, amp.voltage(demand, i), torque,
-                amp.clamped_demand(demand), t_applied, *self._preamp_params)
+                amp.clamped_demand(demand), t_applied, *self._preamp_params, theta, w, accel)
+
+    def _output_compliant(self, x):
+        """``load_torque_applied`` is the motor side's: held ``T`` plus the spring's now."""
+        (p1, p2, i, w, theta, t_applied, load_inertia, w2, twist, t2_applied, stiffness,
+         damping, second_inertia) = x
+        spring = stiffness * twist + damping * (w - w2)
+        y = self.output(0, (p1, p2, i, w, theta, t_applied + spring, load_inertia))
+        return (*y[:-3], theta - twist, w2, (spring - t2_applied) / second_inertia)
 
     LINEAR_MARGIN = 0.8
     """A whole step is taken in one piece only while both its ends stay within this
@@ -351,8 +424,34 @@ class DriveModule(Module):
             return self._substep(z_half, advance, h / 2, depth + 1)
         return z1, w1
 
+    def _update_compliant(self, x, u):
+        (command, torque, slope, w_ref, load_inertia, stiffness, damping, second_inertia,
+         second_torque, second_slope, second_ref) = u
+        structure = (load_inertia, stiffness, damping, second_inertia)
+        slopes = (max(slope, 0.0), max(second_slope, 0.0))
+        inputs = (command, torque - slopes[0] * w_ref, 1.0, second_torque - slopes[1] * second_ref)
+        # A rigid state (step 0) is a compliant one without twist.
+        z = np.array(x[:5] + (x[7:9] if len(x) > 7 else (x[3], 0.0)))
+
+        def advance(z, mode, h):
+            return self._advance_compliant(z, inputs, slopes,
+                                           self._discrete_compliant(structure, mode, h))
+        z1, ws = None, None
+        if self._linear(z[0], z[1], z[2]):
+            z1, ws = advance(z, (0, 0), self.dt)
+        if z1 is None or not self._linear(z1[0], z1[1], z1[2]):
+            h = self.dt / self.substeps
+            z1 = z
+            for _ in range(self.substeps):
+                z1, ws = self._substep(z1, advance, h)
+        applied = [inputs[i] + d * w for i, d, w in zip((1, 3), slopes, ws)]
+        return (*z1[:5].tolist(), applied[0], load_inertia, *z1[5:].tolist(), applied[1],
+                *structure[1:])
+
     def update(self, k, x, u):
-        command, torque, slope, w_ref, load_inertia = u
+        if len(u) > 5 and u[5]:
+            return self._update_compliant(x, u)
+        command, torque, slope, w_ref, load_inertia = u[:5]
         if slope < 0.0:
             slope = 0.0
         t_const = torque - slope * w_ref
@@ -384,6 +483,9 @@ class DriveModule(Module):
 LOAD_TERMS = ('driving_pulley', 'driven_pulley', 'ballscrew_inertia', 'ballscrew_drag',
               'slide_inertia', 'slideway_friction', 'bearings')
 """The eq. 5 reaction torque terms, in the order the load reports them."""
+NON_INERTIAL = ('ballscrew_drag', 'slideway_friction', 'bearings')
+"""The non-inertial terms among them, in the order :meth:`LoadModule.non_inertial_terms`
+gives them."""
 
 
 class LoadModule(Module):
@@ -391,11 +493,21 @@ class LoadModule(Module):
 
     Every reaction term is reported as a torque at the motor shaft and as the equivalent
     force at the slide (the force that, applied at the slide, loads the motor the same).
+
+    With a compliant transmission (:mod:`.compliance`) the terms beyond the spring act on
+    a second inertia ``J2`` that the drive integrates with the spring: the load
+    publishes ``J2``, the reflected stiffness and damping, and the second inertia's
+    non-inertial torque with its slope at ``second_reference_speed``, as it does for the
+    motor side; it reports each term from the motion (``second_angle``,
+    ``second_speed``) of the body it acts on, and ``J2``'s acceleration from the spring's
+    torque.
     """
 
     NAME = 'load'
     INPUTS = (('motor_angle', 'rad'), ('motor_speed', 'rad/s'),
-              ('motor_acceleration', 'rad/s^2'), ('cutting_force', 'N'))
+              ('motor_acceleration', 'rad/s^2'), ('second_angle', 'rad'),
+              ('second_speed', 'rad/s'), ('second_acceleration', 'rad/s^2'),
+              ('cutting_force', 'N'))
     DEFAULTS = {'cutting_force': 0.0}
     _CUT = tuple(zip(*INPUTS))[0].index('cutting_force')
     OUTPUTS = ((('reflected_inertia', 'kg*m^2'), ('load_torque', 'N*m'),
@@ -405,6 +517,7 @@ class LoadModule(Module):
                 ('slide_acceleration', 'm/s^2'), ('slide_force', 'N'))
                + tuple(('torque_' + t, 'N*m') for t in LOAD_TERMS)
                + tuple(('force_' + t, 'N') for t in LOAD_TERMS)
+               + SECOND_INERTIA_PORTS
                + (('torque_cutting', 'N*m'), ('force_cutting', 'N')))
     FROM_INPUTS = ('reaction_torque', 'slide_position', 'slide_speed', 'slide_acceleration',
                    'slide_force', *('torque_' + t for t in LOAD_TERMS),
@@ -412,9 +525,10 @@ class LoadModule(Module):
     """The reaction torque, its breakdown and the slide's motion: of the motion it is sent."""
 
     def __init__(self, coupling: Coupling, ballscrew: Ballscrew, bearings: SupportBearings,
-                 slide: Slide, dt: float):
+                 slide: Slide, dt: float, compliance: ComplianceParams = ComplianceParams()):
         self.coupling, self.ballscrew, self.bearings, self.slide = (
             coupling, ballscrew, bearings, slide)
+        self.compliance = Compliance(compliance, coupling, ballscrew)
         self.lookahead = 2.0 * dt  # from the motion sample to the end of the step it loads
         cp, bs = coupling, ballscrew
         self.metres_per_rad = cp.speed_b(bs.metres_per_rad)
@@ -440,9 +554,33 @@ class LoadModule(Module):
         self._screw_per_motor = cp.speed_b(1.0)
         self._screw_slope = self._screw_to_motor * self._screw_per_motor
         self._slide_slope = self._force_to_motor * self.metres_per_rad
+        self._split_at_spring()
+
+    def _split_at_spring(self) -> None:
+        """Which inertial and non-inertial terms act beyond the spring, and ``J1``, ``J2``."""
+        beyond = self.compliance.second_side
+        inertial = ('driving_pulley', 'driven_pulley', 'ballscrew_inertia', 'slide_inertia')
+        self._second_inertial = tuple(t in beyond for t in inertial)
+        self._second_terms = tuple(t in beyond for t in NON_INERTIAL)
+        self.second_inertia = sum(c for c, far in zip(self._inertial, self._second_inertial)
+                                  if far)
+        self.first_inertia = self.reflected_inertia - self.second_inertia
+        # Stick: the spring below the far side's friction at the Stribeck peak, the slide
+        # slower than the Stribeck velocity.  A stuck slide's friction is linearised at its
+        # own speed: extrapolated, the stiff Coulomb slope pins it to the extrapolation
+        # (docs/compliance.md, "Accuracy with friction").
+        self._far_stribeck = self.slide.p.stribeck_velocity / self.metres_per_rad
+        self._far_breakaway = abs(self._side_sum(self.non_inertial_terms(
+            self._far_stribeck / math.sqrt(2.0)), True)[0]) if self.second_inertia else 0.0
 
     def levels(self, y):
         return (0,)   # stick or slip: information only
+
+    def beyond_the_paper(self):
+        kind = self.compliance.p.kind
+        return '' if self.compliance.p.rigid else (
+            f'load.compliance.kind = {kind!r}: tune with kind rigid, then check the resonance '
+            'with axis-sim sweep')
 
     def diagnose(self, y):
         speed = abs(y[self.output_index('slide_speed')])
@@ -473,7 +611,51 @@ class LoadModule(Module):
         slope = (ddrag + dbearing) * self._screw_slope + dfriction * self._slide_slope
         return t3 + t5 + t6, slope, (t3, t5, t6)
 
+    def non_inertial_terms(self, w: float) -> tuple[tuple[float, float], ...]:
+        """``(torque, dT/dw)`` at the motor of the drag, slideway and bearing terms."""
+        w2 = w * self._screw_per_motor
+        friction, dfriction = self._friction(w * self.metres_per_rad)
+        drag, ddrag = self._drag(w2)
+        bearing, dbearing = self._bearing(w2)
+        return ((drag * self._screw_to_motor, ddrag * self._screw_slope),
+                (friction * self._force_to_motor, dfriction * self._slide_slope),
+                (bearing * self._screw_to_motor, dbearing * self._screw_slope))
+
+    def _side_sum(self, terms, far: bool) -> tuple[float, float]:
+        """Torque and slope of the ``terms`` on one side of the spring."""
+        torque = slope = 0.0
+        for (t, d), beyond in zip(terms, self._second_terms):
+            if beyond == far:
+                torque, slope = torque + t, slope + d
+        return torque, slope
+
+    def _update_compliant(self, u):
+        theta, w, alpha, theta2, w2, alpha2 = u[:6]
+        cp, far_terms = self.compliance, self._second_terms
+        near_now, far_now = self.non_inertial_terms(w), self.non_inertial_terms(w2)
+        t3, t5, t6 = (f[0] if beyond else n[0]
+                      for n, f, beyond in zip(near_now, far_now, far_terms))
+        t0, t1, t2, t4 = (c * (alpha2 if beyond else alpha)
+                          for c, beyond in zip(self._inertial, self._second_inertial))
+        w_ref = w + self.lookahead * alpha
+        spring = cp.stiffness * (theta - theta2) + cp.damping * (w - w2)
+        stuck = abs(spring) < self._far_breakaway and abs(w2) < self._far_stribeck
+        w2_ref = w2 if stuck else w2 + self.lookahead * alpha2
+        near, near_slope = self._side_sum(self.non_inertial_terms(w_ref), False)
+        far, far_slope = self._side_sum(self.non_inertial_terms(w2_ref), True)
+        f, mpr = self.force_per_torque, self.metres_per_rad
+        return (self.first_inertia, near, near_slope, w_ref, 1.0 / mpr,
+                t0 + t1 + t2 + t4 + t3 + t5 + t6, theta2 * mpr, w2 * mpr, alpha2 * mpr,
+                (t4 + t5) * f,
+                t0, t1, t2, t3, t4, t5, t6,
+                t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
+                cp.stiffness, cp.damping, self.second_inertia, far, far_slope, w2_ref,
+                0.0, 0.0)
+
     def update(self, k, x, u):
+        if self.second_inertia:
+            y = self._update_compliant(u)
+            return self._with_cutting(y, u[self._CUT]) if u[self._CUT] else y
         theta, w, alpha, cutting = u[0], u[1], u[2], u[self._CUT]
         _, _, (t3, t5, t6) = self.non_inertial_torque(w)
         w_ref = w + self.lookahead * alpha
@@ -487,7 +669,7 @@ class LoadModule(Module):
              (t4 + t5) * f,
              t0, t1, t2, t3, t4, t5, t6,
              t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
-             0.0, 0.0)
+             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         # Without a cut the arithmetic is the same as before it existed (no + 0.0).
         return self._with_cutting(y, cutting) if cutting else y
 
@@ -495,11 +677,13 @@ class LoadModule(Module):
         """``y`` with the cutting force ``force`` (N, at the slide) added.
 
         At the motor it is ``T = F lead / (2 pi eta_screw i eta_coupling)`` (eq. 5's slide
-        forces' path), speed-independent: no slope.
+        forces' path), speed-independent: no slope.  Beyond a compliant transmission's
+        spring, as the slide is, it loads the second inertia.
         """
         torque = force * self._force_to_motor
+        beyond = self.second_inertia and 'slideway_friction' in self.compliance.second_side
         y = list(y)
-        for name, extra in (('load_torque', torque),
+        for name, extra in (('second_torque' if beyond else 'load_torque', torque),
                             ('reaction_torque', torque), ('slide_force', force),
                             ('torque_cutting', torque), ('force_cutting', force)):
             y[self.output_index(name)] += extra

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from .amplifier import Amplifier, AmplifierParams
 from .ballscrew import Ballscrew, BallscrewParams
 from .bearings import BearingParams, SupportBearings
+from .compliance import ComplianceParams, check_machine
 from .controller import PositionController, PositionControllerParams
 from .coupling import Coupling, CouplingParams
 from .cutting import CuttingForce, CuttingForceParams
@@ -103,17 +104,22 @@ MODULES: tuple[ModuleSpec, ...] = (
         {'velocity': ('angle', 'speed', 'acceleration', 'motor_torque', 'encoder_count',
                       'encoder_counts_per_rad', 'tacho_voltage', 'current', 'voltage',
                       'current_demand', 'load_torque_applied', 'preamp_gain', 'preamp_t1',
-                      'preamp_t2', 'preamp_t3')},
+                      'preamp_t2', 'preamp_t3', 'second_angle', 'second_speed',
+                      'second_acceleration')},
         done_topic='velocity',
         stamps={'velocity': 'the motor and sensors at t_k; `load_torque_applied`: the load '
-                            'torque at the speed of t_k'}),
+                            'torque at the speed of t_k; `second_*`: beyond a compliant '
+                            'transmission, at t_k'}),
     ModuleSpec(
         'load', LoadModule,
         {'coupling': (CouplingParams, Coupling), 'ballscrew': (BallscrewParams, Ballscrew),
-         'bearings': (BearingParams, SupportBearings), 'slide': (SlideParams, Slide)},
-        ('coupling', 'ballscrew', 'bearings', 'slide', 'run.exchange_period'),
+         'bearings': (BearingParams, SupportBearings), 'slide': (SlideParams, Slide),
+         'compliance': (ComplianceParams, None)},
+        ('coupling', 'ballscrew', 'bearings', 'slide', 'run.exchange_period', 'compliance'),
         {'reaction_torque': ('load_torque', 'load_torque_slope', 'reference_speed',
-                             'reflected_inertia', 'motor_angle_per_metre'),
+                             'reflected_inertia', 'motor_angle_per_metre', 'stiffness',
+                             'damping', 'second_inertia', 'second_torque',
+                             'second_torque_slope', 'second_reference_speed'),
          'load/torques': (*('torque_' + t for t in LOAD_TERMS),
                           *('force_' + t for t in LOAD_TERMS),
                           'slide_position', 'slide_speed', 'slide_acceleration', 'slide_force',
@@ -121,11 +127,13 @@ MODULES: tuple[ModuleSpec, ...] = (
         done_topic='reaction_torque',
         stamps={'reaction_torque': 'what the drive applies over [t_k, t_k+1], from the motion '
                                    'of t_k-1: `load_torque` and its slope at '
-                                   '`reference_speed`, the speed predicted for t_k+1; '
-                                   'constants',
+                                   '`reference_speed`, the speed predicted for t_k+1, '
+                                   '`second_torque` at `second_reference_speed`, likewise (a '
+                                   'stuck slide\'s: its speed at t_k-1); constants',
                 'load/torques': 'the load at t_k, from the motion of t_k (published after the '
                                 'step\'s update); `*_cutting`: the cutting force applied in '
-                                'the update of step k'}),
+                                'the update of step k'},
+        checks=(check_machine,)),
 )
 """The modules, in the order they are built, stepped, recorded and started."""
 
@@ -151,11 +159,20 @@ WIRING = (
     ('drive.angle', 'load.motor_angle'),
     ('drive.speed', 'load.motor_speed'),
     ('drive.acceleration', 'load.motor_acceleration'),
+    ('load.stiffness', 'drive.load_stiffness'),
+    ('load.damping', 'drive.load_damping'),
+    ('load.second_inertia', 'drive.second_inertia'),
+    ('load.second_torque', 'drive.second_torque'),
+    ('load.second_torque_slope', 'drive.second_torque_slope'),
+    ('load.second_reference_speed', 'drive.second_reference_speed'),
+    ('drive.second_angle', 'load.second_angle'),
+    ('drive.second_speed', 'load.second_speed'),
+    ('drive.second_acceleration', 'load.second_acceleration'),
     ('cutting_force.cutting_force', 'load.cutting_force'),
 )
 """Which module output feeds which module input: every input exactly once."""
 
-SLIDE_MOTION = ('drive.angle', 'drive.speed')
+SLIDE_MOTION = ('drive.second_angle', 'drive.second_speed')
 """The outputs that carry the slide's position and speed at ``t_k``, as motor-shaft radians
 (``load.motor_angle_per_metre`` converts): the motion beyond a compliant transmission's
 spring, the motor's own for a rigid one.  The metrics, sweep and plots read them."""

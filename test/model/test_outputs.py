@@ -32,7 +32,15 @@ def _expected_controller(controller, k, x):
 
 
 def _expected_drive(drive, k, x):
-    p1, p2, i, w, theta, t_applied, load_inertia = x
+    p1, p2, i, w, theta, t_applied, load_inertia = x[:7]
+    theta2, w2 = theta, w   # a rigid transmission: the motor's own motion
+    acceleration = None
+    if len(x) > 7:   # compliant: the spring's torque on the motor side, the far motion
+        w2, twist, t2_applied, stiffness, damping, j2 = x[7:13]
+        spring = stiffness * twist + damping * (w - w2)
+        t_applied += spring
+        theta2 = theta - twist
+        acceleration = (spring - t2_applied) / j2
     u_p = drive.preamp.output(np.array([p1, p2]))
     pre = drive.preamp.p
     alpha = drive.motor.derivatives(np.array([i, w, theta]), 0.0, t_applied, load_inertia)[1]
@@ -45,7 +53,8 @@ def _expected_drive(drive, k, x):
             'motor_torque': drive.motor.torque(np.array([i, w, theta])),
             'current_demand': drive.amp.clamped_demand(u_p), 'load_torque_applied': t_applied,
             'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2,
-            'preamp_t3': pre.t3}
+            'preamp_t3': pre.t3, 'second_angle': theta2, 'second_speed': w2,
+            'second_acceleration': alpha if acceleration is None else acceleration}
 
 
 def _load_terms(load, w, alpha):
@@ -81,12 +90,29 @@ def _expected_load(load, k, u):
     newton_per_motor_torque = 1.0 / cp.torque_at_a(bs.torque_for_force(1.0))
     inertial = _load_terms(load, w, 1.0)
     w_ref = w + 2.0 * DT * alpha   # the speed predicted for the end of the step
-    terms = _load_terms(load, w, alpha)
-    near_torque = _load_torque(load, w_ref)
-    near_slope = _slope(lambda v: _load_torque(load, v), w_ref)
-    reflected = sum(inertial[t] for t in ('driving_pulley', 'driven_pulley',
-                                          'ballscrew_inertia', 'slide_inertia'))
-    slide = (theta, w, alpha)
+    if load.compliance.p.kind == 'torsional':
+        # Everything beyond the driving pulley turns with the second inertia.
+        theta2, w2, alpha2 = u[3:6]   # the far motion, as the drive integrates it
+        k_t, c_t = load.compliance.stiffness, load.compliance.damping
+        j2 = sum(inertial[t] for t in ('driven_pulley', 'ballscrew_inertia', 'slide_inertia'))
+        terms = _load_terms(load, w2, alpha2)
+        terms['driving_pulley'] = cp.torque_p1(alpha)
+        w2_ref = w2 + 2.0 * DT * alpha2   # sliding (41 rad/s): as the motor side
+        second = {'stiffness': k_t, 'damping': c_t, 'second_inertia': j2,
+                  'second_torque': _load_torque(load, w2_ref),
+                  'second_torque_slope': _slope(lambda v: _load_torque(load, v), w2_ref),
+                  'second_reference_speed': w2_ref}
+        near_torque = near_slope = 0.0
+        reflected, slide = inertial['driving_pulley'], (theta2, w2, alpha2)
+    else:
+        terms = _load_terms(load, w, alpha)
+        second = dict.fromkeys(('stiffness', 'damping', 'second_inertia', 'second_torque',
+                                'second_torque_slope', 'second_reference_speed'), 0.0)
+        near_torque = _load_torque(load, w_ref)
+        near_slope = _slope(lambda v: _load_torque(load, v), w_ref)
+        reflected = sum(inertial[t] for t in ('driving_pulley', 'driven_pulley',
+                                              'ballscrew_inertia', 'slide_inertia'))
+        slide = (theta, w, alpha)
     out = {'reflected_inertia': reflected, 'load_torque': near_torque,
            'load_torque_slope': near_slope,
            'reference_speed': w_ref, 'motor_angle_per_metre': 1.0 / metres_per_rad,
@@ -94,32 +120,41 @@ def _expected_load(load, k, u):
            'slide_position': slide[0] * metres_per_rad, 'slide_speed': slide[1] * metres_per_rad,
            'slide_acceleration': slide[2] * metres_per_rad,
            'slide_force': (terms['slide_inertia'] + terms['slideway_friction'])
-           * newton_per_motor_torque}
+           * newton_per_motor_torque, **second}
     out.update({'torque_' + t: v for t, v in terms.items()})
     out.update({'force_' + t: v * newton_per_motor_torque for t, v in terms.items()})
-    # The cut's force at the slide, through the screw and the coupling.
-    force = u[3]
+    # The cut's force at the slide, through the screw and the coupling; on the slide's
+    # side of a spring.
+    force = u[6]
     cut = cp.torque_at_a(bs.torque_for_force(force))
-    out['load_torque'] += cut
+    beyond = 'second_torque' if load.compliance.p.kind == 'torsional' else 'load_torque'
+    out[beyond] += cut
     out['reaction_torque'] += cut
     out['slide_force'] += force
     out.update({'torque_cutting': cut, 'force_cutting': force})
     return out
 
 
+TORSIONAL = ['load.compliance.kind=torsional']
 CASES = [
     # (module, overrides, what the test computes, step, state or inputs, the module's outputs)
     ('controller', [], _expected_controller, 120, (0.37, 2.1e-5),
      lambda m, k, x: m.output(k, x)),
     ('drive', [], _expected_drive, 7, (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4),
      lambda m, k, x: m.output(k, x)),
-    ('load', [], _expected_load, 9, (3.3, 41.0, 260.0, 157.0),
+    ('drive', TORSIONAL, _expected_drive, 7,
+     (0.011, 0.23, 1.7, 41.0, 3.3, 0.052, 4.4e-4, 40.2, 1.3e-3, 0.031, 1.1e3, 0.07, 2.3e-3),
+     lambda m, k, x: m.output(k, x)),
+    ('load', [], _expected_load, 9, (3.3, 41.0, 260.0, 3.3, 41.0, 260.0, 157.0),
+     lambda m, k, u: m.update(k, None, u)),
+    ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2, 255.0, -157.0),
      lambda m, k, u: m.update(k, None, u)),
 ]
-SLOPES = ('load_torque_slope',)
+SLOPES = ('load_torque_slope', 'second_torque_slope')
 SLOPE_RTOL = 1e-6   # a slope against a central difference
-EQUAL_BY_DESIGN: set[tuple[str, str]] = set()
-"""Outputs equal by design; zeros may coincide."""
+EQUAL_BY_DESIGN = {('angle', 'second_angle'), ('speed', 'second_speed'),
+                   ('acceleration', 'second_acceleration')}
+"""Outputs equal for a rigid transmission (the motor's own motion); zeros may coincide."""
 
 
 def test_every_module_is_checked():

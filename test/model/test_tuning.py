@@ -223,3 +223,16 @@ def test_dominant_closed_loop_pole_is_real(machine, targets):
     np.testing.assert_allclose(r.dominant_pole.real, s, rtol=1e-8, atol=0)
     assert r.dominant_pole.imag == 0.0
 
+
+@pytest.mark.parametrize('kind', ['axial', 'torsional'])
+def test_a_compliant_transmission_is_refused_in_one_line(kind, tmp_path):
+    """The tuning model is rigid: it says so, naming the parameter, and exits 2."""
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'tune', '--set',
+                          f'load.compliance.kind={kind}'], capture_output=True, text=True,
+                         timeout=120, cwd=tmp_path)
+    assert out.returncode == 2
+    line, = out.stderr.strip().splitlines()
+    assert f"load.compliance.kind = '{kind}'" in line and 'rigid' in line
+    assert not out.stdout
