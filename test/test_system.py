@@ -176,3 +176,23 @@ def test_a_check_declared_in_the_table_refuses_a_machine(monkeypatch):
         load if spec.name == 'load' else spec for spec in system.MODULES))
     with pytest.raises(ParameterError, match='load.slide.mass'):
         Machine.default()
+
+
+def test_only_its_file_its_modules_and_the_table_name_the_compliant_transmission():
+    """Adding a component touches its own file, its module and the table: nothing else in
+    the package names the compliance or its ports (the independent verification truths,
+    the linear model and the stiff-solver reference, keep their own model of it)."""
+    import re
+    root = os.path.dirname(os.path.dirname(os.path.abspath(system.__file__)))
+    allowed = {os.path.join('model', f) for f in ('compliance.py', 'modules.py', 'system.py')}
+    allowed |= {os.path.join('analysis', f) for f in ('linear.py', 'reference.py')}
+    naming = re.compile(r'\b(compliance|second_[a-z_]+)\b')
+    found = []
+    for folder, _, files in os.walk(root):
+        for name in files:
+            path = os.path.join(folder, name)
+            if name.endswith('.py') and os.path.relpath(path, root) not in allowed:
+                with open(path, encoding='utf-8') as f:
+                    found += [f'{os.path.relpath(path, root)}: {m.group(0)}'
+                              for m in naming.finditer(f.read())]
+    assert not found
