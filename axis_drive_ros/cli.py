@@ -422,6 +422,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_sweep(sub)
     from .commands.measured import add_compare
     add_compare(sub)
+    from .commands.gcode import add_gcode_check
+    add_gcode_check(sub)
 
     replay = sub.add_parser('replay', help="publish a bag's messages back on their topics, "
                                            'with /clock (as ros2 bag play --clock)',

@@ -1,0 +1,77 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""``axis-sim gcode-check FILE``: a part program's segments, or why it is refused.
+
+``cli.build_parser`` registers it with :func:`add_gcode_check`.  Exit status: 0 the
+program is in the subset (docs/gcode.md); 2 it is not, or the file cannot be read (one
+line naming the file and, for the program, its line number).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .common import CliError
+
+MAX_PROGRAM_CHARS = 64 << 20
+"""Longest program read (64 M characters): a device that never ends is refused."""
+MM = 1e3          # m -> mm
+MM_PER_MIN = 60e3  # m/s -> mm/min
+
+
+def add_gcode_check(subparsers) -> None:
+    """Register ``gcode-check FILE``."""
+    p = subparsers.add_parser(
+        'gcode-check', help="a G-code program's path segments, or the line it is refused at",
+        description='Parse FILE as the G-code subset of docs/gcode.md and print one line per '
+                    'segment (its program line, kind, start and end in mm, feed in mm/min, '
+                    "an arc's centre and direction, a dwell's seconds); anything outside "
+                    'the subset is one line naming the line number and the reason, exit '
+                    'status 2.')
+    p.add_argument('file', metavar='FILE', help='the part program (text, UTF-8)')
+    p.set_defaults(func=cmd_gcode_check)
+
+
+def read_program(path: str) -> str:
+    """The text of the program at ``path``; CliError, one line, if it cannot be read."""
+    try:
+        with open(path, encoding='utf-8') as f:
+            text = f.read(MAX_PROGRAM_CHARS + 1)
+    except OSError as err:
+        raise CliError(f'{path}: cannot read: {err.strerror}') from None
+    except UnicodeDecodeError as err:
+        raise CliError(f'{path}: not a text file (byte {err.start}: not UTF-8); expected a '
+                       'G-code program') from None
+    if len(text) > MAX_PROGRAM_CHARS:
+        raise CliError(f'{path}: more than {MAX_PROGRAM_CHARS} characters: too large')
+    return text
+
+
+def describe(seg) -> str:
+    """One line for one segment, in mm, mm/min and s."""
+    def point(p):
+        return '(' + ', '.join(f'{v * MM:.4f}' for v in p) + ')'
+    head = f'line {seg.line:>5}  {seg.kind:<5}'
+    if seg.kind == 'dwell':
+        return f'{head} at {point(seg.start)} for {seg.dwell:g} s'
+    feed = 'rapid' if seg.rapid else f'F {seg.feed * MM_PER_MIN:g} mm/min'
+    text = f'{head} {point(seg.start)} -> {point(seg.end)}  {feed}'
+    if seg.kind == 'arc':
+        way = 'cw' if seg.clockwise else 'ccw'
+        text += (f'  centre {point(seg.centre)} r {seg.radius * MM:.4f} {way} '
+                 f'{math.degrees(abs(seg.sweep)):.3f} deg')
+    return text
+
+
+def cmd_gcode_check(args) -> int:
+    from ..model.gcode import GcodeError, parse
+    text = read_program(args.file)
+    try:
+        segments = parse(text, program=args.file)
+    except GcodeError as err:
+        raise CliError(str(err)) from None
+    for seg in segments:
+        print(describe(seg))
+    length = sum(seg.length for seg in segments)
+    print(f'{len(segments)} segments, path length {length * MM:.4f} mm')
+    return 0
