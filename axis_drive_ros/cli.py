@@ -35,7 +35,8 @@ RUN_TIMING = ('wall_time_s', 'real_time_factor')
 """What ``run`` prints after the :data:`SUMMARY` metrics: how fast it stepped."""
 
 
-PATH_OPTIONS = {'config': '--config', 'out': '--out', 'path': 'BAG_OR_RUN_DIR', 'bag': 'BAG'}
+PATH_OPTIONS = {'config': '--config', 'out': '--out', 'path': 'BAG_OR_RUN_DIR', 'bag': 'BAG',
+                'sim': 'SIM', 'measured': 'MEASURED'}
 
 
 def refuse_empty_paths(args) -> None:
@@ -420,8 +421,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .commands.analysis import add_analyze, add_sweep
     add_analyze(sub)
     add_sweep(sub)
-    from .commands.measured import add_compare
+    from .commands.measured import add_compare, add_identify
     add_compare(sub)
+    add_identify(sub)
     from .commands.gcode import add_gcode_check
     add_gcode_check(sub)
 

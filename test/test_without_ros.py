@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Without the ROS wheels: the pure run, analyze, compare, sweep, params, tune work, the same.
+"""Without the ROS wheels: the pure run, analyze, compare, identify, sweep, params, tune: the same.
 
 A venv made in tmp_path sees every distribution of the project's environment except those
 of the ROS wheels (the ``ros-*`` distributions: rclpy, rcl*, rosidl*, *_msgs, ament*, ...,
@@ -99,6 +99,11 @@ def test_pure_run_writes_the_same_bag_and_analyze_reads_it_the_same(python, tmp_
                                '--json', '--out', str(tmp_path / 'cmp_with_ros')))
     assert {**json.loads(r.stdout), 'sim': '', 'measured': ''} == {**with_ros, 'sim': '',
                                                                   'measured': ''}
+    r = axis_sim(python, 'identify', 'run', '--json', '--out', 'idf', cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    with_ros = json.loads(here(capsys, 'identify', str(tmp_path / 'with_ros'), '--json',
+                               '--out', str(tmp_path / 'idf_with_ros')))
+    assert {**json.loads(r.stdout), 'bag': ''} == {**with_ros, 'bag': ''}
 
 
 def test_sweep_params_and_tune_are_the_same(python, tmp_path, capsys):

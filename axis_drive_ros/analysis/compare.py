@@ -312,10 +312,16 @@ def plot_comparison(result: Comparison, path: str, title: str) -> None:
         row[1].set_ylabel(f'error ({unit})')
     ax[0][0].set_title(title)
     ax[0][1].set_title(f'measured - simulated, delay {result.delay_s * 1e3:.4g} ms')
+    save_figure(fig, ax, path, 'simulated time (s)')
+
+
+def save_figure(fig, ax, path: str, xlabel: str) -> None:
+    """Grid every axis of the 2-D array ``ax``, label the bottom row, write, close."""
+    import matplotlib.pyplot as plt
     for a in ax.flat:
         a.grid(True, alpha=0.3)
     for a in ax[-1]:
-        a.set_xlabel('simulated time (s)')
+        a.set_xlabel(xlabel)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -82,3 +82,105 @@ def _print_comparison(summary: dict, out: str) -> None:
         print(f'{name:<22} {e["unit"]:<6} {e["rms_error"]:11.4g} {e["max_error"]:11.4g} '
               f'{e["rms_sim"]:11.4g} {rel:>8}')
     print(f'written: {out}/{{compare.json,compare.png}}')
+
+
+def add_identify(subparsers) -> None:
+    """Register ``identify BAG [--out DIR] [--kt KT] [--resistance R] [--min-speed W]``."""
+    p = subparsers.add_parser(
+        'identify', help='J, B, Coulomb friction and Kt of a recording by least squares',
+        description='Linear least squares on the rotor balance and the armature equation '
+                    '(eq. 4), integrated over each step: total inertia J, viscous B, Coulomb '
+                    'Tc and a torque offset at the motor shaft, and Kt (= Ke from the '
+                    'armature, or --kt), each with a 95 %% confidence interval; a parameter '
+                    'the recording does not excite is reported as not identifiable, with '
+                    'the reason.  Writes identify.json, identify.png and identify.yaml (a '
+                    'parameters fragment).  docs/compare.md.')
+    p.add_argument('bag', metavar='BAG', help='run directory or bag')
+    p.add_argument('--out', metavar='DIR', help="where to write (default: the run's directory)")
+    p.add_argument('--config', metavar='PATH',
+                   help="the run's machine, for R (default: config.yaml of the run directory, "
+                        'else the built-in default machine)')
+    p.add_argument('--kt', type=float, metavar='N*m/A',
+                   help='a known torque constant (then the armature equation is not used)')
+    p.add_argument('--resistance', type=float, metavar='OHM',
+                   help='the armature resistance (default: the machine\'s motor.resistance)')
+    p.add_argument('--min-speed', type=float, metavar='RAD_PER_S',
+                   help='use only steps faster than this (default: a tenth of the largest '
+                        'speed recorded)')
+    p.add_argument('--json', action='store_true', help='print identify.json on stdout')
+    p.set_defaults(func=cmd_identify)
+
+
+def _identify_inputs(args):
+    """(recording, source, machine file or None), every bad value one CliError line."""
+    from ..analysis.analyze import AnalysisError, locate, read_bag
+    from ..analysis.identify import recording_from_trace
+    from ..model.machine import Machine
+    from ..model.params import check_option
+    if args.kt is not None:
+        check_option('--kt', args.kt, 'N*m/A', 0.0, 10.0, lo_open=True)
+    if args.resistance is not None:
+        check_option('--resistance', args.resistance, 'ohm', 0.0, 100.0, lo_open=True)
+    if args.min_speed is not None:
+        check_option('--min-speed', args.min_speed, 'rad/s', 0.0, 1e6)
+    try:
+        where = locate(args.bag, args.out, args.config)
+        run = read_bag(where.bag)
+    except AnalysisError as err:
+        raise CliError(str(err)) from None
+    machine = Machine.load(where.config) if where.config else Machine.default()
+    resistance = args.resistance
+    if resistance is None and args.kt is None:
+        resistance = machine['drive.motor'].resistance
+        if where.config is None:
+            warn('no config.yaml beside the bag: R of the default machine is assumed')
+    if not run.complete:
+        warn(f'{run.problem or "the bag is incomplete"}; what was recovered is used')
+    compliance = machine.get('load.compliance')
+    if compliance is not None and compliance.kind != 'rigid':
+        warn(f'load.compliance.kind = {compliance.kind}: the rotor balance assumes a rigid '
+             'transmission (J is then not one inertia)')
+    return recording_from_trace(run.trace, resistance), where
+
+
+def cmd_identify(args) -> int:
+    from ..analysis import identify as ident
+    from ..output import write_files
+    rec, where = _identify_inputs(args)
+    try:
+        result = ident.identify(rec, args.kt, args.min_speed)
+    except ident.IdentifyError as err:
+        raise CliError(f'{where.bag}: {err}') from None
+    summary = result.summary(where.bag)
+    fragment = ident.config_fragment(result, ident.load_terms(rec, result.used))
+
+    def write(name, path):
+        if name == 'identify.json':
+            _write_json(summary)(path)
+        elif name == 'identify.yaml':
+            with open(path, 'w', encoding='utf-8') as f:
+                f.write(fragment)
+        else:
+            ident.plot_identification(rec, result, path, f'identification from {where.name}')
+    write_files(where.out, ident.FILES, 'identify', write)
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2)
+        print()
+    else:
+        _print_identification(summary, where.out)
+    return 0
+
+
+def _print_identification(summary: dict, out: str) -> None:
+    print(f'Kt from {summary["kt_from"]}; {summary["steps_used"]} steps faster than '
+          f'{summary["min_speed_rad_per_s"]:.4g} rad/s')
+    for name, p in summary['parameters'].items():
+        if p['identifiable']:
+            lo, hi = p['ci95']
+            note = f'  ({p["note"]})' if p.get('note') else ''
+            print(f'{name:<3} {p["value"]:12.6g} {p["unit"]:<10} 95 % [{lo:.6g}, {hi:.6g}]'
+                  f'{note}')
+        else:
+            print(f'{name:<3} not identifiable: {p["reason"]}')
+    print(f'Stribeck: {summary["stribeck"]}')
+    print(f'written: {out}/{{identify.json,identify.png,identify.yaml}}')

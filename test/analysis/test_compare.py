@@ -147,7 +147,8 @@ def test_a_csv_that_is_not_text_and_a_missing_bag_are_one_line(run_dir, tmp_path
     binary = tmp_path / 'm.csv'
     binary.write_bytes(b'time_s,current_a\n\xff\xfe\x00')
     for args in ([str(run_dir), str(binary)], [str(tmp_path / 'none'), str(run_dir)],
-                 [str(run_dir), str(tmp_path / 'none.mcap')]):
+                 [str(run_dir), str(tmp_path / 'none.mcap')], ['', str(run_dir)],
+                 [str(run_dir), '']):
         assert cli.main(['compare', *args, '--out', str(tmp_path / 'o')]) == 2
         err = capsys.readouterr().err
         assert err.count('\n') == 1 and err.startswith('axis-sim: error: '), err

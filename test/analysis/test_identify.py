@@ -1,0 +1,196 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""axis-sim identify (analysis/identify.py): J, B, Coulomb and Kt from a recorded run.
+
+Independent truth: the run's own parameters, lumped at the motor shaft in closed form
+here (the coupling reflects ``T / (i eta_c)``, the screw ``(lead / 2 pi) F / eta_s``; eq.
+5-9), not by the model's code.  The bags are pure runs of a sine demand (the speed
+reverses, accelerates and cruises), with the encoder quantised (the default) and, in the
+noisy bags, seeded Gaussian noise added to the recorded current: the simulator has no
+current-noise option, so the noise is put into the bag the test writes.  The bearings
+are switched off in these machines: their Palmgren term grows as (nu n)^(2/3) and is
+neither viscous nor Coulomb (docs/compare.md).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from axis_drive_ros import cli
+from axis_drive_ros.analysis import identify as ident
+from axis_drive_ros.bag.messages import write_trace
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.scheduler import simulate
+
+GRAVITY = 9.80665
+EXCITING = {
+    'viscous': ['controller.demand.profile=sine', 'controller.demand.frequency=1',
+                'run.duration=3', 'drive.motor.viscous_friction=0.01',
+                'load.bearings.enabled=false'],
+    'default_friction': ['controller.demand.profile=sine', 'controller.demand.frequency=2',
+                         'run.duration=3', 'load.bearings.enabled=false',
+                         'load.slide.mass=450'],
+}
+CURRENT_NOISE_A = 0.05
+
+
+def truth(machine) -> dict:
+    """J, B, Tc at the motor shaft and Kt, in closed form from the machine's parameters."""
+    mot, cp = machine['drive.motor'], machine['load.coupling']
+    bs, sl = machine['load.ballscrew'], machine['load.slide']
+    screw = 1.0 / (cp.ratio * cp.efficiency)               # screw torque -> motor
+    lead = bs.lead / (2 * math.pi)
+    force = lead / bs.efficiency * screw                   # slide force -> motor
+    j = (mot.rotor_inertia + cp.driving_inertia + (cp.driven_inertia + bs.inertia)
+         * screw / cp.ratio + sl.mass * lead * force / cp.ratio)
+    b = mot.viscous_friction + bs.viscous_drag * screw / cp.ratio \
+        + sl.viscous_friction * lead * force / cp.ratio
+    coulomb = sl.friction_coefficient * (sl.mass * GRAVITY + sl.normal_load) + sl.seal_drag
+    tc = bs.preload_drag * screw + coulomb * force
+    return {'J': j, 'B': b, 'Tc': tc, 'Kt': mot.torque_constant}
+
+
+TOLERANCE = {'J': 0.02, 'B': 0.02, 'Tc': 0.05, 'Kt': 0.02}
+
+
+def write_run(machine, where, noise: float = 0.0, seed: int = 3):
+    """A run directory: the pure run's bag (with noise on the current) and its config."""
+    trace = simulate(machine)
+    if noise:
+        rng = np.random.default_rng(seed)
+        current = trace.outputs['drive']['current']
+        trace.outputs['drive']['current'] = current + rng.normal(0.0, noise, len(current))
+    where.mkdir()
+    write_trace(trace, str(where / 'bag'))
+    (where / 'config.yaml').write_text(machine.to_yaml())
+    return where
+
+
+@pytest.fixture(scope='module', params=[(name, noise) for name in EXCITING
+                                        for noise in (0.0, CURRENT_NOISE_A)],
+                ids=lambda p: f'{p[0]}-noise{p[1]:g}')
+def exciting_run(request, tmp_path_factory):
+    name, noise = request.param
+    machine = Machine.default().with_overrides(EXCITING[name])
+    assert machine['drive.encoder'].quantised
+    return machine, write_run(machine, tmp_path_factory.mktemp('identify') / 'run', noise)
+
+
+def test_a_sine_run_gives_back_its_parameters(exciting_run, capsys):
+    machine, run = exciting_run
+    assert cli.main(['identify', str(run)]) == 0
+    printed = capsys.readouterr().out
+    result = json.loads((run / 'identify.json').read_text())
+    true = truth(machine)
+    for name, tol in TOLERANCE.items():
+        p = result['parameters'][name]
+        assert p['identifiable'], (name, p)
+        assert p['value'] == pytest.approx(true[name], rel=tol), name
+        lo, hi = p['ci95']
+        assert lo < p['value'] < hi and hi - lo < 0.1 * abs(p['value']), name
+    assert result['kt_from'].startswith('Ke')
+    assert result['stribeck'].startswith('not yet')
+    assert 'not identifiable' not in printed and 'Kt' in printed
+    assert (run / 'identify.png').read_bytes().startswith(b'\x89PNG\r\n\x1a\n')
+
+
+def test_the_fragment_is_a_parameters_file_with_the_motors_share(exciting_run):
+    machine, run = exciting_run
+    if not (run / 'identify.yaml').exists():
+        assert cli.main(['identify', str(run)]) == 0
+    fitted = Machine.load(str(run / 'identify.yaml'))['drive.motor']
+    mot = machine['drive.motor']
+    assert fitted.torque_constant == pytest.approx(mot.torque_constant, rel=0.02)
+    assert fitted.back_emf_constant == fitted.torque_constant
+    assert fitted.rotor_inertia == pytest.approx(mot.rotor_inertia, rel=0.03)
+    # The motor's viscous share is what is left of B: a 2 % error of B is 2 % of it at
+    # b_m = 0.01, 20 % of the load's 1.6e-4 at the default 1e-3.
+    assert fitted.viscous_friction == pytest.approx(mot.viscous_friction,
+                                                    abs=0.02 * truth(machine)['B'])
+
+
+def test_a_known_kt_replaces_the_armature_equation(exciting_run):
+    machine, run = exciting_run
+    out = run.parent / 'given_kt'
+    assert cli.main(['identify', str(run), '--kt', '0.6', '--out', str(out), '--json']) == 0
+    result = json.loads((out / 'identify.json').read_text())
+    assert result['kt_from'] == 'given' and 'Ke' not in result['parameters']
+    assert result['parameters']['J']['value'] == pytest.approx(truth(machine)['J'], rel=0.02)
+
+
+@pytest.fixture(scope='module')
+def trapezoid_run(tmp_path_factory):
+    machine = Machine.default().with_overrides(['load.bearings.enabled=false'])
+    return machine, write_run(machine, tmp_path_factory.mktemp('identify') / 'trapezoid')
+
+
+def test_a_run_that_never_reverses_reports_coulomb_not_identifiable(trapezoid_run, capsys):
+    machine, run = trapezoid_run
+    assert cli.main(['identify', str(run)]) == 0
+    printed = capsys.readouterr().out
+    result = json.loads((run / 'identify.json').read_text())
+    tc = result['parameters']['Tc']
+    assert not tc['identifiable'] and 'value' not in tc
+    assert 'never reverses' in tc['reason'] and 'condition number' in tc['reason']
+    assert 'Tc  not identifiable: the speed never reverses' in printed
+    t0 = result['parameters']['T0']
+    assert 'includes Tc' in t0['note']
+    assert t0['value'] == pytest.approx(truth(machine)['Tc'], rel=0.05)   # it absorbed Tc
+    assert result['regressions']['rotor']['condition_number'] > ident.MAX_CONDITION
+    assert result['parameters']['J']['value'] == pytest.approx(truth(machine)['J'], rel=0.02)
+    assert 'Tc = not identifiable' in (run / 'identify.yaml').read_text()
+
+
+def synthetic(speed, current, voltage=None, dt=1e-3):
+    angle = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * dt)))
+    return ident.Recording(dt, current, speed, angle, voltage, 0.5 if voltage is not None
+                           else None)
+
+
+def test_a_constant_speed_leaves_the_inertia_unidentified():
+    n = 500
+    speed = np.full(n, 50.0)
+    rng = np.random.default_rng(0)
+    current = 1.2 + rng.normal(0.0, 0.01, n)
+    voltage = 0.5 * current + 0.6 * speed
+    result = ident.identify(synthetic(speed, current, voltage))
+    j = result.estimates['J']
+    assert not j.identified and 'constant speed' in j.reason
+    assert result.estimates['Kt'].value == pytest.approx(0.6, rel=1e-3)
+
+
+def test_without_voltage_or_kt_only_the_ratios_are_identified():
+    t = np.arange(3000) * 1e-3
+    speed = 60.0 * np.sin(2 * np.pi * t)
+    accel = 120.0 * np.pi * np.cos(2 * np.pi * t)
+    kt, j, b, tc = 0.6, 4e-3, 1e-2, 0.7
+    current = (j * accel + b * speed + tc * np.sign(speed)) / kt
+    result = ident.identify(synthetic(speed, current))
+    assert not result.estimates['Kt'].identified
+    reason = result.estimates['J'].reason
+    assert 'J/Kt = ' in reason
+    ratio = float(reason.split('J/Kt = ')[1].split()[0])
+    assert ratio == pytest.approx(j / kt, rel=1e-3)
+
+
+@pytest.mark.parametrize('args, text', [
+    (['--kt', '-1'], '--kt = -1'),
+    (['--resistance', '0'], '--resistance = 0'),
+    (['--min-speed', '1e5'], 'steps faster than'),
+])
+def test_bad_options_are_one_line_and_nothing_is_written(trapezoid_run, tmp_path, capsys,
+                                                         args, text):
+    _, run = trapezoid_run
+    out = tmp_path / 'out'
+    assert cli.main(['identify', str(run), '--out', str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and text in err and 'Traceback' not in err
+    assert not out.exists()
+
+
+def test_a_missing_bag_is_one_line(tmp_path, capsys):
+    assert cli.main(['identify', str(tmp_path / 'none')]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'no such bag' in err
