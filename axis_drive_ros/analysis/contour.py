@@ -66,9 +66,13 @@ def path_distance(points, segments: list[Segment]) -> tuple[np.ndarray, np.ndarr
     path = moves(segments)
     if not path:
         raise ValueError('the program does not move in XY: no path to measure against')
-    distances = np.stack([segment_distance(points, seg) for seg in path])
-    nearest = np.argmin(distances, axis=0)
-    return distances[nearest, np.arange(distances.shape[1])], nearest
+    best = segment_distance(points, path[0])
+    nearest = np.zeros(len(best), dtype=np.int64)
+    for index, seg in enumerate(path[1:], start=1):   # a running minimum: memory O(points)
+        distance = segment_distance(points, seg)
+        closer = distance < best
+        best[closer], nearest[closer] = distance[closer], index
+    return best, nearest
 
 
 def corner_overshoot(points, segments: list[Segment], min_angle_deg: float = 1.0) -> list[dict]:

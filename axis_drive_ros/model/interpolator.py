@@ -309,19 +309,21 @@ class Interpolator:
     def sample(self, steps: np.ndarray | None = None) -> Demand:
         """The demand at steps ``steps`` (default: 0 to the first step at or after the end).
 
-        From the end on every axis holds the program's last point, exactly.
+        From the end on every axis holds the program's last point, exactly, before step
+        0 its first.  Any steps, in any order: each sample is computed on its own (one
+        step at a time gives the same bits as all at once).
         """
         if steps is None:
             steps = np.arange(math.ceil(self.duration / self.dt) + 1)
         steps = np.asarray(steps, dtype=np.int64)
         t = steps * self.dt
         position = np.tile(self._final_point(), (len(t), 1))
+        if self.segments:
+            position[t < 0] = self.segments[0].start
         velocity, acceleration = np.zeros_like(position), np.zeros_like(position)
         which = np.searchsorted(self.starts, t, side='right') - 1
-        for i, seg in enumerate(self.segments):
-            here = which == i
-            if not here.any():
-                continue
+        for i, here in _groups(which, len(self.segments)):
+            seg = self.segments[i]
             tau = t[here] - self.starts[i]
             if self.profiles[i] is None:
                 position[here] = seg.start
@@ -332,6 +334,16 @@ class Interpolator:
 
     def _final_point(self) -> np.ndarray:
         return np.array(self.segments[-1].end if self.segments else (0.0, 0.0, 0.0))
+
+
+def _groups(which: np.ndarray, count: int):
+    """(i, indices of ``which`` equal to i) for each i in [0, count) that occurs."""
+    order = np.argsort(which, kind='stable')
+    ordered = which[order]
+    present = np.unique(ordered[(ordered >= 0) & (ordered < count)])
+    lo = np.searchsorted(ordered, present, side='left')
+    hi = np.searchsorted(ordered, present, side='right')
+    return [(int(i), order[a:b]) for i, a, b in zip(present, lo, hi)]
 
 
 def path_point(seg: Segment, s, v, a):

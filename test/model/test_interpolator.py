@@ -156,3 +156,17 @@ def test_time_is_the_integer_step_count_times_dt():
     demand = Interpolator(parse('G1 X10 F600'), EQUAL, DT).sample()
     assert demand.steps.dtype.kind == 'i'
     assert np.array_equal(demand.time, np.arange(len(demand.steps)) * DT)
+
+
+def test_one_step_at_a_time_gives_the_same_bits_as_all_at_once():
+    interpolator = Interpolator(parse(PROGRAMS['rapids, dwell, feed']), UNEQUAL, DT)
+    whole = interpolator.sample()
+    rng = np.random.default_rng(3)
+    for k in [*rng.choice(whole.steps, 60, replace=False), 0, whole.steps[-1]]:
+        one = interpolator.sample(np.array([k]))
+        for name in ('position', 'velocity', 'acceleration'):
+            assert np.array_equal(getattr(one, name)[0], getattr(whole, name)[k]), (k, name)
+    shuffled = rng.permutation(whole.steps)
+    assert np.array_equal(interpolator.sample(shuffled).position, whole.position[shuffled])
+    before = interpolator.sample(np.array([-3, -1]))
+    assert (before.position == interpolator.segments[0].start).all()
