@@ -390,8 +390,10 @@ def plot_identification(rec: Recording, result: Identification, path: str, title
                            gridspec_kw={'width_ratios': (3, 2)})
     for row, (label, fit) in zip(ax, fits):
         t = result.time[1:][result.used] if fit is result.rotor else result.time[1:]
+        gaps = np.flatnonzero(np.diff(t) > 1.5 * rec.dt) + 1      # no line across a gap
         row[0].plot(t, fit.target, '.', ms=2, label='measured')
-        row[0].plot(t, fit.fitted, lw=0.8, label='fitted')
+        row[0].plot(np.insert(t, gaps, np.nan), np.insert(fit.fitted, gaps, np.nan), lw=0.8,
+                    label='fitted')
         row[0].set_ylabel(label, fontsize=8)
         row[0].legend(loc='best', fontsize=7)
         row[1].plot(t, fit.target - fit.fitted, '.', ms=2, color='C3')
