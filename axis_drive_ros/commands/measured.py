@@ -91,7 +91,7 @@ def add_identify(subparsers) -> None:
         description='Linear least squares on the rotor balance and the armature equation '
                     '(eq. 4), integrated over each step: total inertia J, viscous B, Coulomb '
                     'Tc and a torque offset at the motor shaft, and Kt (= Ke from the '
-                    'armature, or --kt), each with a 95 %% confidence interval; a parameter '
+                    'armature, or --kt), each with a 95 % confidence interval; a parameter '
                     'the recording does not excite is reported as not identifiable, with '
                     'the reason.  Writes identify.json, identify.png and identify.yaml (a '
                     'parameters fragment).  docs/compare.md.')
