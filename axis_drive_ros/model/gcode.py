@@ -345,3 +345,44 @@ def _centre_from_offset(offset, start, end, name: str):
     ux, uy = dx / chord, dy / chord
     along = (centre[0] - start[0]) * ux + (centre[1] - start[1]) * uy - chord / 2.0
     return (centre[0] - along * ux, centre[1] - along * uy)
+
+
+def circle_test_program(radius: float, feed: float, clockwise: bool = False,
+                        centre: tuple[float, float] = (0.0, 0.0),
+                        overrun_deg: float = 90.0) -> tuple[str, int]:
+    """The ISO 230-4 circular test as a program in the subset, and the measured circle's line.
+
+    A rapid to the lead-in's start, a lead-in arc of ``overrun_deg``, the full circle
+    measured (starting and ending at angle 0, +X of ``centre``), a lead-out arc of
+    ``overrun_deg``: the arcs meet tangentially on one circle, so the path speed is the
+    feed all through the measured circle and the starting and stopping happen outside it.
+
+    Parameters
+    ----------
+    radius, centre : m
+        The nominal circle.
+    feed : m/s
+        Path speed around it.
+    clockwise : bool
+        G2 if True, else G3.
+    overrun_deg : float
+        Angle of the lead-in and of the lead-out arc, in (0, 180] deg.
+    """
+    if not 0.0 < overrun_deg <= 180.0:
+        raise ValueError(f'overrun_deg = {overrun_deg!r}: must be in (0, 180] deg')
+    turn = -1.0 if clockwise else 1.0
+    cx, cy = centre[0] / MM, centre[1] / MM
+    r = radius / MM
+
+    def at(deg):
+        angle = math.radians(deg)
+        return cx + r * math.cos(angle), cy + r * math.sin(angle)
+    code = 'G2' if clockwise else 'G3'
+    x0, y0 = at(-turn * overrun_deg)
+    x1, y1 = at(turn * overrun_deg)
+    lines = ['G21 G90 G17 (ISO 230-4 circular test)',
+             f'G0 X{x0:.6f} Y{y0:.6f}',
+             f'{code} X{cx + r:.6f} Y{cy:.6f} I{cx - x0:.6f} J{cy - y0:.6f} F{feed * 60e3:.6f}',
+             f'{code} I{-r:.6f} J0 (measured)',
+             f'{code} X{x1:.6f} Y{y1:.6f} I{-r:.6f} J0']
+    return '\n'.join(lines) + '\n', 4

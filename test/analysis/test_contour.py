@@ -10,6 +10,7 @@ import pytest
 from axis_drive_ros.analysis.contour import (
     circular_deviation,
     corner_overshoot,
+    first_order_circle,
     fit_ellipse,
     following_error,
     least_squares_circle,
@@ -230,3 +231,26 @@ def test_mismatched_gains_make_the_analytic_ellipse(kv_x, kv_y, lagging):
     # (A != B), which turns it by a few degrees: tan 2 alpha = -2 A B sin d / (A^2 - B^2).
     assert got['angle_deg'] == pytest.approx(135.0 if lagging == 'y' else 45.0, abs=5.0)
     assert (got['centre_x'], got['centre_y']) == pytest.approx((0.0, 0.0), abs=1e-12)
+
+
+@pytest.mark.parametrize('kv_x, kv_y', [(30.0, 25.0), (25.0, 30.0), (20.0, 20.0)])
+def test_the_predicted_first_order_circle_is_the_fitted_one(kv_x, kv_y):
+    speed = 0.1
+    t = np.arange(60000) * 1e-4
+    t = t[t > 1.0]
+    points = np.column_stack([first_order_loop(kv_x, R, speed, t, 'x'),
+                              first_order_loop(kv_y, R, speed, t, 'y')])
+    got = fit_ellipse(points)
+    predicted = first_order_circle(R, speed, kv_x, kv_y)
+    assert predicted['major'] == pytest.approx(got['major'], rel=1e-9)
+    assert predicted['minor'] == pytest.approx(got['minor'], rel=1e-9)
+    # Equal area: pi R_eq^2 is the enclosed area (the shoelace sum over one period).
+    x, y = points[:31416].T                     # one period, 2 pi / (v/R) = pi s
+    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    assert R - math.sqrt(area / math.pi) == pytest.approx(predicted['radius_loss'], rel=1e-3)
+    if kv_x == kv_y:
+        assert math.isnan(predicted['angle_deg'])
+        loss = R * (1 - 1 / math.sqrt(1 + (speed / (R * kv_x)) ** 2))
+        assert predicted['radius_loss'] == pytest.approx(loss, rel=1e-12)
+    else:
+        assert predicted['angle_deg'] == pytest.approx(got['angle_deg'], abs=1e-3)

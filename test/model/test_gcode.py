@@ -151,3 +151,19 @@ def test_comments_blank_lines_and_line_numbers_move_nothing():
 
 def test_a_move_to_where_it_is_makes_no_segment():
     assert parse('G1 X0 Y0 F100') == []
+
+
+@pytest.mark.parametrize('clockwise', [False, True])
+def test_the_circle_test_program_measures_one_full_circle_between_overruns(clockwise):
+    from axis_drive_ros.model.gcode import circle_test_program
+    text, measured = circle_test_program(0.05, 0.05, clockwise, centre=(0.01, 0.02))
+    segments = parse(text)
+    assert [s.kind for s in segments] == ['line', 'arc', 'arc', 'arc']
+    lead_in, circle, lead_out = segments[1:]
+    assert circle.line == measured
+    assert close(circle.start, (0.06, 0.02, 0.0)) and close(circle.end, circle.start)
+    assert close(circle.centre, (0.01, 0.02)) and circle.radius == pytest.approx(0.05)
+    assert abs(circle.sweep) == pytest.approx(2 * math.pi) and circle.feed == 0.05
+    for arc in (lead_in, lead_out):
+        assert arc.clockwise is clockwise and abs(arc.sweep) == pytest.approx(math.pi / 2)
+        assert close(arc.centre, (0.01, 0.02), 1e-9)

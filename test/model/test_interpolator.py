@@ -170,3 +170,18 @@ def test_one_step_at_a_time_gives_the_same_bits_as_all_at_once():
     assert np.array_equal(interpolator.sample(shuffled).position, whole.position[shuffled])
     before = interpolator.sample(np.array([-3, -1]))
     assert (before.position == interpolator.segments[0].start).all()
+
+
+@pytest.mark.parametrize('clockwise', [False, True])
+def test_the_circle_test_runs_the_measured_circle_at_the_feed(clockwise):
+    from axis_drive_ros.model.gcode import circle_test_program
+    text, measured = circle_test_program(0.05, 0.05, clockwise)
+    segments = parse(text)
+    interpolator = Interpolator(segments, EQUAL, DT)
+    index = [s.line for s in segments].index(measured)
+    demand = interpolator.sample()
+    on_circle = ((demand.time >= interpolator.starts[index])
+                 & (demand.time < interpolator.starts[index + 1]))
+    speed = np.linalg.norm(demand.velocity[on_circle], axis=1)
+    assert speed == pytest.approx(np.full(speed.size, 0.05), rel=1e-12)
+    assert on_circle.sum() == pytest.approx(2 * math.pi * 0.05 / 0.05 / DT, abs=1)
