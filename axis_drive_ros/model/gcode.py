@@ -214,6 +214,8 @@ def _execute(words: dict[str, float], state: _Modal, number: int) -> list[Segmen
         state.feed = words['F'] * state.scale / 60.0
     if 'G4' in words:
         return [_dwell(words, state, number)]
+    if 'P' in words:
+        raise _Refusal('P only with G4 (dwell seconds)')
     for code in (0, 1, 2, 3):
         if f'G{code}' in words:
             state.motion = code
@@ -235,7 +237,7 @@ def _one_per_group(words: dict[str, float]) -> None:
 
 
 def _dwell(words: dict[str, float], state: _Modal, number: int) -> Segment:
-    extra = sorted(set(words) - {'G4', 'P', 'F'} - {w for w in words if w.startswith('G')})
+    extra = [w for w in words if w not in ('P', 'F') and not w.startswith('G')]
     if extra:
         raise _Refusal(f"G4 takes only P (seconds), not {', '.join(extra)}")
     if 'P' not in words:
@@ -247,8 +249,6 @@ def _dwell(words: dict[str, float], state: _Modal, number: int) -> Segment:
 
 
 def _move(words: dict[str, float], state: _Modal, number: int) -> list[Segment]:
-    if 'P' in words:
-        raise _Refusal('P only with G4 (dwell seconds)')
     if state.motion is None:
         raise _Refusal('coordinates without a motion mode: G0, G1, G2 or G3 first')
     if state.motion != 0 and state.feed is None:

@@ -115,6 +115,8 @@ REFUSALS = [
     ('G4 P-1', 1, 'dwell must be >= 0'),
     ('X10', 1, 'without a motion mode'),
     ('G1 X10 F100 P1', 1, 'P only with G4'),
+    ('G1 X10 F100\nP5', 2, 'P only with G4'),        # not ignored on a line without a move
+    ('G1 F100 P2', 1, 'P only with G4'),
     ('G1 X10 R5 F100', 1, 'only with G2/G3'),
     ('G2 X10 R0 F100', 1, 'R0'),
     ('G2 R5 F100', 1, 'ends where it starts'),
