@@ -254,3 +254,30 @@ def test_the_predicted_first_order_circle_is_the_fitted_one(kv_x, kv_y):
         assert predicted['radius_loss'] == pytest.approx(loss, rel=1e-12)
     else:
         assert predicted['angle_deg'] == pytest.approx(got['angle_deg'], abs=1e-3)
+
+
+def euler_position_loop(demand, kv, dt):
+    """x_k+1 = x_k + Kv dt (x*_k - x_k) per axis: at a constant speed v the following
+    error settles at exactly v/Kv."""
+    actual = np.zeros_like(demand)
+    actual[0] = demand[0]
+    for k in range(len(demand) - 1):
+        actual[k + 1] = actual[k] + np.asarray(kv) * dt * (demand[k] - actual[k])
+    return actual
+
+
+@pytest.mark.parametrize('kv_x, kv_y', [(30.0, 30.0), (30.0, 20.0)])
+def test_a_lag_along_the_path_is_a_following_error_not_a_contour_error(kv_x, kv_y):
+    from axis_drive_ros.model.interpolator import AxisLimits, Interpolator
+    segments = parse('G1 X100 Y100 F3000')
+    limits = {axis: AxisLimits(velocity=0.1, acceleration=2.0, jerk=200.0) for axis in 'xy'}
+    demand = Interpolator(segments, limits, 1e-3).sample()
+    actual = euler_position_loop(demand.position[:, :2], [kv_x, kv_y], 1e-3)
+    cruise = np.isclose(np.linalg.norm(demand.velocity, axis=1), 0.05, rtol=1e-12, atol=0)
+    cruise &= demand.time > demand.time[np.argmax(cruise)] + 1.0   # the loop settled too
+    v_axis = 0.05 / math.sqrt(2)
+    lag = following_error(demand.position[cruise, :2], actual[cruise])
+    assert lag['max_abs'] == pytest.approx([v_axis / kv_x, v_axis / kv_y], rel=1e-6)
+    contour, _ = path_distance(actual[cruise], segments)
+    expected = abs(v_axis / kv_x - v_axis / kv_y) / math.sqrt(2)
+    assert contour == pytest.approx(np.full(contour.size, expected), abs=1e-9)
