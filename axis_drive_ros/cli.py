@@ -98,15 +98,6 @@ def participant_commands(args) -> dict[str, list[str]]:
     return commands
 
 
-def check_cutting_profile(machine: Machine, mode: str) -> None:
-    """A cutting force profile plays in the pure scheduler only (it has no node yet)."""
-    profile = machine['cutting_force.cutting'].profile
-    if profile != 'none' and mode != 'pure':
-        raise CliError(f'cutting_force.cutting.profile={profile}: a profile is played by '
-                       f'--mode pure only, not --mode {mode}; in the ROS modes any node may '
-                       'publish geometry_msgs/WrenchStamped on cutting_force')
-
-
 def progress_bar(total_steps: int, dt: float, enabled: bool):
     """A tqdm bar showing sim time, steps/s and real-time factor; None when disabled."""
     if not enabled:
@@ -187,7 +178,6 @@ def cmd_run(args) -> int:
     machine = load_machine(args, ros_sets)
     node_params = run_node_params(args, given)
     commands = participant_commands(args)
-    check_cutting_profile(machine, args.mode)
     warning = long_run_warning(machine, args.mode, args.out)
     if warning:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)

@@ -33,6 +33,7 @@ from .model.params import ParameterError
 PARTICIPANTS = list(system.PARTICIPANTS)
 OBSERVERS = list(system.OBSERVERS)
 NODES = system.NODES
+"""The nodes of every run; a run with an optional module has its node too (:func:`run_nodes`)."""
 DEFAULT_NAMESPACE = '/x_axis'
 BAG = 'bag'
 RECORDER_STATS = 'recorder.stats.json'
@@ -76,10 +77,25 @@ SET_BY_THE_RUNNER = {'recorder': ('output', 'stats_file'),
 """Node parameters a run sets itself (its bag, the nodes it starts)."""
 
 
+def run_participants(machine: Machine) -> list[str]:
+    """The participants the clock waits for: the module hosts, the optional ones configured."""
+    return PARTICIPANTS + list(machine.optional_modules())
+
+
+def run_nodes(optional=()) -> tuple[str, ...]:
+    """The nodes a run starts, in order: :data:`NODES` with the ``optional`` modules' hosts.
+
+    A run starts those its machine has (``machine.optional_modules()``); the launch file
+    starts all of them, and one without its module in the run exits at once (status 0).
+    """
+    return (*PARTICIPANTS, *optional, system.CLOCK, *OBSERVERS)
+
+
 def node_parameter_table() -> dict[str, dict]:
     """Node -> {name: NodeParameter}: what each node declares besides the machine."""
     from .nodes import declarations as declared
-    tables = {name: declared.HOST_PARAMETERS for name in PARTICIPANTS}
+    tables = {name: declared.HOST_PARAMETERS
+              for name in (*PARTICIPANTS, *system.OPTIONAL_NODES)}
     tables.update(lockstep_clock=declared.CLOCK_PARAMETERS, recorder=declared.RECORDER_PARAMETERS)
     return {node: {p.name: p for p in table} for node, table in tables.items()}
 
@@ -170,9 +186,13 @@ def config_text(machine: Machine, node_params: dict | None = None) -> str:
 
 
 def write_params(machine: Machine, path: str, extra: dict | None = None,
-                 participants=PARTICIPANTS) -> str:
-    """The run's ROS 2 parameters file: the machine plus the clock's participants."""
+                 participants=None) -> str:
+    """The run's ROS 2 parameters file: the machine plus the clock's participants.
+
+    ``participants`` default to :func:`run_participants`.
+    """
     extra = dict(extra or {})
+    participants = run_participants(machine) if participants is None else participants
     extra[system.CLOCK] = {'participants': list(participants), 'observers': OBSERVERS,
                            **extra.get(system.CLOCK, {})}
     with open(path, 'w', encoding='utf-8') as f:
@@ -306,16 +326,17 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
     log_dir = log_dir or workdir
     stats = os.path.join(log_dir, RECORDER_STATS)
     extra = recorder_params(extra_params, os.path.join(workdir, BAG), stats)
-    added = [name for name in commands if name not in PARTICIPANTS]
+    participants = run_participants(machine)
+    added = [name for name in commands if name not in participants]
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra,
-                          PARTICIPANTS + added)
+                          participants + added)
     args = ros_args(params, namespace)
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
     shm_locks: set[str] = set()   # the Fast DDS lock files the nodes held (see shm.py)
     scanned = [0.0]
     try:
-        for name in (*NODES, *added):
+        for name in (*run_nodes(machine.optional_modules()), *added):
             logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'w+', encoding='utf-8')
             own = ['-r', f'__node:={name}'] if name in commands else []
             procs[name] = start_node(name, args + own, logs[name], command=commands.get(name))
@@ -467,10 +488,11 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params, sink):
     extra = recorder_params(extra_params, os.path.join(workdir, BAG))
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra)
     with ros_session(ros_args(params, namespace), signal_handlers=False):
-        factories = {**{p: functools.partial(ModuleHost, p) for p in PARTICIPANTS},
+        names = run_nodes(machine.optional_modules())
+        factories = {**{p: functools.partial(ModuleHost, p) for p in run_participants(machine)},
                      system.CLOCK: LockstepClock, 'recorder': Recorder}   # it opens the bag
-        nodes = [create_node(name, factories[name]) for name in NODES]
-        clock, recorder = nodes[NODES.index(system.CLOCK)], nodes[NODES.index('recorder')]
+        nodes = [create_node(name, factories[name]) for name in names]
+        clock, recorder = nodes[names.index(system.CLOCK)], nodes[names.index('recorder')]
         executor = EventsExecutor()
         for n in nodes:
             executor.add_node(n)

@@ -93,7 +93,7 @@
       torsional_damping: 0.1  # [0, 1e+06] N*m*s/rad; c_t, belt torsional damping at the driven pulley (kind torsional) [damping ratio 0.02-0.1 of the belt mode]
     # node cutting_force
     cutting:
-      profile: none  # one of none, step, pulses, csv; cutting force profile (none: no cutting_force participant, the force is zero)
+      profile: none  # one of none, step, pulses, csv; cutting force profile, played by the cutting_force node (none: no such node; any node may publish the force, else it is zero)
       force: 200.0  # [-1e+06, 1e+06] N; step: the force from start_time on; pulses: a tooth's peak force [feed force of a light face-milling cut, 0.1-1 kN]
       start_time: 0.2  # [0, 1e+06] s; time at which the cut starts
       tooth_frequency: 100.0  # (0, 100000] Hz; pulses: tooth-passing frequency (spindle speed times teeth) [3000 rpm, 2 teeth]

@@ -5,7 +5,8 @@
 Usage: ``ros2 launch axis_drive_ros axis.launch.py [namespace:=x_axis] [params_file:=PATH]
 [bag:=DIR]``: every node of the runner's table (controller, drive, load, the lockstep
 clock and the recorder, writing DIR; by default ``axis_bag_YYYY_MM_DD-HH_MM_SS``, a new
-name each launch as ``ros2 bag record`` gives).  A node that ends with an error shuts the
+name each launch as ``ros2 bag record`` gives), and the cutting_force node, which plays
+the file's ``cutting.profile`` or, with ``none``, exits at once with status 0.  A node that ends with an error shuts the
 whole launch down, and ``ros2 launch`` exits with status 1.
 """
 
@@ -19,7 +20,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from axis_drive_ros.nodes.recorder import default_output
-from axis_drive_ros.runner import NODES
+from axis_drive_ros.model.system import OPTIONAL_NODES
+from axis_drive_ros.runner import run_nodes
 
 PACKAGE = 'axis_drive_ros'
 
@@ -52,7 +54,7 @@ def generate_launch_description():
     namespace = LaunchConfiguration('namespace')
     params_file = LaunchConfiguration('params_file')
     bag = LaunchConfiguration('bag')
-    nodes = [axis_node(name, params_file, namespace, bag) for name in NODES]
+    nodes = [axis_node(name, params_file, namespace, bag) for name in run_nodes(OPTIONAL_NODES)]
     return LaunchDescription([
         DeclareLaunchArgument('namespace', default_value='x_axis',
                               description='axis namespace of every node and topic'),

@@ -113,19 +113,6 @@ def test_a_bad_csv_profile_is_one_line_naming_it(tmp_path, text, problem):
     assert '\n' not in str(err.value)
 
 
-def test_a_profile_in_a_ros_mode_is_refused_in_one_line(tmp_path):
-    r = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode',
-                        'in-process', '--out', str(tmp_path / 'run'), '--set',
-                        'cutting_force.cutting.profile=step'],
-                       capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2
-    assert r.stderr.strip().splitlines() == [
-        'axis-sim: error: cutting_force.cutting.profile=step: a profile is played by --mode '
-        'pure only, not --mode in-process; in the ROS modes any node may publish '
-        'geometry_msgs/WrenchStamped on cutting_force']
-    assert not (tmp_path / 'run').exists()
-
-
 PUBLISHER = textwrap.dedent('''
     import rclpy
     from geometry_msgs.msg import WrenchStamped
@@ -161,3 +148,38 @@ def test_a_ros_run_applies_the_latest_published_force(tmp_path):
     steady = slice(2500, 2900)
     expected = force * motor_torque_per_newton(machine)
     assert np.mean(torque[steady] - free[steady]) == pytest.approx(expected, rel=0.01)
+
+
+def test_a_step_played_by_the_cutting_force_node_in_processes_mode(tmp_path):
+    # The must-show in a ROS run: the cutting_force node plays the step, the load applies
+    # it; the steady motor torque in the bag (read with rosbags) changes by
+    # F lead / (2 pi eta i) against the same run without a cut.
+    force = 400.0
+    machine = Machine.default().with_overrides(CRUISE)
+    free = simulate(machine)['drive.motor_torque']
+    runner.run_processes(with_step(machine, force), str(tmp_path))
+    bag = signals(tmp_path / runner.BAG)
+    _, torque = bag['/x_axis/velocity:motor_torque']
+    stamps, applied = bag['/x_axis/load/torques:force_cutting']
+    np.testing.assert_array_equal(applied, np.where(stamps >= round(STEP_AT * 1e9), force, 0.0))
+    expected = force * motor_torque_per_newton(machine)
+    assert np.mean(torque[STEADY] - free[STEADY]) == pytest.approx(expected, rel=0.01)
+    assert '/x_axis/cutting_force' not in {k.split(':')[0] for k in bag}   # JointState only
+
+
+def test_another_publisher_beside_the_cutting_force_node_stops_the_run(tmp_path):
+    # With a profile the cut is the node's alone: a second publisher on cutting_force
+    # would make the run depend on when its messages come, so the load stops the run,
+    # naming the topic (a VOLATILE publisher, ros2 topic pub's default, cannot even reach
+    # the lockstep subscription: it is counted all the same).
+    machine = with_step(Machine.default().with_overrides(['run.duration=4.0']), 300.0)
+    cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(force=800.0)])
+    try:
+        with pytest.raises(runner.RunFailed) as err:
+            runner.run_processes(machine, str(tmp_path))
+    finally:
+        cutter.terminate()
+        cutter.wait(timeout=10)
+    assert "node 'load' failed" in str(err.value)
+    assert 'cutting_force: 2 publishers, while the cutting_force node plays the configured ' \
+        'profile' in str(err.value)

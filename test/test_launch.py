@@ -20,6 +20,7 @@ import types
 import pytest
 
 from axis_drive_ros import runner
+from axis_drive_ros.model.system import OPTIONAL_NODES
 
 
 class Action:
@@ -52,7 +53,8 @@ def launch_file(monkeypatch):
 def test_launch_file_starts_the_runners_nodes_with_the_config(launch_file):
     actions = launch_file['generate_launch_description']()
     nodes = [a.kwargs for a in actions if 'executable' in a.kwargs]
-    assert tuple(n['executable'] for n in nodes) == runner.NODES
+    # Every optional module's node too: it exits at once when the file has not its module.
+    assert tuple(n['executable'] for n in nodes) == runner.run_nodes(OPTIONAL_NODES)
     assert all(n['package'] == 'axis_drive_ros' and n['name'] == n['executable']
                and n['namespace'] == '$namespace' for n in nodes)
     by_name = {n['executable']: n for n in nodes}

@@ -80,24 +80,29 @@ def test_the_fields_follow_the_units():
 
 
 def test_the_parameter_sections_are_the_system_tables():
-    optional = tuple(spec.name for spec in system.OPTIONAL)   # the cut: no node
+    optional = system.OPTIONAL_NODES   # the cut's
     assert tuple(SECTIONS) == ('run', *NAMES, *optional)
     for spec in system.MODULES + system.OPTIONAL:
         assert SECTIONS[spec.name] == spec.parameters
     assert set(COMPONENT_SECTION.values()) == set(NAMES + optional)
-    assert set(OTHER_NODES) == set(system.EXECUTABLES) - set(NAMES)
+    assert set(OTHER_NODES) == set(system.EXECUTABLES) - set(NAMES) - set(optional)
 
 
 def test_the_runners_nodes_are_the_system_tables():
     assert runner.NODES == system.NODES == (*NAMES, 'lockstep_clock', 'recorder')
     assert runner.PARTICIPANTS == list(NAMES)
-    assert set(runner.node_parameter_table()) == set(system.NODES)
+    assert set(runner.node_parameter_table()) == {*system.NODES, *system.OPTIONAL_NODES}
+    # A run starts an optional module's node only when its machine has the module.
+    assert system.OPTIONAL_NODES == tuple(spec.name for spec in system.OPTIONAL)
+    assert runner.run_nodes() == system.NODES
+    assert runner.run_nodes(system.OPTIONAL_NODES) == (
+        *NAMES, *system.OPTIONAL_NODES, 'lockstep_clock', 'recorder')
 
 
 def test_the_launch_file_starts_the_system_tables_nodes(launch_file):  # noqa: F811
     actions = launch_file['generate_launch_description']()
     assert tuple(a.kwargs['executable'] for a in actions if 'executable' in a.kwargs) == \
-        system.NODES
+        runner.run_nodes(system.OPTIONAL_NODES)
 
 
 def test_the_installed_executables_are_the_system_tables():

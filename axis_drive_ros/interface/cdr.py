@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""The CDR of the three lockstep message types, in pure Python: layout, canonical form, codec.
+"""The CDR of the lockstep message types, in pure Python: layout, canonical form, codec.
 
 A serialized message is a 4-byte encapsulation header (``00 01 00 00`` for little-endian
 CDR) and the body, each field aligned to its size *relative to the body*.  Both recorded
@@ -27,6 +27,8 @@ JOINT_STATE = 'sensor_msgs/msg/JointState'
 CLOCK = 'rosgraph_msgs/msg/Clock'
 HEADER = 'std_msgs/msg/Header'
 """Not recorded; the lockstep done report (see :mod:`axis_drive_ros.interface.wire`)."""
+WRENCH_STAMPED = 'geometry_msgs/msg/WrenchStamped'
+"""Not recorded; the cutting force (see :data:`~axis_drive_ros.interface.topics.CUTTING_TOPIC`)."""
 SHARE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'share')
 """The ``.msg`` and ``.json`` files of these types as ROS installs them (a copy)."""
 LITTLE_ENDIAN = b'\x00\x01\x00\x00'
@@ -36,6 +38,7 @@ LAYOUTS = {
     CLOCK: ('time',),
     HEADER: ('time', 'string'),
     JOINT_STATE: ('time', 'string', 'string[]', 'float64[]', 'float64[]', 'float64[]'),
+    WRENCH_STAMPED: ('time', 'string', *('float64',) * 6),   # force x y z, torque x y z
 }
 
 
@@ -81,6 +84,10 @@ def layout(type_name: str, data: bytes):
                 for _ in range(count()):
                     n = count()
                     pos += n
+            elif field == 'float64':
+                align(8)
+                values.append((4 + pos, 4 + pos + 8))
+                pos += 8
             elif field == 'float64[]':
                 n = count()
                 if n:
@@ -164,8 +171,9 @@ def serialize(type_name: str, fields) -> bytes:
     """``fields`` (one value per :data:`LAYOUTS` entry) as canonical little-endian CDR.
 
     A ``time`` is (sec, nanosec), a ``string`` a str, a ``string[]`` a sequence of str,
-    a ``float64[]`` a sequence of floats.  Padding is zero and there is none after the
-    last field: rclpy's bytes for these types once :func:`canonical` has zeroed its padding.
+    a ``float64`` a float, a ``float64[]`` a sequence of floats.  Padding is zero and there
+    is none after the last field: rclpy's bytes for these types once :func:`canonical` has
+    zeroed its padding.
     """
     body = bytearray()
 
@@ -188,6 +196,9 @@ def serialize(type_name: str, fields) -> bytes:
             body.extend(struct.pack('<I', len(value)))
             for text in value:
                 string(text)
+        elif kind == 'float64':
+            align(8)
+            body.extend(struct.pack('<d', value))
         else:   # float64[]
             align(4)
             body.extend(struct.pack('<I', len(value)))
@@ -241,6 +252,8 @@ def _read_fields(type_name: str, data: bytes) -> list:
         elif kind == 'string[]':
             (n,) = take('I', 4)
             fields.append([string() for _ in range(n)])
+        elif kind == 'float64':
+            fields.append(take('d', 8)[0])
         else:   # float64[]
             (n,) = take('I', 4)
             fields.append(list(take(f'{n}d', 8)) if n else [])

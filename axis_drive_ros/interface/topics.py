@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from ..model.modules import Module
 from ..model.system import CLOCK, OBSERVERS, PARTICIPANTS, WIRING  # noqa: F401 - re-exported
 from ..model.system import MODULES as SYSTEM
+from ..model.system import OPTIONAL as OPTIONAL_SYSTEM
+from .cdr import JOINT_STATE, WRENCH_STAMPED
 
 FIELDS = ('position', 'velocity', 'effort')
 NAN = float('nan')
@@ -38,6 +40,16 @@ TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
     for spec in SYSTEM}
 """module -> topic (relative to the axis namespace) -> ((signal, field), ...)."""
 
+OPTIONAL_MODULES: dict[str, type[Module]] = {spec.name: spec.module for spec in OPTIONAL_SYSTEM}
+"""The modules a run has only when configured (``system.OPTIONAL``): the cut's profile."""
+
+OPTIONAL_TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
+    spec.name: {topic: tuple((s, 'force.x') for s in signals)
+                for topic, signals in spec.topics.items()}
+    for spec in OPTIONAL_SYSTEM}
+"""As :data:`TOPICS`, for the optional modules: not in the default bag (each signal is
+recorded where the module it feeds reports it applied, ``load/torques:force_cutting``)."""
+
 LAST_TOPIC = {spec.name: spec.done_topic for spec in SYSTEM}
 """The topic each module publishes last in a step: the clock takes it as "step done".
 
@@ -48,7 +60,14 @@ the step updated, so they go out with the next step's: never a module's last top
 
 CUTTING_TOPIC = 'cutting_force'
 """geometry_msgs/WrenchStamped, ``wrench.force.x``: the cutting force at the slide (N, positive
-against positive slide motion), from any node; the load applies the latest at each step."""
+against positive slide motion; ``header.frame_id`` :data:`CUTTING_FRAME`).  With a profile
+the ``cutting_force`` node publishes it in lockstep (stamped t_k: the force of step k);
+without one any node may, and the load applies the latest at each step."""
+CUTTING_FRAME = 'slide'
+"""The frame the force acts in: the slide's, x along the axis (REP 103)."""
+
+MESSAGE_TYPES = {CUTTING_TOPIC: WRENCH_STAMPED}
+"""The topics whose message is not a JointState -> their type."""
 
 STAMPS = {topic: text for spec in SYSTEM for topic, text in spec.stamps.items()}
 """What a message stamped ``t_k`` describes, per topic (and per signal where it differs):
@@ -98,9 +117,15 @@ class TopicCodec:
 
 
 def codecs(module: str) -> list[TopicCodec]:
-    """The output topics of ``module``, each with its codec; in publishing order."""
+    """The output topics of ``module`` (an optional one too), with their codecs, in order."""
+    table = TOPICS[module] if module in TOPICS else OPTIONAL_TOPICS[module]
     return [TopicCodec(topic, tuple(s for s, _ in entries), tuple(f for _, f in entries))
-            for topic, entries in TOPICS[module].items()]
+            for topic, entries in table.items()]
+
+
+def message_type(topic: str) -> str:
+    """The message type of an axis topic (relative to the namespace)."""
+    return MESSAGE_TYPES.get(topic, JOINT_STATE)
 
 
 def publishing_order(module: str) -> list[TopicCodec]:
@@ -114,8 +139,13 @@ def input_topics(module: str) -> tuple[str, ...]:
 
 
 def codec_by_topic() -> dict[str, TopicCodec]:
-    """Every axis topic's codec, by topic name."""
+    """Every axis topic's codec, by topic name (the optional modules' left out)."""
     return {c.topic: c for module in MODULES for c in codecs(module)}
+
+
+def every_codec() -> dict[str, TopicCodec]:
+    """:func:`codec_by_topic` with the optional modules' topics."""
+    return {c.topic: c for module in (*MODULES, *OPTIONAL_MODULES) for c in codecs(module)}
 
 
 def topic_of(module: str, signal: str) -> tuple[str, int]:
@@ -126,32 +156,46 @@ def topic_of(module: str, signal: str) -> tuple[str, int]:
     raise KeyError(f'{module}.{signal} is on no topic')
 
 
-def input_sources(module: str) -> list[tuple[str, int]]:
+def input_sources(module: str, present=()) -> list[tuple[str, int]]:
     """For each lockstep input of ``module`` (in order), the (topic, index) that carries it.
 
-    The inputs of :func:`external_inputs` are left out.
+    ``present``: the optional modules in the run.  The inputs of :func:`external_inputs`
+    are left out.
     """
     feeds = {dst: src for src, dst in WIRING}
-    external = external_inputs(module)
+    external = external_inputs(module, present)
     out = []
-    for name in MODULES[module].input_names():
+    for name in module_class(module).input_names():
         if name not in external:
             src_module, signal = feeds[f'{module}.{name}'].split('.')
             out.append(topic_of(src_module, signal))
     return out
 
 
-def external_inputs(module: str) -> dict[str, str]:
+def external_inputs(module: str, present=()) -> dict[str, str]:
     """Inputs of ``module`` no lockstep node feeds -> the topic any node may feed them on.
 
-    ``load.cutting_force``: the ``cutting_force`` module has no node (yet), so the load
-    host applies the latest geometry_msgs/WrenchStamped on :data:`CUTTING_TOPIC` at each
-    step boundary (zero until one comes).
+    ``present``: the optional modules in the run.  ``load.cutting_force`` without the
+    ``cutting_force`` module (no profile): the load host applies the latest
+    geometry_msgs/WrenchStamped on :data:`CUTTING_TOPIC` at each step boundary (zero
+    until one comes).
     """
     feeds = {dst: src for src, dst in WIRING}
-    klass = MODULES[module]
+    klass = module_class(module)
     return {name: CUTTING_TOPIC for name in klass.DEFAULTS
-            if feeds[f'{module}.{name}'].split('.')[0] not in MODULES}
+            if feeds[f'{module}.{name}'].split('.')[0] not in (*MODULES, *present)}
+
+
+def module_class(module: str) -> type[Module]:
+    """The class of module ``module``, a core or an optional one."""
+    return MODULES[module] if module in MODULES else OPTIONAL_MODULES[module]
+
+
+def optional_sources(module: str) -> tuple[str, ...]:
+    """The optional modules that feed ``module`` when in the run (``load``: cutting_force)."""
+    return tuple(dict.fromkeys(src.split('.')[0] for src, dst in WIRING
+                               if dst.split('.')[0] == module
+                               and src.split('.')[0] in OPTIONAL_MODULES))
 
 
 def ports(names) -> tuple[tuple[str, str], ...]:
@@ -160,12 +204,12 @@ def ports(names) -> tuple[tuple[str, str], ...]:
     A participant's law (``nodes/participant.py``) named by its topics gets its ports
     this way, so that the pure scheduler wires it by these names as well.
     """
-    units = {(module, name): unit for module, klass in MODULES.items()
+    units = {(module, name): unit for module, klass in {**MODULES, **OPTIONAL_MODULES}.items()
              for name, unit in klass.OUTPUTS}
     out = []
     for name in names:
         topic, i = signal_of(name)
-        signal = codec_by_topic()[topic].signals[i]
+        signal = every_codec()[topic].signals[i]
         out.append((signal, units[(publisher_of(topic), signal)]))
     return tuple(out)
 
@@ -173,10 +217,10 @@ def ports(names) -> tuple[tuple[str, str], ...]:
 def signal_of(name: str) -> tuple[str, int]:
     """(topic, index) of ``'topic/signal'``; ValueError naming it if there is none."""
     topic, _, signal = name.rpartition('/')
-    codec = codec_by_topic().get(topic)
+    codec = every_codec().get(topic)
     if codec is None:
         raise ValueError(f'{name!r}: {topic!r} is not an axis topic '
-                         f"(one of {', '.join(codec_by_topic())})")
+                         f"(one of {', '.join(every_codec())})")
     if signal not in codec.signals:
         raise ValueError(f"{name!r}: no signal {signal!r} on {topic} "
                          f"(its signals: {', '.join(codec.signals)})")
@@ -189,14 +233,18 @@ def publisher_of(topic: str) -> str:
         return CLOCK
     if topic == DONE_TOPIC:
         return ', '.join(OBSERVERS)
-    return next(module for module, outputs in TOPICS.items() if topic in outputs)
+    return next(module for module, outputs in {**TOPICS, **OPTIONAL_TOPICS}.items()
+                if topic in outputs)
 
 
-def host_readers() -> dict[str, set[str]]:
-    """Topic -> the module hosts that read it (the clock and the recorder come on top)."""
+def host_readers(present=()) -> dict[str, set[str]]:
+    """Topic -> the module hosts that read it (the clock and the recorder come on top).
+
+    ``present``: the optional modules in the run.
+    """
     readers: dict[str, set[str]] = {}
     for module in MODULES:
-        for topic, _ in input_sources(module):
+        for topic, _ in input_sources(module, present):
             readers.setdefault(topic, set()).add(module)
     return readers
 
@@ -245,9 +293,11 @@ def markdown_table(namespace: str = '/x_axis') -> str:
                 f'{observers} |')
     rows.append(f'| `{namespace}/{CUTTING_TOPIC}` | geometry_msgs/WrenchStamped | '
                 '`wrench.force.x`: cutting force at the slide (N), positive against positive '
-                'motion | any: the load applies the latest message at each step '
-                'boundary (not deterministic; recorded as `force_cutting`) | any node '
-                '(optional) | load |')
+                f'motion; `frame_id` `{CUTTING_FRAME}` | with a profile: the force of step k, '
+                'applied in the load\'s update of step k; without: any node\'s, the latest at '
+                'each step boundary (not deterministic); not recorded: the bag has it as '
+                '`force_cutting` | cutting_force (only with a profile), else any node | '
+                'load |')
     rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
                 f'tools (`use_sim_time`) | the step announced | {CLOCK} | {observers} |')
     return '\n'.join(rows)

@@ -18,8 +18,17 @@ from __future__ import annotations
 import operator
 import struct
 
-from .cdr import CLOCK, HEADER, JOINT_STATE, LITTLE_ENDIAN, deserialize, layout, serialize
-from .topics import FIELDS, NAN, TopicCodec
+from .cdr import (
+    CLOCK,
+    HEADER,
+    JOINT_STATE,
+    LITTLE_ENDIAN,
+    WRENCH_STAMPED,
+    deserialize,
+    layout,
+    serialize,
+)
+from .topics import CUTTING_FRAME, FIELDS, NAN, TopicCodec, message_type
 
 STAMP = slice(4, 12)
 """Bytes of ``header.stamp`` (or ``clock``) in a serialized message: int32 sec, uint32 ns."""
@@ -73,6 +82,37 @@ class JointStateWire:
                 return fields[1], fields[2], self.values_of(fields)
         (sec, nanosec), _, names, *arrays = deserialize(JOINT_STATE, data)
         return sec, nanosec, self.codec.values(names, dict(zip(FIELDS, arrays)))
+
+
+class WrenchWire:
+    """Serialized geometry_msgs/WrenchStamped of one topic: its one signal in ``force.x``.
+
+    Frame :data:`~.topics.CUTTING_FRAME`, every other component zero.  Any publisher's
+    form is read (the general CDR reader: one message a step).
+    """
+
+    def __init__(self, codec: TopicCodec):
+        if len(codec.signals) != 1:
+            raise ValueError(f'{codec.topic}: a WrenchStamped carries one signal')
+        self.codec = codec
+
+    def encode(self, sec: int, nanosec: int, values) -> bytes:
+        (force,) = values
+        return serialize(WRENCH_STAMPED, [(sec, nanosec), CUTTING_FRAME, force, *(0.0,) * 5])
+
+    def stamp(self, data: bytes) -> tuple[int, int]:
+        return self.decode(data)[:2]
+
+    def decode(self, data: bytes) -> tuple[int, int, tuple[float, ...]]:
+        """(sec, nanosec, (force.x,)); ValueError if it is not a WrenchStamped."""
+        (sec, nanosec), _, force, *_ = deserialize(WRENCH_STAMPED, data)
+        return sec, nanosec, (force,)
+
+
+def wire_for(codec: TopicCodec):
+    """The serialized form of ``codec``'s topic: its :func:`~.topics.message_type`'s wire."""
+    return WrenchWire(codec) if message_type(codec.topic) == WRENCH_STAMPED \
+        else JointStateWire(codec)
 
 
 def picker(indices):

@@ -27,8 +27,8 @@ PROFILES = ('none', 'step', 'pulses', 'csv')
 @dataclass(frozen=True)
 class CuttingForceParams(Params):
     profile: str = param('none', choices=PROFILES,
-                         desc='cutting force profile (none: no cutting_force participant, the '
-                              'force is zero)')
+                         desc='cutting force profile, played by the cutting_force node (none: '
+                              'no such node; any node may publish the force, else it is zero)')
     force: float = param(200.0, 'N', -1e6, 1e6,
                          desc='step: the force from start_time on; pulses: a tooth\'s peak force',
                          source='feed force of a light face-milling cut, 0.1-1 kN')

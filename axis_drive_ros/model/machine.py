@@ -265,8 +265,9 @@ class Machine:
         return tuple(self.build(name) for name in SPECS)
 
     def build(self, module: str) -> Module:
-        """Module ``module`` with its components, from its section's parameters."""
-        return SPECS[module].build(self.values[module], self.run)
+        """Module ``module`` (an optional one too), built from its section's parameters."""
+        spec = SPECS.get(module) or next(s for s in OPTIONAL if s.name == module)
+        return spec.build(self.values[module], self.run)
 
     def build_controller(self) -> ControllerModule:
         return self.build('controller')
@@ -274,11 +275,15 @@ class Machine:
     def build_drive(self) -> DriveModule:
         return self.build('drive')
 
+    def optional_modules(self) -> tuple[str, ...]:
+        """The optional modules (``system.OPTIONAL``) the run has: the cut's with a profile."""
+        return () if self.values['cutting_force']['cutting'].profile == 'none' \
+            else ('cutting_force',)
+
     def build_cutting_force(self) -> tuple[Module, ...]:
         """The cut's module when the run has a cutting force profile; none for ``none``."""
-        if self.values['cutting_force']['cutting'].profile == 'none':
-            return ()
-        return (OPTIONAL[0].build(self.values['cutting_force'], self.run),)
+        return tuple(spec.build(self.values[spec.name], self.run) for spec in OPTIONAL
+                     if spec.name in self.optional_modules())
 
     def build_load(self) -> LoadModule:
         return self.build('load')

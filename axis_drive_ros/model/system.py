@@ -140,12 +140,15 @@ MODULES: tuple[ModuleSpec, ...] = (
 OPTIONAL: tuple[ModuleSpec, ...] = (
     ModuleSpec(
         'cutting_force', CuttingForceModule, {'cutting': (CuttingForceParams, CuttingForce)},
-        ('cutting', 'run.exchange_period'), {}, done_topic=''),
+        ('cutting', 'run.exchange_period'), {'cutting_force': ('cutting_force',)},
+        done_topic=''),
 )
 """Modules a run has only when configured, after :data:`MODULES`: the cut's profile
-(``cutting_force.cutting.profile``), played by the pure scheduler alone (no node yet: in
-the ROS modes any node may publish the force, see ``interface.topics.external_inputs``).
-The inputs they feed have defaults (``Module.DEFAULTS``) for a run without them."""
+(``cutting_force.cutting.profile`` not ``none``).  In the ROS modes each is a participant
+of its own (it reports its steps on ``lockstep/done``), started only then; its topic is
+not recorded (the module it feeds records what it applied).  The inputs they feed have
+defaults (``Module.DEFAULTS``) for a run without them: without the ``cutting_force``
+node, any node may publish the force (``interface.topics.external_inputs``)."""
 
 WIRING = (
     ('drive.encoder_count', 'controller.encoder_count'),
@@ -190,7 +193,9 @@ OBSERVERS = ('recorder',)
 """The nodes the clock waits for at the start and the end, and lets trail a few steps."""
 NODES = (*PARTICIPANTS, CLOCK, *OBSERVERS)
 """The nodes of a run, in the order they are started."""
+OPTIONAL_NODES = tuple(spec.name for spec in OPTIONAL)
+"""The optional modules' hosts: participants of the runs that have their module."""
 TOOLS = ('replay',)
 """Node executables a run does not start (a recorded bag played back)."""
-EXECUTABLES = (*NODES, *TOOLS)
+EXECUTABLES = (*NODES, *OPTIONAL_NODES, *TOOLS)
 """Every node executable the package installs (``scripts/``)."""

@@ -21,9 +21,17 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
 from ..interface.stamps import stamp_of, step_nanoseconds
-from ..interface.topics import codec_by_topic, external_inputs, input_sources, topic_of
+from ..interface.topics import (
+    every_codec,
+    external_inputs,
+    input_sources,
+    optional_sources,
+    publisher_of,
+    topic_of,
+)
 from ..interface.wire import picker
 from ..model.params import ParameterError
+from ..model.system import OPTIONAL_NODES
 from . import end_with_parent
 from .declarations import HOST_PARAMETERS
 from .diagnostics import DiagnosticsReporter
@@ -43,18 +51,31 @@ from .parameters import (
 from .participant import Participant
 
 
+class NotInRun(Exception):
+    """An optional module's node started for a run without that module: nothing to do."""
+
+
 class ModuleHost(Node):
-    """Hosts the core module ``module`` ('controller', 'drive' or 'load').
+    """Hosts the module ``module``: a core one or an optional one (started only when configured).
 
     The lockstep protocol is its :class:`~.participant.Participant`'s (``lockstep``); the
-    host adds the module's parameters, their changes during a run and /diagnostics.
+    host adds the module's parameters, their changes during a run and /diagnostics.  A
+    module that an optional module may feed (the load) declares that module's parameters
+    too (read-only): they say whether the run has it, and so whether the input comes in
+    lockstep from its node or from any node (:class:`ExternalInputs`).
     """
 
     def __init__(self, module: str, **kwargs):
         super().__init__(module, **kwargs)
-        declare_section(self, module)
+        sources = optional_sources(module)
+        declare_section(self, module, *sources)
         declare_node_parameters(self, HOST_PARAMETERS)
-        machine = machine_from_node(self, module)
+        machine = machine_from_node(self, module, *sources)
+        present = tuple(m for m in machine.optional_modules() if m in sources)
+        if module in OPTIONAL_NODES and module not in machine.optional_modules():
+            # (the one optional module: the cut)
+            raise NotInRun('not in this run (cutting_force.cutting.profile is none): '
+                           'nothing to do')
         self.machine = machine
         self.module = machine.build(module)
         dt_ns = step_nanoseconds(machine.run.exchange_period)
@@ -66,8 +87,7 @@ class ModuleHost(Node):
             int(self.get_parameter('diagnostics_period').value),
             lambda k: stamp_of(k, dt_ns), self.module.levels, self.module.diagnose)
         outputs = [f'{topic_of(module, name)[0]}/{name}' for name in self.module.output_names()]
-        inputs = [f'{topic}/{codec_by_topic()[topic].signals[i]}'
-                  for topic, i in input_sources(module)]
+        inputs = [input_name(topic, i) for topic, i in input_sources(module, present)]
         of_inputs = {topic_of(module, name)[0] for name in self.module.FROM_INPUTS}
         # A step's outputs for its diagnostics: of its state, and of its inputs from the
         # next step's (see Module.FROM_INPUTS).
@@ -76,8 +96,14 @@ class ModuleHost(Node):
                                     for i, n in enumerate(names)]) if of_inputs else None
         self.previous = ()
         self.lockstep = Participant(self, self, inputs, outputs, self.on_reject, of_inputs)
-        self.external = ExternalInputs(self, module)
+        self.external = ExternalInputs(self, module, present)
         self.finished = self.lockstep.finished
+        # An optional module's topic has its node as the one publisher: another node's
+        # force would make the run depend on when its messages come.
+        self.sole = sorted({t for t, _ in input_sources(module, present)
+                            if publisher_of(t) in present})
+        if self.sole:
+            self.sole_watch = self.create_timer(0.5, self.check_sole_publishers)
 
     @property
     def k(self) -> int:
@@ -108,6 +134,17 @@ class ModuleHost(Node):
         if self.pending:
             self.apply_pending(k)
         return self.module.update(k, x, self.external.merged(u))
+
+    def check_sole_publishers(self) -> None:
+        """Stop the run when another node publishes on an optional module's topic."""
+        for topic in self.sole:
+            count = self.count_publishers(topic)
+            if count > 1 and not self.finished.done():
+                self.lockstep.stop(
+                    f'{topic}: {count} publishers, while the {publisher_of(topic)} node '
+                    'plays the configured profile (cutting_force.cutting.profile); the run '
+                    'would depend on when the other messages come: stop the other '
+                    'publisher, or set the profile to none to take its force')
 
     def on_reject(self, error: str) -> None:
         """A bad input message: ERROR on /diagnostics (the participant stops the node)."""
@@ -149,15 +186,16 @@ class ExternalInputs:
     on when a message arrives; the load records it (``force_cutting``).
     """
 
-    def __init__(self, host: ModuleHost, module: str):
+    def __init__(self, host: ModuleHost, module: str, present=()):
         from geometry_msgs.msg import WrenchStamped
         names = host.module.input_names()
-        self.external = external_inputs(module)
+        self.external = external_inputs(module, present)
         self.values = {n: host.module.DEFAULTS[n] for n in self.external}
         # Where each input comes from: the lockstep inputs in order, then these.
         lockstep = [n for n in names if n not in self.external]
         self.order = picker([lockstep.index(n) if n in lockstep
-                             else len(lockstep) + list(self.external).index(n) for n in names])
+                             else len(lockstep) + list(self.external).index(n)
+                             for n in names]) if self.external else None
         self.host = host
         self.subs = [host.create_subscription(
             WrenchStamped, topic, lambda msg, n=name: self.on_message(n, msg), 10)
@@ -175,8 +213,13 @@ class ExternalInputs:
         return self.order((*u, *self.values.values())) if self.values else u
 
 
+def input_name(topic: str, index: int) -> str:
+    """``'topic/signal'`` of the signal at ``index`` on ``topic``."""
+    return f'{topic}/{every_codec()[topic].signals[index]}'
+
+
 def main_for(module: str, args=None) -> int:
-    """Entry point body shared by the controller, drive and load executables."""
+    """Entry point body shared by the module hosts' executables."""
     import sys
 
     from rclpy.executors import ExternalShutdownException
@@ -188,6 +231,9 @@ def main_for(module: str, args=None) -> int:
             except BAD_PARAMETER as err:
                 print(f'{module}: error: {one_line(err)}', file=sys.stderr)
                 return 2
+            except NotInRun as err:
+                print(f'{module}: {err}', file=sys.stderr)
+                return 0
             return serve(node, module)
     except (KeyboardInterrupt, ExternalShutdownException):
         return stopped(module)

@@ -16,7 +16,9 @@ namespaced ``lockstep/clock`` as often as the lockstep window needs
 it on ``lockstep/stop``, so that every other node ends then, naming it too, and exits with
 status 1.  The participants and observers default to the node table
 (:data:`~.topics.PARTICIPANTS`, :data:`~.topics.OBSERVERS`): started by hand, the clock
-waits for the recorder.
+waits for the recorder.  The nodes of the optional modules the run has (the
+``cutting_force`` node, with a ``cutting_force.cutting.profile``) are participants too,
+whatever ``participants`` says.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from ..interface.topics import (
 from ..interface.wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 from ..model.machine import Machine
 from ..model.params import ParameterError
+from ..model.system import OPTIONAL_NODES
 from . import end_with_parent
 from .declarations import CLOCK_PARAMETERS, RECORDER_LAG
 from .lockstep import (
@@ -67,12 +70,14 @@ class LockstepClock(Node):
 
     def __init__(self, **kwargs):
         super().__init__('lockstep_clock', **kwargs)
-        declare_section(self, 'run')
+        # The optional modules' parameters say which of their nodes the run has.
+        declare_section(self, 'run', *OPTIONAL_NODES)
         declare_node_parameters(self, CLOCK_PARAMETERS)
-        machine: Machine = machine_from_node(self, 'run')
+        machine: Machine = machine_from_node(self, 'run', *OPTIONAL_NODES)
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
-        self.participants = list(self.get_parameter('participants').value)
+        self.participants = list(dict.fromkeys([*self.get_parameter('participants').value,
+                                                *machine.optional_modules()]))
         self.observers = [o for o in self.get_parameter('observers').value if o]
         self.latest = {p: -1 for p in self.participants + self.observers}
         self.timeout = float(self.get_parameter('participant_timeout').value)

@@ -70,20 +70,20 @@ def descriptor(name: str, spec: Spec, default) -> ParameterDescriptor:
     return d
 
 
-def declare_section(node, section: str) -> None:
-    """Declare the shared run parameters and every parameter of ``section``."""
+def declare_section(node, section: str, *more: str) -> None:
+    """Declare the shared run parameters and every parameter of ``section`` (and ``more``)."""
     default = Machine.default()
-    for sec in dict.fromkeys(('run', section)):
+    for sec in dict.fromkeys(('run', section, *more)):
         for comp, p in default.values[sec].items():
             for name, spec in p.specs().items():
                 full = ros_name(comp, name)
                 node.declare_parameter(full, getattr(p, name), descriptor(full, spec, None))
 
 
-def machine_from_node(node, section: str) -> Machine:
-    """The Machine built from the node's parameter values (other sections at default)."""
+def machine_from_node(node, section: str, *more: str) -> Machine:
+    """The Machine of the node's values of ``run``, ``section`` and ``more`` (others default)."""
     nested = {}
-    for sec in dict.fromkeys(('run', section)):
+    for sec in dict.fromkeys(('run', section, *more)):
         nested[sec] = {}
         for comp, klass in SECTIONS[sec].items():
             nested[sec][comp] = {name: node.get_parameter(ros_name(comp, name)).value

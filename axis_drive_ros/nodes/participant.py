@@ -51,16 +51,18 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
+from ..interface.cdr import JOINT_STATE
 from ..interface.stamps import stamp_of, step_nanoseconds, step_of
 from ..interface.topics import (
     DONE_TOPIC,
     LAST_TOPIC,
     STEP_TOPIC,
-    codec_by_topic,
+    every_codec,
     host_readers,
+    message_type,
     signal_of,
 )
-from ..interface.wire import HeaderWire, JointStateWire, clock_stamp, picker
+from ..interface.wire import HeaderWire, clock_stamp, picker, wire_for
 from ..model.machine import Machine
 from . import end_with_parent
 from .declarations import PEER_TIMEOUT, START_ALLOWANCE
@@ -130,12 +132,17 @@ class Participant:
         self.dt_ns = step_nanoseconds(run.exchange_period)
         self.final_step = run.steps
         self.window = run.lockstep_window
+        # How far ahead of this participant a publisher of its inputs can be: one fed by
+        # the data, 2; one without inputs (the cut's profile) runs up to window - 1 steps
+        # past the latest grant, which is at most the step after this one's.
+        self.lead = max(2, self.window)
         self.peer_timeout = float(node.get_parameter(PEER_TIMEOUT.name).value)
         self.sources = [signal_of(name) for name in inputs]
         self.width = len(outputs)
         self.input_topics = sorted({t for t, _ in self.sources})
-        outputs = [(JointStateWire(codec), pick,
-                    node.create_publisher(JointState, codec.topic, LOCKSTEP_QOS))
+        outputs = [(wire_for(codec), pick,
+                    node.create_publisher(message_class(codec.topic), codec.topic,
+                                          LOCKSTEP_QOS))
                    for codec, pick in output_plan(node.get_name(), outputs, of_inputs)]
         self.outputs = [o for o in outputs if o[0].codec.topic not in of_inputs]
         self.outputs_of_inputs = [o for o in outputs if o[0].codec.topic in of_inputs]
@@ -145,10 +152,11 @@ class Participant:
         self.done = None if node.get_name() in LAST_TOPIC else (
             HeaderWire(node.get_name()), node.create_publisher(Header, DONE_TOPIC,
                                                                LOCKSTEP_QOS))
-        self.wires = {t: JointStateWire(codec_by_topic()[t]) for t in self.input_topics}
+        self.wires = {t: wire_for(every_codec()[t]) for t in self.input_topics}
         # Serialized messages in and out (raw): see wire.py.
-        self.subs = [subscribe(node, JointState, topic, functools.partial(self.on_input, topic),
-                               LOCKSTEP_QOS) for topic in self.input_topics]
+        self.subs = [subscribe(node, message_class(topic), topic,
+                               functools.partial(self.on_input, topic), LOCKSTEP_QOS)
+                     for topic in self.input_topics]
         self.clock_sub = subscribe(node, Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS)
         self.finished = Future()
         self.running = True   # until finished is done: the cheap test, every message
@@ -255,7 +263,7 @@ class Participant:
                 return
             return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
                                f'repeat what was applied (probably {another_run(self.node)})')
-        if step > self.k + 2:
+        if step > self.k + self.lead:
             return self.reject(f'{topic}: future step {step} while at step {self.k} '
                                f'(probably {another_run(self.node)})')
         box = self.inbox.setdefault(step, {})
@@ -301,6 +309,15 @@ class Participant:
             self.publish_outputs()
 
 
+def message_class(topic: str):
+    """The rclpy message class of an axis topic (relative to the namespace)."""
+    if message_type(topic) == JOINT_STATE:
+        return JointState
+    # The one other type (topics.MESSAGE_TYPES).
+    from geometry_msgs.msg import WrenchStamped
+    return WrenchStamped
+
+
 def run_settings(node: Node):
     """The run settings (:class:`~axis_drive_ros.model.machine.RunParams`) of ``node``.
 
@@ -337,7 +354,7 @@ def output_plan(participant: str, outputs, of_inputs=()) -> list:
         topic, i = signal_of(name)
         if where.setdefault(topic, {}).setdefault(i, j) != j:
             raise ValueError(f'{name!r}: declared twice')
-    codecs = codec_by_topic()
+    codecs = every_codec()
     for topic, slots in where.items():
         missing = [s for i, s in enumerate(codecs[topic].signals) if i not in slots]
         if missing:

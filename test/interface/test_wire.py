@@ -172,3 +172,34 @@ def test_the_cdr_reader_reads_rosbags_serialization_in_either_byte_order(names, 
         clock, CLOCK, little_endian=little_endian))) == [(3, 4)]
     with pytest.raises(ValueError, match=r'^not a serialized JointState \(\d+ bytes\)$'):
         deserialize(JOINT_STATE, data[:-1] if any(sizes) else data[:13])
+
+
+@pytest.mark.parametrize('force, frame_id', [(312.5, 'slide'), (-0.0, ''), (-1e6, 'a_frame')])
+def test_the_cutting_force_wrench_both_ways(force, frame_id):
+    # The cutting_force node's WrenchStamped against rclpy's serializer and rosbags' reader;
+    # any publisher's message (another frame, other components) is read by its force.x.
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import deserialize_message
+
+    from axis_drive_ros.interface.cdr import WRENCH_STAMPED
+    from axis_drive_ros.interface.topics import CUTTING_TOPIC, every_codec
+    from axis_drive_ros.interface.wire import WrenchWire, wire_for
+    wire = wire_for(every_codec()[CUTTING_TOPIC])
+    assert isinstance(wire, WrenchWire)
+    data = wire.encode(7, 125_000_000, (force,))
+    msg = deserialize_message(data, WrenchStamped)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 125_000_000)
+    assert msg.header.frame_id == 'slide'
+    assert bits([msg.wrench.force.x]) == bits([force])
+    assert [msg.wrench.force.y, msg.wrench.force.z, msg.wrench.torque.x, msg.wrench.torque.y,
+            msg.wrench.torque.z] == [0.0] * 5
+    ours = TYPESTORE.deserialize_cdr(data, WRENCH_STAMPED)
+    assert bits([ours.wrench.force.x]) == bits([force]) and ours.header.frame_id == 'slide'
+    theirs = WrenchStamped()
+    theirs.header.frame_id = frame_id
+    theirs.header.stamp.sec, theirs.header.stamp.nanosec = 3, 5
+    theirs.wrench.force.x, theirs.wrench.torque.z = force, 9.0
+    sec, nanosec, (value,) = wire.decode(serialize_message(theirs))
+    assert (sec, nanosec) == (3, 5) and bits([value]) == bits([force])
+    with pytest.raises(ValueError, match='WrenchStamped'):
+        wire.decode(b'\x00\x01\x00\x00' + bytes(10))

@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """ROS modes against the pure scheduler: same bits, whatever the message arrival order."""
 
+import os
+
 import pytest
 
 from axis_drive_ros import runner
@@ -146,3 +148,36 @@ def test_a_finished_host_waits_for_its_readers_to_be_matched(tmp_path, monkeypat
             assert waited >= 1.5 and velocity.get_subscription_count() == 0
         readers.destroy_node()
         drive.destroy_node()
+
+
+CUTS = {'step': ['cutting_force.cutting.profile=step', 'cutting_force.cutting.force=300.0',
+                 'cutting_force.cutting.start_time=0.05'],
+        'pulses': ['cutting_force.cutting.profile=pulses', 'cutting_force.cutting.force=400.0',
+                   'cutting_force.cutting.start_time=0.02',
+                   'cutting_force.cutting.tooth_frequency=90.0',
+                   'cutting_force.cutting.engagement=0.3']}
+
+
+@pytest.mark.parametrize('cut', CUTS)
+def test_a_cut_played_by_its_node_gives_the_pure_bag_in_every_mode(tmp_path, cut,
+                                                                   assert_bit_identical):
+    # The cutting_force node is a lockstep participant: the load applies its force of
+    # step k in the update of step k, as the pure scheduler does.  The bag (the cut
+    # recorded as the load applied it, load/torques force_cutting) is the same file.
+    import numpy as np
+
+    from axis_drive_ros.bag.messages import write_trace
+    from axis_drive_ros.model.scheduler import Trace
+    machine = Machine.default().with_overrides(['run.duration=0.25', *CUTS[cut]])
+    pure = simulate(machine)
+    assert np.count_nonzero(pure['load.force_cutting']) > 50   # a cut, not a zero
+    assert np.array_equal(pure['load.force_cutting'], pure['cutting_force.cutting_force'])
+    recorded = Trace(pure.dt, {m: s for m, s in pure.outputs.items() if m != 'cutting_force'})
+    bags = {'pure': write_trace(pure, str(tmp_path / 'pure'))}
+    for mode, run in (('processes', runner.run_processes), ('in-process', runner.run_in_process)):
+        (tmp_path / mode).mkdir()
+        assert_bit_identical(recorded, run(machine, str(tmp_path / mode)))
+        bags[mode] = str(tmp_path / mode / runner.BAG)
+    files = {mode: open(os.path.join(bag, 'bag_0.mcap'), 'rb').read()
+             for mode, bag in bags.items()}
+    assert files['processes'] == files['pure'] == files['in-process']
