@@ -20,7 +20,7 @@ import numpy as np
 
 from .demand import RAPID_MM_PER_MIN
 from .gcode import GcodeError, Segment
-from .params import Params, param
+from .params import Params, check_option, param
 
 AXES = ('x', 'y', 'z')
 CORNER_SHARE = 0.1
@@ -195,12 +195,21 @@ class Interpolator:
         Exchange period (s): the demand is sampled at t = k dt.
     rapid : float
         Path speed of G0 moves (m/s), before the axes' limits.
+
+    Raises
+    ------
+    ParameterError
+        ``dt`` outside (0, 1] s or ``rapid`` outside (0, 10] m/s, in one line.
+    GcodeError
+        A segment moves an axis that ``limits`` does not have.
     """
 
     def __init__(self, segments: list[Segment], limits: Mapping[str, AxisLimits], dt: float,
                  rapid: float = RAPID_MM_PER_MIN / 60e3):
         self.segments = list(segments)
-        self.limits, self.dt, self.rapid = dict(limits), float(dt), float(rapid)
+        self.limits = dict(limits)
+        self.dt = check_option('dt', dt, 's', 0.0, 1.0, lo_open=True)
+        self.rapid = check_option('rapid', rapid, 'm/s', 0.0, 10.0, lo_open=True)
         self._check_axes()
         caps = [self._segment_limits(seg) for seg in self.segments]
         speeds = self._junction_speeds(caps)

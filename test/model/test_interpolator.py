@@ -185,3 +185,16 @@ def test_the_circle_test_runs_the_measured_circle_at_the_feed(clockwise):
     speed = np.linalg.norm(demand.velocity[on_circle], axis=1)
     assert speed == pytest.approx(np.full(speed.size, 0.05), rel=1e-12)
     assert on_circle.sum() == pytest.approx(2 * math.pi * 0.05 / 0.05 / DT, abs=1)
+
+
+@pytest.mark.parametrize('option, value, expected', [
+    ('dt', 0.0, 'dt = 0.0: out of range (0, 1] s'),
+    ('dt', float('nan'), 'dt = nan: must be finite'),
+    ('rapid', -1.0, 'rapid = -1.0: out of range (0, 10] m/s'),
+])
+def test_a_bad_exchange_period_or_rapid_is_one_line(option, value, expected):
+    from axis_drive_ros.model.params import ParameterError
+    given = {'dt': DT, 'rapid': 0.1, option: value}
+    with pytest.raises(ParameterError) as caught:
+        Interpolator(parse('G1 X1 F100'), EQUAL, given['dt'], rapid=given['rapid'])
+    assert str(caught.value).startswith(expected)
