@@ -175,6 +175,10 @@ class LockstepScheduler:
 
         A generic loop spends more time gathering inputs than the physics takes; the
         generated one indexes each wired output directly.  Same arithmetic, same order.
+        Loops without ``exec`` (the outputs joined into one row, each module's inputs
+        picked by an ``operator.itemgetter``; by index or ``zip`` over the modules) took
+        5-11 % more CPU time per default-run step (December 2026, best of 25 interleaved
+        rounds), so the loop stays generated.
         """
         n = len(self.modules)
         lines = ['def loop(start, stop, states, keep):',
