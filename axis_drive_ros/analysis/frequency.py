@@ -332,13 +332,44 @@ def predicted_bandwidth(machine, lo=1e-3, level_db=BANDWIDTH_DB) -> float | None
                         a, b, rtol=1e-12))
 
 
+PEAK_PROMINENCE_DB = 1.0
+"""An interior maximum of the gain counts as a resonance only this far above the lowest
+gain below its frequency: a mode the loop attenuates, not ripple of a roll-off."""
+
+
 def resonance(freqs, gain) -> tuple[float, float] | None:
-    """``(frequency, gain in dB)`` of the highest gain if it exceeds 0 dB, else None."""
-    gain = np.asarray(gain, dtype=float)
-    i = int(np.argmax(gain))
-    if gain[i] <= 1.0:
-        return None
-    return float(np.asarray(freqs)[i]), float(20.0 * math.log10(gain[i]))
+    """``(frequency, gain in dB)`` of the resonance peak, None if there is none.
+
+    The highest gain if it is above 0 dB (the overshoot of the paper's loop), else the
+    highest maximum inside the sweep that stands at least :data:`PEAK_PROMINENCE_DB`
+    above every gain below its frequency (a transmission mode, below 0 dB in the slide's
+    response); refined by the parabola in (frequency, dB) through it and its neighbours.
+    """
+    freqs = np.asarray(freqs, dtype=float)
+    db = 20.0 * np.log10(np.asarray(gain, dtype=float))
+    i = int(np.argmax(db))
+    if not db[i] > 0.0:
+        modes = [j for j in range(1, len(db) - 1) if db[j - 1] < db[j] >= db[j + 1]
+                 and db[j] - db[:j].min() >= PEAK_PROMINENCE_DB]
+        if not modes:
+            return None
+        i = max(modes, key=lambda j: db[j])
+    if not 0 < i < len(db) - 1:
+        return float(freqs[i]), float(db[i])
+    a, b, c = np.polyfit(freqs[i - 1:i + 2] - freqs[i], db[i - 1:i + 2], 2)
+    return float(freqs[i] - b / (2.0 * a)), float(c - b * b / (4.0 * a))
+
+
+def predicted_resonance(machine, lo: float, hi: float) -> tuple[float, float]:
+    """The linear model's highest gain between ``lo`` and ``hi`` Hz: ``(Hz, dB)``."""
+    from scipy.optimize import minimize_scalar
+
+    from . import linear
+    if hi <= lo:
+        return float(lo), float(20.0 * math.log10(linear.frequency_response(machine, [lo])[0][0]))
+    best = minimize_scalar(lambda f: -linear.frequency_response(machine, [f])[0][0],
+                           bounds=(lo, hi), method='bounded', options={'xatol': 1e-6 * hi})
+    return float(best.x), float(20.0 * math.log10(-best.fun))
 
 
 CSV_COLUMNS = ('freq_hz', 'gain', 'gain_db', 'phase_deg', 'predicted_gain',

@@ -169,6 +169,8 @@ def cmd_sweep(args) -> int:
         bw = frequency.bandwidth(sweep.freqs, sweep.gain)
         bw_model = frequency.predicted_bandwidth(machine)
         peak = frequency.resonance(sweep.freqs, sweep.gain)
+        model_peak = peak and frequency.predicted_resonance(machine, *_around(sweep.freqs,
+                                                                             peak[0]))
         frequency.write_csv(sweep, os.path.join(staging, 'sweep.csv'))
         dense = np.geomspace(sweep.freqs[0] / 2,
                              min(2 * sweep.freqs[-1], 0.499 / machine.run.exchange_period), 300)
@@ -181,21 +183,30 @@ def cmd_sweep(args) -> int:
                    'amplitude_m_per_s': machine['controller.demand'].peak_velocity,
                    'bandwidth_hz': bw, 'predicted_bandwidth_hz': bw_model,
                    'resonance_hz': peak and peak[0], 'resonance_gain_db': peak and peak[1],
+                   'predicted_resonance_hz': model_peak and model_peak[0],
+                   'predicted_resonance_gain_db': model_peak and model_peak[1],
                    'max_gain_db': float(np.max(sweep.gain_db)), 'points': len(sweep.freqs),
                    'wall_time_s': wall}
         with open(os.path.join(staging, 'sweep.json'), 'w', encoding='utf-8') as f:
             json.dump(summary, f, indent=2)
         output.publish()
     if not args.quiet:
-        _print_sweep(sweep, bw, bw_model, peak, os.path.abspath(args.out))
+        _print_sweep(sweep, bw, bw_model, peak, model_peak, os.path.abspath(args.out))
     return 0
+
+
+def _around(freqs, f: float) -> tuple[float, float]:
+    """The swept frequencies on either side of ``f`` (the ends: ``f`` itself)."""
+    freqs = np.asarray(freqs)
+    below, above = freqs[freqs < f], freqs[freqs > f]
+    return (below.max() if below.size else f), (above.min() if above.size else f)
 
 
 def _fmt(x) -> str:
     return 'n/a' if x is None or not math.isfinite(x) else f'{x:.4g}'
 
 
-def _print_sweep(sweep, bw, bw_model, peak, out: str) -> None:
+def _print_sweep(sweep, bw, bw_model, peak, model_peak, out: str) -> None:
     print(f'{"freq_hz":>9} {"gain_db":>9} {"phase_deg":>10} {"model_db":>9} {"model_deg":>10}')
     model_db = 20 * np.log10(np.abs(sweep.predicted))
     for row in zip(sweep.freqs, sweep.gain_db, sweep.phase_deg, model_db,
@@ -206,6 +217,7 @@ def _print_sweep(sweep, bw, bw_model, peak, out: str) -> None:
     if peak is None:
         print(f'resonance peak: none (max gain {np.max(sweep.gain_db):.3f} dB)')
     else:
-        print(f'resonance peak: {peak[1]:+.3f} dB at {peak[0]:.4g} Hz')
+        print(f'resonance peak: {peak[1]:+.3f} dB at {peak[0]:.4g} Hz; linear model '
+              f'{model_peak[1]:+.3f} dB at {model_peak[0]:.4g} Hz')
     print(f'written: {out}/{{bode.png,sweep.csv,sweep.json}}')
 

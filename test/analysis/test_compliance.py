@@ -208,3 +208,33 @@ def test_with_friction_a_sine_at_the_axial_mode_keeps_the_stuck_slide_stuck():
     reference = gain_db(simulate_reference(plan.machine, rtol=1e-8))
     assert reference < -45.0                              # stuck: far below the linear -11 dB
     assert abs(gain_db(simulate(plan.machine)) - reference) < 1.0
+
+
+def test_the_documented_sweep_of_the_shipped_config_shows_the_resonance(tmp_path):
+    """docs/compliance.md's command with config/compliant.yaml: the sweep's peak, frequency
+    and gain, within 2 % of the two-mass model written here, and printed beside
+    analysis/linear.py's."""
+    import json
+    import os
+    import shlex
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    with open(os.path.join(root, 'docs', 'compliance.md'), encoding='utf-8') as f:
+        line, = [s for s in f.read().splitlines()
+                 if s.startswith('axis-sim sweep --config config/compliant.yaml')]
+    args = shlex.split(line)[1:]
+    args[args.index('--out') + 1] = str(tmp_path / 'sweep')
+    out = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', *args], cwd=root,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    with open(tmp_path / 'sweep' / 'sweep.json', encoding='utf-8') as f:
+        summary = json.load(f)
+    m = Machine.load(os.path.join(root, 'config', 'compliant.yaml'))
+    assert m == machine_with_mode('axial')          # the default spring, linear
+    f_model, g_model = peak(lambda f: abs(model_response(m)(f)), machine_mode_frequency(m))
+    assert summary['resonance_hz'] == pytest.approx(f_model, rel=0.02)
+    assert 10 ** (summary['resonance_gain_db'] / 20) == pytest.approx(g_model, rel=0.02)
+    assert summary['predicted_resonance_hz'] == pytest.approx(f_model, rel=1e-4)
+    assert 10 ** (summary['predicted_resonance_gain_db'] / 20) == pytest.approx(g_model,
+                                                                              rel=1e-4)
+    assert (f"resonance peak: {summary['resonance_gain_db']:+.3f} dB at "
+            f"{summary['resonance_hz']:.4g} Hz; linear model") in out.stdout

@@ -277,3 +277,20 @@ def test_ros_modes_run_each_frequency_and_read_its_bag(tmp_path, main, monkeypat
     rows = list(csv.DictReader((out / 'sweep.csv').open()))
     gain, _ = linear.frequency_response(m, [2.0, 9.0])
     np.testing.assert_allclose([float(r['gain']) for r in rows], gain, rtol=1e-5)
+
+
+def test_a_mode_below_0_db_is_a_resonance_and_ripple_is_not():
+    """A second-order peak scaled below 0 dB after a roll-off (a transmission mode in the
+    slide's response) is found, refined between coarse points; a bump under 1 dB is not."""
+    fn, zeta = 97.0, 0.05
+    f = np.arange(60.0, 130.0, 2.0)
+    gain = 0.02 / np.abs(1 - (f / fn) ** 2 + 2j * zeta * f / fn) + 0.5 * 60.0 / f
+    dense = np.linspace(60.0, 130.0, 700001)
+    exact = 0.02 / np.abs(1 - (dense / fn) ** 2 + 2j * zeta * dense / fn) + 0.5 * 60.0 / dense
+    mode = dense > 80.0                          # the local maximum, not the roll-off's start
+    f_peak, db_peak = frequency.resonance(f, gain)
+    assert db_peak < 0
+    assert f_peak == pytest.approx(dense[mode][np.argmax(exact[mode])], rel=2e-3)
+    assert db_peak == pytest.approx(20 * math.log10(exact[mode].max()), abs=0.05)
+    ripple = 0.5 * 60.0 / f * (1 + 0.05 * np.exp(-((f - 97.0) / 3.0) ** 2))
+    assert frequency.resonance(f, ripple) is None
