@@ -136,10 +136,10 @@ def _identify_inputs(args):
             warn('no config.yaml beside the bag: R of the default machine is assumed')
     if not run.complete:
         warn(f'{run.problem or "the bag is incomplete"}; what was recovered is used')
-    compliance = machine.get('load.compliance')
-    if compliance is not None and compliance.kind != 'rigid':
-        warn(f'load.compliance.kind = {compliance.kind}: the rotor balance assumes a rigid '
-             'transmission (J is then not one inertia)')
+    for module in machine.build_modules():
+        if beyond := module.beyond_the_paper():
+            warn(f'{beyond}: the rotor balance assumes the paper\'s rigid axis (J is then not '
+                 'one inertia)')
     return recording_from_trace(run.trace, resistance), where
 
 

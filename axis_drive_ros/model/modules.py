@@ -118,8 +118,8 @@ class Module:
     def beyond_the_paper(self) -> str:
         """What of this module the paper's rigid axis does not have ('' if nothing).
 
-        One phrase naming the parameter, and what to do instead: the analyses written on
-        the paper's model (the tuning) refuse a module that names any.
+        One phrase naming the parameter: the analyses written on the paper's model refuse
+        (the tuning) or warn about (the identification) a module that names any.
         """
         return ''
 
@@ -579,8 +579,7 @@ class LoadModule(Module):
     def beyond_the_paper(self):
         kind = self.compliance.p.kind
         return '' if self.compliance.p.rigid else (
-            f'load.compliance.kind = {kind!r}: tune with kind rigid, then check the resonance '
-            'with axis-sim sweep')
+            f'load.compliance.kind = {kind!r} (a spring between the motor and the slide)')
 
     def diagnose(self, y):
         speed = abs(y[self.output_index('slide_speed')])

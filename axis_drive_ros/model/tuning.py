@@ -119,7 +119,8 @@ def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     """
     for module in machine.build_modules():
         if beyond := module.beyond_the_paper():
-            raise ValueError(f'the tuning model is the paper\'s rigid axis, without {beyond}')
+            raise ValueError(f'the tuning model is the paper\'s rigid axis, without {beyond}: '
+                             'tune without it, then check it with axis-sim sweep')
     wc = 2 * math.pi * targets.velocity_crossover_hz
     a = targets.symmetric_optimum_a
     t1, t2 = a / wc, a * wc
