@@ -125,7 +125,8 @@ def open_pure_bag(machine: Machine, staging: str, args, node_params: dict):
         return TraceBag(os.path.join(staging, runner.BAG), machine.run.exchange_period,
                         machine.run.steps, namespace=args.namespace or runner.DEFAULT_NAMESPACE,
                         compression=str(recorder.get('compression', 'zstd')),
-                        chunk_steps=int(recorder.get('chunk_steps', DEFAULT_CHUNK_STEPS)))
+                        chunk_steps=int(recorder.get('chunk_steps', DEFAULT_CHUNK_STEPS)),
+                        optional=machine.optional_modules())
     except ValueError as err:
         raise CliError(f'--ros-param recorder: {err}') from None
 

@@ -164,7 +164,6 @@ def test_a_step_played_by_the_cutting_force_node_in_processes_mode(tmp_path):
     np.testing.assert_array_equal(applied, np.where(stamps >= round(STEP_AT * 1e9), force, 0.0))
     expected = force * motor_torque_per_newton(machine)
     assert np.mean(torque[STEADY] - free[STEADY]) == pytest.approx(expected, rel=0.01)
-    assert '/x_axis/cutting_force' not in {k.split(':')[0] for k in bag}   # JointState only
 
 
 def test_another_publisher_beside_the_cutting_force_node_stops_the_run(tmp_path):

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import yaml
 
 from ..interface import qos
-from ..interface.cdr import CLOCK, JOINT_STATE, SHARE
-from ..interface.topics import CLOCK_TOPIC, codec_by_topic
+from ..interface.cdr import CLOCK, JOINT_STATE, SHARE  # noqa: F401 - JOINT_STATE re-exported
+from ..interface.topics import CLOCK_TOPIC, codec_by_topic, codecs, message_type
 
 DELIMITER = '=' * 80 + '\n'
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}   # RMW_DURATION_INFINITE
@@ -94,11 +94,16 @@ def full_name(namespace: str, topic: str) -> str:
     return namespace.rstrip('/') + '/' + topic
 
 
-def bag_topics(namespace: str) -> list[TopicSpec]:
-    """Every recorded topic in the order a step's messages are written: /clock first."""
+def bag_topics(namespace: str, optional=()) -> list[TopicSpec]:
+    """Every recorded topic in the order a step's messages are written: /clock first.
+
+    ``optional``: the optional modules in the run (``Machine.optional_modules()``); their
+    topics come last (the cut's WrenchStamped).
+    """
     specs = [TopicSpec(CLOCK_TOPIC, CLOCK, (offered_qos(qos.CLOCK),))]
-    specs += [TopicSpec(full_name(namespace, topic), JOINT_STATE, (offered_qos(qos.LOCKSTEP),))
-              for topic in codec_by_topic()]
+    specs += [TopicSpec(full_name(namespace, topic), message_type(topic),
+                        (offered_qos(qos.LOCKSTEP),))
+              for topic in [*codec_by_topic(), *(c.topic for m in optional for c in codecs(m))]]
     return specs
 
 

@@ -11,8 +11,8 @@ publish.
 from __future__ import annotations
 
 from ..interface.stamps import stamp_of, step_nanoseconds
-from ..interface.topics import MODULES, codecs
-from ..interface.wire import JointStateWire, clock_bytes
+from ..interface.topics import MODULES, OPTIONAL_MODULES, codecs
+from ..interface.wire import clock_bytes, wire_for
 from ..model.scheduler import Trace
 from .definitions import bag_topics
 from .writer import DEFAULT_CHUNK_STEPS, BagWriter
@@ -23,6 +23,11 @@ def clock_message(k: int, dt_ns: int) -> bytes:
     return clock_bytes(*stamp_of(k, dt_ns))
 
 
+def recorded_modules(trace: Trace) -> list[str]:
+    """The modules whose topics the bag of ``trace`` holds (the optional ones last)."""
+    return [*MODULES, *(m for m in OPTIONAL_MODULES if m in trace.outputs)]
+
+
 class TraceMessages:
     """Serialized messages of every step of a Trace (or chunk), in :func:`bag_topics` order."""
 
@@ -31,10 +36,10 @@ class TraceMessages:
         self.first = trace.first_step
         self.steps = len(trace)
         self.encoders = []
-        for module in MODULES:
+        for module in recorded_modules(trace):
             for codec in codecs(module):
                 columns = [trace.outputs[module][s].tolist() for s in codec.signals]
-                self.encoders.append((JointStateWire(codec), list(zip(*columns))))
+                self.encoders.append((wire_for(codec), list(zip(*columns))))
 
     def step(self, k: int) -> list[bytes]:
         """The messages of step ``k`` (a step of this Trace)."""
@@ -52,9 +57,10 @@ class TraceBag:
     """
 
     def __init__(self, path: str, dt: float, final_step: int, namespace: str = '/x_axis',
-                 compression: str = 'zstd', chunk_steps: int = DEFAULT_CHUNK_STEPS):
-        self.writer = BagWriter(path, bag_topics(namespace), step_nanoseconds(dt), final_step,
-                                compression, chunk_steps)
+                 compression: str = 'zstd', chunk_steps: int = DEFAULT_CHUNK_STEPS,
+                 optional=()):
+        self.writer = BagWriter(path, bag_topics(namespace, optional), step_nanoseconds(dt),
+                                final_step, compression, chunk_steps)
 
     def add(self, chunk: Trace) -> None:
         messages = TraceMessages(chunk)
@@ -77,6 +83,6 @@ def write_trace(trace: Trace, path: str, namespace: str = '/x_axis', compression
                 chunk_steps: int = DEFAULT_CHUNK_STEPS) -> str:
     """Write ``trace`` as the bag a recorder would have written; return the bag directory."""
     bag = TraceBag(path, trace.dt, trace.first_step + len(trace) - 1, namespace, compression,
-                   chunk_steps)
+                   chunk_steps, recorded_modules(trace)[len(MODULES):])
     bag.add(trace)
     return bag.close()

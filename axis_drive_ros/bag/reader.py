@@ -21,8 +21,8 @@ from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Footer, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
 
-from ..interface.topics import CLOCK_TOPIC, MODULES, codecs
-from ..interface.wire import JointStateWire
+from ..interface.topics import CLOCK_TOPIC, MODULES, OPTIONAL_MODULES, codecs, module_class
+from ..interface.wire import wire_for
 from ..model.scheduler import Trace
 from .writer import COMPLETE, INFO_RECORD, MCAP_FILE, METADATA_FILE, PARTIAL
 
@@ -270,16 +270,24 @@ def read_metadata(bag_dir: str, problems: list[str]) -> dict | None:
 
 def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
                 first_step: int = 0) -> Trace:
-    """The Trace of the axis topics in ``rows`` (one list of payloads per step)."""
+    """The Trace of the axis topics in ``rows`` (one list of payloads per step).
+
+    An optional module's (the cut's) is in it when the bag has its topics.
+    """
+    def where(codec):
+        return next((j for j, name in enumerate(topics) if name != CLOCK_TOPIC
+                     and name.endswith('/' + codec.topic)), None)
+
+    recorded = [m for m in OPTIONAL_MODULES
+                if all(where(c) is not None for c in codecs(m))]
     outputs = {}
-    for module in MODULES:
+    for module in [*MODULES, *recorded]:
         values = {}
         for codec in codecs(module):
-            i = next((j for j, name in enumerate(topics) if name != CLOCK_TOPIC
-                      and name.endswith('/' + codec.topic)), None)
+            i = where(codec)
             if i is None and rows:
                 raise BagError(f'no topic .../{codec.topic} in the bag')
-            decode = JointStateWire(codec).decode
+            decode = wire_for(codec).decode
             try:
                 data = np.array([decode(r[i])[2] for r in rows],
                                 dtype=np.float64).reshape(len(rows), len(codec.signals))
@@ -287,5 +295,5 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
                 raise BagError(f'.../{codec.topic}: {err}') from None
             for j, name in enumerate(codec.signals):
                 values[name] = data[:, j].copy()
-        outputs[module] = {n: values[n] for n in MODULES[module].output_names()}
+        outputs[module] = {n: values[n] for n in module_class(module).output_names()}
     return Trace(dt, outputs, first_step=first_step)

@@ -47,8 +47,8 @@ OPTIONAL_TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
     spec.name: {topic: tuple((s, 'force.x') for s in signals)
                 for topic, signals in spec.topics.items()}
     for spec in OPTIONAL_SYSTEM}
-"""As :data:`TOPICS`, for the optional modules: not in the default bag (each signal is
-recorded where the module it feeds reports it applied, ``load/torques:force_cutting``)."""
+"""As :data:`TOPICS`, for the optional modules: recorded in the runs that have them, after
+the core's topics (never in a run without them: the default bag is unchanged)."""
 
 LAST_TOPIC = {spec.name: spec.done_topic for spec in SYSTEM}
 """The topic each module publishes last in a step: the clock takes it as "step done".
@@ -295,9 +295,9 @@ def markdown_table(namespace: str = '/x_axis') -> str:
                 '`wrench.force.x`: cutting force at the slide (N), positive against positive '
                 f'motion; `frame_id` `{CUTTING_FRAME}` | with a profile: the force of step k, '
                 'applied in the load\'s update of step k; without: any node\'s, the latest at '
-                'each step boundary (not deterministic); not recorded: the bag has it as '
-                '`force_cutting` | cutting_force (only with a profile), else any node | '
-                'load |')
+                'each step boundary (not deterministic); recorded with a profile only (the '
+                'applied force always: `force_cutting`) | cutting_force (only with a profile), '
+                'else any node | load, recorder (with a profile) |')
     rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
                 f'tools (`use_sim_time`) | the step announced | {CLOCK} | {observers} |')
     return '\n'.join(rows)

@@ -145,8 +145,8 @@ OPTIONAL: tuple[ModuleSpec, ...] = (
 )
 """Modules a run has only when configured, after :data:`MODULES`: the cut's profile
 (``cutting_force.cutting.profile`` not ``none``).  In the ROS modes each is a participant
-of its own (it reports its steps on ``lockstep/done``), started only then; its topic is
-not recorded (the module it feeds records what it applied).  The inputs they feed have
+of its own (it reports its steps on ``lockstep/done``), started only then, and its topic
+is recorded.  The inputs they feed have
 defaults (``Module.DEFAULTS``) for a run without them: without the ``cutting_force``
 node, any node may publish the force (``interface.topics.external_inputs``)."""
 

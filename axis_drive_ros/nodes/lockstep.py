@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import signal
 import sys
@@ -42,6 +43,12 @@ def qos_profile(qos: Qos) -> QoSProfile:
 
 LOCKSTEP_QOS = qos_profile(plain_qos.LOCKSTEP)
 CLOCK_QOS = qos_profile(plain_qos.CLOCK)
+
+
+def message_class(type_name: str):
+    """``pkg/msg/Type`` -> the generated Python message class."""
+    package, _, name = type_name.replace('/msg/', '/').partition('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def subscribe(node, msg_type, topic: str, callback, qos: QoSProfile):

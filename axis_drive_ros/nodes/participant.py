@@ -48,10 +48,8 @@ import sys
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from ..interface.cdr import JOINT_STATE
 from ..interface.stamps import stamp_of, step_nanoseconds, step_of
 from ..interface.topics import (
     DONE_TOPIC,
@@ -72,6 +70,7 @@ from .lockstep import (
     ProgressWatch,
     another_run,
     guard_interruption,
+    message_class,
     on_clock_stop,
     one_line,
     ros_session,
@@ -141,7 +140,7 @@ class Participant:
         self.width = len(outputs)
         self.input_topics = sorted({t for t, _ in self.sources})
         outputs = [(wire_for(codec), pick,
-                    node.create_publisher(message_class(codec.topic), codec.topic,
+                    node.create_publisher(message_class(message_type(codec.topic)), codec.topic,
                                           LOCKSTEP_QOS))
                    for codec, pick in output_plan(node.get_name(), outputs, of_inputs)]
         self.outputs = [o for o in outputs if o[0].codec.topic not in of_inputs]
@@ -154,7 +153,7 @@ class Participant:
                                                                LOCKSTEP_QOS))
         self.wires = {t: wire_for(every_codec()[t]) for t in self.input_topics}
         # Serialized messages in and out (raw): see wire.py.
-        self.subs = [subscribe(node, message_class(topic), topic,
+        self.subs = [subscribe(node, message_class(message_type(topic)), topic,
                                functools.partial(self.on_input, topic), LOCKSTEP_QOS)
                      for topic in self.input_topics]
         self.clock_sub = subscribe(node, Clock, STEP_TOPIC, self.on_clock, CLOCK_QOS)
@@ -307,15 +306,6 @@ class Participant:
             self.k += 1
             self.watch.progress()
             self.publish_outputs()
-
-
-def message_class(topic: str):
-    """The rclpy message class of an axis topic (relative to the namespace)."""
-    if message_type(topic) == JOINT_STATE:
-        return JointState
-    # The one other type (topics.MESSAGE_TYPES).
-    from geometry_msgs.msg import WrenchStamped
-    return WrenchStamped
 
 
 def run_settings(node: Node):

@@ -33,8 +33,6 @@ import time
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
 
 from ..bag.definitions import bag_topics
 from ..bag.messages import clock_message
@@ -44,11 +42,12 @@ from ..bag.writer import (
     BagExists,
     BagWriter,
 )
-from ..interface.cdr import CLOCK, JOINT_STATE, stamp_nanoseconds
+from ..interface.cdr import CLOCK, stamp_nanoseconds
 from ..interface.stamps import step_nanoseconds
-from ..interface.topics import CLOCK_TOPIC, codec_by_topic
+from ..interface.topics import CLOCK_TOPIC, codec_by_topic, codecs
 from ..model.machine import Machine
 from ..model.params import ParameterError
+from ..model.system import OPTIONAL_NODES
 from . import end_with_parent
 from .declarations import RECORDER_PARAMETERS, START_ALLOWANCE
 from .lockstep import (
@@ -60,6 +59,7 @@ from .lockstep import (
     StopSignal,
     another_run,
     exit_guard,
+    message_class,
     on_clock_stop,
     ros_session,
     silent_peer,
@@ -74,7 +74,7 @@ from .parameters import (
     machine_from_node,
 )
 
-TYPES = {CLOCK: Clock, JOINT_STATE: JointState}
+
 def default_output() -> str:
     """A bag name new every second, of the form ``ros2 bag record`` gives its bags."""
     return time.strftime('axis_bag_%Y_%m_%d-%H_%M_%S')
@@ -95,10 +95,11 @@ class Recorder(Node):
 
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
-        declare_section(self, 'run')
+        # The optional modules' parameters say which of their topics the run has.
+        declare_section(self, 'run', *OPTIONAL_NODES)
         declare_node_parameters(self, RECORDER_PARAMETERS)
         self.peer_timeout = float(self.get_parameter('peer_timeout').value)
-        machine: Machine = machine_from_node(self, 'run')
+        machine: Machine = machine_from_node(self, 'run', *OPTIONAL_NODES)
         self.dt_ns = step_nanoseconds(machine.run.exchange_period)
         self.final_step = machine.run.steps
         compression = str(self.get_parameter('compression').value)
@@ -107,7 +108,7 @@ class Recorder(Node):
         chunk_steps = int(self.get_parameter('chunk_steps').value)
         output = str(self.get_parameter('output').value) or default_output()
         self.stats_file = str(self.get_parameter('stats_file').value)
-        self.specs = bag_topics(self.get_namespace())
+        self.specs = bag_topics(self.get_namespace(), machine.optional_modules())
         self.bag = BagWriter(output, self.specs, self.dt_ns, self.final_step, compression,
                              chunk_steps)
         self.k = 0
@@ -118,10 +119,11 @@ class Recorder(Node):
         self.stepping_wall_time: float | None = None
         self.finished = Future()
         self.error: str | None = None
-        self.topic_names = [CLOCK_TOPIC, *codec_by_topic()]   # as in bag_topics, relative
+        self.topic_names = [CLOCK_TOPIC, *codec_by_topic(), *(   # as in bag_topics, relative
+            c.topic for m in machine.optional_modules() for c in codecs(m))]
         self.done = DoneReporter(self, self.dt_ns, self.final_step)
         self.subs = [subscribe(
-            self, TYPES[spec.type], spec.name, lambda data, i=i: self.on_message(i, data),
+            self, message_class(spec.type), spec.name, lambda data, i=i: self.on_message(i, data),
             _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS))
             for i, spec in enumerate(self.specs)]
         self.watch = ProgressWatch(0.5)

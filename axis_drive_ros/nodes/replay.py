@@ -14,7 +14,6 @@ recorded drive).
 from __future__ import annotations
 
 import contextlib
-import importlib
 import sys
 import time
 from dataclasses import dataclass
@@ -30,14 +29,7 @@ from ..bag.reader import BagError, Records, inspect_run
 from ..bag.writer import PARTIAL
 from ..interface.topics import CLOCK_TOPIC
 from ..model.params import ParameterError, check_option
-from .lockstep import exit_guard, guard_interruption, ros_session, stopped
-
-
-def message_class(type_name: str):
-    """``pkg/msg/Type`` -> the generated Python message class."""
-    package, _, name = type_name.replace('/msg/', '/').partition('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
-
+from .lockstep import exit_guard, guard_interruption, message_class, ros_session, stopped
 
 REPLAY_DEPTH = 1000
 """History kept by each replay publisher: a reliable reader may trail the replay by this

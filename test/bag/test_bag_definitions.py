@@ -49,7 +49,7 @@ def test_schema_is_the_msg_files_with_each_dependency_after_a_delimiter():
 
 def test_type_hashes_agree_with_rosbags_own_rihs01():
     store = get_typestore(Stores.ROS2_JAZZY)
-    for name in (JOINT_STATE, CLOCK):
+    for name in (JOINT_STATE, CLOCK, cdr.WRENCH_STAMPED):
         assert type_hash(name) == store.hash_rihs01(name)
         assert type_hash(name).startswith('RIHS01_')
 
@@ -65,6 +65,28 @@ def test_topics_in_a_fixed_order_with_one_qos_source():
         assert parse_qos(text) == parse_qos(listed)   # what rosbags compares
         assert spec.channel_metadata()['topic_type_hash'] == spec.type_description_hash
     assert bag_topics('/')[1].name == '/setpoint'
+    # A run with a cut records the cutting_force node's topic too, last.
+    cut = bag_topics('/x_axis', ('cutting_force',))
+    assert cut[:-1] == specs
+    assert (cut[-1].name, cut[-1].type) == ('/x_axis/cutting_force', cdr.WRENCH_STAMPED)
+    assert cut[-1].offered_qos_profiles == specs[1].offered_qos_profiles
+
+
+def test_the_wrench_schema_is_the_msg_files_with_each_dependency_once():
+    store = get_typestore(Stores.ROS2_JAZZY)
+    parts = message_definition(cdr.WRENCH_STAMPED).split(SEPARATOR)
+    assert parts[0] == msg_text(cdr.WRENCH_STAMPED)
+    assert [p.splitlines()[0] for p in parts[1:]] == [
+        'MSG: geometry_msgs/msg/Wrench', 'MSG: geometry_msgs/msg/Vector3',
+        'MSG: std_msgs/msg/Header', 'MSG: builtin_interfaces/msg/Time']
+    # rosbags reads a message from the schema alone, as a reader without ROS would.
+    from rosbags.typesys import get_types_from_msg
+    types = {}
+    for i, part in enumerate(parts):
+        name, text = (cdr.WRENCH_STAMPED, part) if i == 0 else part.split('\n', 1)
+        types.update(get_types_from_msg(text, name.removeprefix('MSG: ')))
+    assert cdr.WRENCH_STAMPED in types and store.hash_rihs01(cdr.WRENCH_STAMPED).startswith(
+        'RIHS01_')
 
 
 def test_the_stamp_is_bytes_4_to_12_after_the_encapsulation_header():
@@ -216,8 +238,9 @@ def test_the_copied_definitions_are_the_installed_ros_packages_files():
 
     from axis_drive_ros.interface.cdr import SHARE
     copies = sorted(Path(SHARE).glob('*/msg/*'))
-    assert {p.stem for p in copies} == {'JointState', 'Header', 'Time', 'Clock'}
-    assert len(copies) == 8
+    assert {p.stem for p in copies} == {'JointState', 'Header', 'Time', 'Clock',
+                                        'WrenchStamped', 'Wrench', 'Vector3'}
+    assert len(copies) == 14
     for copy in copies:
         package = copy.parent.parent.name
         installed = Path(sys.prefix, 'share', package, 'msg', copy.name)   # the ROS wheels

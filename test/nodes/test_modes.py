@@ -162,22 +162,31 @@ CUTS = {'step': ['cutting_force.cutting.profile=step', 'cutting_force.cutting.fo
 def test_a_cut_played_by_its_node_gives_the_pure_bag_in_every_mode(tmp_path, cut,
                                                                    assert_bit_identical):
     # The cutting_force node is a lockstep participant: the load applies its force of
-    # step k in the update of step k, as the pure scheduler does.  The bag (the cut
-    # recorded as the load applied it, load/torques force_cutting) is the same file.
+    # step k in the update of step k, as the pure scheduler does.  The bag (the node's
+    # WrenchStamped recorded beside the rest) is the same file; rosbags reads the force.
     import numpy as np
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
 
     from axis_drive_ros.bag.messages import write_trace
-    from axis_drive_ros.model.scheduler import Trace
     machine = Machine.default().with_overrides(['run.duration=0.25', *CUTS[cut]])
     pure = simulate(machine)
     assert np.count_nonzero(pure['load.force_cutting']) > 50   # a cut, not a zero
     assert np.array_equal(pure['load.force_cutting'], pure['cutting_force.cutting_force'])
-    recorded = Trace(pure.dt, {m: s for m, s in pure.outputs.items() if m != 'cutting_force'})
     bags = {'pure': write_trace(pure, str(tmp_path / 'pure'))}
     for mode, run in (('processes', runner.run_processes), ('in-process', runner.run_in_process)):
         (tmp_path / mode).mkdir()
-        assert_bit_identical(recorded, run(machine, str(tmp_path / mode)))
+        assert_bit_identical(pure, run(machine, str(tmp_path / mode)))
         bags[mode] = str(tmp_path / mode / runner.BAG)
     files = {mode: open(os.path.join(bag, 'bag_0.mcap'), 'rb').read()
              for mode, bag in bags.items()}
     assert files['processes'] == files['pure'] == files['in-process']
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bags['processes']) as reader:
+        wrenches = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()
+                    if c.topic == '/x_axis/cutting_force']
+    assert [w.header.frame_id for w in wrenches] == ['slide'] * len(pure)
+    assert [w.header.stamp.sec * 10 ** 9 + w.header.stamp.nanosec for w in wrenches] == [
+        k * 1_000_000 for k in range(len(pure))]
+    np.testing.assert_array_equal([w.wrench.force.x for w in wrenches],
+                                  pure['cutting_force.cutting_force'])
