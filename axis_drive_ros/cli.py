@@ -176,7 +176,12 @@ def cmd_run(args) -> int:
     from . import runner
     check_namespace(args.namespace)
     ros_sets, given = ros_params(args)
-    machine = load_machine(args, ros_sets)
+    replayed = None
+    if getattr(args, 'as_module', None):   # axis-sim replay BAG --as MODULE
+        from .commands.replay import prepare
+        machine, replayed = prepare(args, ros_sets)
+    else:
+        machine = load_machine(args, ros_sets)
     node_params = run_node_params(args, given)
     commands = participant_commands(args)
     warning = long_run_warning(machine, args.mode, args.out)
@@ -203,7 +208,7 @@ def cmd_run(args) -> int:
         start = time.perf_counter()
         try:
             stepping = simulate_in_mode(machine, args.mode, staging, progress, node_params,
-                                        args.namespace, sink, commands)
+                                        args.namespace, sink, commands, replayed)
         finally:
             close()
         wall = time.perf_counter() - start
@@ -216,6 +221,8 @@ def cmd_run(args) -> int:
         metrics['mode'] = args.mode
         if commands:
             metrics['participants'] = {n: shlex.join(c) for n, c in commands.items()}
+        if replayed:
+            metrics['replayed'] = replayed.describe()
         with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
             json.dump(metrics, f, indent=2)
         with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
@@ -324,11 +331,30 @@ def cmd_params(args) -> int:
     return 0
 
 
+REPLAY_AS_ONLY = {'out': '--out', 'mode': '--mode', 'set': '--set', 'config': '--config',
+                  'participant': '--participant', 'ros_param': '--ros-param',
+                  'namespace': '--namespace'}
+"""``replay`` options that belong to a re-run (``--as``)."""
+PLAYBACK_ONLY = {'rate': '--rate', 'topics': '--topics', 'wait_subscribers': '--wait-subscribers'}
+"""``replay`` options that belong to a playback (without ``--as``)."""
+
+
 def cmd_replay(args) -> int:
+    wrong = PLAYBACK_ONLY if args.as_module else REPLAY_AS_ONLY
+    given = next((option for dest, option in wrong.items() if getattr(args, dest) is not None),
+                 None)
+    if given:
+        raise CliError(f'replay {given}: ' + ('not with --as (a re-run is in lockstep)'
+                                              if args.as_module else 'only with --as MODULE'))
+    if args.as_module:
+        if args.out is None:
+            raise CliError('replay --as: --out DIR is needed (the re-run\'s output)')
+        args.mode = args.mode or 'processes'
+        return cmd_run(args)
     require_ros('replay')
     from .nodes.replay import main as replay_main
-    argv = ['axis-sim', args.bag, '--rate', repr(args.rate),
-            '--wait-subscribers', repr(args.wait_subscribers)]
+    argv = ['axis-sim', args.bag, '--rate', repr(args.rate or 1.0),
+            '--wait-subscribers', repr(args.wait_subscribers or 0.0)]
     if args.topics:
         argv += ['--topics', *args.topics]
     code = replay_main(argv, exit_guarded=False)
@@ -419,16 +445,35 @@ def build_parser() -> argparse.ArgumentParser:
     add_gcode_check(sub)
 
     replay = sub.add_parser('replay', help="publish a bag's messages back on their topics, "
-                                           'with /clock (as ros2 bag play --clock)',
+                                           'with /clock (as ros2 bag play --clock); with --as '
+                                           'MODULE, re-run the other modules against it',
                             description='Exit status 1 if the bag is incomplete (its readable '
-                                        'part is replayed), 2 if it cannot be read.')
+                                        'part is replayed), 2 if it cannot be read.  With '
+                                        "--as MODULE: MODULE's recorded outputs in its place, "
+                                        'the other modules live, written to --out as by run '
+                                        '(docs/usage.md, "Re-running a module against a bag").')
     replay.add_argument('bag', help='run directory, bag directory or .mcap file')
-    replay.add_argument('--rate', type=float, default=1.0,
+    replay.add_argument('--rate', type=float,
                         help='times real time (default 1; 0: as fast as possible)')
     replay.add_argument('--topics', nargs='+', help='only these topics')
-    replay.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
+    replay.add_argument('--wait-subscribers', type=float, metavar='S',
                         help='wait up to S seconds for a subscriber on every topic')
-    replay.set_defaults(func=cmd_replay)
+    replay.add_argument('--as', dest='as_module', metavar='MODULE',
+                        help="re-run: MODULE's recorded outputs (controller, drive or load) "
+                             'replace it, the other modules run against them')
+    machine_options(replay)
+    replay.add_argument('--mode', choices=('processes', 'in-process', 'pure'),
+                        help='with --as: as for run (default processes)')
+    for option in ('--namespace', '--ros-param', '--participant'):
+        replay.add_argument(option, action='append' if option != '--namespace' else None,
+                            help=f'with --as: as {option} of run')
+    replay.add_argument('--out', metavar='DIR', help='with --as: the re-run\'s output directory '
+                                                     '(never the bag\'s own)')
+    replay.add_argument('--force', action='store_true', help=FORCE_HELP)
+    replay.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
+                        help='with --as: progress bar')
+    replay.add_argument('--quiet', action='store_true', help='with --as: do not print the metrics')
+    replay.set_defaults(func=cmd_replay, profile=None, duration=None)
     return parser
 
 

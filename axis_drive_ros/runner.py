@@ -468,17 +468,20 @@ def create_node(name: str, factory):
 
 
 def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAMESPACE,
-                   progress=None, extra_params: dict | None = None, sink=None):
+                   progress=None, extra_params: dict | None = None, sink=None,
+                   hosts: dict | None = None):
     """Host every node in this process on one EventsExecutor; return the recorded Trace.
 
     The recorder writes ``workdir/bag`` (closed, with what it holds, if the run fails); the
-    Trace is read back from it.
+    Trace is read back from it.  ``hosts``: participant name -> the function making its
+    node instead of the stock host.
     """
     with stop_on_signals():
-        return _run_in_process(machine, workdir, namespace, progress, extra_params, sink)
+        return _run_in_process(machine, workdir, namespace, progress, extra_params, sink,
+                               hosts or {})
 
 
-def _run_in_process(machine, workdir, namespace, progress, extra_params, sink):
+def _run_in_process(machine, workdir, namespace, progress, extra_params, sink, hosts):
     from rclpy.experimental import EventsExecutor
 
     from .nodes.host import ModuleHost
@@ -491,6 +494,7 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params, sink):
         names = run_nodes(machine.optional_modules())
         factories = {**{p: functools.partial(ModuleHost, p) for p in run_participants(machine)},
                      system.CLOCK: LockstepClock, 'recorder': Recorder}   # it opens the bag
+        factories.update(hosts)
         nodes = [create_node(name, factories[name]) for name in names]
         clock, recorder = nodes[names.index(system.CLOCK)], nodes[names.index('recorder')]
         executor = EventsExecutor()

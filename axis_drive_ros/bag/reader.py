@@ -137,10 +137,11 @@ class _Steps:
 
     Complete steps go to ``emit`` as Traces of ``chunk_steps`` steps (all at the end when
     ``chunk_steps`` is None), so only a chunk and the steps still incomplete are held.
+    The Traces hold the outputs of ``modules`` (default: every module).
     """
 
-    def __init__(self, emit, chunk_steps: int | None):
-        self.emit, self.chunk_steps = emit, chunk_steps
+    def __init__(self, emit, chunk_steps: int | None, modules=None):
+        self.emit, self.chunk_steps, self.modules = emit, chunk_steps, modules
         self.topics: list[str] | None = None
         self.index: dict[int, int] = {}
         self.counts: dict[str, int] = {}
@@ -176,7 +177,8 @@ class _Steps:
     def flush(self) -> None:
         first = self.next - len(self.rows)
         if self.rows or first == 0:
-            self.emit(build_trace(self.topics or [], self.rows, self.dt_ns * 1e-9, first))
+            self.emit(build_trace(self.topics or [], self.rows, self.dt_ns * 1e-9, first,
+                                  self.modules))
         self.rows = []
 
 
@@ -188,16 +190,19 @@ def _counts(meta: dict) -> dict[str, int]:
 READ_CHUNK_STEPS = 1000
 
 
-def read_run(path: str, sink=None, chunk_steps: int = READ_CHUNK_STEPS) -> BagRun:
+def read_run(path: str, sink=None, chunk_steps: int = READ_CHUNK_STEPS,
+             modules=None) -> BagRun:
     """Read the run recorded at ``path`` (run directory, bag directory or .mcap file).
 
     Without ``sink``, :attr:`BagRun.trace` holds every recovered step.  With it,
     ``sink(chunk)`` gets them as consecutive Traces of ``chunk_steps`` steps, in bounded
-    memory for a bag of any length, and :attr:`BagRun.trace` is None.
+    memory for a bag of any length, and :attr:`BagRun.trace` is None.  ``modules``: the
+    Traces hold these modules' outputs only (default: every module's), and the bag needs
+    only their topics.
     """
     mcap, problems = locate(path)
     chunks = []
-    steps = _Steps(sink or chunks.append, chunk_steps if sink else None)
+    steps = _Steps(sink or chunks.append, chunk_steps if sink else None, modules)
     try:
         data = scan(mcap, steps.message)
     except BagError as err:
@@ -269,10 +274,11 @@ def read_metadata(bag_dir: str, problems: list[str]) -> dict | None:
 
 
 def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
-                first_step: int = 0) -> Trace:
+                first_step: int = 0, modules=None) -> Trace:
     """The Trace of the axis topics in ``rows`` (one list of payloads per step).
 
-    An optional module's (the cut's) is in it when the bag has its topics.
+    An optional module's (the cut's) is in it when the bag has its topics.  ``modules``:
+    of these modules only (default: every module).
     """
     def where(codec):
         return next((j for j, name in enumerate(topics) if name != CLOCK_TOPIC
@@ -281,7 +287,7 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
     recorded = [m for m in OPTIONAL_MODULES
                 if all(where(c) is not None for c in codecs(m))]
     outputs = {}
-    for module in [*MODULES, *recorded]:
+    for module in modules or [*MODULES, *recorded]:
         values = {}
         for codec in codecs(module):
             i = where(codec)
@@ -297,3 +303,16 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
                 values[name] = data[:, j].copy()
         outputs[module] = {n: values[n] for n in module_class(module).output_names()}
     return Trace(dt, outputs, first_step=first_step)
+
+
+def read_outputs(path: str, module: str) -> tuple[BagRun, dict[str, np.ndarray]]:
+    """The outputs of ``module`` recorded at ``path``, by name: what a replay plays back.
+
+    Only that module's topics are decoded (and needed).  BagError, one line, for a bag
+    that lacks one of them or is not whole.
+    """
+    chunks: list[dict[str, np.ndarray]] = []
+    run = read_run(path, lambda chunk: chunks.append(chunk.outputs[module]), modules=(module,))
+    if not run.complete:
+        raise BagError(f'{run.path}: {run.problem}')
+    return run, {name: np.concatenate([c[name] for c in chunks]) for name in chunks[0]}

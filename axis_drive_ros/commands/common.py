@@ -81,19 +81,26 @@ def load_machine(args, ros_sets: list[str] = ()) -> Machine:
 
 
 def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
-                     node_params=None, namespace=None, sink=None, commands=None):
+                     node_params=None, namespace=None, sink=None, commands=None,
+                     replayed=None):
     """Run with the pure scheduler or the ROS nodes, the run going to ``sink`` in chunks.
 
     ``commands``: participants started by the user's commands (processes mode).
+    ``replayed``: a module played from a bag (:class:`.replay.Replayed`) in place of its own.
     Returns the stepping wall time the ROS modes measure (None in pure mode).
     """
     if mode == 'pure':
         from ..model.scheduler import simulate
-        return simulate(machine, progress=progress, sink=sink)
+        return simulate(machine, progress=progress, sink=sink,
+                        replaced=(replayed.law,) if replayed else ())
     require_ros(f'--mode {mode}')
     from .. import runner
     run = runner.run_processes if mode == 'processes' else runner.run_in_process
+    if replayed and mode == 'processes':
+        commands = {**(commands or {}), replayed.name: replayed.command()}
     own = {'commands': commands} if commands else {}
+    if replayed and mode == 'in-process':
+        own['hosts'] = {replayed.name: replayed.host}
     try:
         return run(machine, workdir, namespace=namespace or runner.DEFAULT_NAMESPACE,
                    progress=progress, extra_params=node_params, sink=sink, **own)

@@ -199,15 +199,18 @@ class LockstepScheduler:
 
 
 def simulate(machine, steps: int | None = None, progress=None, changes=(),
-             sink=None) -> Trace | None:
+             sink=None, replaced=()) -> Trace | None:
     """Run a :class:`~axis_drive_ros.model.machine.Machine` with the pure scheduler.
 
     ``changes``: ``(step, 'section.component.name', value)`` parameter changes, each
     applied between steps ``step`` and ``step + 1`` (see :meth:`LockstepScheduler.run`).
     Returns the whole run's Trace; with ``sink``, hands it over a chunk at a time
-    instead (bounded memory for a run of any length) and returns None.
+    instead (bounded memory for a run of any length) and returns None.  ``replaced``:
+    modules run in place of the machine's of the same name (a recording played back).
     """
-    modules = [*machine.build_modules(), *machine.build_cutting_force()]
+    instead = {m.NAME: m for m in replaced}
+    modules = [instead.get(m.NAME, m)
+               for m in (*machine.build_modules(), *machine.build_cutting_force())]
     sched = LockstepScheduler(modules, machine.run.exchange_period)
     resolved = []
     current = {}

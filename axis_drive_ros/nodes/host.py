@@ -25,6 +25,7 @@ from ..interface.topics import (
     every_codec,
     external_inputs,
     input_sources,
+    module_class,
     optional_sources,
     publisher_of,
     topic_of,
@@ -53,6 +54,18 @@ from .participant import Participant
 
 class NotInRun(Exception):
     """An optional module's node started for a run without that module: nothing to do."""
+
+
+def lockstep_ports(module: str, present=()) -> tuple[list[str], list[str], set[str]]:
+    """``module``'s participant's ports, from the system table.
+
+    The ``topic/signal`` inputs (``present``: the optional modules in the run) and
+    outputs, and the topics of the outputs of its inputs (``Module.FROM_INPUTS``).
+    """
+    klass = module_class(module)
+    outputs = [f'{topic_of(module, name)[0]}/{name}' for name in klass.output_names()]
+    inputs = [input_name(topic, i) for topic, i in input_sources(module, present)]
+    return inputs, outputs, {topic_of(module, name)[0] for name in klass.FROM_INPUTS}
 
 
 class ModuleHost(Node):
@@ -86,9 +99,7 @@ class ModuleHost(Node):
             self, self.get_namespace().strip('/') or 'axis',
             int(self.get_parameter('diagnostics_period').value),
             lambda k: stamp_of(k, dt_ns), self.module.levels, self.module.diagnose)
-        outputs = [f'{topic_of(module, name)[0]}/{name}' for name in self.module.output_names()]
-        inputs = [input_name(topic, i) for topic, i in input_sources(module, present)]
-        of_inputs = {topic_of(module, name)[0] for name in self.module.FROM_INPUTS}
+        inputs, outputs, of_inputs = lockstep_ports(module, present)
         # A step's outputs for its diagnostics: of its state, and of its inputs from the
         # next step's (see Module.FROM_INPUTS).
         names = self.module.output_names()

@@ -245,13 +245,14 @@ def check_pacing(rate: float, wait_subscribers: float) -> None:
 
 
 def main(args=None, exit_guarded: bool = True) -> int:
-    """``replay BAG [--rate R] [--topics T ...]`` (ROS arguments after ``--ros-args``).
+    """``replay BAG [--rate R] [--topics T ...]``, or ``replay BAG --as MODULE``.
 
-    Exit status 0: replayed; 1: the bag is incomplete (its problem is printed as one
-    warning line and what is readable is replayed, as ``axis-sim analyze`` does); 2: no
-    readable bag, or a bad option.  ``exit_guarded``: arm :func:`~.lockstep.exit_guard`
-    before the teardown, as a process of its own does; ``axis-sim replay`` runs this in its
-    process and passes False (and its own name first in ``args``).
+    ROS arguments after ``--ros-args``; ``--as``: :func:`.recorded.play`.  Exit status 0:
+    replayed; 1: the bag is incomplete (its problem is printed as one warning line and
+    what is readable is replayed, as ``axis-sim analyze`` does); 2: no readable bag, or a
+    bad option.  ``exit_guarded``: arm :func:`~.lockstep.exit_guard` before the teardown,
+    as a process of its own does; ``axis-sim replay`` runs this in its process and passes
+    False (and its own name first in ``args``).
     """
     import argparse
 
@@ -265,7 +266,13 @@ def main(args=None, exit_guarded: bool = True) -> int:
     parser.add_argument('--topics', nargs='+', help='only these topics')
     parser.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
                         help='wait up to S seconds for a subscriber on every topic')
+    parser.add_argument('--as', dest='as_module', metavar='MODULE',
+                        help="a lockstep participant playing MODULE's recorded outputs, in its "
+                             'place (nodes/recorded.py); the other options do not apply')
     opts = parser.parse_args(argv[1:])
+    if opts.as_module:
+        from .recorded import play
+        return play(opts.as_module, opts.bag, args)
     try:
         check_pacing(opts.rate, opts.wait_subscribers)
         bag = survey(opts.bag, opts.topics)

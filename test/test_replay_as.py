@@ -1,0 +1,195 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""``axis-sim replay BAG --as MODULE --mode pure``: the other modules re-run against a bag.
+
+Truths: the input bag itself, read by name with rosbags (a third-party reader), and closed
+forms from the parameters: the slideway friction of eq. 9 with the Stribeck curve of
+MODEL.md, and the encoder's ``floor(theta N / 2 pi)``.  The ROS modes: test/nodes/.
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from axis_drive_ros.cli import main
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.system import SPECS
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / 'data'))
+from signals_of import signals  # noqa: E402
+
+G = 9.80665
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    """A default pure run: its run directory."""
+    run = tmp_path_factory.mktemp('recorded') / 'run'
+    assert main(['run', '--mode', 'pure', '--out', str(run), '--quiet']) == 0
+    return run
+
+
+def replay(recorded, out, module, *options):
+    return main(['replay', str(recorded), '--as', module, '--mode', 'pure', '--out', str(out),
+                 '--quiet', *options])
+
+
+def re_run(recorded, out, module, change):
+    """The signals of the recorded bag and of its re-run with ``--set change``."""
+    assert replay(recorded, out, module, '--set', change) == 0
+    return signals(recorded / 'bag'), signals(out / 'bag')
+
+
+def assert_same(a, b, keys):
+    for key in keys:
+        assert np.array_equal(a[key][0], b[key][0]), key
+        assert np.array_equal(a[key][1].view(np.uint64), b[key][1].view(np.uint64)), key
+
+
+@pytest.mark.parametrize('module', ['drive', 'controller', 'load'])
+def test_a_re_run_against_a_module_s_recording_reproduces_every_signal_bit_for_bit(
+        recorded, tmp_path, module):
+    assert replay(recorded, tmp_path / 'again', module) == 0
+    before, after = signals(recorded / 'bag'), signals(tmp_path / 'again' / 'bag')
+    assert sorted(before) == sorted(after)
+    assert_same(before, after, before)
+    if module == 'drive':   # the load re-ran against the drive's recording
+        load = [f'/x_axis/{t}:{n}' for t, names in SPECS['load'].topics.items() for n in names]
+        assert set(load) <= set(before) and len(load) > 30
+    assert (recorded / 'bag' / 'bag_0.mcap').is_file()   # the input bag is untouched
+
+
+def stribeck_force(v, slide):
+    """MODEL.md: F = sqrt(2e)(F_brk - F_C) exp(-(v/v_St)^2) v/v_St + F_C tanh(v/v_C) + f_v v,
+    F_C = mu W + F_seal, W = M g + normal load (eq. 9's mu W, plus the seals)."""
+    coulomb = slide.friction_coefficient * (slide.mass * G + slide.normal_load) + slide.seal_drag
+    r = v / slide.stribeck_velocity
+    return (math.sqrt(2 * math.e) * (slide.breakaway_ratio - 1) * coulomb * np.exp(-r * r) * r
+            + coulomb * np.tanh(v / slide.coulomb_velocity) + slide.viscous_friction * v)
+
+
+def test_with_another_slideway_friction_the_motion_is_the_same_and_eq9_gives_the_torque(
+        recorded, tmp_path):
+    mu = 0.03
+    before, after = re_run(recorded, tmp_path / 'mu', 'drive',
+                           f'load.slide.friction_coefficient={mu}')
+    assert_same(before, after, [k for k in before if k.startswith('/x_axis/velocity:')])
+    machine = Machine.default()
+    slide, screw, coupling = (machine[f'load.{c}'] for c in ('slide', 'ballscrew', 'coupling'))
+    # The slide's speed from the recorded motor speed of the same step (the stamps align).
+    v = before['/x_axis/velocity:speed'][1] * screw.lead / (2 * math.pi * coupling.ratio)
+    assert np.allclose(after['/x_axis/load/torques:slide_speed'][1], v, rtol=1e-12, atol=0)
+    # Eq. 9 at the motor: T = F lead / (2 pi eta_screw) / (i eta_coupling).
+    at_motor = screw.lead / (2 * math.pi * screw.efficiency) / (coupling.ratio
+                                                                * coupling.efficiency)
+    old = stribeck_force(v, slide)
+    new = stribeck_force(v, slide.replace(friction_coefficient=mu))
+    force = '/x_axis/load/torques:force_slideway_friction'
+    torque = '/x_axis/load/torques:torque_slideway_friction'
+    assert np.allclose(before[force][1], old, rtol=1e-12, atol=1e-12)
+    assert np.allclose(after[force][1], new, rtol=1e-12, atol=1e-12)
+    assert np.allclose(after[torque][1], new * at_motor, rtol=1e-12, atol=1e-15)
+    change = after[torque][1] - before[torque][1]
+    assert np.max(np.abs(change)) > 0.1           # a change eq. 9 sees at full speed
+    assert np.allclose(change, (new - old) * at_motor, rtol=1e-9, atol=1e-12)
+    # The other terms are the same: the reaction torque changes by the slideway's alone.
+    reaction = '/x_axis/load/torques:reaction_torque'
+    assert np.allclose(after[reaction][1] - before[reaction][1], change, rtol=1e-9,
+                       atol=1e-12)
+
+
+def test_with_another_encoder_against_the_controller_s_recording_counts_follow_the_angle(
+        recorded, tmp_path):
+    counts = 4000
+    before, after = re_run(recorded, tmp_path / 'enc', 'controller',
+                           f'drive.encoder.counts_per_rev={counts}')
+    # The same command: the same motion; the encoder feeds back into nothing replayed.
+    assert_same(before, after, ['/x_axis/velocity:angle', '/x_axis/velocity:speed',
+                                '/x_axis/setpoint:command'])
+    angle = before['/x_axis/velocity:angle'][1]
+    assert np.array_equal(after['/x_axis/velocity:encoder_count'][1],
+                          np.floor(angle * counts / (2 * math.pi)))
+    assert not np.array_equal(after['/x_axis/velocity:encoder_count'][1],
+                              before['/x_axis/velocity:encoder_count'][1])
+
+
+@pytest.mark.parametrize('options, line', [
+    (['--as', 'motor'], "--as motor: not a module (one of controller, drive, load)"),
+    (['--as', 'drive', '--set', 'drive.motor.viscous_friction=0.002'],
+     "--set drive.motor.viscous_friction=0.002: drive is replayed from the bag, its "
+     "parameters have no effect (change another module's)"),
+    (['--as', 'load', '--set', 'run.duration=2'],
+     '--set run.duration=2: a replay takes run.duration from the bag'),
+    (['--as', 'drive', '--rate', '2'], 'replay --rate: not with --as (a re-run is in lockstep)'),
+])
+def test_a_bad_re_run_is_refused_in_one_line_and_writes_nothing(recorded, tmp_path, capsys,
+                                                                 options, line):
+    out = tmp_path / 'out'
+    assert main(['replay', str(recorded), *options, '--mode', 'pure', '--out', str(out)]) == 2
+    assert capsys.readouterr().err == f'axis-sim: error: {line}\n'
+    assert list(tmp_path.iterdir()) == []
+
+
+def without_topic(bag: Path, topic: str, out: Path) -> Path:
+    """A copy of ``bag``'s MCAP without ``topic`` (its channel and messages), as mcap writes it."""
+    from mcap.records import Channel, Header, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import Writer
+    out.mkdir()
+    dropped = set()
+    with open(bag / 'bag_0.mcap', 'rb') as f, open(out / 'bag_0.mcap', 'wb') as g:
+        writer = Writer(g)
+        for record in StreamReader(f).records:
+            if isinstance(record, Header):
+                writer.start(record.profile, record.library)
+            elif isinstance(record, Schema):
+                writer.register_schema(record.name, record.encoding, record.data)
+            elif isinstance(record, Channel) and record.topic == topic:
+                dropped.add(record.id)
+            elif isinstance(record, Channel):
+                writer.register_channel(record.topic, record.message_encoding,
+                                        record.schema_id, record.metadata)
+            elif isinstance(record, Message) and record.channel_id not in dropped:
+                writer.add_message(record.channel_id - (record.channel_id > min(dropped)),
+                                   record.log_time, record.data, record.publish_time)
+            elif isinstance(record, Metadata):
+                writer.add_metadata(record.name, record.metadata)
+        writer.finish()
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
+    info = meta['rosbag2_bagfile_information']
+    info['topics_with_message_count'] = [t for t in info['topics_with_message_count']
+                                         if t['topic_metadata']['name'] != topic]
+    info['message_count'] = sum(t['message_count'] for t in info['topics_with_message_count'])
+    (out / 'metadata.yaml').write_text(yaml.safe_dump(meta))
+    return out
+
+
+def test_a_bag_without_the_module_s_topics_is_refused_naming_the_topic(recorded, tmp_path,
+                                                                        capsys):
+    partial = without_topic(recorded / 'bag', '/x_axis/velocity', tmp_path / 'no_drive')
+    assert signals(partial)   # a readable bag (rosbags) ...
+    assert '/x_axis/velocity:speed' not in signals(partial)   # ... without the drive
+    out = tmp_path / 'out'
+    assert main(['replay', str(partial), '--as', 'drive', '--mode', 'pure',
+                 '--out', str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == 'axis-sim: error: --as drive: no topic .../velocity in the bag\n', err
+    assert not out.exists()
+    # The controller's topics are there: its re-run needs no more, and the drive re-runs.
+    assert main(['replay', str(partial), '--as', 'controller', '--mode', 'pure', '--quiet',
+                 '--out', str(out)]) == 0
+    before = signals(recorded / 'bag')
+    assert_same(before, signals(out / 'bag'), before)
+
+
+def test_the_output_may_not_be_the_bag_s_own_run(recorded, capsys):
+    before = sorted(p.name for p in recorded.iterdir())
+    assert main(['replay', str(recorded), '--as', 'drive', '--mode', 'pure', '--force',
+                 '--out', str(recorded)]) == 2
+    assert capsys.readouterr().err.startswith(f'axis-sim: error: --out {recorded}: the '
+                                              'replayed bag is there')
+    assert sorted(p.name for p in recorded.iterdir()) == before
