@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbags.rosbag2 import Reader
 
 from axis_drive_ros import runner
 from axis_drive_ros.bag.messages import write_trace
@@ -126,19 +127,24 @@ PUBLISHER = textwrap.dedent('''
 ''')
 
 
-def test_a_ros_run_applies_the_latest_published_force(tmp_path):
-    # Any node may publish the force; the load applies the latest message at each step
-    # boundary (not deterministic: from whenever it first arrives) and records it.
+@pytest.mark.parametrize('mode', ['processes', 'in-process'])
+def test_a_ros_run_applies_the_latest_published_force(tmp_path, mode):
+    # Without a profile any node may publish the force; the load applies the latest
+    # message at each step boundary (not deterministic: from whenever it first arrives)
+    # and records it.
     force = 800.0
     machine = Machine.default().with_overrides(['run.duration=3.0',
                                                 'controller.demand.cruise_time=2.95'])
     cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(force=force)])
+    run = runner.run_processes if mode == 'processes' else runner.run_in_process
     try:
-        runner.run_processes(machine, str(tmp_path))
+        run(machine, str(tmp_path))
     finally:
         cutter.terminate()
         cutter.wait(timeout=10)
     bag = signals(tmp_path / runner.BAG)
+    with Reader(tmp_path / runner.BAG) as reader:   # another node's force: not recorded
+        assert '/x_axis/cutting_force' not in {c.topic for c in reader.connections}
     _, applied = bag['/x_axis/load/torques:force_cutting']
     on = np.flatnonzero(applied)
     assert len(on) and np.all(applied[on[0]:] == force), 'the force came late or went'
