@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from axis_drive_ros.model.machine import Machine
-from axis_drive_ros.model.system import MODULES
+from axis_drive_ros.model.system import MODULES, OPTIONAL
 
 RTOL = 1e-12
 DT = Machine.default().run.exchange_period
@@ -135,7 +135,13 @@ def _expected_load(load, k, u):
     return out
 
 
+def _expected_cutting_force(cut, k, x):
+    return {'cutting_force': cut.cutting.force(k * cut.dt)}
+
+
 TORSIONAL = ['load.compliance.kind=torsional']
+CUT = ['cutting_force.cutting.profile=step', 'cutting_force.cutting.force=250.0',
+       'cutting_force.cutting.start_time=0.05']
 CASES = [
     # (module, overrides, what the test computes, step, state or inputs, the module's outputs)
     ('controller', [], _expected_controller, 120, (0.37, 2.1e-5),
@@ -149,6 +155,7 @@ CASES = [
      lambda m, k, u: m.update(k, None, u)),
     ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2, 255.0, -157.0),
      lambda m, k, u: m.update(k, None, u)),
+    ('cutting_force', CUT, _expected_cutting_force, 120, (), lambda m, k, x: m.output(k, x)),
 ]
 SLOPES = ('load_torque_slope', 'second_torque_slope')
 SLOPE_RTOL = 1e-6   # a slope against a central difference
@@ -158,7 +165,7 @@ EQUAL_BY_DESIGN = {('angle', 'second_angle'), ('speed', 'second_speed'),
 
 
 def test_every_module_is_checked():
-    assert {case[0] for case in CASES} == {spec.name for spec in MODULES}
+    assert {case[0] for case in CASES} == {spec.name for spec in (*MODULES, *OPTIONAL)}
 
 
 @pytest.mark.parametrize('case', CASES, ids=lambda c: '-'.join([c[0], *c[1]]))
