@@ -133,7 +133,7 @@ def check_mode(params: ComplianceParams, frequency: float, exchange_period: floa
     whole multiple of ``internal_step`` (or ``internal_step`` too, if none is).
     """
     limit = MODE_LIMIT_CYCLES / exchange_period
-    if frequency <= limit:
+    if frequency <= limit * (1 + 1e-9):   # at the limit to rounding: the period it names
         return
     longest = MODE_LIMIT_CYCLES / frequency
     multiple = math.floor(longest / internal_step * (1 + 1e-9)) * internal_step

@@ -174,7 +174,7 @@ def test_a_mode_beyond_the_limit_is_refused_naming_the_limit_and_a_period_that_w
     period = float(line.split('use run.exchange_period = ')[1].split(' s')[0])
     assert not (tmp_path / 'run').exists()
     works = Machine.default().with_overrides(over + [f'run.exchange_period={period!r}'])
-    assert machine_mode_frequency(works) * period <= 0.4
+    assert machine_mode_frequency(works) * period <= 0.4 * (1 + 1e-9)
     with pytest.raises(ValueError, match='above the limit'):
         Machine.default().with_overrides(over + [f'run.exchange_period={period + 1e-4!r}'])
 
@@ -238,3 +238,29 @@ def test_the_documented_sweep_of_the_shipped_config_shows_the_resonance(tmp_path
                                                                               rel=1e-4)
     assert (f"resonance peak: {summary['resonance_gain_db']:+.3f} dB at "
             f"{summary['resonance_hz']:.4g} Hz; linear model") in out.stdout
+
+
+@pytest.mark.parametrize('kind, dt, mode', [('axial', 1e-3, 450.0), ('torsional', 1e-3, 450.0),
+                                            ('torsional', 5e-4, 870.0),
+                                            ('torsional', 1e-3, 500.0)])
+def test_the_refusal_names_the_limit_and_a_period_that_works_for_either_spring(kind, dt,
+                                                                               mode):
+    """Modes beyond 0.4 / dt: the line names the stiffness, the limit for that exchange
+    period and a period that the same machine then accepts, its mode at most 0.4 cycles
+    per exchange.  A 500 Hz mode is at the limit of the 0.8 ms it names (to rounding): that
+    period was refused in its turn."""
+    from axis_drive_ros.model.params import ParameterError
+    m = machine_with_mode(kind, None, dt=dt, linear=False)
+    j1, j2, _, _, scale = two_inertias(m)
+    k = (2 * math.pi * mode) ** 2 / (1 / j1 + 1 / j2) / scale
+    over = [f'load.compliance.kind={kind}', f'run.exchange_period={dt!r}',
+            f'load.compliance.{STIFFNESS[kind]}={k!r}']
+    with pytest.raises(ParameterError) as refused:
+        Machine.default().with_overrides(over)
+    line = str(refused.value)
+    assert '\n' not in line and f'load.compliance.{STIFFNESS[kind]} = ' in line
+    assert f'above the limit 0.4 / run.exchange_period = {0.4 / dt:.4g} Hz' in line
+    period = float(line.split('use run.exchange_period = ')[1].split(' s')[0])
+    works = Machine.default().with_overrides(over + [f'run.exchange_period={period!r}'])
+    assert machine_mode_frequency(works) == pytest.approx(mode, rel=1e-6)
+    assert machine_mode_frequency(works) * period <= 0.4 * (1 + 1e-9)
