@@ -135,15 +135,27 @@ def test_sweep_resonance_matches_the_two_mass_model(kind, mode_hz):
     assert g_model > 1.5 * abs(model(0.8 * f_model))   # a resonance, not a roll-off
 
 
-def test_the_resonance_converges_in_the_exchange_period():
-    """Halving the exchange period moves the peak by less than 1 %."""
-    peaks = []
+@pytest.mark.parametrize('kind, mode_hz', [('axial', None), ('axial', 150.0),
+                                           ('torsional', 150.0)])
+def test_the_resonance_converges_in_the_exchange_period(kind, mode_hz):
+    """Halving the exchange period moves the peak's frequency by less than 1 %, and the
+    default spring's (96.5 Hz) gain too (measured 0.06 % and 0.65 %).
+
+    At 150 Hz the peak gain moves by 4 %: the CNC samples at the exchange period, so the
+    loop itself changes with it, and the sampled two-mass model moves as much; the split's
+    own share of the move is below 1e-4 (measured 2e-8).
+    """
+    peaks, models = [], []
     for dt in (1e-3, 5e-4):
-        m = machine_with_mode('axial', dt=dt)
+        m = machine_with_mode(kind, mode_hz, dt=dt)
         peaks.append(peak(measured_gain(m), machine_mode_frequency(m)))
+        models.append(peak(lambda f: abs(model_response(m)(f)), machine_mode_frequency(m)))
     (f1, g1), (f2, g2) = peaks
+    (fm1, gm1), (fm2, gm2) = models
     assert abs(f2 / f1 - 1) < 0.01
-    assert abs(g2 / g1 - 1) < 0.01
+    assert abs(g2 / g1 - 1) < (0.01 if mode_hz is None else 0.05)
+    assert (g2 / g1) / (gm2 / gm1) == pytest.approx(1.0, abs=1e-4)
+    assert (f2 / f1) / (fm2 / fm1) == pytest.approx(1.0, abs=1e-4)
 
 
 def test_sweep_prints_the_resonance(tmp_path):
