@@ -133,8 +133,9 @@ def test_a_ros_run_applies_the_latest_published_force(tmp_path, mode):
     # message at each step boundary (not deterministic: from whenever it first arrives)
     # and records it.
     force = 800.0
-    machine = Machine.default().with_overrides(['run.duration=3.0',
-                                                'controller.demand.cruise_time=2.95'])
+    # Long enough for the publisher's discovery (in-process steps at ~2x real time).
+    machine = Machine.default().with_overrides(['run.duration=6.0',
+                                                'controller.demand.cruise_time=5.95'])
     cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(force=force)])
     run = runner.run_processes if mode == 'processes' else runner.run_in_process
     try:
@@ -148,10 +149,10 @@ def test_a_ros_run_applies_the_latest_published_force(tmp_path, mode):
     _, applied = bag['/x_axis/load/torques:force_cutting']
     on = np.flatnonzero(applied)
     assert len(on) and np.all(applied[on[0]:] == force), 'the force came late or went'
-    assert on[0] < 1500, f'first applied at step {on[0]}: too late to settle'
+    assert on[0] < 4500, f'first applied at step {on[0]}: too late to settle'
     _, torque = bag['/x_axis/velocity:motor_torque']
     free = simulate(machine)['drive.motor_torque']
-    steady = slice(2500, 2900)
+    steady = slice(5500, 5900)
     expected = force * motor_torque_per_newton(machine)
     assert np.mean(torque[steady] - free[steady]) == pytest.approx(expected, rel=0.01)
 
