@@ -193,3 +193,33 @@ def test_the_output_may_not_be_the_bag_s_own_run(recorded, capsys):
     assert capsys.readouterr().err.startswith(f'axis-sim: error: --out {recorded}: the '
                                               'replayed bag is there')
     assert sorted(p.name for p in recorded.iterdir()) == before
+
+
+@pytest.mark.parametrize('size', [1, 7, 1000])
+@pytest.mark.parametrize('module', list(SPECS))
+def test_a_recording_plays_the_same_in_chunks_of_any_size(module, size):
+    """The pure scheduler's run with a module's own outputs played back is that run."""
+    from axis_drive_ros.model.recorded import recorded_module
+    from axis_drive_ros.model.scheduler import LockstepScheduler, simulate
+    machine = Machine.default()
+    trace = simulate(machine)
+    columns = trace.outputs[module]
+    rows = len(trace)
+    chunks = ({n: v[i:i + size] for n, v in columns.items()} for i in range(0, rows, size))
+    modules = [recorded_module(spec.module, chunks) if spec.name == module
+               else machine.build(spec.name) for spec in SPECS.values()]
+    again = LockstepScheduler(modules, machine.run.exchange_period).run(machine.run.steps)
+    for m, outputs in trace.outputs.items():
+        for name, values in outputs.items():
+            assert np.array_equal(again[f'{m}.{name}'].view(np.uint64),
+                                  values.view(np.uint64)), f'{m}.{name}'
+
+
+def test_a_bag_of_several_chunks_re_runs_the_same(tmp_path):
+    run = tmp_path / 'long'
+    assert main(['run', '--mode', 'pure', '--duration', '2.5', '--out', str(run),
+                 '--quiet']) == 0
+    before = signals(run / 'bag')
+    assert len(before['/x_axis/velocity:speed'][1]) == 2501   # 3 chunks of the reader
+    assert replay(run, tmp_path / 'again', 'load') == 0
+    assert_same(before, signals(tmp_path / 'again' / 'bag'), before)

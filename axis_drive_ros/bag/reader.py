@@ -13,6 +13,7 @@ shaped like the pure scheduler's.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -113,10 +114,18 @@ def scan(mcap: str, on_message) -> _Scan:
     Messages are not kept: ``on_message(scan, channel_id, log_time, data)`` gets each.
     """
     out = _Scan()
+    for _ in scanning(mcap, out, on_message):
+        pass
+    return out
+
+
+def scanning(mcap: str, out: _Scan, on_message):
+    """:func:`scan` into ``out``, pausing (a ``yield``) after each message."""
     records = Records(mcap)
     for record in records:
         if isinstance(record, Message):
             on_message(out, record.channel_id, record.log_time, record.data)
+            yield
         elif isinstance(record, Channel):
             out.channels[record.id] = record.topic
         elif isinstance(record, Metadata):
@@ -129,7 +138,6 @@ def scan(mcap: str, on_message) -> _Scan:
         elif isinstance(record, Footer):
             out.footer = True
     out.error = records.error
-    return out
 
 
 class _Steps:
@@ -305,14 +313,26 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
     return Trace(dt, outputs, first_step=first_step)
 
 
-def read_outputs(path: str, module: str) -> tuple[BagRun, dict[str, np.ndarray]]:
+def read_outputs(path: str, module: str) -> tuple[BagRun, Iterator[dict[str, np.ndarray]]]:
     """The outputs of ``module`` recorded at ``path``, by name: what a replay plays back.
 
-    Only that module's topics are decoded (and needed).  BagError, one line, for a bag
-    that lacks one of them or is not whole.
+    Returns the bag's :class:`BagRun` (read through once, keeping nothing) and an iterator
+    over its steps, chunk after chunk (``{name: values}``, ``chunk_steps`` rows each), which
+    reads the bag again as it goes: bounded memory for a bag of any length.  Only that
+    module's topics are decoded (and needed).  BagError, one line, for a bag that lacks
+    one of them or is not whole.
     """
-    chunks: list[dict[str, np.ndarray]] = []
-    run = read_run(path, lambda chunk: chunks.append(chunk.outputs[module]), modules=(module,))
+    run = read_run(path, lambda chunk: None, modules=(module,))
     if not run.complete:
         raise BagError(f'{run.path}: {run.problem}')
-    return run, {name: np.concatenate([c[name] for c in chunks]) for name in chunks[0]}
+    return run, _outputs(locate(path)[0], module)
+
+
+def _outputs(mcap: str, module: str, chunk_steps: int = READ_CHUNK_STEPS):
+    ready: list[dict[str, np.ndarray]] = []
+    steps = _Steps(lambda chunk: ready.append(chunk.outputs[module]), chunk_steps, (module,))
+    for _ in scanning(mcap, _Scan(), steps.message):
+        yield from ready
+        ready.clear()
+    steps.flush()
+    yield from ready

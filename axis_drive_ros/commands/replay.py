@@ -62,12 +62,12 @@ def prepare(args, ros_sets: list[str]) -> tuple[Machine, Replayed]:
         raise CliError(f'--as {module}: not a module (one of {", ".join(SPECS)})')
     refuse_replayed_changes(module, [*(args.set or []), *ros_sets], args.participant or [])
     try:
-        recorded, columns = read_outputs(args.bag, module)
+        recorded, chunks = read_outputs(args.bag, module)
     except BagError as err:
         raise CliError(f'--as {module}: {err}') from None
     refuse_output_over(recorded.path, args.out)
     machine = recorded_machine(args, recorded, ros_sets)
-    law = recorded_module(SPECS[module].module, columns)
+    law = recorded_module(SPECS[module].module, chunks)
     return machine, Replayed(module, recorded.path, law)
 
 

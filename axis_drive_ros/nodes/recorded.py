@@ -31,14 +31,14 @@ def recorded_law(module: str, bag: str, run):
     if module not in MODULES:
         raise ValueError(f'--as {module}: not a module (one of {", ".join(MODULES)})')
     try:
-        recorded, columns = read_outputs(bag, module)
+        recorded, chunks = read_outputs(bag, module)
     except BagError as err:
         raise ValueError(str(err)) from None
     dt_ns = step_nanoseconds(run.exchange_period)
     if step_nanoseconds(recorded.dt) != dt_ns or recorded.final_step != run.steps:
         raise ValueError(f'{bag}: steps 0..{recorded.final_step} of {recorded.dt:g} s, the run '
                          f'steps 0..{run.steps} of {run.exchange_period:g} s')
-    return recorded_module(MODULES[module], columns)
+    return recorded_module(MODULES[module], chunks)
 
 
 def join(node: Node, module: str, bag: str) -> Participant:

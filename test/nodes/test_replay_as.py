@@ -83,8 +83,8 @@ def test_a_user_s_controller_runs_against_the_recorded_drive(recorded, tmp_path)
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
     machine = Machine.default()
-    _, columns = read_outputs(str(recorded), 'drive')
-    modules = [example.PController(machine), recorded_module(SPECS['drive'].module, columns),
+    _, chunks = read_outputs(str(recorded), 'drive')
+    modules = [example.PController(machine), recorded_module(SPECS['drive'].module, chunks),
                machine.build('load')]
     pure = LockstepScheduler(modules, machine.run.exchange_period).run(machine.run.steps)
     dt_ns = round(machine.run.exchange_period * 1e9)
