@@ -19,6 +19,11 @@ motor's viscous loss plus the ballscrew's linear viscous drag reflected to the m
 encoder quantisation and the current, voltage and D/A limits are left out: the model is
 exact only for a machine configured without them.
 
+A compliant transmission (``load.compliance``, when the system has it) is this model's
+own too: the two inertias, the spring and its damping from the parameters alone
+(:func:`_two_inertias`), not from ``model/compliance.py`` or the modules, so that it stays
+an independent truth for them (docs/compliance.md, "What else knows about it").
+
 Accuracy of the drive/load split for a linear load torque
 ---------------------------------------------------------
 With ``T = c w`` the load publishes ``T(w_k-1) = c w_k-1`` and the slope ``c``; the drive

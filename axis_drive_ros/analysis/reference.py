@@ -23,6 +23,12 @@ components' own methods (:meth:`Preamplifier.derivatives`, :meth:`Amplifier.volt
 :meth:`DCMotor.derivatives`, :meth:`LoadModule.non_inertial_torque`), so the reference and
 the modules integrate the same physics.  Four energy integrals ride along as extra states:
 ``int V i dt``, ``int R i^2 dt``, ``int b_m w^2 dt`` and ``int T w dt``.
+
+With a compliant transmission (a load with a second inertia) the spring and that inertia
+are two more states of the one ODE (:class:`_CompliantPlant`): the reference keeps its
+own model of the split the drive and the load make at the spring, integrated
+continuously; without one it is the rigid plant.  It takes the load's inputs and the
+drive's outputs by name (the system table's wiring), never by position.
 """
 
 from __future__ import annotations
