@@ -233,7 +233,7 @@ class DriveModule(Module):
         self.dt, self.substeps = dt, substeps
         self._preamp_gain, self._t1 = preamp.p.gain, preamp.p.t1
         self._preamp_params = (preamp.p.gain, preamp.p.t1, preamp.p.t2, preamp.p.t3)
-        self._k_cs = amplifier.p.current_sense_gain
+        self._current_sense_gain = amplifier.p.current_sense_gain
         self._v_max = amplifier.p.bridge_voltage
         self._amp_gain = amplifier.gain
         self._demand_and_voltage = operator.itemgetter(
@@ -333,7 +333,7 @@ class DriveModule(Module):
         demand = self._preamp_gain * (p1 + self._t1 * p2)
         lim = amp.demand_limit
         m_i = 1 if demand > lim else -1 if demand < -lim else 0
-        v = amp.gain * (amp.clamped_demand(demand) - self._k_cs * i)
+        v = amp.gain * (amp.clamped_demand(demand) - self._current_sense_gain * i)
         lim_v = self._v_max
         return m_i, (1 if v > lim_v else -1 if v < -lim_v else 0)
 
@@ -409,7 +409,7 @@ class DriveModule(Module):
         demand = self._preamp_gain * (p1 + self._t1 * p2)
         lim, v_lim = self._margins
         return -lim <= demand <= lim and -v_lim <= self._amp_gain * (
-            demand - self._k_cs * i) <= v_lim
+            demand - self._current_sense_gain * i) <= v_lim
 
     MAX_HALVINGS = 8
     """A sub-step whose end is in another saturation mode than its start is halved, down
