@@ -333,7 +333,8 @@ def cmd_params(args) -> int:
 
 REPLAY_AS_ONLY = {'out': '--out', 'mode': '--mode', 'set': '--set', 'config': '--config',
                   'participant': '--participant', 'ros_param': '--ros-param',
-                  'namespace': '--namespace'}
+                  'namespace': '--namespace', 'force': '--force', 'progress': '--progress',
+                  'quiet': '--quiet'}
 """``replay`` options that belong to a re-run (``--as``)."""
 PLAYBACK_ONLY = {'rate': '--rate', 'topics': '--topics', 'wait_subscribers': '--wait-subscribers'}
 """``replay`` options that belong to a playback (without ``--as``)."""
@@ -461,18 +462,26 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--as', dest='as_module', metavar='MODULE',
                         help="re-run: MODULE's recorded outputs (controller, drive or load) "
                              'replace it, the other modules run against them')
-    machine_options(replay)
+    replay.add_argument('--config', metavar='PATH',
+                        help="with --as: the machine's parameters file (default: the recorded "
+                             "run's config.yaml beside the bag, else the default machine)")
+    replay.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
+                        help='with --as: override a parameter of another module than the one '
+                             'replayed (repeatable)')
     replay.add_argument('--mode', choices=('processes', 'in-process', 'pure'),
                         help='with --as: as for run (default processes)')
-    for option in ('--namespace', '--ros-param', '--participant'):
-        replay.add_argument(option, action='append' if option != '--namespace' else None,
-                            help=f'with --as: as {option} of run')
+    for option, metavar in (('--namespace', 'NS'), ('--ros-param', 'NODE.NAME=VALUE'),
+                            ('--participant', 'NAME=COMMAND')):
+        replay.add_argument(option, metavar=metavar, help=f'with --as: as {option} of run',
+                            action='append' if option != '--namespace' else None)
     replay.add_argument('--out', metavar='DIR', help='with --as: the re-run\'s output directory '
                                                      '(never the bag\'s own)')
-    replay.add_argument('--force', action='store_true', help=FORCE_HELP)
+    replay.add_argument('--force', action='store_true', default=None,
+                        help=f'with --as: {FORCE_HELP}')
     replay.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
                         help='with --as: progress bar')
-    replay.add_argument('--quiet', action='store_true', help='with --as: do not print the metrics')
+    replay.add_argument('--quiet', action='store_true', default=None,
+                        help='with --as: do not print the metrics')
     replay.set_defaults(func=cmd_replay, profile=None, duration=None)
     return parser
 

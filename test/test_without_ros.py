@@ -87,6 +87,11 @@ def test_pure_run_writes_the_same_bag_and_analyze_reads_it_the_same(python, tmp_
         assert (tmp_path / 'run' / 'bag' / name).read_bytes() == \
             (tmp_path / 'with_ros' / 'bag' / name).read_bytes(), name
     assert 'compression: lz4' in (tmp_path / 'run' / 'config.yaml').read_text()
+    r = axis_sim(python, 'replay', 'run', '--as', 'drive', '--mode', 'pure', '--quiet',
+                 '--out', 'again', cwd=tmp_path)   # the recorded run's machine and recorder
+    assert r.returncode == 0 and r.stderr == '', r.stderr
+    assert (tmp_path / 'again' / 'bag' / 'bag_0.mcap').read_bytes() == \
+        (tmp_path / 'run' / 'bag' / 'bag_0.mcap').read_bytes()
     r = axis_sim(python, 'analyze', 'run', '--json', '--out', 'plots', cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     with_ros = here(capsys, 'analyze', str(tmp_path / 'run'), '--json', '--out',

@@ -66,6 +66,9 @@ def prepare(args, ros_sets: list[str]) -> tuple[Machine, Replayed]:
     except BagError as err:
         raise CliError(f'--as {module}: {err}') from None
     refuse_output_over(recorded.path, args.out)
+    beside = os.path.join(os.path.dirname(recorded.path), 'config.yaml')
+    if args.config is None and os.path.isfile(beside):
+        args.config = beside   # the recorded run's machine and node parameters (the bag's)
     machine = recorded_machine(args, recorded, ros_sets)
     law = recorded_module(SPECS[module].module, chunks)
     return machine, Replayed(module, recorded.path, law)
@@ -98,10 +101,8 @@ def refuse_output_over(bag_dir: str, out: str) -> None:
 
 
 def recorded_machine(args, recorded, ros_sets: list[str]) -> Machine:
-    """The recorded run's machine (its config.yaml or ``--config``), on the bag's time grid."""
-    config = args.config or os.path.join(os.path.dirname(recorded.path), 'config.yaml')
-    machine = (Machine.load(config, own_parameters) if os.path.isfile(config) or args.config
-               else Machine.default())
+    """``--config`` (or the default machine), on the bag's time grid."""
+    machine = Machine.load(args.config, own_parameters) if args.config else Machine.default()
     overrides = [*(args.set or []), *ros_sets]
     dt_ns = step_nanoseconds(recorded.dt)
     if step_nanoseconds(machine.run.exchange_period) != dt_ns:
