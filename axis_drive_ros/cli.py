@@ -444,6 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_identify(sub)
     from .commands.gcode import add_gcode_check
     add_gcode_check(sub)
+    from .commands.study import add_study
+    add_study(sub)
 
     replay = sub.add_parser('replay', help="publish a bag's messages back on their topics, "
                                            'with /clock (as ros2 bag play --clock); with --as '

@@ -15,7 +15,8 @@ DEPENDS = {'buildtool_depend', 'build_depend', 'build_export_depend', 'exec_depe
 ALLOWED = set(HEAD) | {'url', 'author'} | DEPENDS | {'export'}
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'scipy': 'python3-scipy',
                'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm'}
-PIP_ONLY = {'mcap', 'lz4', 'zstandard', 'mcap_ros2', 'rosbags', 'control'}  # requirements.lock
+PIP_ONLY = {'mcap', 'lz4', 'zstandard', 'mcap_ros2', 'rosbags', 'control',  # requirements.lock
+            'pyarrow', 'distributed'}
 
 
 def manifest():

@@ -131,6 +131,24 @@ def section_of(key: str) -> str | None:
     return name if name in SECTIONS and name != 'run' else None
 
 
+def override_value(raw: str) -> Any:
+    """The value of ``--set KEY=RAW``: ``RAW`` read as a YAML scalar.
+
+    A number YAML leaves as text (``1e3``, ``nan``, ``inf``) is read by ``float``: the
+    range check then names it.
+    """
+    try:
+        value = yaml.safe_load(raw)
+    except (yaml.YAMLError, ValueError):  # ValueError: an int of > 4300 digits
+        value = raw
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            pass
+    return value
+
+
 @dataclass(frozen=True)
 class Machine:
     """All parameters of one axis, validated."""
@@ -197,16 +215,7 @@ class Machine:
             if comp not in comps:
                 raise ParameterError(key, raw, unknown_key_hint(comp, comps)
                                      .replace('parameter', 'component'))
-            try:
-                value = yaml.safe_load(raw)
-            except (yaml.YAMLError, ValueError):  # ValueError: an int of > 4300 digits
-                value = raw
-            if isinstance(value, str):
-                try:
-                    value = float(value)  # 'nan', 'inf': let the range check name them
-                except ValueError:
-                    pass
-            nested[section][comp][name] = value
+            nested[section][comp][name] = override_value(raw)
         return Machine.from_nested(nested)
 
     # Files ---------------------------------------------------------------------------
