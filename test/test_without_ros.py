@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Without the ROS wheels: the pure run, analyze, compare, identify, sweep, params, tune: the same.
+"""Without the ROS wheels: pure run, analyze, compare, identify, sweep, study, params, tune.
 
 A venv made in tmp_path sees every distribution of the project's environment except those
 of the ROS wheels (the ``ros-*`` distributions: rclpy, rcl*, rosidl*, *_msgs, ament*, ...,
@@ -120,6 +120,16 @@ def test_sweep_params_and_tune_are_the_same(python, tmp_path, capsys):
     for args in (('params',), ('params', '--yaml'), ('tune', '--crossover-hz', '40')):
         r = axis_sim(python, *args, cwd=tmp_path)
         assert r.returncode == 0 and r.stdout == here(capsys, *args), args
+
+
+def test_study_is_the_same(python, tmp_path, capsys):
+    args = ('study', '--vary', 'load.slide.mass=200:500:2', '--duration', '0.05', '--quiet')
+    r = axis_sim(python, *args, '--out', 'study', cwd=tmp_path)
+    assert r.returncode == 0 and r.stderr == '', r.stderr
+    here(capsys, *args, '--out', str(tmp_path / 'with_ros'))
+    for name in ('study.csv', 'study.parquet'):
+        assert (tmp_path / 'study' / name).read_bytes() == \
+            (tmp_path / 'with_ros' / name).read_bytes(), name
 
 
 @pytest.mark.parametrize('args, what', [

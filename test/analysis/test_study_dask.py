@@ -82,13 +82,13 @@ def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_proc
     assert in_session(proc.pid) == set(), 'processes left running'
 
 
-def test_an_existing_cluster_gives_the_local_table(local, tmp_path):
+def test_an_existing_cluster_gives_the_local_table(local, tmp_path, capsys):
     from distributed import LocalCluster
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol='tcp',
                       dashboard_address=None) as cluster:
         out = tmp_path / 'remote'
-        assert cli.main([*STUDY, '--cluster', cluster.scheduler_address, '--out',
-                         str(out)]) == 0
+        status = cli.main([*STUDY, '--cluster', cluster.scheduler_address, '--out', str(out)])
+        assert status == 0, capsys.readouterr().err
     same_table(local, out)
 
 
