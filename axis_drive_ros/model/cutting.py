@@ -106,3 +106,18 @@ class CuttingForce:
         phase = math.fmod((t - p.start_time) * p.tooth_frequency, 1.0)
         return p.force * math.sin(math.pi * phase / p.engagement) if phase < p.engagement \
             else 0.0
+
+
+def check_sampling(machine) -> None:
+    """Tooth pulses below the Nyquist frequency of ``machine``'s exchange.
+
+    The load takes the force once a step: at or above ``1 / (2 exchange_period)`` the
+    pulse train aliases (at a whole multiple of the exchange rate every sample falls at
+    a pulse's start, and the cut is zero throughout).
+    """
+    cutting, run = machine['cutting_force.cutting'], machine.run
+    nyquist = 0.5 / run.exchange_period
+    if cutting.profile == 'pulses' and cutting.tooth_frequency >= nyquist:
+        raise ParameterError('cutting_force.cutting.tooth_frequency', cutting.tooth_frequency,
+                             f'must be below {nyquist:g} Hz, the Nyquist frequency of '
+                             f'run.exchange_period = {run.exchange_period:g} s (pulses profile)')

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import Params, param
+from .params import ParameterError, Params, param
 
 RAPID_MM_PER_MIN = 5000.0
 
@@ -133,3 +133,22 @@ class DemandGenerator:
         if p.profile == 'chirp':
             return p.start_time + p.chirp_duration
         return float('inf')
+
+
+def check_sampling(machine) -> None:
+    """A sine or chirp demand below the Nyquist frequency of ``machine``'s exchange.
+
+    The controller samples the demand once a step: at or above ``1 / (2 exchange_period)``
+    a sine aliases to a slower one (at exactly that frequency, to zero).
+    """
+    demand, run = machine['controller.demand'], machine.run
+    names = {'sine': ('frequency',),
+             'chirp': ('chirp_start_frequency', 'chirp_end_frequency')}.get(demand.profile, ())
+    nyquist = 0.5 / run.exchange_period
+    for name in names:
+        value = getattr(demand, name)
+        if value >= nyquist:
+            raise ParameterError(f'controller.demand.{name}', value,
+                                 f'must be below {nyquist:g} Hz, the Nyquist frequency of '
+                                 f'run.exchange_period = {run.exchange_period:g} s '
+                                 f'({demand.profile} profile)')

@@ -21,8 +21,6 @@ from typing import Any
 import yaml
 
 from . import yamlfile
-from .cutting import CuttingForceParams
-from .demand import DemandParams
 from .modules import ControllerModule, DriveModule, LoadModule, Module
 from .params import ParameterError, Params, param, unknown_key_hint
 from .system import CLOCK, MODULES, OBSERVERS, OPTIONAL, SPECS, TOOLS
@@ -174,8 +172,6 @@ class Machine:
                     raise err.prefixed(prefix) from None
                 except TypeError as err:
                     raise ConfigError(f'{prefix}: {err}') from None
-        check_demand_sampling(values['controller']['demand'], values['run'][''])
-        check_cutting_sampling(values['cutting_force']['cutting'], values['run'][''])
         machine = cls(values)
         for spec in (*MODULES, *OPTIONAL):
             for check in spec.checks:
@@ -296,38 +292,6 @@ class Machine:
 
     def build_load(self) -> LoadModule:
         return self.build('load')
-
-
-def check_demand_sampling(demand: DemandParams, run: RunParams) -> None:
-    """A sine or chirp demand below the Nyquist frequency of the exchange.
-
-    The controller samples the demand once a step: at or above ``1 / (2 exchange_period)``
-    a sine aliases to a slower one (at exactly that frequency, to zero).
-    """
-    names = {'sine': ('frequency',),
-             'chirp': ('chirp_start_frequency', 'chirp_end_frequency')}.get(demand.profile, ())
-    nyquist = 0.5 / run.exchange_period
-    for name in names:
-        value = getattr(demand, name)
-        if value >= nyquist:
-            raise ParameterError(f'controller.demand.{name}', value,
-                                 f'must be below {nyquist:g} Hz, the Nyquist frequency of '
-                                 f'run.exchange_period = {run.exchange_period:g} s '
-                                 f'({demand.profile} profile)')
-
-
-def check_cutting_sampling(cutting: CuttingForceParams, run: RunParams) -> None:
-    """Tooth pulses below the Nyquist frequency of the exchange.
-
-    The load takes the force once a step: at or above ``1 / (2 exchange_period)`` the
-    pulse train aliases (at a whole multiple of the exchange rate every sample falls at
-    a pulse's start, and the cut is zero throughout).
-    """
-    nyquist = 0.5 / run.exchange_period
-    if cutting.profile == 'pulses' and cutting.tooth_frequency >= nyquist:
-        raise ParameterError('cutting_force.cutting.tooth_frequency', cutting.tooth_frequency,
-                             f'must be below {nyquist:g} Hz, the Nyquist frequency of '
-                             f'run.exchange_period = {run.exchange_period:g} s (pulses profile)')
 
 
 def parse_parameter_file(doc: Any, node_parameters=None) -> dict[str, dict[str, dict[str, Any]]]:

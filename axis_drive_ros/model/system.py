@@ -24,7 +24,9 @@ from .compliance import ComplianceParams, check_machine
 from .controller import PositionController, PositionControllerParams
 from .coupling import Coupling, CouplingParams
 from .cutting import CuttingForce, CuttingForceParams
+from .cutting import check_sampling as check_cut_sampling
 from .demand import DemandGenerator, DemandParams
+from .demand import check_sampling as check_demand_sampling
 from .modules import (
     LOAD_TERMS,
     ControllerModule,
@@ -93,7 +95,8 @@ MODULES: tuple[ModuleSpec, ...] = (
         stamps={'setpoint': 'the command held over [t_k, t_k+1], computed from the encoder '
                             'count of t_k-1 (eq. 1)',
                 'demand': 'the demand at t_k; `following_error`: the error at t_k-1 that '
-                          '`command` at t_k is computed from'}),
+                          '`command` at t_k is computed from'},
+        checks=(check_demand_sampling,)),
     ModuleSpec(
         'drive', DriveModule,
         {'preamplifier': (PreamplifierParams, Preamplifier),
@@ -141,7 +144,7 @@ OPTIONAL: tuple[ModuleSpec, ...] = (
     ModuleSpec(
         'cutting_force', CuttingForceModule, {'cutting': (CuttingForceParams, CuttingForce)},
         ('cutting', 'run.exchange_period'), {'cutting_force': ('cutting_force',)},
-        done_topic=''),
+        done_topic='', checks=(check_cut_sampling,)),
 )
 """Modules a run has only when configured, after :data:`MODULES`: the cut's profile
 (``cutting_force.cutting.profile`` not ``none``).  In the ROS modes each is a participant
