@@ -68,12 +68,28 @@ def _on_grid(x: np.ndarray, y: np.ndarray):
     return xs, ys, ix, iy
 
 
+def scaled_triangulation(x: np.ndarray, y: np.ndarray):
+    """The Delaunay triangulation of the points with both axes scaled to their span.
+
+    Triangulated as given, a parameter in hundreds beside one in units gives slivers
+    across the whole range of the smaller one.
+    """
+    from matplotlib.tri import Triangulation
+
+    def unit(v):
+        span = np.ptp(v)
+        return (v - v.min()) / span if span > 0 else v
+    triangles = Triangulation(unit(x), unit(y)).triangles
+    return Triangulation(x, y, triangles)
+
+
 def plot_tuning_map(table, keys: tuple[str, str], metrics, path: str, title: str) -> bool:
     """``path``: each of ``metrics`` as a contour map over two numeric parameters.
 
     A grid is drawn as filled contours of its values; a sample as contours of its
-    Delaunay triangulation, the sets marked.  False (nothing written) when a parameter
-    is not a number or fewer than three distinct sets lie off one line.
+    Delaunay triangulation (:func:`scaled_triangulation`), the sets marked.  False
+    (nothing written) when a parameter is not a number or fewer than three distinct
+    sets lie off one line.
     """
     kx, ky = keys
     if not (_is_numeric(table.columns[kx]) and _is_numeric(table.columns[ky])):
@@ -98,7 +114,8 @@ def plot_tuning_map(table, keys: tuple[str, str], metrics, path: str, title: str
             fig.colorbar(shown, ax=ax).ax.tick_params(labelsize=7)
         else:
             ok = np.isfinite(z)
-            shown = ax.tricontourf(x[ok], y[ok], z[ok], levels=12, cmap='viridis')
+            shown = ax.tricontourf(scaled_triangulation(x[ok], y[ok]), z[ok], levels=12,
+                                   cmap='viridis')
             fig.colorbar(shown, ax=ax).ax.tick_params(labelsize=7)
         ax.plot(x, y, 'k.', ms=2, alpha=0.5)
         ax.set_xlabel(kx, fontsize=8)
