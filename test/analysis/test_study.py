@@ -65,6 +65,20 @@ def test_following_error_at_cruise_is_v_over_kv_on_every_row_of_a_gain_grid(tmp_
     assert [int(r['set']) for r in rows] == list(range(5))
 
 
+def test_motor_torque_over_current_is_each_rows_torque_constant(tmp_path):
+    # Eq. 4: T = Kt i at every step, so the peaks and the RMS values are in ratio Kt.
+    out = tmp_path / 'kt'
+    assert cli.main(['study', '--vary', 'drive.motor.torque_constant=0.3:1.2:4', '--duration',
+                     '0.2', '--out', str(out), '--quiet']) == 0
+    rows = pq.read_table(out / 'study.parquet').to_pylist()
+    assert [r['drive.motor.torque_constant'] for r in rows] == list(np.linspace(0.3, 1.2, 4))
+    for r in rows:
+        kt = r['drive.motor.torque_constant']
+        assert r['peak_torque_nm'] == pytest.approx(kt * r['peak_current_a'], rel=1e-12)
+        assert r['rms_torque_nm'] == pytest.approx(kt * r['rms_current_a'], rel=1e-12)
+    assert len({r['peak_current_a'] for r in rows}) == 4     # the rows are different runs
+
+
 def pure_run_metrics(tmp_path, name, sets) -> dict:
     out = tmp_path / name
     argv = ['run', '--mode', 'pure', '--duration', '0.2', '--out', str(out), '--quiet']
