@@ -223,3 +223,17 @@ def test_a_bag_of_several_chunks_re_runs_the_same(tmp_path):
     assert len(before['/x_axis/velocity:speed'][1]) == 2501   # 3 chunks of the reader
     assert replay(run, tmp_path / 'again', 'load') == 0
     assert_same(before, signals(tmp_path / 'again' / 'bag'), before)
+
+
+def test_a_bag_cut_short_is_refused_saying_what_it_lacks(recorded, tmp_path, capsys):
+    import shutil
+    cut = tmp_path / 'cut'
+    shutil.copytree(recorded / 'bag', cut)
+    data = (cut / 'bag_0.mcap').read_bytes()
+    (cut / 'bag_0.mcap').write_bytes(data[:len(data) // 2])   # the recorder killed
+    out = tmp_path / 'out'
+    assert main(['replay', str(cut), '--as', 'load', '--mode', 'pure', '--out', str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f'axis-sim: error: --as load: {cut}: bag cut short') and \
+        'recovered steps 0..' in err and err.count('\n') == 1, err
+    assert not out.exists()
