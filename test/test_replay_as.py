@@ -134,43 +134,75 @@ def test_a_bad_re_run_is_refused_in_one_line_and_writes_nothing(recorded, tmp_pa
     assert list(tmp_path.iterdir()) == []
 
 
-def without_topic(bag: Path, topic: str, out: Path) -> Path:
-    """A copy of ``bag``'s MCAP without ``topic`` (its channel and messages), as mcap writes it."""
+def rewritten(bag: Path, out: Path, change) -> Path:
+    """A copy of ``bag`` (as mcap writes it) with ``change(topic, data)`` for each message:
+    its new data, or None to leave it out; a topic whose every message is left out goes."""
     from mcap.records import Channel, Header, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
     from mcap.writer import Writer
     out.mkdir()
-    dropped = set()
-    with open(bag / 'bag_0.mcap', 'rb') as f, open(out / 'bag_0.mcap', 'wb') as g:
+    topics, kept, ids = {}, {}, {}
+    with open(bag / 'bag_0.mcap', 'rb') as f:
+        records = list(StreamReader(f).records)
+    for record in records:
+        if isinstance(record, Channel):
+            topics[record.id] = record.topic
+        elif isinstance(record, Message):
+            data = change(topics[record.channel_id], record.data)
+            if data is not None:
+                kept.setdefault(record.channel_id, []).append((record, data))
+    with open(out / 'bag_0.mcap', 'wb') as g:
         writer = Writer(g)
-        for record in StreamReader(f).records:
+        for record in records:
             if isinstance(record, Header):
                 writer.start(record.profile, record.library)
             elif isinstance(record, Schema):
                 writer.register_schema(record.name, record.encoding, record.data)
-            elif isinstance(record, Channel) and record.topic == topic:
-                dropped.add(record.id)
-            elif isinstance(record, Channel):
-                writer.register_channel(record.topic, record.message_encoding,
-                                        record.schema_id, record.metadata)
-            elif isinstance(record, Message) and record.channel_id not in dropped:
-                writer.add_message(record.channel_id - (record.channel_id > min(dropped)),
-                                   record.log_time, record.data, record.publish_time)
+            elif isinstance(record, Channel) and record.id in kept:
+                ids[record.id] = writer.register_channel(
+                    record.topic, record.message_encoding, record.schema_id, record.metadata)
+            elif isinstance(record, Message) and record.channel_id in kept:
+                pass
             elif isinstance(record, Metadata):
                 writer.add_metadata(record.name, record.metadata)
+        for message in sorted((m for ms in kept.values() for m in ms),
+                              key=lambda m: (m[0].log_time, m[0].channel_id)):
+            record, data = message
+            writer.add_message(ids[record.channel_id], record.log_time, data,
+                               record.publish_time)
         writer.finish()
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
     info = meta['rosbag2_bagfile_information']
-    info['topics_with_message_count'] = [t for t in info['topics_with_message_count']
-                                         if t['topic_metadata']['name'] != topic]
-    info['message_count'] = sum(t['message_count'] for t in info['topics_with_message_count'])
+    counts = {topics[c]: len(ms) for c, ms in kept.items()}
+    info['topics_with_message_count'] = [
+        {**t, 'message_count': counts[t['topic_metadata']['name']]}
+        for t in info['topics_with_message_count'] if t['topic_metadata']['name'] in counts]
+    info['message_count'] = sum(counts.values())
     (out / 'metadata.yaml').write_text(yaml.safe_dump(meta))
     return out
 
 
+def without_signal(topic: str, signal: str):
+    """A ``change`` for :func:`rewritten`: ``topic``'s JointStates without ``signal``."""
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+
+    def change(name, data):
+        if name != topic:
+            return data
+        msg = store.deserialize_cdr(data, 'sensor_msgs/msg/JointState')
+        keep = [i for i, n in enumerate(msg.name) if n != signal]
+        msg.name = [msg.name[i] for i in keep]
+        for field in ('position', 'velocity', 'effort'):
+            setattr(msg, field, getattr(msg, field)[keep])
+        return bytes(store.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+    return change
+
+
 def test_a_bag_without_the_module_s_topics_is_refused_naming_the_topic(recorded, tmp_path,
                                                                         capsys):
-    partial = without_topic(recorded / 'bag', '/x_axis/velocity', tmp_path / 'no_drive')
+    partial = rewritten(recorded / 'bag', tmp_path / 'no_drive',
+                        lambda topic, data: None if topic == '/x_axis/velocity' else data)
     assert signals(partial)   # a readable bag (rosbags) ...
     assert '/x_axis/velocity:speed' not in signals(partial)   # ... without the drive
     out = tmp_path / 'out'
@@ -236,4 +268,18 @@ def test_a_bag_cut_short_is_refused_saying_what_it_lacks(recorded, tmp_path, cap
     err = capsys.readouterr().err
     assert err.startswith(f'axis-sim: error: --as load: {cut}: bag cut short') and \
         'recovered steps 0..' in err and err.count('\n') == 1, err
+    assert not out.exists()
+
+
+def test_a_bag_without_one_of_the_module_s_signals_is_refused_naming_it(recorded, tmp_path,
+                                                                         capsys):
+    partial = rewritten(recorded / 'bag', tmp_path / 'old',
+                        without_signal('/x_axis/velocity', 'second_speed'))
+    assert '/x_axis/velocity:speed' in signals(partial)   # rosbags reads it
+    assert '/x_axis/velocity:second_speed' not in signals(partial)
+    out = tmp_path / 'out'
+    assert main(['replay', str(partial), '--as', 'drive', '--mode', 'pure',
+                 '--out', str(out)]) == 2
+    assert capsys.readouterr().err == (f'axis-sim: error: --as drive: {partial}/bag_0.mcap: no '
+                                       'signal drive.second_speed on .../velocity in the bag\n')
     assert not out.exists()

@@ -12,6 +12,7 @@ shaped like the pure scheduler's.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Footer, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
 
+from ..interface.cdr import JOINT_STATE, deserialize
 from ..interface.topics import CLOCK_TOPIC, MODULES, OPTIONAL_MODULES, codecs, module_class
 from ..interface.wire import wire_for
 from ..model.scheduler import Trace
@@ -322,10 +324,37 @@ def read_outputs(path: str, module: str) -> tuple[BagRun, Iterator[dict[str, np.
     module's topics are decoded (and needed).  BagError, one line, for a bag that lacks
     one of them or is not whole.
     """
+    check_signals(locate(path)[0], module)
     run = read_run(path, lambda chunk: None, modules=(module,))
     if not run.complete:
         raise BagError(f'{run.path}: {run.problem}')
     return run, _outputs(locate(path)[0], module)
+
+
+def check_signals(mcap: str, module: str) -> None:
+    """BagError naming the first output of ``module`` that its topics' first messages lack.
+
+    Reads only until each of its topics has had a message.
+    """
+    needed = {c.topic: c.signals for c in codecs(module)}
+    channels: dict[int, str] = {}
+    with contextlib.closing(iter(Records(mcap))) as records:
+        for record in records:
+            if isinstance(record, Channel):
+                channels[record.id] = next((t for t in needed if record.topic != CLOCK_TOPIC
+                                            and record.topic.endswith('/' + t)), '')
+            elif isinstance(record, Message) and channels.get(record.channel_id) in needed:
+                topic = channels[record.channel_id]
+                try:
+                    names = deserialize(JOINT_STATE, record.data)[2]
+                except ValueError:
+                    return   # not a JointState: reading the steps says so
+                missing = [s for s in needed.pop(topic) if s not in names]
+                if missing:
+                    raise BagError(f'{mcap}: no signal {module}.{missing[0]} on .../{topic} '
+                                   'in the bag')
+                if not needed:
+                    return
 
 
 def _outputs(mcap: str, module: str, chunk_steps: int = READ_CHUNK_STEPS):
