@@ -20,7 +20,7 @@ setup(
     ],
     # requirements.txt lists the same names, pinned (test_package checks they agree).
     install_requires=['numpy', 'mcap', 'lz4', 'zstandard', 'scipy', 'control', 'matplotlib',
-                      'tqdm', 'PyYAML', 'pyarrow', 'distributed'],
+                      'tqdm', 'PyYAML', 'pyarrow', 'dask', 'distributed'],
     # Without the ROS wheels: the pure run, analyze, sweep, params, tune and the bags
     # (docs/architecture.md); the nodes and the ROS modes need this extra.
     extras_require={'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces']},

@@ -16,7 +16,7 @@ ALLOWED = set(HEAD) | {'url', 'author'} | DEPENDS | {'export'}
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'scipy': 'python3-scipy',
                'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm'}
 PIP_ONLY = {'mcap', 'lz4', 'zstandard', 'mcap_ros2', 'rosbags', 'control',  # requirements.lock
-            'pyarrow', 'distributed'}
+            'pyarrow', 'dask', 'distributed'}
 
 
 def manifest():

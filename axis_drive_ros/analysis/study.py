@@ -24,10 +24,12 @@ is kept, so the memory of a study is its table, whatever each run's length.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import itertools
 import logging
 import math
+import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -315,20 +317,27 @@ class DaskEngine:
         self.workers, self.address, self.batch_size = workers, address, batch_size
         self.name = f'dask {address}' if address else f'dask LocalCluster of {workers} workers'
 
-    def _cluster(self):
+    def _cluster(self, stack: contextlib.ExitStack):
+        """A LocalCluster, closed by ``stack``, its workers' files in a directory of its own.
+
+        Dask's default, the temporary directory's ``dask-scratch-space``, would outlive
+        the study; this one is removed after the cluster is closed.
+        """
+        import dask
         from distributed import LocalCluster
-        return LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.CRITICAL)
+        scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix='axis-sim-dask-'))
+        stack.enter_context(dask.config.set({'temporary-directory': scratch}))
+        return stack.enter_context(LocalCluster(
+            n_workers=self.workers, threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.CRITICAL, local_directory=scratch))
 
     def rows(self, base: Machine, sets: Sequence[dict[str, Any]]) -> Iterator[dict]:
-        import contextlib
-
         from distributed import Client
         with contextlib.ExitStack() as stack:
             if self.address:
                 client = stack.enter_context(Client(self.address, timeout=self.connect_timeout))
             else:
-                client = stack.enter_context(Client(stack.enter_context(self._cluster())))
+                client = stack.enter_context(Client(self._cluster(stack)))
             threads = max(1, sum(client.nthreads().values()))
             size = self.batch_size or min(100, max(1, math.ceil(len(sets) / (4 * threads))))
             shared = client.scatter(base, broadcast=True)

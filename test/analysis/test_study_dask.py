@@ -58,7 +58,10 @@ def same_table(a: Path, b: Path) -> None:
 def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_process(
         local, tmp_path):
     out = tmp_path / 'dask'
-    env = {**os.environ, 'PYTHONPATH': str(REPO)}
+    temporary = tmp_path / 'tmp'                 # the command's temporary directory
+    temporary.mkdir()
+    env = {**os.environ, 'TMPDIR': str(temporary),
+           'PYTHONPATH': os.pathsep.join(filter(None, (str(REPO), os.environ.get('PYTHONPATH'))))}
     proc = subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.cli', *STUDY, '--workers',
                              '2', '--out', str(out)], env=env, start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -80,12 +83,15 @@ def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_proc
     while in_session(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert in_session(proc.pid) == set(), 'processes left running'
+    assert os.listdir(temporary) == []           # no dask-scratch-space left behind
 
 
 def test_an_existing_cluster_gives_the_local_table(local, tmp_path, capsys):
+    import dask
     from distributed import LocalCluster
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol='tcp',
-                      dashboard_address=None) as cluster:
+    with dask.config.set({'temporary-directory': str(tmp_path)}), LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=False, protocol='tcp',
+            dashboard_address=None, local_directory=str(tmp_path)) as cluster:
         out = tmp_path / 'remote'
         status = cli.main([*STUDY, '--cluster', cluster.scheduler_address, '--out', str(out)])
         assert status == 0, capsys.readouterr().err
