@@ -257,12 +257,17 @@ def inspect_run(path: str) -> BagRun:
 
 def run_length(path: str) -> int:
     """The run's final step, from the info record at the start of its bag (read no further)."""
+    return int(info_record(path)['final_step'])
+
+
+def info_record(path: str) -> dict:
+    """The run's time grid: the info record at the start of its bag (read no further)."""
     mcap, _ = locate(path)
     with open(mcap, 'rb') as f:
         try:
             for record in StreamReader(f, validate_crcs=True).records:
                 if isinstance(record, Metadata) and record.name == INFO_RECORD:
-                    return int(record.metadata['final_step'])
+                    return dict(record.metadata)
                 if isinstance(record, Message):
                     break
         except Exception as err:  # noqa: BLE001 - any damage: no length to tell
@@ -318,17 +323,29 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
 def read_outputs(path: str, module: str) -> tuple[BagRun, Iterator[dict[str, np.ndarray]]]:
     """The outputs of ``module`` recorded at ``path``, by name: what a replay plays back.
 
-    Returns the bag's :class:`BagRun` (read through once, keeping nothing) and an iterator
-    over its steps, chunk after chunk (``{name: values}``, ``chunk_steps`` rows each), which
-    reads the bag again as it goes: bounded memory for a bag of any length.  Only that
-    module's topics are decoded (and needed).  BagError, one line, for a bag that lacks
-    one of them or is not whole.
+    Returns the bag's :class:`BagRun` (read through once, keeping nothing) and the
+    iterator of :func:`stream_outputs`.  BagError, one line, for a bag that lacks one of
+    the module's topics or signals, or is not whole.
     """
-    check_signals(locate(path)[0], module)
+    mcap = locate(path)[0]
+    check_signals(mcap, module)
     run = read_run(path, lambda chunk: None, modules=(module,))
     if not run.complete:
         raise BagError(f'{run.path}: {run.problem}')
-    return run, _outputs(locate(path)[0], module)
+    return run, _outputs(mcap, module)
+
+
+def stream_outputs(path: str, module: str) -> tuple[float, int, Iterator[dict[str, np.ndarray]]]:
+    """The exchange period and final step of the bag at ``path``, and ``module``'s outputs.
+
+    The outputs come chunk after chunk (``{name: values}``, ``READ_CHUNK_STEPS`` rows
+    each), read as the iterator goes: bounded memory for a bag of any length.  The bag is
+    not read through first (:func:`read_outputs` does): damage is found where it is.
+    """
+    mcap = locate(path)[0]
+    check_signals(mcap, module)
+    info = info_record(mcap)
+    return int(info['exchange_period_ns']) * 1e-9, int(info['final_step']), _outputs(mcap, module)
 
 
 def check_signals(mcap: str, module: str) -> None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from ..bag.reader import BagError, read_outputs
+from ..bag.reader import BagError, stream_outputs
 from ..interface.stamps import step_nanoseconds
 from ..interface.topics import MODULES
 from ..model.recorded import recorded_module
@@ -26,18 +26,20 @@ from .participant import Participant, main, run_settings
 def recorded_law(module: str, bag: str, run):
     """The recording of ``module`` in ``bag`` as a law; ValueError, one line, if unusable.
 
-    ``run``: the run's settings, whose time grid the bag's must be.
+    ``run``: the run's settings, whose time grid the bag's must be.  The bag is not read
+    through first (``axis-sim replay --as`` has done that): a long bag would keep the node
+    from the start barrier.
     """
     if module not in MODULES:
         raise ValueError(f'--as {module}: not a module (one of {", ".join(MODULES)})')
     try:
-        recorded, chunks = read_outputs(bag, module)
+        dt, final_step, chunks = stream_outputs(bag, module)
     except BagError as err:
         raise ValueError(str(err)) from None
     dt_ns = step_nanoseconds(run.exchange_period)
-    if step_nanoseconds(recorded.dt) != dt_ns or recorded.final_step != run.steps:
-        raise ValueError(f'{bag}: steps 0..{recorded.final_step} of {recorded.dt:g} s, the run '
-                         f'steps 0..{run.steps} of {run.exchange_period:g} s')
+    if step_nanoseconds(dt) != dt_ns or final_step != run.steps:
+        raise ValueError(f'{bag}: steps 0..{final_step} of {dt:g} s, the run steps '
+                         f'0..{run.steps} of {run.exchange_period:g} s')
     return recorded_module(MODULES[module], chunks)
 
 

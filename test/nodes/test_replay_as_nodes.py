@@ -98,10 +98,14 @@ def test_a_user_s_controller_runs_against_the_recorded_drive(recorded, tmp_path)
     assert not np.array_equal(expected['/x_axis/setpoint:command'][1], recorded_command)
 
 
-def test_the_replay_executable_refuses_an_unknown_module_in_one_line(recorded):
+@pytest.mark.parametrize('args, line', [
+    (['--as', 'motor'], 'motor: error: --as motor: not a module (one of controller, drive, load)'),
+    (['--as', 'drive', '--ros-args', '-p', 'run.duration:=0.3'],
+     'drive: error: {bag}: steps 0..600 of 0.001 s, the run steps 0..300 of 0.001 s'),
+])
+def test_the_replay_executable_refuses_a_bad_re_run_in_one_line(recorded, args, line):
     done = subprocess.run([sys.executable, '-m', 'axis_drive_ros.nodes.entry', 'replay',
-                           str(recorded), '--as', 'motor'], capture_output=True, text=True,
+                           str(recorded), *args], capture_output=True, text=True,
                           timeout=60, cwd=ROOT)
     assert done.returncode == 2
-    assert done.stderr == ('motor: error: --as motor: not a module (one of controller, drive, '
-                           'load)\n')
+    assert done.stderr == line.format(bag=recorded) + '\n'
