@@ -73,6 +73,20 @@ def test_the_nodes_re_run_against_the_drive_s_recording_reproduce_the_bag(record
     assert metrics['replayed'] == {'module': 'drive', 'bag': str(recorded / 'bag')}
 
 
+def test_with_another_slideway_friction_the_nodes_give_the_pure_re_run_s_bits(recorded,
+                                                                             tmp_path):
+    runs = {}
+    for mode in ('processes', 'pure'):
+        out = runs[mode] = tmp_path / mode
+        done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', mode, '--set',
+                        'load.slide.friction_coefficient=0.03', '--out', str(out), '--quiet')
+        assert done.returncode == 0, done.stderr
+    assert_bits(signals(runs['pure'] / 'bag'), runs['processes'] / 'bag')
+    torque = '/x_axis/load/torques:torque_slideway_friction'
+    assert not np.array_equal(signals(runs['pure'] / 'bag')[torque][1],
+                              signals(recorded / 'bag')[torque][1])
+
+
 def test_a_user_s_controller_runs_against_the_recorded_drive(recorded, tmp_path):
     out = tmp_path / 'p'
     done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', 'processes',
