@@ -124,6 +124,11 @@ def test_with_another_encoder_against_the_controller_s_recording_counts_follow_t
      "parameters have no effect (change another module's)"),
     (['--as', 'load', '--set', 'run.duration=2'],
      '--set run.duration=2: a replay takes run.duration from the bag'),
+    (['--as', 'load', '--ros-param', 'load.slide.mass=400'],
+     "--ros-param load.slide.mass=400: load is replayed from the bag, its parameters have no "
+     "effect (change another module's)"),
+    (['--as', 'load', '--participant', 'load=true'],
+     '--participant load=true: load is replayed from the bag'),
     (['--as', 'drive', '--rate', '2'], 'replay --rate: not with --as (a re-run is in lockstep)'),
 ])
 def test_a_bad_re_run_is_refused_in_one_line_and_writes_nothing(recorded, tmp_path, capsys,

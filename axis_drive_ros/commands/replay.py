@@ -60,7 +60,9 @@ def prepare(args, ros_sets: list[str]) -> tuple[Machine, Replayed]:
     module = args.as_module
     if module not in SPECS:
         raise CliError(f'--as {module}: not a module (one of {", ".join(SPECS)})')
-    refuse_replayed_changes(module, [*(args.set or []), *ros_sets], args.participant or [])
+    refuse_replayed_changes(module, [*(('--set', t) for t in args.set or []),
+                                     *(('--ros-param', t) for t in ros_sets)],
+                            args.participant or [])
     try:
         recorded, chunks = read_outputs(args.bag, module)
     except BagError as err:
@@ -74,15 +76,18 @@ def prepare(args, ros_sets: list[str]) -> tuple[Machine, Replayed]:
     return machine, Replayed(module, recorded.path, law)
 
 
-def refuse_replayed_changes(module: str, overrides: list[str], participants: list[str]) -> None:
-    """A change of the replayed module (or of the bag's time grid) has no effect: refused."""
-    for text in overrides:
+def refuse_replayed_changes(module: str, overrides, participants: list[str]) -> None:
+    """A change of the replayed module (or of the bag's time grid) has no effect: refused.
+
+    ``overrides``: ``(option, 'section.component.name=value')`` of the machine.
+    """
+    for option, text in overrides:
         key = text.partition('=')[0].strip()
         if key.split('.')[0] == module:
-            raise CliError(f'--set {text}: {module} is replayed from the bag, its parameters '
+            raise CliError(f'{option} {text}: {module} is replayed from the bag, its parameters '
                            'have no effect (change another module\'s)')
         if key in FROM_THE_BAG:
-            raise CliError(f'--set {text}: a replay takes {key} from the bag')
+            raise CliError(f'{option} {text}: a replay takes {key} from the bag')
     for text in participants:
         if text.partition('=')[0] == module:
             raise CliError(f'--participant {text}: {module} is replayed from the bag')
