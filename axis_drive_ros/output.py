@@ -232,13 +232,14 @@ def _first_missing(path: str) -> str | None:
 
 
 @contextlib.contextmanager
-def _signals_held():
+def _signals_held(block: bool = True):
     """Defer SIGINT, SIGTERM and SIGHUP until the renames are done.
 
     Blocking them in this thread is not enough: the kernel gives a signal sent to the
     process to any thread that does not block it (DDS's, tqdm's monitor), and Python then
     runs the handler in the main thread all the same.  So the handlers are replaced too,
     by one noting the signal, which is raised again once the old handlers are back.
+    ``block`` False: the handlers only (see :func:`signals_deferred`).
     """
     held = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
     caught = []
@@ -246,15 +247,25 @@ def _signals_held():
     with contextlib.suppress(ValueError):          # not the main thread: the mask only
         for s in held:
             previous[s] = signal.signal(s, lambda signum, frame: caught.append(signum))
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, held) if block else None
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         for s, handler in previous.items():
             signal.signal(s, signal.SIG_DFL if handler is None else handler)
         for s in dict.fromkeys(caught):
             signal.raise_signal(s)
+
+
+def signals_deferred():
+    """A context in which SIGINT, SIGTERM and SIGHUP are noted, and raised at its end.
+
+    For starting child processes that must be closed whole (a Dask cluster): the signals
+    are not blocked, as a blocked mask would be inherited across ``exec`` by the children.
+    """
+    return _signals_held(block=False)
 
 
 def tree_size(path: str) -> int:

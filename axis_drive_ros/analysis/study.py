@@ -321,15 +321,20 @@ class DaskEngine:
         """A LocalCluster, closed by ``stack``, its workers' files in a directory of its own.
 
         Dask's default, the temporary directory's ``dask-scratch-space``, would outlive
-        the study; this one is removed after the cluster is closed.
+        the study; this one is removed after the cluster is closed.  A signal while the
+        cluster starts is raised once it is up (and in ``stack``, which closes it).
         """
         import dask
         from distributed import LocalCluster
+
+        from ..output import signals_deferred
         scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix='axis-sim-dask-'))
         stack.enter_context(dask.config.set({'temporary-directory': scratch}))
-        return stack.enter_context(LocalCluster(
-            n_workers=self.workers, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=logging.CRITICAL, local_directory=scratch))
+        with signals_deferred():      # a cluster interrupted half made cannot be closed
+            return stack.enter_context(LocalCluster(
+                n_workers=self.workers, threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=logging.CRITICAL,
+                local_directory=scratch))
 
     def rows(self, base: Machine, sets: Sequence[dict[str, Any]]) -> Iterator[dict]:
         from distributed import Client

@@ -10,6 +10,7 @@ process starts no other).
 """
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -84,6 +85,48 @@ def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_proc
         time.sleep(0.1)
     assert in_session(proc.pid) == set(), 'processes left running'
     assert os.listdir(temporary) == []           # no dask-scratch-space left behind
+
+
+def start_study(tmp_path, *argv):
+    """``axis-sim study ARGV`` in a session of its own, TMPDIR in ``tmp_path``."""
+    temporary = tmp_path / 'tmp'                 # the command's temporary directory
+    temporary.mkdir()
+    env = {**os.environ, 'TMPDIR': str(temporary),
+           'PYTHONPATH': os.pathsep.join(filter(None, (str(REPO), os.environ.get('PYTHONPATH'))))}
+    return subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.cli', *argv], env=env,
+                            start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE), temporary
+
+
+def ended_leaving_nothing(proc, temporary) -> None:
+    """Every process of ``proc``'s session ended soon after it; its TMPDIR empty."""
+    deadline = time.monotonic() + 30             # what outlives the command must end soon
+    while in_session(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert in_session(proc.pid) == set(), 'processes left running'
+    assert os.listdir(temporary) == []           # no dask-scratch-space left behind
+
+
+@pytest.mark.parametrize('workers_seen', [1, 2])
+def test_an_interrupted_dask_study_closes_its_cluster_and_writes_nothing(tmp_path,
+                                                                         workers_seen):
+    # Interrupted as its first worker starts (the cluster half made), or once both run.
+    out = tmp_path / 'out'
+    proc, temporary = start_study(tmp_path, 'study', '--vary', 'load.slide.mass=200:500:40',
+                                  '--workers', '2', '--out', str(out), '--quiet')
+    try:
+        while proc.poll() is None and len(in_session(proc.pid) - {proc.pid}) < workers_seen:
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGINT)
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, stderr.decode()
+    assert stderr.decode().splitlines() == ['axis-sim: interrupted']
+    assert sorted(os.listdir(tmp_path)) == ['tmp']
+    ended_leaving_nothing(proc, temporary)
 
 
 def test_an_existing_cluster_gives_the_local_table(local, tmp_path, capsys):
