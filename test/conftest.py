@@ -14,21 +14,41 @@ import uuid
 import numpy as np
 import pytest
 
-# Domains 1-101: the range ROS 2 documents as safe on Linux (higher ones collide with the
-# ephemeral ports).  A random start keeps concurrent sessions apart.
-_domains = itertools.count(random.SystemRandom().randrange(101))
-# Every process started by this session inherits the marker, even one orphaned later.
+# Every process started by this session inherits the marker, even one orphaned later;
+# pytest-xdist's workers inherit it from the controller, so they are one session.
 SESSION = os.environ.setdefault('AXIS_TEST_SESSION', uuid.uuid4().hex)
+# Domains 1-101: the range ROS 2 documents as safe on Linux (higher ones collide with the
+# ephemeral ports).  A random start keeps concurrent sessions apart; the session's workers
+# share it and worker w of n cycles through the offsets w, w + n, w + 2n ... below 101,
+# so no two tests running at once in one session share a domain.
+_START = int(os.environ.setdefault('AXIS_TEST_DOMAIN_START',
+                                   str(random.SystemRandom().randrange(101))))
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0').removeprefix('gw'))
+_WORKERS = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+_domains = ((_START + _WORKER + _WORKERS * (i % (101 // _WORKERS))) % 101 + 1
+            for i in itertools.count())
 
 
 @pytest.fixture(autouse=True)
 def isolated_dds(monkeypatch):
-    domain = next(_domains) % 101 + 1
+    domain = next(_domains)
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     yield domain
+    assert_none_left(domain)
+
+
+@pytest.fixture
+def second_domain(isolated_dds):
+    """Another domain of this test's own, for a second run beside the test's domain."""
+    domain = next(_domains)
+    yield domain
+    assert_none_left(domain)
+
+
+def assert_none_left(domain: int) -> None:
     leftovers = processes_in_domain(domain)
-    assert not leftovers, f'processes left running: {leftovers}'
+    assert not leftovers, f'processes left running in domain {domain}: {leftovers}'
 
 
 def processes_in_domain(domain: int) -> list[int]:

@@ -32,9 +32,9 @@ def payloads(run_dir):
 
 
 @pytest.mark.parametrize('same_domain', [True, False], ids=['one domain', 'two domains'])
-def test_concurrent_runs_keep_to_themselves(tmp_path, isolated_dds, assert_bit_identical,
-                                            same_domain):
-    domains = {'a': isolated_dds, 'b': isolated_dds if same_domain else isolated_dds % 101 + 1}
+def test_concurrent_runs_keep_to_themselves(tmp_path, isolated_dds, second_domain,
+                                            assert_bit_identical, same_domain):
+    domains = {'a': isolated_dds, 'b': isolated_dds if same_domain else second_domain}
     procs = {k: start(tmp_path / k, RUNS[k], f'/axis_{k}', domains[k]) for k in RUNS}
     try:
         codes = {k: p.wait(timeout=180) for k, p in procs.items()}

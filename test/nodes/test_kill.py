@@ -16,6 +16,7 @@ from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
 STEP = random.Random(2026).randrange(60, 400)
+pytestmark = pytest.mark.wall_clock   # the run stops within 2 s of the kill
 
 
 @pytest.mark.parametrize('node', ['controller', 'drive', 'load', 'lockstep_clock'])

@@ -65,6 +65,7 @@ def end(p: subprocess.Popen) -> None:
             p.wait()
 
 
+@pytest.mark.wall_clock   # every node gone within 2 s of the runner
 def test_no_node_outlives_a_sigkilled_runner(tmp_path, isolated_dds):
     p = start_run(tmp_path / 'run', 30)
     try:

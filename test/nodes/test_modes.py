@@ -109,6 +109,7 @@ def test_hosts_give_up_naming_what_they_wait_for_when_the_clock_is_gone(tmp_path
             node.destroy_node()
 
 
+@pytest.mark.wall_clock   # waits within 0.4-1.5 s
 @pytest.mark.parametrize('late_readers, waits', [(2, True), (0, False)])
 def test_a_finished_host_waits_for_its_readers_to_be_matched(tmp_path, monkeypatch,
                                                              late_readers, waits):
