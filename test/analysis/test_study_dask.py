@@ -56,37 +56,6 @@ def same_table(a: Path, b: Path) -> None:
     assert ta.to_pylist() == tb.to_pylist()
 
 
-def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_process(
-        local, tmp_path):
-    out = tmp_path / 'dask'
-    temporary = tmp_path / 'tmp'                 # the command's temporary directory
-    temporary.mkdir()
-    env = {**os.environ, 'TMPDIR': str(temporary),
-           'PYTHONPATH': os.pathsep.join(filter(None, (str(REPO), os.environ.get('PYTHONPATH'))))}
-    proc = subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.cli', *STUDY, '--workers',
-                             '2', '--out', str(out)], env=env, start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    seen: set[int] = set()
-    try:
-        while proc.poll() is None:
-            seen |= in_session(proc.pid)
-            time.sleep(0.05)
-        stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, 9)
-            proc.wait()
-    assert proc.returncode == 0, stderr.decode()
-    assert stderr == b'' and stdout == b''
-    same_table(local, out)
-    assert len(seen - {proc.pid}) >= 2           # the two workers (and their nannies) ran
-    deadline = time.monotonic() + 30             # what outlives the command must end soon
-    while in_session(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert in_session(proc.pid) == set(), 'processes left running'
-    assert os.listdir(temporary) == []           # no dask-scratch-space left behind
-
-
 def start_study(tmp_path, *argv):
     """``axis-sim study ARGV`` in a session of its own, TMPDIR in ``tmp_path``."""
     temporary = tmp_path / 'tmp'                 # the command's temporary directory
@@ -105,6 +74,27 @@ def ended_leaving_nothing(proc, temporary) -> None:
         time.sleep(0.1)
     assert in_session(proc.pid) == set(), 'processes left running'
     assert os.listdir(temporary) == []           # no dask-scratch-space left behind
+
+
+def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_process(
+        local, tmp_path):
+    out = tmp_path / 'dask'
+    proc, temporary = start_study(tmp_path, *STUDY, '--workers', '2', '--out', str(out))
+    seen: set[int] = set()
+    try:
+        while proc.poll() is None:
+            seen |= in_session(proc.pid)
+            time.sleep(0.05)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 0, stderr.decode()
+    assert stderr == b'' and stdout == b''
+    same_table(local, out)
+    assert len(seen - {proc.pid}) >= 2           # the two workers (and their nannies) ran
+    ended_leaving_nothing(proc, temporary)
 
 
 @pytest.mark.parametrize('workers_seen', [1, 2])
