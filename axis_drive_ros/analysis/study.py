@@ -162,6 +162,7 @@ def unit_sample(n: int, dims: int, method: str, rng: np.random.Generator) -> np.
 def sample(varied: Sequence[Vary], n: int, method: str, seed: int) -> list[dict[str, Any]]:
     """``n`` parameter sets drawn over the ranges ``LO:HI`` (:func:`unit_sample`)."""
     check_option('--sample', n, '', 1, MAX_SETS, integer=True)
+    check_option('--seed', seed, '', 0, 2 ** 64 - 1, integer=True)
     if method not in METHODS:
         raise StudyError(f'--method {method!r}: one of {", ".join(METHODS)}')
     for v in varied:

@@ -220,6 +220,8 @@ def test_a_bad_range_or_key_is_refused_with_the_line_set_gives(tmp_path, capsys)
     (['--vary', 'load.coupling.kind=belt:gear'], 'not a range of numbers'),
     (['--sample', '4', '--vary', 'load.slide.mass=1,2'], 'a sample takes a range'),
     (['--sample', '0', '--vary', 'load.slide.mass=1:2'], '--sample = 0: out of range'),
+    (['--sample', '2', '--seed', '-1', '--vary', 'load.slide.mass=1:2'],
+     '--seed = -1: out of range'),
     (['--vary', 'load.slide.mass=1:2:2', '--vary', 'load.slide.mass=1:2:2'], 'given twice'),
     (['--vary', 'load.slide.mass=1:2:400', '--vary', 'load.coupling.ratio=1:2:400'],
      'the grid has 160000 parameter sets: at most 100000'),
