@@ -7,7 +7,7 @@ import pytest
 import scipy.linalg
 import scipy.signal
 
-from axis_drive_ros.model.linalg import expm, zoh
+from axis_drive_ros.model.linalg import balance, expm, zoh
 
 
 def _random_matrix(seed, n, norm):
@@ -139,3 +139,52 @@ def test_expm_badly_scaled_drive():
     ref = scipy.linalg.expm(m)
     big = np.abs(ref) > 1e-12 * np.abs(ref).max()
     np.testing.assert_allclose(expm(m)[big], ref[big], rtol=1e-12, atol=0)
+
+
+def _off_diagonal_norms(b):
+    mag = np.abs(b)
+    diag = np.diag(mag)
+    return mag.sum(axis=0) - diag, mag.sum(axis=1) - diag     # columns, rows
+
+
+@pytest.mark.parametrize('a', [
+    [[0.0, 8.0], [2.0, 0.0]],               # row 0 four times its column: d = (2, 1)
+    [[0.0, 2.0], [8.0, 0.0]],               # the other way: d = (1/2, 1)
+    [[1, 1000], [1, 1]],                    # integers, as a caller may pass them
+    [[1.0, 0.0, 0.0], [0.0, 0.0, 8.0], [0.0, 2.0, 0.0]],    # a decoupled row and column first
+    _drive_block(),
+    _stiff_matrix(3, 5, 10.0) * (2.0 ** np.arange(5))[None, :] / (2.0 ** np.arange(5))[:, None],
+])
+def test_balance_is_an_exact_power_of_two_similarity_with_equalised_norms(a):
+    a = np.asarray(a)
+    b, d = balance(a)
+    assert b.dtype == float
+    np.testing.assert_array_equal(np.log2(d), np.round(np.log2(d)))     # powers of two
+    np.testing.assert_array_equal(b, a * d[None, :] / d[:, None])        # d^-1 a d, exactly
+    # Converged (LAPACK's gebal rule): no power of two improves a row + column sum by 5 %,
+    # so every off-diagonal row and column norm are within a factor 2.4 of each other.
+    col, row = _off_diagonal_norms(b)
+    both = (col > 0) & (row > 0)
+    assert np.all(row[both] / col[both] < 2.4) and np.all(col[both] / row[both] < 2.4)
+
+
+def test_balance_of_a_four_to_one_matrix():
+    b, d = balance(np.array([[0.0, 8.0], [2.0, 0.0]]))
+    np.testing.assert_array_equal(b, [[0.0, 4.0], [4.0, 0.0]])
+
+
+@pytest.mark.parametrize('a', [[[1.0, 5.0], [0.0, 2.0]], [[1.0, 0.0], [5.0, 2.0]],
+                               [[0.0, 3.0, 0.0], [0.0, 0.0, 4.0], [0.0, 0.0, 0.0]]])
+def test_a_row_or_column_without_off_diagonal_entries_needs_no_division_by_zero(a):
+    with np.errstate(all='raise'):
+        got = expm(np.array(a))
+    np.testing.assert_allclose(got, scipy.linalg.expm(np.array(a)), rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize('w', [1.4, 2.0, 3.0, 6.0])
+def test_expm_rotation_to_rounding_above_the_scaling_threshold(w):
+    # 1-norm w: scaled below 0.5 the degree-18 series is exact to rounding; scaled only to
+    # 1.5 or 2 its truncation (2**19 / 19! ~ 4e-12) would show.
+    c, s = np.cos(w), np.sin(w)
+    np.testing.assert_allclose(expm(np.array([[0.0, -w], [w, 0.0]])), [[c, -s], [s, c]],
+                               rtol=0, atol=4e-15)
