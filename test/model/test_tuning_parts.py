@@ -1,0 +1,35 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The tuning's parts on their own: the 10-90 % rise time of hand-made samples, and the
+linear loop's slide speed against test_tuning's loop built by hand from eqs. 2-4."""
+
+import math
+
+import numpy as np
+import pytest
+from test_tuning import _kv_from_pot, _slide_speed
+
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.tuning import linear_slide_speed, rise_time
+
+
+@pytest.mark.parametrize('t, v, peak, rise', [
+    ([0, 1, 2, 3, 4], [0, 2, 4, 6, 8], 8.0, 3.6 - 0.4),        # interpolated crossings
+    (list(range(10)), list(range(10)), 10.0, 8.0),               # 90 % reached at the end
+    ([0, 1, 2], [5, 6, 10], 10.0, 1.75),                         # 10 % from the start
+    ([0, 1, 2], [0, 5, 8], 10.0, math.inf),                      # 90 % never reached
+])
+def test_rise_time_of_hand_made_samples(t, v, peak, rise):
+    assert rise_time(np.array(t, float), np.array(v, float), peak) == pytest.approx(rise)
+
+
+def test_the_linear_slide_speed_is_the_hand_built_loops():
+    m = Machine.default()
+    pre = m['drive.preamplifier']
+    kv = _kv_from_pot(m, m['controller.position_controller'].pot_setting)
+    t, expected = _slide_speed(m, pre.gain, pre.t1, pre.t2, kv)
+    controller, drive, load = m.build_modules()
+    dt = m.run.exchange_period
+    speed = linear_slide_speed(drive, load, dt, kv, controller.demand, len(t) - 1)
+    np.testing.assert_allclose(speed, expected, rtol=1e-6,
+                               atol=1e-9 * np.abs(expected).max())
