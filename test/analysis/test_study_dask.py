@@ -9,6 +9,7 @@ multiprocessing's resource tracker) is in that session, and none may outlive it.
 process starts no other).
 """
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -67,6 +68,17 @@ def start_study(tmp_path, *argv):
                             stderr=subprocess.PIPE), temporary
 
 
+@contextlib.contextmanager
+def killed_if_left(proc):
+    """The command's session killed if the test fails while it runs."""
+    try:
+        yield
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
 def ended_leaving_nothing(proc, temporary) -> None:
     """Every process of ``proc``'s session ended soon after it; its TMPDIR empty."""
     deadline = time.monotonic() + 30             # what outlives the command must end soon
@@ -81,15 +93,11 @@ def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_proc
     out = tmp_path / 'dask'
     proc, temporary = start_study(tmp_path, *STUDY, '--workers', '2', '--out', str(out))
     seen: set[int] = set()
-    try:
+    with killed_if_left(proc):
         while proc.poll() is None:
             seen |= in_session(proc.pid)
             time.sleep(0.05)
         stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     assert proc.returncode == 0, stderr.decode()
     assert stderr == b'' and stdout == b''
     same_table(local, out)
@@ -104,15 +112,11 @@ def test_an_interrupted_dask_study_closes_its_cluster_and_writes_nothing(tmp_pat
     out = tmp_path / 'out'
     proc, temporary = start_study(tmp_path, 'study', '--vary', 'load.slide.mass=200:500:40',
                                   '--workers', '2', '--out', str(out), '--quiet')
-    try:
+    with killed_if_left(proc):
         while proc.poll() is None and len(in_session(proc.pid) - {proc.pid}) < workers_seen:
             time.sleep(0.02)
         os.kill(proc.pid, signal.SIGINT)
         _, stderr = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     assert proc.returncode == 130, stderr.decode()
     assert stderr.decode().splitlines() == ['axis-sim: interrupted']
     assert sorted(os.listdir(tmp_path)) == ['tmp']
