@@ -6,7 +6,15 @@ interval notation with its unit, the closest known name of a mistyped one; and
 
 import pytest
 
-from axis_drive_ros.model.params import Spec, param, shown, unknown_key_hint
+from axis_drive_ros.model.cutting import CuttingForceParams
+from axis_drive_ros.model.params import (
+    ParameterError,
+    Spec,
+    check_option,
+    param,
+    shown,
+    unknown_key_hint,
+)
 
 
 @pytest.mark.parametrize('value, text', [
@@ -80,3 +88,56 @@ def test_a_string_with_choices_is_an_enumeration_not_text():
 ])
 def test_an_unknown_name_suggests_the_closest_known_one(name, known, text):
     assert unknown_key_hint(name, known) == text
+
+
+def refusal(spec, value, name='x'):
+    with pytest.raises(ParameterError) as err:
+        spec.check(name, value)
+    return err.value
+
+
+@pytest.mark.parametrize('spec, value, allowed', [
+    (Spec('', None, None, '', '', boolean=True), 1, 'must be true or false'),
+    (Spec('', None, None, '', '', text=True), 2.5, 'must be text'),
+    (Spec('m', 0.0, 1.0, '', ''), 'abc', 'must be a number in [0, 1] m'),
+    (Spec('', 1, 9, '', '', integer=True), 'abc', 'must be an integer in [1, 9]'),
+    (Spec('', 1, 9, '', '', integer=True), 2.5, 'must be an integer in [1, 9]'),
+    (Spec('m', 0.0, 1.0, '', ''), 10 ** 400, 'must be finite, in [0, 1] m'),
+    (Spec('Hz', 0.0, 500.0, '', '', hi_open=True), 500.0, 'out of range [0, 500) Hz'),
+    (Spec('Hz', 0.0, 500.0, '', '', hi_open=True), 501, 'out of range [0, 500) Hz'),
+    (Spec('Hz', 0.0, 500.0, '', ''), 500.5, 'out of range [0, 500] Hz'),
+])
+def test_a_refusal_names_the_value_and_what_is_allowed(spec, value, allowed):
+    err = refusal(spec, value)
+    assert (err.key, err.value, err.allowed) == ('x', value, allowed)
+
+
+def test_the_upper_bound_itself_is_allowed_unless_open():
+    assert Spec('Hz', 0.0, 500.0, '', '').check('f', 500) == 500.0
+    assert Spec('Hz', 0.0, 500.0, '', '', hi_open=True).check('f', 499.5) == 499.5
+
+
+def test_an_unknown_name_in_a_mapping_keeps_its_value_in_the_refusal():
+    with pytest.raises(ParameterError) as err:
+        CuttingForceParams.from_dict({'forse': 300.0})
+    assert (err.value.key, err.value.value) == ('forse', 300.0)
+    assert err.value.allowed == "unknown parameter; did you mean 'force'?"
+
+
+def test_replace_copies_with_the_changes_validated():
+    p = CuttingForceParams(force=100.0)
+    q = p.replace(force=250.0, start_time=0.5)
+    assert (p.force, q.force, q.start_time, q.profile) == (100.0, 250.0, 0.5, p.profile)
+    with pytest.raises(ParameterError):
+        p.replace(force=2e6)
+
+
+def test_an_option_is_checked_as_a_parameter_is():
+    assert check_option('--duration', 0.5, 's', 0.0, 10.0, lo_open=True) == 0.5
+    with pytest.raises(ParameterError) as err:
+        check_option('--points', 1, lo=2, hi=1000, integer=True)
+    assert (err.value.key, err.value.value, err.value.allowed) == (
+        '--points', 1, 'out of range [2, 1000]')
+    with pytest.raises(ParameterError) as err:
+        check_option('--duration', 0.0, 's', 0.0, 10.0, lo_open=True)
+    assert str(err.value) == '--duration = 0.0: out of range (0, 10] s'
