@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from test_tuning import _kv_from_pot, _slide_speed
 
+from axis_drive_ros.model.demand import DemandParams
 from axis_drive_ros.model.machine import Machine
-from axis_drive_ros.model.tuning import linear_slide_speed, rise_time
+from axis_drive_ros.model.tuning import linear_slide_speed, rise_horizon, rise_time
 
 
 @pytest.mark.parametrize('t, v, peak, rise', [
@@ -33,3 +34,11 @@ def test_the_linear_slide_speed_is_the_hand_built_loops():
     speed = linear_slide_speed(drive, load, dt, kv, controller.demand, len(t) - 1)
     np.testing.assert_allclose(speed, expected, rtol=1e-6,
                                atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize('velocity, acceleration', [(0.05, 0.5), (0.05, 0.01), (0.2, 4.0)])
+def test_the_rise_is_looked_for_past_the_acceleration_and_the_target(velocity, acceleration):
+    demand = DemandParams(start_time=0.1, peak_velocity=velocity, acceleration=acceleration)
+    dt, target = 1e-3, 0.07
+    # The whole acceleration, then ten targets: a gain that meets the target has risen.
+    assert rise_horizon(demand, target, dt) * dt >= 0.1 + velocity / acceleration + 10 * target
