@@ -4,6 +4,7 @@
 linear loop's slide speed against test_tuning's loop built by hand from eqs. 2-4."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -11,7 +12,13 @@ from test_tuning import _kv_from_pot, _slide_speed
 
 from axis_drive_ros.model.demand import DemandParams
 from axis_drive_ros.model.machine import Machine
-from axis_drive_ros.model.tuning import linear_slide_speed, rise_horizon, rise_time
+from axis_drive_ros.model.tuning import (
+    TuningTargets,
+    linear_slide_speed,
+    rise_horizon,
+    rise_time,
+    tune,
+)
 
 
 @pytest.mark.parametrize('t, v, peak, rise', [
@@ -42,3 +49,29 @@ def test_the_rise_is_looked_for_past_the_acceleration_and_the_target(velocity, a
     dt, target = 1e-3, 0.07
     # The whole acceleration, then ten targets: a gain that meets the target has risen.
     assert rise_horizon(demand, target, dt) * dt >= 0.1 + velocity / acceleration + 10 * target
+
+
+def test_a_rise_target_no_gain_meets_is_refused_naming_both_rises():
+    with pytest.raises(ValueError) as err:
+        tune(Machine.default(), TuningTargets(target_rise_time=0.001))
+    found = re.fullmatch(r'no position gain up to Kv = 1000 1/s rises 10-90 % within 0\.001 s '
+                         r'\(Kv = 1000 1/s: ([0-9.e+-]+) s\)', str(err.value))
+    assert found and float(found[1]) > 0.001
+
+
+@pytest.mark.parametrize('a', [1.1, 1.3])
+def test_a_loop_whose_dominant_pole_is_a_pair_is_refused(a):
+    # a = 1.1 and 1.3: phase margins of 5 and 15 degrees, a ringing velocity loop.
+    with pytest.raises(ValueError) as err:
+        tune(Machine.default(), TuningTargets(symmetric_optimum_a=a))
+    found = re.fullmatch(r'tuned position loop is under-damped \(dominant pole '
+                         r'(\S+) 1/s with a = ([0-9.]+)\)', str(err.value))
+    assert found and float(found[2]) == a
+    assert complex(found[1]).imag > 100.0
+
+
+def test_the_potentiometer_setting_gives_the_tuned_gain_with_any_dac_scaling():
+    # Kv = dac_gain dac_scaling pot counts / (2 pi K_tach) (test_tuning's formula).
+    m = Machine.default().with_overrides(['controller.position_controller.dac_scaling=4.0'])
+    r = tune(m)
+    np.testing.assert_allclose(_kv_from_pot(m, r.pot_setting), r.position_gain, rtol=1e-12)
