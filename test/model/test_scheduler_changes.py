@@ -1,0 +1,37 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""A parameter change at the run's first and last steps: at step 0 the run is the one of a
+machine that had the new value from the start (but for y[0], published before it); at the
+last step there is no update left for it to affect."""
+
+import numpy as np
+
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.scheduler import simulate
+
+KEY, VALUE = 'controller.position_controller.pot_setting', 6.0
+
+
+def machine():
+    return Machine.default().with_overrides(['run.duration=0.3'])
+
+
+def test_a_change_at_step_0_is_the_machine_with_the_new_value_from_step_1_on():
+    changed = simulate(machine(), changes=((0, KEY, VALUE),))
+    retuned = simulate(machine().with_overrides([f'{KEY}={VALUE}']))
+    plain = simulate(machine())
+    assert len(changed) == len(retuned) == len(plain)
+    for name in ('controller.command', 'load.slide_position'):
+        np.testing.assert_array_equal(changed[name][1:], retuned[name][1:], err_msg=name)
+    assert not np.array_equal(changed['load.slide_position'], plain['load.slide_position'])
+
+
+def test_a_change_at_the_last_step_changes_nothing_recorded():
+    plain = simulate(machine())
+    last = len(plain) - 1
+    changed = simulate(machine(), changes=((last, KEY, VALUE),))
+    assert len(changed) == len(plain)
+    for module, outputs in plain.outputs.items():
+        for name, values in outputs.items():
+            np.testing.assert_array_equal(changed.outputs[module][name], values,
+                                          err_msg=f'{module}.{name}')
