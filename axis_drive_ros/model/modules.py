@@ -87,6 +87,14 @@ class Module:
     def output_index(cls, name: str) -> int:
         return cls.output_names().index(name)
 
+    def constant_outputs(self) -> dict[str, float]:
+        """Outputs that keep one value over this module's whole run.
+
+        The pure scheduler wires them as constants: the same values, without indexing
+        them every step.
+        """
+        return {}
+
     def initial_state(self):
         raise NotImplementedError
 
@@ -555,6 +563,11 @@ class LoadModule(Module):
         self._screw_slope = self._screw_to_motor * self._screw_per_motor
         self._slide_slope = self._force_to_motor * self.metres_per_rad
         self._split_at_spring()
+        if not self.second_inertia:   # the per-step path without the compliance's test
+            self.update = self._update_rigid
+
+    def constant_outputs(self):
+        return {} if self.second_inertia else {n: 0.0 for n, _ in SECOND_INERTIA_PORTS}
 
     def _split_at_spring(self) -> None:
         """Which inertial and non-inertial terms act beyond the spring, and ``J1``, ``J2``."""
@@ -655,6 +668,9 @@ class LoadModule(Module):
         if self.second_inertia:
             y = self._update_compliant(u)
             return self._with_cutting(y, u[self._CUT]) if u[self._CUT] else y
+        return self._update_rigid(k, x, u)
+
+    def _update_rigid(self, k, x, u):
         theta, w, alpha, cutting = u[0], u[1], u[2], u[self._CUT]
         _, _, (t3, t5, t6) = self.non_inertial_torque(w)
         w_ref = w + self.lookahead * alpha

@@ -18,10 +18,12 @@ def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int,
 
     Every input must be fed exactly once, from an existing output; an input with a
     default (``Module.DEFAULTS``) whose source module is not in the run gets
-    ``(None, default)``.
+    ``(None, default)``, and one fed by a constant output (``Module.constant_outputs``)
+    ``(None, value)``.
     """
     index = {m.NAME: i for i, m in enumerate(modules)}
     sources: dict[tuple[str, str], tuple[int | None, float]] = {}
+    fed = set()
     for m in modules:
         sources.update({(m.NAME, n): (None, v) for n, v in m.DEFAULTS.items()})
     for src, dst in wiring:
@@ -35,9 +37,12 @@ def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int,
             raise ValueError(f'wiring: {src} describes its module\'s inputs, it can feed nothing')
         if dm not in index or di not in modules[index[dm]].input_names():
             raise ValueError(f'wiring: no input {dst}')
-        if (dm, di) in sources and sources[(dm, di)][0] is not None:
+        if (dm, di) in fed:
             raise ValueError(f'wiring: {dst} fed twice')
-        sources[(dm, di)] = (index[sm], modules[index[sm]].output_names().index(so))
+        fed.add((dm, di))
+        constants = modules[index[sm]].constant_outputs()
+        sources[(dm, di)] = ((None, constants[so]) if so in constants else
+                             (index[sm], modules[index[sm]].output_names().index(so)))
     plan = []
     for m in modules:
         missing = [n for n in m.input_names() if (m.NAME, n) not in sources]

@@ -184,3 +184,23 @@ def test_declared_outputs_are_what_the_module_returns(case):
     for output, value in zip(module.output_names(), returned, strict=True):
         rtol = SLOPE_RTOL if output in SLOPES else RTOL
         assert value == pytest.approx(expected[output], rel=rtol, abs=0), output
+
+
+@pytest.mark.parametrize('kind', ['rigid', 'axial', 'torsional'])
+def test_constant_outputs_are_what_the_module_returns_every_step(kind):
+    # The pure scheduler wires a module's constant_outputs() as constants: each must be
+    # the value the module returns at every step, and a compliant load declares none of
+    # its spring's ports constant (they feed the drive's integration of the spring).
+    from axis_drive_ros.model.scheduler import simulate
+    machine = Machine.default().with_overrides(
+        [f'load.compliance.kind={kind}', 'run.duration=0.3'])
+    modules = machine.build_modules()
+    trace = simulate(machine)
+    declared = 0
+    for module in modules:
+        for name, value in module.constant_outputs().items():
+            declared += 1
+            assert (trace[f'{module.NAME}.{name}'] == value).all(), (module.NAME, name)
+    load = next(m for m in modules if m.NAME == 'load')
+    assert bool(load.constant_outputs()) == (kind == 'rigid')
+    assert declared == (6 if kind == 'rigid' else 0)
