@@ -35,3 +35,31 @@ def test_a_change_at_the_last_step_changes_nothing_recorded():
         for name, values in outputs.items():
             np.testing.assert_array_equal(changed.outputs[module][name], values,
                                           err_msg=f'{module}.{name}')
+
+
+
+SCALING = 'controller.position_controller.dac_scaling'
+
+
+def test_two_changes_of_one_component_at_step_0_both_hold():
+    changed = simulate(machine(), changes=((0, KEY, VALUE), (0, SCALING, 2.0)))
+    retuned = simulate(machine().with_overrides([f'{KEY}={VALUE}', f'{SCALING}=2.0']))
+    np.testing.assert_array_equal(changed['load.slide_position'][1:],
+                                  retuned['load.slide_position'][1:])
+
+
+def test_changes_apply_in_step_order_whatever_order_they_are_given_in():
+    in_order = simulate(machine(), changes=((100, KEY, VALUE), (200, SCALING, 2.0)))
+    reversed_ = simulate(machine(), changes=((200, SCALING, 2.0), (100, KEY, VALUE)))
+    np.testing.assert_array_equal(in_order['load.slide_position'],
+                                  reversed_['load.slide_position'])
+    only_gain = simulate(machine(), changes=((100, KEY, VALUE),))
+    np.testing.assert_array_equal(in_order['load.slide_position'][:202],
+                                  only_gain['load.slide_position'][:202])
+
+
+def test_the_steps_asked_for_and_progress_told_the_step_reached():
+    seen = []
+    trace = simulate(machine(), steps=25, progress=seen.append)
+    assert len(trace) == 26 and trace.steps[-1] == 25
+    assert seen[-1] == 25 and all(isinstance(k, int) for k in seen)
