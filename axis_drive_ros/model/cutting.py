@@ -61,7 +61,7 @@ def read_profile(path: str) -> tuple[np.ndarray, np.ndarray]:
                 if not ''.join(row).strip() or row[0].lstrip().startswith('#'):
                     continue
                 try:
-                    t, force = (float(v) for v in row[:2])
+                    t, force = (float(v) for v in row)
                 except ValueError:
                     if header:
                         header = False

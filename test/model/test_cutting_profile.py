@@ -29,6 +29,16 @@ def test_a_header_is_skipped_only_before_the_first_row(tmp_path):
     assert err.value.allowed == 'line 2 is not a "time, force" row of numbers'
 
 
+@pytest.mark.parametrize('row', ['0.2, 20, 5', '0.2', '0.2, 20,'])
+def test_a_row_that_is_not_two_numbers_is_refused_naming_its_line(tmp_path, row):
+    # Three numbers were read as their first two: a mistyped row silently changed the cut.
+    path = tmp_path / 'cut.csv'
+    path.write_text(f'time, force\n0.1, 10\n{row}\n0.3, 30\n')
+    with pytest.raises(ParameterError) as err:
+        read_profile(str(path))
+    assert err.value.allowed == 'line 3 is not a "time, force" row of numbers'
+
+
 def test_a_file_that_is_not_utf8_text_is_named_so(tmp_path):
     path = tmp_path / 'cut.csv'
     path.write_bytes(b'0.1, 100\n\xff\xfe\n')
