@@ -1,0 +1,507 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Batch scheduler: N parameter sets of one machine advanced together, numpy rows.
+
+Every set's modules are built by the model's own code (``Machine.build_modules``), then
+stacked: each attribute that differs between the sets becomes an array over the sets
+(shape ``(N,)``), one that does not stays the scalar it is.  The stacked modules run the
+modules' own ``output`` and ``update`` code on those arrays, and the components' methods
+run as their *array forms*: the same source, compiled again with ``a if c else b`` as
+``np.where(c, a, b)``, chained comparisons and ``and`` elementwise, an early ``return``
+folded into the last one, and ``math`` and ``abs`` as numpy's (:func:`array_function`).
+The physics is written once, in the components and modules.
+
+The drive's step is the one piece with data-dependent control flow (one exact step while
+the amplifier is linear, else sub-steps halved at each saturation mode change):
+:class:`BatchDrive` runs it per row with masks, each row's discretisations computed by
+that row's own ``DriveModule`` (the matrix exponential, once per row and mode met) and
+advanced by ``DriveModule._advance``; rows in sub-steps are grouped by (mode, piece
+length), a loop over the few groups present, never over rows.
+
+Agreement with :func:`~.scheduler.simulate` of each set alone: every elementwise
+operation is the scalar code's, in its order, so a row is the single run bit for bit
+except where numpy's transcendental functions differ from the C library's: ``np.exp``,
+``np.tanh`` and ``**`` with a fractional exponent use the CPU's SIMD routines (AVX-512
+here), which round some arguments to the neighbouring double (1 ulp).  The friction,
+drag and bearing torques carry that ulp; the rows agree with the single runs to ~1e-15
+relative (test/model/test_batch.py asserts 1e-12).
+
+Not batched (:class:`BatchError`): a compliant transmission, a cutting force, parameter
+changes during the run, sets whose structure differs (a boolean or a choice, the run's
+timing): :func:`structure_key` groups sets that can share a batch.
+"""
+
+from __future__ import annotations
+
+import ast
+import functools
+import inspect
+import math
+import textwrap
+import types
+from dataclasses import dataclass
+
+import numpy as np
+
+from .modules import ControllerModule, DriveModule, Module
+from .params import Params
+from .scheduler import Trace, gather, resolve_wiring
+
+
+class BatchError(ValueError):
+    """Sets the batch scheduler cannot run together (one line)."""
+
+
+# Array forms of the components' code ---------------------------------------------------
+class _ArrayForm(ast.NodeTransformer):
+    """Rewrite scalar branching as elementwise selection (see the module docstring)."""
+
+    def __init__(self):
+        self.names = 0
+
+    def visit_IfExp(self, node):
+        self.generic_visit(node)
+        return ast.Call(ast.Name('_where', ast.Load()), [node.test, node.body, node.orelse], [])
+
+    def visit_BinOp(self, node):
+        self.generic_visit(node)
+        if isinstance(node.op, ast.Pow):   # math.pow: the power C's pow() gives ``**``
+            return ast.Call(ast.Attribute(ast.Name('math', ast.Load()), 'pow', ast.Load()),
+                            [node.left, node.right], [])
+        return node
+
+    def visit_BoolOp(self, node):
+        self.generic_visit(node)
+        name = '_and' if isinstance(node.op, ast.And) else '_or'
+        out = node.values[0]
+        for value in node.values[1:]:
+            out = ast.Call(ast.Name(name, ast.Load()), [out, value], [])
+        return out
+
+    def visit_Compare(self, node):
+        self.generic_visit(node)
+        if len(node.ops) == 1:
+            return node
+        # a < b < c: each middle operand evaluated once, as Python does.
+        operands, parts = [node.left], []
+        for op, right in zip(node.ops, node.comparators):
+            if right is not node.comparators[-1]:
+                self.names += 1
+                name = f'_middle{self.names}'
+                right = ast.NamedExpr(ast.Name(name, ast.Store()), right)
+                parts.append(ast.Compare(operands[-1], [op], [right]))
+                operands.append(ast.Name(name, ast.Load()))
+            else:
+                parts.append(ast.Compare(operands[-1], [op], [right]))
+        return self.visit_BoolOp(ast.BoolOp(ast.And(), parts))
+
+    def visit_FunctionDef(self, node):
+        node.decorator_list = []
+        node.body = self._fold_returns(node.body)
+        self.generic_visit(node)
+        return node
+
+    @staticmethod
+    def _fold_returns(body):
+        """``if c: return a`` ... ``return b`` -> ... ``return a if c else b``."""
+        for n, stmt in enumerate(body):
+            if (isinstance(stmt, ast.If) and not stmt.orelse and len(stmt.body) == 1
+                    and isinstance(stmt.body[0], ast.Return)
+                    and isinstance(body[-1], ast.Return) and n < len(body) - 1):
+                rest = _ArrayForm._fold_returns(body[n + 1:])
+                last = rest[-1]
+                rest[-1] = ast.Return(ast.IfExp(stmt.test, stmt.body[0].value, last.value))
+                return body[:n] + rest
+        return body
+
+
+_ARRAY_MATH = types.SimpleNamespace(
+    **{name: getattr(math, name) for name in ('pi', 'e', 'inf', 'nan', 'tau')},
+    exp=np.exp, tanh=np.tanh, pow=np.power, floor=np.floor, sqrt=np.sqrt, log=np.log, sin=np.sin,
+    cos=np.cos, isfinite=np.isfinite)
+
+
+def _where(condition, if_true, if_false):
+    """``np.where`` for numbers and tuples of them; a single truth value picks a branch."""
+    if isinstance(condition, (bool, np.bool_)):
+        return if_true if condition else if_false
+    if isinstance(if_true, tuple):
+        return tuple(map(functools.partial(_where, condition), if_true, if_false))
+    return np.where(condition, if_true, if_false)
+
+
+_ARRAY_NAMES = {'math': _ARRAY_MATH, 'abs': np.abs, 'float': lambda x: x * 1.0,
+                '_where': _where, '_and': np.logical_and, '_or': np.logical_or}
+
+
+def _ours(obj) -> bool:
+    return getattr(obj, '__module__', '').startswith(__package__ + '.')
+
+
+@functools.cache
+def array_function(func):
+    """``func`` compiled again for arrays (numpy elementwise), from its own source."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
+    tree = ast.fix_missing_locations(_ArrayForm().visit(tree))
+    names = dict(func.__globals__)
+    for n in func.__code__.co_names:   # the model's functions it calls: their array forms
+        f = names.get(n)
+        if isinstance(f, types.FunctionType) and _ours(f) and f is not func:
+            names[n] = array_function(f)
+    names.update(_ARRAY_NAMES)
+    exec(compile(tree, inspect.getsourcefile(func), 'exec'), names)  # noqa: S102 - our source
+    return names[func.__name__]
+
+
+@functools.cache
+def array_class(cls):
+    """A subclass of component class ``cls`` whose methods are their array forms."""
+    methods = {}
+    for base in reversed(cls.__mro__):
+        if not _ours(base):
+            continue
+        for name, value in vars(base).items():
+            if isinstance(value, types.FunctionType) and name != '__init__':
+                methods[name] = array_function(value)
+            elif isinstance(value, staticmethod):
+                methods[name] = staticmethod(array_function(value.__func__))
+    return type(cls.__name__, (cls,), methods)
+
+
+# Stacking: many rows' objects as one ----------------------------------------------------
+def stack(objects: list, memo: dict | None = None):
+    """One object whose every attribute holds the rows' values (an array where they differ).
+
+    Components become their :func:`array_class`; modules and parameters keep their
+    class.  Booleans, strings and other structure must agree across the rows.
+    """
+    memo = {} if memo is None else memo
+    key = tuple(map(id, objects))
+    if key in memo:
+        return memo[key]
+    first = objects[0]
+    if isinstance(first, (bool, str, type(None))) or not isinstance(first, (
+            int, float, tuple, list, dict, types.MethodType)) and not _ours(type(first)):
+        if any(o != first for o in objects[1:]) and not callable(first):
+            raise BatchError(f'the sets differ in structure ({first!r} and others): '
+                             'batch them separately')
+        return first
+    if isinstance(first, (int, float)):
+        if all(o == first and type(o) is type(first) for o in objects):
+            return first
+        return np.array(objects, dtype=float)
+    if isinstance(first, (tuple, list)):
+        if any(len(o) != len(first) for o in objects):
+            raise BatchError('the sets differ in structure: batch them separately')
+        return type(first)(stack(list(column), memo) for column in zip(*objects))
+    if isinstance(first, dict):
+        return {}
+    if isinstance(first, types.MethodType):
+        return getattr(stack([o.__self__ for o in objects], memo), first.__func__.__name__)
+    cls = type(first)
+    if isinstance(first, (Module, Params)) or not hasattr(first, '__dict__'):
+        stacked = object.__new__(cls)
+    else:
+        stacked = object.__new__(array_class(cls))
+    memo[key] = stacked
+    for name in vars(first):
+        stacked.__dict__[name] = stack([vars(o)[name] for o in objects], memo)
+    return stacked
+
+
+def restrict(stacked, rows: np.ndarray, size: int, memo: dict | None = None):
+    """``stacked`` for the rows ``rows`` only: every per-row array (length ``size``) indexed."""
+    memo = {} if memo is None else memo
+    if isinstance(stacked, np.ndarray):
+        return stacked[rows] if stacked.shape == (size,) else stacked
+    if isinstance(stacked, (tuple, list)):
+        return type(stacked)(restrict(v, rows, size, memo) for v in stacked)
+    if isinstance(stacked, types.MethodType):
+        return getattr(restrict(stacked.__self__, rows, size, memo), stacked.__func__.__name__)
+    if not _ours(type(stacked)) or not hasattr(stacked, '__dict__'):
+        return stacked
+    if id(stacked) not in memo:
+        out = memo[id(stacked)] = object.__new__(type(stacked))
+        out.__dict__.update({n: restrict(v, rows, size, memo) for n, v in vars(stacked).items()})
+    return memo[id(stacked)]
+
+
+def structure_key(machine) -> tuple:
+    """What sets must share to run in one batch: the run's timing, every non-number."""
+    return (machine.run, tuple(
+        (section, comp, name, value) for section, comps in machine.nested().items()
+        for comp, values in comps.items() for name, value in values.items()
+        if section != 'run' and (isinstance(value, (bool, str)) or value is None)))
+
+
+def refusal(machine) -> str:
+    """Why the batch scheduler cannot run ``machine`` ('' if it can)."""
+    if not machine['load.compliance'].rigid:
+        return 'a compliant transmission (load.compliance.kind)'
+    if machine.optional_modules():
+        return 'a cutting force (cutting_force.cutting.profile)'
+    return ''
+
+
+# The drive's step, per row -------------------------------------------------------------
+class BatchDrive:
+    """:meth:`DriveModule.update` for the rigid load on every row at once.
+
+    Parameters
+    ----------
+    stacked : DriveModule
+        The rows' drives, stacked.
+    rows : sequence of DriveModule
+        Each row's own drive: its discretisations (``DriveModule._discrete``).
+    inertia : sequence of float
+        Each row's reflected load inertia (the load's constant ``reflected_inertia``).
+    """
+
+    def __init__(self, stacked: DriveModule, rows, inertia):
+        self.stacked, self.rows, self.inertia = stacked, list(rows), list(inertia)
+        self.size = len(self.rows)
+        self.dt, self.substeps = stacked.dt, stacked.substeps
+        self.linear = array_function(DriveModule._linear)
+        self.mode = array_function(DriveModule.mode)
+        self.tables: dict = {}
+        self.one_piece = self.systems(np.arange(self.size), (0, 0), self.dt)
+
+    def systems(self, rows: np.ndarray, mode, h: float):
+        """``DriveModule._discrete`` of every row in ``rows`` for ``mode`` and ``h``, stacked."""
+        table, done = self.tables.setdefault((mode, h), (np.empty((self.size, 46)),
+                                                         np.zeros(self.size, bool)))
+        for r in rows[~done[rows]]:  # once per row and mode: each row's own matrix exponential
+            rows_r, gamma_t, g = self.rows[r]._discrete(self.inertia[r], mode, h)
+            table[r] = [*(c for row in rows_r for c in row), *gamma_t, g]
+            done[r] = True
+        columns = np.ascontiguousarray(table[rows].T)
+        return tuple(tuple(columns[8 * j:8 * j + 8]) for j in range(5)), list(columns[40:45]), \
+            columns[45]
+
+    def update(self, k, x, u):
+        size = self.size
+        command, torque, slope, w_ref, load_inertia = (_full(v, size) for v in u[:5])
+        slope = np.where(slope < 0.0, 0.0, slope)
+        t_const = torque - slope * w_ref
+        z = tuple(_full(v, size) for v in x[:5])
+        z1, w1 = DriveModule._advance(z, command, t_const, slope, self.one_piece)
+        whole = self.linear(self.stacked, *z[:3]) & self.linear(self.stacked, *z1[:3])
+        if not whole.all():
+            rows = np.flatnonzero(~whole)
+            z_sub, w_sub = self._substeps(rows, [c[rows] for c in z], command[rows],
+                                          t_const[rows], slope[rows])
+            z1 = [np.array(c) for c in z1]
+            w1 = np.array(w1)
+            for c, part in zip(z1, z_sub):
+                c[rows] = part
+            w1[rows] = w_sub
+        return (*z1, t_const + slope * w1, load_inertia)
+
+    def _substeps(self, rows, z, command, t_const, slope):
+        """The sub-stepped step of the rows ``rows`` (DriveModule._substep, iterated).
+
+        The recursion's pieces in its order: each row's position in the step counts
+        pieces of the finest length ``h / 2**MAX_HALVINGS``; a piece whose end is in
+        another mode than its start is halved, an accepted one moves the row on to the
+        next piece the recursion takes, of the depth its position's alignment gives.
+        """
+        deepest = DriveModule.MAX_HALVINGS
+        h = self.dt / self.substeps
+        lengths = [h]
+        for _ in range(deepest):
+            lengths.append(lengths[-1] / 2)
+        drive = restrict(self.stacked, rows, self.size)
+        count = len(rows)
+        end = self.substeps << deepest
+        position = np.zeros(count, np.int64)
+        depth = np.zeros(count, np.int64)
+        w1 = np.zeros(count)
+        z = [np.array(c, dtype=float) for c in z]
+        while True:
+            active = position < end
+            if not active.any():
+                return z, w1
+            start = self.mode(drive, z[0], z[1], z[2])
+            code = (start[0] + 1) * 3 + start[1] + 1
+            group = np.where(active, code * (deepest + 1) + depth, -1)
+            z_end = [c.copy() for c in z]
+            w_end = w1.copy()
+            for key in np.unique(group[active]):
+                sel = np.flatnonzero(group == key)
+                mode = (int(start[0][sel[0]]), int(start[1][sel[0]]))
+                piece, w_piece = DriveModule._advance(
+                    [c[sel] for c in z], command[sel], t_const[sel], slope[sel],
+                    self.systems(rows[sel], mode, lengths[key % (deepest + 1)]))
+                for c, part in zip(z_end, piece):
+                    c[sel] = part
+                w_end[sel] = w_piece
+            stop = self.mode(drive, z_end[0], z_end[1], z_end[2])
+            same = (stop[0] == start[0]) & (stop[1] == start[1])
+            accept = active & ((depth >= deepest) | same)
+            for c, c_end in zip(z, z_end):
+                c[accept] = c_end[accept]
+            w1[accept] = w_end[accept]
+            position[accept] += 1 << (deepest - depth[accept])
+            lowest = position & -position
+            depth = np.where(accept, deepest - np.minimum(
+                np.log2(np.maximum(lowest, 1)).astype(np.int64), deepest),
+                np.where(active, depth + 1, depth))
+
+
+def _full(value, size: int) -> np.ndarray:
+    """``value`` (a row array or one number for all rows) as an array over the rows."""
+    return value if isinstance(value, np.ndarray) and value.shape == (size,) else \
+        np.full(size, value, dtype=float)
+
+
+# The batch's controller: each row's own demand --------------------------------------------
+class _BatchDemand:
+    """Each row's demand at step ``k``, from the distinct demands' own tables."""
+
+    def __init__(self, controllers):
+        distinct: dict = {}
+        self.which = np.array([distinct.setdefault(c.demand.p, len(distinct))
+                               for c in controllers])
+        self.sources = [controllers[list(self.which).index(i)] for i in range(len(distinct))]
+        self.chunk, self.table = -1, None
+
+    def rows_at(self, k: int):
+        chunk, i = divmod(k, ControllerModule.CHUNK)
+        if chunk != self.chunk:
+            steps = range(chunk * ControllerModule.CHUNK, (chunk + 1) * ControllerModule.CHUNK)
+            tables = np.array([[c.demand_at(s) for s in steps] for c in self.sources])
+            if len(self.sources) == 1:
+                self.table = tables[0].tolist()
+            else:
+                self.table = [tuple(row) for row in np.moveaxis(tables[self.which], 0, -1)]
+            self.chunk = chunk
+        return self.table[i]
+
+
+class _BatchController(ControllerModule):
+    def demand_at(self, k):
+        return self._batch_demand.rows_at(k)
+
+
+# The scheduler -------------------------------------------------------------------------
+@dataclass
+class BatchTrace:
+    """Outputs of consecutive steps of every row: ``outputs[module][name][row, i]``."""
+
+    dt: float
+    outputs: dict[str, dict[str, np.ndarray]]
+    first_step: int = 0
+
+    def __len__(self) -> int:
+        return next(iter(next(iter(self.outputs.values())).values())).shape[1]
+
+    def __getitem__(self, dotted: str) -> np.ndarray:
+        module, name = dotted.split('.', 1)
+        return self.outputs[module][name]
+
+    @property
+    def rows(self) -> int:
+        return next(iter(next(iter(self.outputs.values())).values())).shape[0]
+
+    def row(self, r: int) -> Trace:
+        """Row ``r`` as the :class:`~.scheduler.Trace` its single run gives."""
+        return Trace(self.dt, {m: {n: a[r] for n, a in names.items()}
+                               for m, names in self.outputs.items()},
+                     first_step=self.first_step)
+
+
+class BatchScheduler:
+    """The pure scheduler's schedule for N machines of one structure at once.
+
+    Parameters
+    ----------
+    machines : sequence of Machine
+        The sets, each a whole machine; they must share :func:`structure_key` and be
+        rigid and without a cutting force (else :class:`BatchError`).
+    """
+
+    def __init__(self, machines):
+        machines = list(machines)
+        if not machines:
+            raise BatchError('no parameter sets to run')
+        for m in machines:
+            why = refusal(m)
+            if why:
+                raise BatchError(f'the batch scheduler does not run {why}')
+        if len({structure_key(m) for m in machines}) > 1:
+            raise BatchError('the sets differ in structure (a boolean, a choice or the run '
+                             'settings): batch them separately (structure_key)')
+        run = machines[0].run
+        self.dt, self.steps, self.size = run.exchange_period, run.steps, len(machines)
+        rows = [m.build_modules() for m in machines]   # each set's modules, by the model
+        self.modules = [stack([r[i] for r in rows]) for i in range(len(rows[0]))]
+        self.plan = resolve_wiring(list(rows[0]))
+        names = [m.NAME for m in self.modules]
+        controller = self.modules[names.index('controller')]
+        controller.__class__ = _BatchController
+        controller._batch_demand = _BatchDemand([r[names.index('controller')] for r in rows])
+        controller._chunk = -1
+        load_rows = [r[names.index('load')] for r in rows]
+        self.drive_index = names.index('drive')
+        self.drive = BatchDrive(self.modules[self.drive_index],
+                                [r[self.drive_index] for r in rows],
+                                [load.reflected_inertia for load in load_rows])
+
+    def run(self, sink, record=None, chunk: int = 1000) -> None:
+        """Run steps 0..steps of every row; ``sink(BatchTrace)`` gets them a chunk at a time.
+
+        ``record``: the ``module.output`` signals to keep (default every output).
+        """
+        modules, size = self.modules, self.size
+        wanted = self._recorded(record)
+        updates = [m.update for m in modules]
+        updates[self.drive_index] = self.drive.update
+        outputs = [m.output for m in modules]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            states = [m.initial_state() for m in modules]
+            first = 0
+            while first <= self.steps:
+                stop = min(first + chunk, self.steps + 1)
+                buffers = [np.empty((stop - first, size)) for _ in wanted]
+                for k in range(first, stop):
+                    ys = [out(k, x) for out, x in zip(outputs, states)]
+                    for buffer, (i, j, _) in zip(buffers, wanted):
+                        buffer[k - first] = ys[i][j]
+                    if k < self.steps:
+                        states = [upd(k, x, gather(ys, src))
+                                  for upd, x, src in zip(updates, states, self.plan)]
+                    else:   # the last step's outputs of its inputs: its update
+                        states = [upd(k, x, gather(ys, src)) if m.FROM_INPUTS else x
+                                  for m, upd, x, src in zip(modules, updates, states,
+                                                            self.plan)]
+                sink(self._trace(buffers, wanted, first, stop, states))
+                first = stop
+
+    def _recorded(self, record):
+        names = [m.NAME for m in self.modules]
+        if record is None:
+            record = [f'{m.NAME}.{n}' for m in self.modules for n in m.output_names()]
+        wanted = []
+        for dotted in record:
+            module, name = dotted.split('.', 1)
+            m = self.modules[names.index(module)]
+            wanted.append((names.index(module), m.output_index(name), name in m.FROM_INPUTS))
+        return wanted
+
+    def _trace(self, buffers, wanted, first, stop, states) -> BatchTrace:
+        outputs: dict[str, dict[str, np.ndarray]] = {}
+        after = {}
+        for buffer, (i, j, from_inputs) in zip(buffers, wanted):
+            m = self.modules[i]
+            if from_inputs:   # recorded with the step whose inputs it describes
+                if i not in after:
+                    after[i] = m.output(stop, states[i])
+                buffer[:-1] = buffer[1:]
+                buffer[-1] = after[i][j]
+            outputs.setdefault(m.NAME, {})[m.output_names()[j]] = buffer.T
+        return BatchTrace(self.dt, outputs, first_step=first)
+
+
+def simulate_batch(machines, sink, record=None, chunk: int = 1000) -> None:
+    """Run ``machines`` (one structure) together; ``sink(BatchTrace)`` per chunk of steps."""
+    BatchScheduler(machines).run(sink, record, chunk)
