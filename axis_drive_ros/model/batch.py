@@ -234,12 +234,18 @@ def structure_key(machine) -> tuple:
         if section != 'run' and (isinstance(value, (bool, str)) or value is None)))
 
 
-def refusal(machine) -> str:
-    """Why the batch scheduler cannot run ``machine`` ('' if it can)."""
-    if not machine['load.compliance'].rigid:
-        return 'a compliant transmission (load.compliance.kind)'
+def refusal(machine, modules=None) -> str:
+    """Why the batch scheduler cannot run ``machine`` ('' if it can).
+
+    It runs the paper's rigid axis: a module beyond it (``Module.beyond_the_paper``) or
+    an optional module (the cut) is refused.  ``modules``: the machine's, if built.
+    """
     if machine.optional_modules():
-        return 'a cutting force (cutting_force.cutting.profile)'
+        return f'the module {machine.optional_modules()[0]} (a cutting force profile)'
+    for module in modules or machine.build_modules():
+        beyond = module.beyond_the_paper()
+        if beyond:
+            return beyond
     return ''
 
 
@@ -424,16 +430,17 @@ class BatchScheduler:
         machines = list(machines)
         if not machines:
             raise BatchError('no parameter sets to run')
-        for m in machines:
-            why = refusal(m)
-            if why:
-                raise BatchError(f'the batch scheduler does not run {why}')
         if len({structure_key(m) for m in machines}) > 1:
             raise BatchError('the sets differ in structure (a boolean, a choice or the run '
                              'settings): batch them separately (structure_key)')
         run = machines[0].run
         self.dt, self.steps, self.size = run.exchange_period, run.steps, len(machines)
         rows = [m.build_modules() for m in machines]   # each set's modules, by the model
+        for m, modules in zip(machines, rows):
+            why = refusal(m, modules)
+            if why:
+                raise BatchError(f'the batch scheduler runs the rigid axis without a cut, '
+                                 f'not {why}')
         self.modules = [stack([r[i] for r in rows]) for i in range(len(rows[0]))]
         self.plan = resolve_wiring(list(rows[0]))
         names = [m.NAME for m in self.modules]
