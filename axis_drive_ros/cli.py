@@ -21,6 +21,7 @@ from .commands.common import (
     CliError,
     RunError,
     Terminated,
+    check_program,
     load_machine,
     machine_options,
     print_metrics,
@@ -175,6 +176,7 @@ def long_run_warning(machine: Machine, mode: str, out: str) -> str | None:
 def cmd_run(args) -> int:
     from . import runner
     check_namespace(args.namespace)
+    check_program(args)
     ros_sets, given = ros_params(args)
     replayed = None
     if getattr(args, 'as_module', None):   # axis-sim replay BAG --as MODULE
@@ -227,8 +229,9 @@ def cmd_run(args) -> int:
             json.dump(metrics, f, indent=2)
         with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
             f.write(config)
+        copy_program(machine, staging)
         plot_response(digest.view, os.path.join(staging, 'response.png'),
-                      f'{machine["controller.demand"].profile} demand, {args.mode} mode')
+                      f'{demand_title(machine)}, {args.mode} mode')
         output.publish()
     except (RunError, KeyboardInterrupt, Terminated) as err:
         abort_bag(bag, end_reason(err))
@@ -247,9 +250,29 @@ def cmd_run(args) -> int:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)
     if not args.quiet:
         print_metrics((key, metrics.get(key)) for key in SUMMARY + RUN_TIMING)
+        program = f',{RUN_PROGRAM}' if machine['interpolator.program'].file else ''
         print(f'written: {os.path.abspath(args.out)}/'
-              '{metrics.json,response.png,config.yaml,bag/}')
+              f'{{metrics.json,response.png,config.yaml{program},bag/}}')
     return 0
+
+
+RUN_PROGRAM = 'program.nc'
+"""The run's copy of its part program (``--program``), beside its bag: what ran, for
+``analyze`` (the config records the path it was read from)."""
+
+
+def copy_program(machine: Machine, directory: str) -> None:
+    """The program the run's interpolator played, copied into ``directory``."""
+    path = machine['interpolator.program'].file
+    if path:
+        shutil.copyfile(path, os.path.join(directory, RUN_PROGRAM))
+
+
+def demand_title(machine: Machine) -> str:
+    """What the axis followed, for a plot's title."""
+    path = machine['interpolator.program'].file
+    return f'program {os.path.basename(path)}' if path else \
+        f'{machine["controller.demand"].profile} demand'
 
 
 def end_reason(err) -> str:
@@ -398,6 +421,11 @@ def build_parser() -> argparse.ArgumentParser:
                           'nodes on one executor here; pure: the core scheduler, no ROS')
     run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'),
                      help='demand shape (default: controller.demand.profile, trapezoid)')
+    run.add_argument('--program', metavar='FILE',
+                     help='G-code part program (docs/gcode.md) the axis follows instead of the '
+                          'demand profile, played by the interpolator node; checked before '
+                          'anything starts; copied into the output as program.nc (default '
+                          'duration: the program and 0.2 s)')
     run.add_argument('--namespace', metavar='NS', help='axis namespace (default /x_axis)')
     run.add_argument('--ros-param', action='append', metavar='NODE.NAME=VALUE',
                      help='a parameter of one node, e.g. lockstep_clock.participant_timeout=5, '

@@ -8,6 +8,8 @@ both import it, and neither imports the other's commands back.
 
 from __future__ import annotations
 
+import json
+import os
 import signal
 import sys
 
@@ -77,7 +79,28 @@ def load_machine(args, ros_sets: list[str] = ()) -> Machine:
         overrides.append(f'controller.demand.profile={args.profile}')
     if getattr(args, 'duration', None) is not None:
         overrides.append(f'run.duration={args.duration!r}')
-    return machine.with_overrides(overrides) if overrides else machine
+    if getattr(args, 'program', None):
+        overrides.append(f'interpolator.program.file={json.dumps(os.path.abspath(args.program))}')
+    machine = machine.with_overrides(overrides) if overrides else machine
+    if getattr(args, 'program', None) and getattr(args, 'duration', None) is None:
+        duration = machine.build('interpolator').duration + PROGRAM_SETTLE_S
+        machine = machine.with_overrides([f'run.duration={duration!r}'])
+    return machine
+
+
+PROGRAM_SETTLE_S = 0.2
+"""A run of a program (``--program``, no ``--duration``) lasts this long past its end: the
+position loop's following error settles (about 6 time constants at Kv = 30 1/s)."""
+
+
+def check_program(args) -> None:
+    """``--program FILE`` read and parsed before anything starts; CliError naming its line."""
+    from .gcode import program_segments
+    if not getattr(args, 'program', None):
+        return
+    if getattr(args, 'profile', None):
+        raise CliError(f'--profile {args.profile}: the demand is the program\'s (--program)')
+    program_segments(args.program)
 
 
 def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,

@@ -13,8 +13,6 @@ import math
 
 from .common import CliError
 
-MAX_PROGRAM_CHARS = 64 << 20
-"""Longest program read (64 M characters): a device that never ends is refused."""
 MM = 1e3          # m -> mm
 MM_PER_MIN = 60e3  # m/s -> mm/min
 
@@ -34,17 +32,12 @@ def add_gcode_check(subparsers) -> None:
 
 def read_program(path: str) -> str:
     """The text of the program at ``path``; CliError, one line, if it cannot be read."""
+    from ..model.interpolator import read_program as read
+    from ..model.params import ParameterError
     try:
-        with open(path, encoding='utf-8') as f:
-            text = f.read(MAX_PROGRAM_CHARS + 1)
-    except OSError as err:
-        raise CliError(f'{path}: cannot read: {err.strerror}') from None
-    except UnicodeDecodeError as err:
-        raise CliError(f'{path}: not a text file (byte {err.start}: not UTF-8); expected a '
-                       'G-code program') from None
-    if len(text) > MAX_PROGRAM_CHARS:
-        raise CliError(f'{path}: more than {MAX_PROGRAM_CHARS} characters: too large')
-    return text
+        return read(path)
+    except ParameterError as err:
+        raise CliError(f'{path}: {err.allowed}') from None
 
 
 def describe(seg) -> str:
@@ -63,13 +56,18 @@ def describe(seg) -> str:
     return text
 
 
-def cmd_gcode_check(args) -> int:
+def program_segments(path: str) -> list:
+    """The segments of the program at ``path``; CliError, ``PATH line N: reason``."""
     from ..model.gcode import GcodeError, parse
-    text = read_program(args.file)
+    text = read_program(path)
     try:
-        segments = parse(text, program=args.file)
+        return parse(text, program=path)
     except GcodeError as err:
         raise CliError(str(err)) from None
+
+
+def cmd_gcode_check(args) -> int:
+    segments = program_segments(args.file)
     for seg in segments:
         print(describe(seg))
     length = sum(seg.length for seg in segments)

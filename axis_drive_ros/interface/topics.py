@@ -44,11 +44,13 @@ OPTIONAL_MODULES: dict[str, type[Module]] = {spec.name: spec.module for spec in 
 """The modules a run has only when configured (``system.OPTIONAL``): the cut's profile."""
 
 OPTIONAL_TOPICS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
-    spec.name: {topic: tuple((s, 'force.x') for s in signals)
+    spec.name: {topic: tuple((s, 'force.x' if topic == 'cutting_force'
+                              else field_of(dict(spec.module.OUTPUTS)[s])) for s in signals)
                 for topic, signals in spec.topics.items()}
     for spec in OPTIONAL_SYSTEM}
 """As :data:`TOPICS`, for the optional modules: recorded in the runs that have them, after
-the core's topics (never in a run without them: the default bag is unchanged)."""
+the core's topics (never in a run without them: the default bag is unchanged).  The cut's
+force is a WrenchStamped's ``force.x`` (:data:`CUTTING_TOPIC`), the others JointStates."""
 
 LAST_TOPIC = {spec.name: spec.done_topic for spec in SYSTEM}
 """The topic each module publishes last in a step: the clock takes it as "step done".
@@ -69,7 +71,8 @@ CUTTING_FRAME = 'slide'
 MESSAGE_TYPES = {CUTTING_TOPIC: WRENCH_STAMPED}
 """The topics whose message is not a JointState -> their type."""
 
-STAMPS = {topic: text for spec in SYSTEM for topic, text in spec.stamps.items()}
+STAMPS = {topic: text for spec in (*SYSTEM, *OPTIONAL_SYSTEM)
+          for topic, text in spec.stamps.items()}
 """What a message stamped ``t_k`` describes, per topic (and per signal where it differs):
 the system table's ``stamps``."""
 
@@ -159,17 +162,27 @@ def topic_of(module: str, signal: str) -> tuple[str, int]:
 def input_sources(module: str, present=()) -> list[tuple[str, int]]:
     """For each lockstep input of ``module`` (in order), the (topic, index) that carries it.
 
-    ``present``: the optional modules in the run.  The inputs of :func:`external_inputs`
-    are left out.
+    ``present``: the optional modules in the run.  The inputs whose source module is not in
+    the run (:func:`unfed_inputs`) are left out.
     """
     feeds = {dst: src for src, dst in WIRING}
-    external = external_inputs(module, present)
+    unfed = unfed_inputs(module, present)
     out = []
     for name in module_class(module).input_names():
-        if name not in external:
+        if name not in unfed:
             src_module, signal = feeds[f'{module}.{name}'].split('.')
             out.append(topic_of(src_module, signal))
     return out
+
+
+def unfed_inputs(module: str, present=()) -> tuple[str, ...]:
+    """Inputs of ``module`` whose source is an optional module not in the run (``present``).
+
+    Each takes its default (``Module.DEFAULTS``), or from any node (:func:`external_inputs`).
+    """
+    feeds = {dst: src for src, dst in WIRING}
+    return tuple(name for name in module_class(module).DEFAULTS
+                 if feeds[f'{module}.{name}'].split('.')[0] not in (*MODULES, *present))
 
 
 def external_inputs(module: str, present=()) -> dict[str, str]:
@@ -178,12 +191,11 @@ def external_inputs(module: str, present=()) -> dict[str, str]:
     ``present``: the optional modules in the run.  ``load.cutting_force`` without the
     ``cutting_force`` module (no profile): the load host applies the latest
     geometry_msgs/WrenchStamped on :data:`CUTTING_TOPIC` at each step boundary (zero
-    until one comes).
+    until one comes).  (The controller's demand without the interpolator is its own.)
     """
     feeds = {dst: src for src, dst in WIRING}
-    klass = module_class(module)
-    return {name: CUTTING_TOPIC for name in klass.DEFAULTS
-            if feeds[f'{module}.{name}'].split('.')[0] not in (*MODULES, *present)}
+    return {name: CUTTING_TOPIC for name in unfed_inputs(module, present)
+            if topic_of(*feeds[f'{module}.{name}'].split('.'))[0] == CUTTING_TOPIC}
 
 
 def module_class(module: str) -> type[Module]:

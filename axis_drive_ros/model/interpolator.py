@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .demand import RAPID_MM_PER_MIN
-from .gcode import GcodeError, Segment
-from .params import Params, check_option, param
+from .gcode import GcodeError, Segment, parse
+from .params import ParameterError, Params, check_option, param
 
 AXES = ('x', 'y', 'z')
 CORNER_SHARE = 0.1
@@ -46,6 +46,50 @@ class AxisLimits(Params):
     jerk: float = param(200.0, 'm/s^3', 0.0, 1e6, lo_open=True,
                         desc='largest demanded axis jerk',
                         source='typical machine-tool jerk limits 50-1000 m/s^3')
+
+
+MAX_PROGRAM_CHARS = 64 << 20
+"""Longest program read (64 M characters): a device that never ends is refused."""
+
+
+def read_program(path: str) -> str:
+    """The text of the G-code program at ``path``; ParameterError ``file``, one line."""
+    try:
+        with open(path, encoding='utf-8') as f:
+            text = f.read(MAX_PROGRAM_CHARS + 1)
+    except OSError as err:
+        raise ParameterError('file', path, f'cannot read: {err.strerror}') from None
+    except UnicodeDecodeError as err:
+        raise ParameterError('file', path, f'not a text file (byte {err.start}: not UTF-8); '
+                                           'expected a G-code program') from None
+    if len(text) > MAX_PROGRAM_CHARS:
+        raise ParameterError('file', path, f'more than {MAX_PROGRAM_CHARS} characters: too '
+                                           'large')
+    return text
+
+
+def program_segments(path: str) -> list[Segment]:
+    """The segments of the program at ``path``; ParameterError ``file`` naming its line."""
+    try:
+        return parse(read_program(path))
+    except GcodeError as err:
+        raise ParameterError('file', path, str(err)) from None
+
+
+@dataclass(frozen=True)
+class ProgramParams(Params):
+    """The part program the ``interpolator`` node plays (none: the controller's own demand)."""
+
+    file: str = param('', desc='G-code program (docs/gcode.md) whose demand the axes follow, '
+                               'from rest at 0; empty: no interpolator in the run, the '
+                               "controller's demand generator drives the axis")
+    rapid: float = param(RAPID_MM_PER_MIN / 60e3, 'm/s', 0.0, 10.0, lo_open=True,
+                         desc='path speed of G0 moves, before the axes\' limits',
+                         source='paper: fast traverse 5000 mm/min = 0.0833 m/s')
+
+    def validate(self):
+        if self.file:
+            program_segments(self.file)
 
 
 @dataclass(frozen=True)
@@ -394,3 +438,19 @@ def curvature(seg: Segment, where: str) -> np.ndarray:
     point = seg.start if where == 'start' else seg.end
     r = seg.radius
     return np.array([seg.centre[0] - point[0], seg.centre[1] - point[1], 0.0]) / (r * r)
+
+
+def check_program(machine) -> None:
+    """The program of ``machine``'s interpolator moves only the axes the machine has.
+
+    ParameterError naming ``interpolator.program.file`` and the program's line.
+    """
+    from .system import OPTIONAL
+    if 'interpolator' not in machine.optional_modules():
+        return
+    spec = next(s for s in OPTIONAL if s.name == 'interpolator')
+    try:
+        spec.build(machine.values['interpolator'], machine.run)
+    except GcodeError as err:
+        path = machine['interpolator.program'].file
+        raise ParameterError('interpolator.program.file', path, str(err)) from None

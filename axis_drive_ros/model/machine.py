@@ -272,7 +272,7 @@ class Machine:
     def build(self, module: str) -> Module:
         """Module ``module`` (an optional one too), built from its section's parameters."""
         spec = SPECS.get(module) or next(s for s in OPTIONAL if s.name == module)
-        return spec.build(self.values[module], self.run)
+        return spec.build(self.values[module], self.run, self.optional_modules())
 
     def build_controller(self) -> ControllerModule:
         return self.build('controller')
@@ -281,14 +281,17 @@ class Machine:
         return self.build('drive')
 
     def optional_modules(self) -> tuple[str, ...]:
-        """The optional modules (``system.OPTIONAL``) the run has: the cut's with a profile."""
-        return () if self.values['cutting_force']['cutting'].profile == 'none' \
-            else ('cutting_force',)
+        """The optional modules (``system.OPTIONAL``) the run has, in the table's order.
 
-    def build_cutting_force(self) -> tuple[Module, ...]:
-        """The cut's module when the run has a cutting force profile; none for ``none``."""
-        return tuple(spec.build(self.values[spec.name], self.run) for spec in OPTIONAL
-                     if spec.name in self.optional_modules())
+        The cut's with a profile, the interpolator with a program.
+        """
+        present = {'cutting_force': self.values['cutting_force']['cutting'].profile != 'none',
+                   'interpolator': bool(self.values['interpolator']['program'].file)}
+        return tuple(spec.name for spec in OPTIONAL if present[spec.name])
+
+    def build_optional(self) -> tuple[Module, ...]:
+        """The optional modules the run has (:meth:`optional_modules`), built."""
+        return tuple(self.build(name) for name in self.optional_modules())
 
     def build_load(self) -> LoadModule:
         return self.build('load')

@@ -50,6 +50,7 @@ from .controller import PositionController
 from .coupling import Coupling
 from .cutting import CuttingForce
 from .demand import DemandGenerator
+from .interpolator import AXES, AxisLimits, Interpolator, ProgramParams, program_segments
 from .linalg import zoh
 from .motor import DCMotor
 from .preamplifier import Preamplifier
@@ -132,25 +133,44 @@ class Module:
         return ''
 
 
+DEMAND_PORTS = (('demand_position', 'm'), ('demand_velocity', 'm/s'),
+                ('demand_acceleration', 'm/s^2'))
+"""The demand the controller follows, as its outputs record it and its inputs take it."""
+
+
 class ControllerModule(Module):
-    """CNC block: demand generator and the eq. 1 position controller."""
+    """CNC block: demand generator and the eq. 1 position controller.
+
+    With the ``interpolator`` in the run (``interpolated``), the demand is its input
+    instead: the interpolator's output of step k is the demand of step k + 1, which the
+    controller keeps in its state for step k + 1 (its update of step k + 1 takes the error
+    from it, and its output of step k + 1 records it), so the schedule and the arithmetic
+    are those of its own demand generator.  Without it the demand inputs are unfed (their
+    defaults, unused).
+    """
 
     NAME = 'controller'
     INPUTS = (('encoder_count', 'count'), ('encoder_counts_per_rad', 'count/rad'),
-              ('motor_angle_per_metre', 'rad/m'))
-    OUTPUTS = (('command', 'V'), ('demand_position', 'm'), ('demand_velocity', 'm/s'),
-               ('demand_acceleration', 'm/s^2'), ('following_error', 'm'),
+              ('motor_angle_per_metre', 'rad/m'), *DEMAND_PORTS)
+    DEFAULTS = {name: 0.0 for name, _ in DEMAND_PORTS}
+    OUTPUTS = (('command', 'V'), *DEMAND_PORTS, ('following_error', 'm'),
                ('command_gain', 'V/count'), ('following_error_limit', 'm'))
     """The tunable gains are outputs too, so a bag records when a change took effect."""
     CHUNK = 1024
 
-    def __init__(self, demand: DemandGenerator, controller: PositionController, dt: float):
+    def __init__(self, demand: DemandGenerator, controller: PositionController, dt: float,
+                 interpolated: bool = False):
         self.demand, self.controller, self.dt = demand, controller, dt
         self._gains = (controller.gain, controller.p.following_error_limit)
         self._error_and_limit = operator.itemgetter(
             self.output_index('following_error'), self.output_index('following_error_limit'))
         self._chunk = -1
         self._table = None
+        self.interpolated = interpolated
+        if interpolated:
+            self.initial_state, self.output, self.update = (
+                self._initial_interpolated, self._output_interpolated,
+                self._update_interpolated)
 
     def demand_at(self, k: int) -> tuple[float, float, float]:
         """Demand (position, velocity, acceleration) at step ``k``, t = k dt exactly."""
@@ -190,12 +210,25 @@ class ControllerModule(Module):
         return (x[0], *demand, x[1], *self._gains)
 
     def update(self, k, x, u):
-        encoder, counts_per_rad, rad_per_metre = u
+        encoder, counts_per_rad, rad_per_metre = u[0], u[1], u[2]
         counts_per_metre = counts_per_rad * rad_per_metre
         chunk, i = divmod(k, self.CHUNK)
         position = (self._table[i] if chunk == self._chunk else self.demand_at(k))[0]
         error = position * counts_per_metre - encoder
         return (self.controller.command(error), error / counts_per_metre)
+
+    # With the interpolator: the state is (command, error, the demand of its step).
+    def _initial_interpolated(self):
+        return (0.0, 0.0, 0.0, 0.0, 0.0)   # a program starts at rest at 0
+
+    def _output_interpolated(self, k, x):
+        return (x[0], x[2], x[3], x[4], x[1], *self._gains)
+
+    def _update_interpolated(self, k, x, u):
+        encoder, counts_per_rad, rad_per_metre = u[0], u[1], u[2]
+        counts_per_metre = counts_per_rad * rad_per_metre
+        error = x[2] * counts_per_metre - encoder
+        return (self.controller.command(error), error / counts_per_metre, u[3], u[4], u[5])
 
 
 SECOND_INERTIA_PORTS = (('stiffness', 'N*m/rad'), ('damping', 'N*m*s/rad'),
@@ -723,3 +756,47 @@ class CuttingForceModule(Module):
     def update(self, k, x, u):
         return ()
 
+
+
+class InterpolatorModule(Module):
+    """The part program's interpolator (:mod:`.interpolator`): every axis's demand.
+
+    No inputs, no state.  Its output of step k is the demand of step k + 1 (position,
+    velocity, acceleration of each of X, Y, Z), a position-loop cycle ahead as a CNC's
+    interpolator computes it: the controller takes it in its update of step k for step
+    k + 1 (:class:`ControllerModule`).  The demand is sampled at t = k dt from the plan of
+    the whole program, made once (look-ahead over every segment); from the program's end
+    on, each axis holds its last point.
+    """
+
+    NAME = 'interpolator'
+    OUTPUTS = tuple((f'{axis}_{name.removeprefix("demand_")}', unit)
+                    for axis in AXES for name, unit in DEMAND_PORTS)
+    CHUNK = 1024
+
+    def __init__(self, program: ProgramParams, x_limits: AxisLimits, y_limits: AxisLimits,
+                 z_limits: AxisLimits, dt: float, axes: tuple[str, ...] = ('x',)):
+        limits = dict(zip(AXES, (x_limits, y_limits, z_limits)))
+        self.plan = Interpolator(program_segments(program.file) if program.file else [],
+                                 {a: limits[a] for a in axes}, dt, program.rapid)
+        self._chunk, self._table = -1, None
+
+    @property
+    def duration(self) -> float:
+        """The program's duration (s)."""
+        return self.plan.duration
+
+    def initial_state(self):
+        return ()
+
+    def output(self, k, x):
+        chunk, i = divmod(k + 1, self.CHUNK)
+        if chunk != self._chunk:
+            demand = self.plan.sample(np.arange(chunk * self.CHUNK, (chunk + 1) * self.CHUNK))
+            self._table = np.stack([demand.position, demand.velocity, demand.acceleration],
+                                   axis=2).reshape(self.CHUNK, -1).tolist()
+            self._chunk = chunk
+        return tuple(self._table[i])
+
+    def update(self, k, x, u):
+        return ()

@@ -215,7 +215,7 @@ def simulate(machine, steps: int | None = None, progress=None, changes=(),
     """
     instead = {m.NAME: m for m in replaced}
     modules = [instead.get(m.NAME, m)
-               for m in (*machine.build_modules(), *machine.build_cutting_force())]
+               for m in (*machine.build_modules(), *machine.build_optional())]
     sched = LockstepScheduler(modules, machine.run.exchange_period)
     resolved = []
     current = {}

@@ -27,11 +27,14 @@ from .cutting import CuttingForce, CuttingForceParams
 from .cutting import check_sampling as check_cut_sampling
 from .demand import DemandGenerator, DemandParams
 from .demand import check_sampling as check_demand_sampling
+from .interpolator import AxisLimits, ProgramParams
+from .interpolator import check_program as check_interpolated_program
 from .modules import (
     LOAD_TERMS,
     ControllerModule,
     CuttingForceModule,
     DriveModule,
+    InterpolatorModule,
     LoadModule,
     Module,
 )
@@ -49,8 +52,8 @@ class ModuleSpec:
     ``components`` maps each component's name (its parameter section, unique across the
     modules) to ``(parameter class, component class)``; a component class of None: the
     module takes the parameters and builds the component itself (from other components).
-    ``arguments`` are the module constructor's, in order: component names and ``run.``
-    settings.
+    ``arguments`` are the module constructor's, in order: component names, ``run.``
+    settings and ``present.NAME`` (True when the optional module NAME is in the run).
     ``topics`` maps each output topic (relative to the axis namespace) to the signals it
     carries, in publishing order; every output is on exactly one.  ``done_topic`` is the
     topic the clock takes as "step done".  ``stamps`` says, per topic, what a message
@@ -74,12 +77,21 @@ class ModuleSpec:
         """Component name -> its parameter class."""
         return {name: p for name, (p, _) in self.components.items()}
 
-    def build(self, params: dict[str, Params], run) -> Module:
-        """The module, its components built from ``params`` (component -> parameters)."""
+    def build(self, params: dict[str, Params], run, present=()) -> Module:
+        """The module, its components built from ``params`` (component -> parameters).
+
+        ``present``: the optional modules in the run.
+        """
         parts = {name: params[name] if klass is None else klass(params[name])
                  for name, (_, klass) in self.components.items()}
-        return self.module(*(getattr(run, a.removeprefix('run.')) if a.startswith('run.')
-                             else parts[a] for a in self.arguments))
+
+        def argument(a: str):
+            if a.startswith('run.'):
+                return getattr(run, a.removeprefix('run.'))
+            if a.startswith('present.'):
+                return a.removeprefix('present.') in present
+            return parts[a]
+        return self.module(*(argument(a) for a in self.arguments))
 
 
 MODULES: tuple[ModuleSpec, ...] = (
@@ -87,7 +99,7 @@ MODULES: tuple[ModuleSpec, ...] = (
         'controller', ControllerModule,
         {'demand': (DemandParams, DemandGenerator),
          'position_controller': (PositionControllerParams, PositionController)},
-        ('demand', 'position_controller', 'run.exchange_period'),
+        ('demand', 'position_controller', 'run.exchange_period', 'present.interpolator'),
         {'setpoint': ('command',),
          'demand': ('demand_position', 'demand_velocity', 'demand_acceleration',
                     'following_error', 'command_gain', 'following_error_limit')},
@@ -145,9 +157,20 @@ OPTIONAL: tuple[ModuleSpec, ...] = (
         'cutting_force', CuttingForceModule, {'cutting': (CuttingForceParams, CuttingForce)},
         ('cutting', 'run.exchange_period'), {'cutting_force': ('cutting_force',)},
         done_topic='', checks=(check_cut_sampling,)),
+    ModuleSpec(
+        'interpolator', InterpolatorModule,
+        {'program': (ProgramParams, None), 'x_limits': (AxisLimits, None),
+         'y_limits': (AxisLimits, None), 'z_limits': (AxisLimits, None)},
+        ('program', 'x_limits', 'y_limits', 'z_limits', 'run.exchange_period'),
+        {'interpolator/demand': tuple(InterpolatorModule.output_names())},
+        done_topic='',
+        stamps={'interpolator/demand': 'the demand of t_k+1 (a cycle ahead), which the '
+                                       "controller's update of step k takes for step k+1"},
+        checks=(check_interpolated_program,)),
 )
 """Modules a run has only when configured, after :data:`MODULES`: the cut's profile
-(``cutting_force.cutting.profile`` not ``none``).  In the ROS modes each is a participant
+(``cutting_force.cutting.profile`` not ``none``) and the part program's interpolator
+(``interpolator.program.file`` not empty).  In the ROS modes each is a participant
 of its own (it reports its steps on ``lockstep/done``), started only then, and its topic
 is recorded.  The inputs they feed have
 defaults (``Module.DEFAULTS``) for a run without them: without the ``cutting_force``
@@ -175,6 +198,9 @@ WIRING = (
     ('drive.second_speed', 'load.second_speed'),
     ('drive.second_acceleration', 'load.second_acceleration'),
     ('cutting_force.cutting_force', 'load.cutting_force'),
+    ('interpolator.x_position', 'controller.demand_position'),
+    ('interpolator.x_velocity', 'controller.demand_velocity'),
+    ('interpolator.x_acceleration', 'controller.demand_acceleration'),
 )
 """Which module output feeds which module input: every input exactly once."""
 

@@ -29,6 +29,7 @@ from ..interface.topics import (
     optional_sources,
     publisher_of,
     topic_of,
+    unfed_inputs,
 )
 from ..interface.wire import picker
 from ..model.params import ParameterError
@@ -50,6 +51,10 @@ from .parameters import (
     machine_from_node,
 )
 from .participant import Participant
+
+NOT_IN_RUN = {'cutting_force': 'cutting_force.cutting.profile is none',
+              'interpolator': 'interpolator.program.file is empty'}
+"""Why an optional module's node has nothing to do: the parameter that leaves it out."""
 
 
 class NotInRun(Exception):
@@ -86,9 +91,7 @@ class ModuleHost(Node):
         machine = machine_from_node(self, module, *sources)
         present = tuple(m for m in machine.optional_modules() if m in sources)
         if module in OPTIONAL_NODES and module not in machine.optional_modules():
-            # (the one optional module: the cut)
-            raise NotInRun('not in this run (cutting_force.cutting.profile is none): '
-                           'nothing to do')
+            raise NotInRun(f'not in this run ({NOT_IN_RUN[module]}): nothing to do')
         self.machine = machine
         self.module = machine.build(module)
         dt_ns = step_nanoseconds(machine.run.exchange_period)
@@ -151,11 +154,12 @@ class ModuleHost(Node):
         for topic in self.sole:
             count = self.count_publishers(topic)
             if count > 1 and not self.finished.done():
+                source = publisher_of(topic)
                 self.lockstep.stop(
-                    f'{topic}: {count} publishers, while the {publisher_of(topic)} node '
-                    'plays the configured profile (cutting_force.cutting.profile); the run '
-                    'would depend on when the other messages come: stop the other '
-                    'publisher, or set the profile to none to take its force')
+                    f'{topic}: {count} publishers, while the {source} node publishes it in '
+                    'lockstep; the run would depend on when the other messages come: stop '
+                    f'the other publisher, or leave the {source} node out '
+                    f'({NOT_IN_RUN[source]})')
 
     def on_reject(self, error: str) -> None:
         """A bad input message: ERROR on /diagnostics (the participant stops the node)."""
@@ -201,12 +205,13 @@ class ExternalInputs:
         from geometry_msgs.msg import WrenchStamped
         names = host.module.input_names()
         self.external = external_inputs(module, present)
-        self.values = {n: host.module.DEFAULTS[n] for n in self.external}
+        # The unfed inputs: the external ones' latest values, the others' defaults.
+        self.values = {n: host.module.DEFAULTS[n] for n in unfed_inputs(module, present)}
         # Where each input comes from: the lockstep inputs in order, then these.
-        lockstep = [n for n in names if n not in self.external]
+        lockstep = [n for n in names if n not in self.values]
         self.order = picker([lockstep.index(n) if n in lockstep
-                             else len(lockstep) + list(self.external).index(n)
-                             for n in names]) if self.external else None
+                             else len(lockstep) + list(self.values).index(n)
+                             for n in names]) if self.values else None
         self.host = host
         self.subs = [host.create_subscription(
             WrenchStamped, topic, lambda msg, n=name: self.on_message(n, msg), 10)
