@@ -21,13 +21,13 @@ from .commands.common import (
     CliError,
     RunError,
     Terminated,
-    check_program,
     load_machine,
     machine_options,
     print_metrics,
     require_ros,
     simulate_in_mode,
 )
+from .commands.gcode import check_program
 from .model.machine import OTHER_NODES, ConfigError, Machine
 from .model.params import ParameterError, check_option
 from .output import FORCE_HELP, Output, OutputError, OutputRefused, size_text, tree_size

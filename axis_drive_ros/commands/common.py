@@ -93,16 +93,6 @@ PROGRAM_SETTLE_S = 0.2
 position loop's following error settles (about 6 time constants at Kv = 30 1/s)."""
 
 
-def check_program(args) -> None:
-    """``--program FILE`` read and parsed before anything starts; CliError naming its line."""
-    from .gcode import program_segments
-    if not getattr(args, 'program', None):
-        return
-    if getattr(args, 'profile', None):
-        raise CliError(f'--profile {args.profile}: the demand is the program\'s (--program)')
-    program_segments(args.program)
-
-
 def simulate_in_mode(machine: Machine, mode: str, workdir: str, progress=None,
                      node_params=None, namespace=None, sink=None, commands=None,
                      replayed=None):

@@ -66,6 +66,15 @@ def program_segments(path: str) -> list:
         raise CliError(str(err)) from None
 
 
+def check_program(args) -> None:
+    """``--program FILE`` read and parsed before anything starts; CliError naming its line."""
+    if not getattr(args, 'program', None):
+        return
+    if getattr(args, 'profile', None):
+        raise CliError(f'--profile {args.profile}: the demand is the program\'s (--program)')
+    program_segments(args.program)
+
+
 def cmd_gcode_check(args) -> int:
     segments = program_segments(args.file)
     for seg in segments:

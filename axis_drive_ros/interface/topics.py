@@ -71,8 +71,7 @@ CUTTING_FRAME = 'slide'
 MESSAGE_TYPES = {CUTTING_TOPIC: WRENCH_STAMPED}
 """The topics whose message is not a JointState -> their type."""
 
-STAMPS = {topic: text for spec in (*SYSTEM, *OPTIONAL_SYSTEM)
-          for topic, text in spec.stamps.items()}
+STAMPS = {topic: text for spec in SYSTEM for topic, text in spec.stamps.items()}
 """What a message stamped ``t_k`` describes, per topic (and per signal where it differs):
 the system table's ``stamps``."""
 

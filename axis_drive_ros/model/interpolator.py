@@ -445,12 +445,10 @@ def check_program(machine) -> None:
 
     ParameterError naming ``interpolator.program.file`` and the program's line.
     """
-    from .system import OPTIONAL
     if 'interpolator' not in machine.optional_modules():
         return
-    spec = next(s for s in OPTIONAL if s.name == 'interpolator')
     try:
-        spec.build(machine.values['interpolator'], machine.run)
+        machine.build('interpolator')
     except GcodeError as err:
         path = machine['interpolator.program'].file
         raise ParameterError('interpolator.program.file', path, str(err)) from None

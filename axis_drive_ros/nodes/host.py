@@ -57,6 +57,15 @@ NOT_IN_RUN = {'cutting_force': 'cutting_force.cutting.profile is none',
 """Why an optional module's node has nothing to do: the parameter that leaves it out."""
 
 
+SOLE_PUBLISHER = {
+    'cutting_force': ('plays the configured profile (cutting_force.cutting.profile)',
+                      'set the profile to none to take its force'),
+    'interpolator': ('plays the program (interpolator.program.file)',
+                     "leave the file empty for the controller's own demand")}
+"""What an optional module's node does, and how to leave it out, for the refusal of a
+second publisher on its topic."""
+
+
 class NotInRun(Exception):
     """An optional module's node started for a run without that module: nothing to do."""
 
@@ -154,12 +163,11 @@ class ModuleHost(Node):
         for topic in self.sole:
             count = self.count_publishers(topic)
             if count > 1 and not self.finished.done():
-                source = publisher_of(topic)
+                plays, instead = SOLE_PUBLISHER[publisher_of(topic)]
                 self.lockstep.stop(
-                    f'{topic}: {count} publishers, while the {source} node publishes it in '
-                    'lockstep; the run would depend on when the other messages come: stop '
-                    f'the other publisher, or leave the {source} node out '
-                    f'({NOT_IN_RUN[source]})')
+                    f'{topic}: {count} publishers, while the {publisher_of(topic)} node '
+                    f'{plays}; the run would depend on when the other messages come: stop '
+                    f'the other publisher, or {instead}')
 
     def on_reject(self, error: str) -> None:
         """A bad input message: ERROR on /diagnostics (the participant stops the node)."""

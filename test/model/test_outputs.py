@@ -11,6 +11,7 @@ components, at a state where all of them differ, so a reordered, missing or extr
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,9 +140,24 @@ def _expected_cutting_force(cut, k, x):
     return {'cutting_force': cut.cutting.force(k * cut.dt)}
 
 
+def _expected_interpolator(interpolator, k, x):
+    demand = interpolator.plan.sample(np.array([k + 1]))   # a step ahead
+    return {f'{axis}_{name}': float(getattr(demand, name)[0, i])
+            for i, axis in enumerate('xyz')
+            for name in ('position', 'velocity', 'acceleration')}
+
+
+def _expected_interpolated_controller(controller, k, x):
+    return {'command': x[0], 'demand_position': x[2], 'demand_velocity': x[3],
+            'demand_acceleration': x[4], 'following_error': x[1],
+            'command_gain': controller.controller.gain,
+            'following_error_limit': controller.controller.p.following_error_limit}
+
+
 TORSIONAL = ['load.compliance.kind=torsional']
 CUT = ['cutting_force.cutting.profile=step', 'cutting_force.cutting.force=250.0',
        'cutting_force.cutting.start_time=0.05']
+PROGRAM = [f"interpolator.program.file={Path(__file__).parent.parent / 'data' / 'x_move.nc'}"]
 CASES = [
     # (module, overrides, what the test computes, step, state or inputs, the module's outputs)
     ('controller', [], _expected_controller, 120, (0.37, 2.1e-5),
@@ -156,6 +172,9 @@ CASES = [
     ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2, 255.0, -157.0),
      lambda m, k, u: m.update(k, None, u)),
     ('cutting_force', CUT, _expected_cutting_force, 120, (), lambda m, k, x: m.output(k, x)),
+    ('interpolator', PROGRAM, _expected_interpolator, 40, (), lambda m, k, x: m.output(k, x)),
+    ('controller', PROGRAM, _expected_interpolated_controller, 120,
+     (0.37, 2.1e-5, 3.1e-3, 0.049, -1.2), lambda m, k, x: m.output(k, x)),
 ]
 SLOPES = ('load_torque_slope', 'second_torque_slope')
 SLOPE_RTOL = 1e-6   # a slope against a central difference
