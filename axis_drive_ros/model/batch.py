@@ -234,6 +234,10 @@ def structure_key(machine) -> tuple:
         if section != 'run' and (isinstance(value, (bool, str)) or value is None)))
 
 
+OPTIONAL_WHY = {'cutting_force': 'a cutting force profile', 'interpolator': 'a part program'}
+"""What puts each optional module in a run, for the refusal."""
+
+
 def refusal(machine, modules=None) -> str:
     """Why the batch scheduler cannot run ``machine`` ('' if it can).
 
@@ -241,7 +245,8 @@ def refusal(machine, modules=None) -> str:
     an optional module (the cut) is refused.  ``modules``: the machine's, if built.
     """
     if machine.optional_modules():
-        return f'the module {machine.optional_modules()[0]} (a cutting force profile)'
+        name = machine.optional_modules()[0]
+        return f'the module {name} ({OPTIONAL_WHY[name]})'
     for module in modules or machine.build_modules():
         beyond = module.beyond_the_paper()
         if beyond:
