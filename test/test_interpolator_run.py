@@ -60,7 +60,7 @@ def test_the_controller_takes_the_programs_demand_at_the_steps_it_describes(run)
         np.testing.assert_array_equal(trace[f'controller.demand_{name}'],
                                       getattr(demand, name)[:, 0])
         # ... which the interpolator published a step ahead.
-        np.testing.assert_array_equal(trace[f'interpolator.x_{name}'],
+        np.testing.assert_array_equal(trace[f'interpolator.{name}'],
                                       getattr(plan.sample(steps + 1), name)[:, 0])
     # The axis went there and back: the slide ends on the last point (2.5 mm).
     assert trace['load.slide_position'][-1] == pytest.approx(2.5e-3, abs=2e-6)
@@ -85,7 +85,7 @@ def test_the_demand_in_the_bag_keeps_the_axis_within_its_limits(run, tmp_path):
     assert np.abs(velocity).max() > 0.99 * LIMITS.velocity
     assert np.abs(acceleration).max() > 0.8 * LIMITS.acceleration
     # The interpolator's own topic is recorded too, a step ahead.
-    stamps, ahead = bag['/x_axis/interpolator/demand:x_position']
+    stamps, ahead = bag['/x_axis/interpolator/demand:position']
     np.testing.assert_array_equal(ahead[:-1], position[1:])
 
 

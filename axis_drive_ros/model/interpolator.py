@@ -86,8 +86,17 @@ class ProgramParams(Params):
     rapid: float = param(RAPID_MM_PER_MIN / 60e3, 'm/s', 0.0, 10.0, lo_open=True,
                          desc='path speed of G0 moves, before the axes\' limits',
                          source='paper: fast traverse 5000 mm/min = 0.0833 m/s')
+    axis: str = param('x', choices=AXES, desc="the program's axis this axis follows")
+    machine_axes: str = param('x', desc="the machine's axes, each once (x, y, z: 'xy', "
+                                        "'xyz'): the path keeps within their limits, a "
+                                        'program moving another is refused')
 
     def validate(self):
+        letters = self.machine_axes
+        if not letters or any(a not in AXES for a in letters) or len(set(letters)) < len(
+                letters) or self.axis not in letters:
+            raise ParameterError('machine_axes', letters, "must list x, y, z each at most "
+                                 f"once, with this axis's {self.axis!r}")
         if self.file:
             program_segments(self.file)
 

@@ -759,26 +759,29 @@ class CuttingForceModule(Module):
 
 
 class InterpolatorModule(Module):
-    """The part program's interpolator (:mod:`.interpolator`): every axis's demand.
+    """The part program's interpolator (:mod:`.interpolator`): one axis's demand.
 
     No inputs, no state.  Its output of step k is the demand of step k + 1 (position,
-    velocity, acceleration of each of X, Y, Z), a position-loop cycle ahead as a CNC's
-    interpolator computes it: the controller takes it in its update of step k for step
-    k + 1 (:class:`ControllerModule`).  The demand is sampled at t = k dt from the plan of
-    the whole program, made once (look-ahead over every segment); from the program's end
-    on, each axis holds its last point.
+    velocity, acceleration of the program's axis ``program.axis``), a position-loop cycle
+    ahead as a CNC's interpolator computes it: the controller takes it in its update of
+    step k for step k + 1 (:class:`ControllerModule`).  The demand is sampled at
+    t = k dt from the plan of the whole program, made once (look-ahead over every
+    segment) within the limits of every axis of the machine (``program.machine_axes``):
+    each axis's interpolator plans the same path.  From the program's end on, the axis
+    holds its last point.
     """
 
     NAME = 'interpolator'
-    OUTPUTS = tuple((f'{axis}_{name.removeprefix("demand_")}', unit)
-                    for axis in AXES for name, unit in DEMAND_PORTS)
+    OUTPUTS = tuple((name.removeprefix('demand_'), unit) for name, unit in DEMAND_PORTS)
     CHUNK = 1024
 
     def __init__(self, program: ProgramParams, x_limits: AxisLimits, y_limits: AxisLimits,
-                 z_limits: AxisLimits, dt: float, axes: tuple[str, ...] = ('x',)):
+                 z_limits: AxisLimits, dt: float):
         limits = dict(zip(AXES, (x_limits, y_limits, z_limits)))
         self.plan = Interpolator(program_segments(program.file) if program.file else [],
-                                 {a: limits[a] for a in axes}, dt, program.rapid)
+                                 {a: limits[a] for a in program.machine_axes}, dt,
+                                 program.rapid)
+        self.column = AXES.index(program.axis)
         self._chunk, self._table = -1, None
 
     @property
@@ -793,8 +796,9 @@ class InterpolatorModule(Module):
         chunk, i = divmod(k + 1, self.CHUNK)
         if chunk != self._chunk:
             demand = self.plan.sample(np.arange(chunk * self.CHUNK, (chunk + 1) * self.CHUNK))
-            self._table = np.stack([demand.position, demand.velocity, demand.acceleration],
-                                   axis=2).reshape(self.CHUNK, -1).tolist()
+            self._table = np.column_stack([demand.position[:, self.column],
+                                           demand.velocity[:, self.column],
+                                           demand.acceleration[:, self.column]]).tolist()
             self._chunk = chunk
         return tuple(self._table[i])
 

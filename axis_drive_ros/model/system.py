@@ -198,9 +198,9 @@ WIRING = (
     ('drive.second_speed', 'load.second_speed'),
     ('drive.second_acceleration', 'load.second_acceleration'),
     ('cutting_force.cutting_force', 'load.cutting_force'),
-    ('interpolator.x_position', 'controller.demand_position'),
-    ('interpolator.x_velocity', 'controller.demand_velocity'),
-    ('interpolator.x_acceleration', 'controller.demand_acceleration'),
+    ('interpolator.position', 'controller.demand_position'),
+    ('interpolator.velocity', 'controller.demand_velocity'),
+    ('interpolator.acceleration', 'controller.demand_acceleration'),
 )
 """Which module output feeds which module input: every input exactly once."""
 

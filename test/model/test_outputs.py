@@ -141,9 +141,8 @@ def _expected_cutting_force(cut, k, x):
 
 
 def _expected_interpolator(interpolator, k, x):
-    demand = interpolator.plan.sample(np.array([k + 1]))   # a step ahead
-    return {f'{axis}_{name}': float(getattr(demand, name)[0, i])
-            for i, axis in enumerate('xyz')
+    demand = interpolator.plan.sample(np.array([k + 1]))   # a step ahead, of X
+    return {name: float(getattr(demand, name)[0, 0])
             for name in ('position', 'velocity', 'acceleration')}
 
 
