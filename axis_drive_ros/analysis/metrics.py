@@ -30,6 +30,10 @@ PEAKS = {'peak_current_a': 'drive.current', 'peak_torque_nm': 'drive.motor_torqu
          'peak_voltage_v': 'drive.voltage'}
 RMS = {'rms_current_a': 'drive.current', 'rms_torque_nm': 'drive.motor_torque',
        **{f'rms_torque_{term}_nm': 'load.torque_' + term for term in LOAD_TERMS}}
+SIGNALS = ('load.motor_angle_per_metre', *SLIDE_MOTION, 'controller.demand_position',
+           'controller.demand_velocity', *PEAKS.values(), *RMS.values())
+"""Every signal :meth:`RunMetrics.add` reads (a run recording only these gives the same
+metrics)."""
 _GRID = 1e-6   # an instant within a millionth of a step of a sample is on that sample
 
 

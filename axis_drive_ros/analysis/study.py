@@ -13,13 +13,17 @@ A study is a base machine, a design and an engine:
 * an engine runs the sets and yields one row of metrics per set, in the sets' order:
   ``engine.rows(base, sets) -> Iterator[dict]``.  :class:`LocalEngine` runs each set
   through the pure scheduler here; :class:`DaskEngine` sends batches of sets as tasks to
-  a ``dask.distributed`` cluster.  A batch scheduler can take :func:`run_batch`'s place
-  without the command changing.
+  a ``dask.distributed`` cluster.  Both run their sets through :func:`run_batch`: the
+  sets of one structure together on the batch scheduler
+  (:mod:`~axis_drive_ros.model.batch`), a set it does not run (a compliant transmission,
+  a cut) alone on the pure scheduler (:func:`run_set`).
 
 A row holds every metric of ``metrics.json`` of ``axis-sim run --mode pure`` for that
-machine but the timing (:func:`run_set`), computed as the run goes
-(:class:`~axis_drive_ros.analysis.metrics.RunMetrics` as the scheduler's sink): no trace
-is kept, so the memory of a study is its table, whatever each run's length.
+machine but the timing, computed as the run goes
+(:class:`~axis_drive_ros.analysis.metrics.RunMetrics` as the scheduler's sink, a chunk of
+steps at a time): no trace is kept, so the memory of a study is its table and a chunk,
+whatever each run's length.  A batched row equals the single run's to ~1e-15 relative
+(numpy's SIMD exp and tanh, docs/study.md), not bit for bit.
 """
 
 from __future__ import annotations
@@ -38,9 +42,13 @@ import numpy as np
 
 from ..model.machine import ConfigError, Machine, override_value, yaml_scalar
 from ..model.params import ParameterError, Spec, check_option
-from .metrics import RunMetrics
+from .metrics import SIGNALS, RunMetrics
 
 MAX_SETS = 100_000
+BATCH_SETS = 500
+"""The most sets the batch scheduler runs at once (per Dask task: its batch's size)."""
+CHUNK_VALUES = 2_000_000
+"""Recorded values (8 bytes each) a batch holds at a time: its chunk of steps is sized so."""
 """The most parameter sets one study runs (its table is held in memory)."""
 METHODS = ('lhs', 'random')
 SET_COLUMN = 'set'
@@ -254,41 +262,85 @@ def describe(values: dict[str, Any]) -> str:
     return ', '.join(overrides(values))
 
 
-def check_sets(base: Machine, sets: Sequence[dict[str, Any]], labels=None) -> None:
+def check_sets(base: Machine, sets: Sequence[dict[str, Any]], labels=None) -> list[str]:
     """Build every set's machine; the first one refused stops the study, named.
 
     ``labels[i]`` names set ``i`` in the message (default ``set i``, its values beside).
+    Returns, for each set the batch scheduler does not run, why (:func:`per_set`).
     """
+    alone = []
     for i, values in enumerate(sets):
         try:
-            machine_for(base, values)
+            machine = machine_for(base, values)
         except (ParameterError, ConfigError) as err:
             label = labels[i] if labels else f'set {i}'
             raise StudyError(f'{label} ({describe(values)}): {err}') from None
+        alone += [why for why in (per_set(machine),) if why]
+    return alone
 
 
 def run_set(base: Machine, values: dict[str, Any]) -> dict[str, Any]:
     """The metrics of ``metrics.json`` for one set, by the pure scheduler, timing aside."""
+    return run_machine(machine_for(base, values))
+
+
+def run_machine(machine: Machine) -> dict[str, Any]:
     from ..model.scheduler import simulate
-    machine = machine_for(base, values)
     metrics = RunMetrics(machine['controller.demand'], machine.run.exchange_period)
     simulate(machine, sink=metrics.add)
     return metrics.result()
 
 
+def run_together(machines: Sequence[Machine]) -> list[dict[str, Any]]:
+    """:func:`run_machine` of each, the machines (of one structure) on the batch scheduler."""
+    from ..model.batch import BatchScheduler
+    metrics = [RunMetrics(m['controller.demand'], m.run.exchange_period) for m in machines]
+
+    def add(chunk):
+        for r, row in enumerate(metrics):
+            row.add(chunk.row(r))
+    steps = max(1, min(1000, CHUNK_VALUES // (len(machines) * len(SIGNALS))))
+    BatchScheduler(machines).run(add, record=SIGNALS, chunk=steps)
+    return [row.result() for row in metrics]
+
+
+def per_set(machine: Machine) -> str:
+    """Why ``machine`` runs alone, not batched ('' if it is batched)."""
+    from ..model.batch import refusal
+    return refusal(machine)
+
+
 def run_batch(base: Machine, sets: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row of metrics per set, in order (a task of :class:`DaskEngine`)."""
-    return [run_set(base, values) for values in sets]
+    """One row of metrics per set, in order (a task of :class:`DaskEngine`).
+
+    The sets of one structure (:func:`~axis_drive_ros.model.batch.structure_key`) run
+    together on the batch scheduler, at most :data:`BATCH_SETS` at once; a set it does
+    not run (:func:`per_set`) runs alone on the pure scheduler.
+    """
+    from ..model.batch import structure_key
+    machines = [machine_for(base, values) for values in sets]
+    rows: list[dict[str, Any] | None] = [None] * len(sets)
+    groups: dict[tuple, list[int]] = {}
+    for i, machine in enumerate(machines):
+        if per_set(machine):
+            rows[i] = run_machine(machine)
+        else:
+            groups.setdefault(structure_key(machine), []).append(i)
+    for members in groups.values():
+        for part in batches(members, BATCH_SETS):
+            for i, row in zip(part, run_together([machines[i] for i in part])):
+                rows[i] = row
+    return rows
 
 
 class LocalEngine:
-    """Each set through the pure scheduler in this process, one after the other."""
+    """The sets in this process, :data:`BATCH_SETS` at a time (:func:`run_batch`)."""
 
     name = 'local'
 
     def rows(self, base: Machine, sets: Sequence[dict[str, Any]]) -> Iterator[dict]:
-        for values in sets:
-            yield run_set(base, values)
+        for batch in batches(sets, BATCH_SETS):
+            yield from run_batch(base, batch)
 
 
 def batches(sets: Sequence, size: int) -> list[Sequence]:

@@ -35,7 +35,7 @@ def add_study(subparsers) -> None:
     from ..output import FORCE_HELP
     p = subparsers.add_parser(
         'study', help='many parameter sets of the machine: a metrics table and plots',
-        description='Run parameter sets of the machine with the pure scheduler, each '
+        description='Run parameter sets of the machine on the batch scheduler, each '
                     'giving the metrics of metrics.json: a grid (every --vary KEY=LO:HI:N '
                     'or KEY=V1,V2,... combined), a sample (--sample N, each --vary '
                     'KEY=LO:HI) or the sets of a CSV file (--sets, header = parameter '
@@ -162,7 +162,7 @@ def cmd_study(args) -> int:
     base = load_machine(args)
     try:
         kind, sets, labels = design_sets(args, base)
-        check_sets(base, sets, labels)
+        alone = check_sets(base, sets, labels)
     except StudyError as err:
         raise CliError(str(err)) from None
     engine = choose_engine(args)
@@ -187,6 +187,7 @@ def cmd_study(args) -> int:
                    'sets_file': os.path.abspath(args.sets) if args.sets else None,
                    'config': os.path.abspath(args.config) if args.config else None,
                    'set': list(args.set or []), 'engine': engine.name,
+                   'sets_run_alone': len(alone),
                    'wall_time_s': wall, 'simulated_time_s': simulated,
                    'aggregate_real_time_factor': simulated / wall if wall > 0 else None}
         with open(os.path.join(staging, 'study.json'), 'w', encoding='utf-8') as f:
@@ -199,6 +200,9 @@ def cmd_study(args) -> int:
         rtf = summary['aggregate_real_time_factor']
         print(f'{len(table)} sets ({kind}, {engine.name}) in {wall:.3g} s'
               + (f', {rtf:.4g}x real time aggregate' if rtf else ''))
+        if alone:
+            print(f'{len(alone)} of them one at a time on the pure scheduler: the batch '
+                  f'scheduler runs the rigid axis without a cut, not {alone[0]}')
         names = ','.join([*TABLE, 'study.json', 'config.yaml', *plots])
         print(f'written: {os.path.abspath(args.out)}/{{{names}}}')
     return 0

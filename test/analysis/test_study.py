@@ -89,7 +89,15 @@ def pure_run_metrics(tmp_path, name, sets) -> dict:
     return {k: v for k, v in metrics.items() if k not in TIMING}
 
 
-def test_every_row_is_the_metrics_json_of_a_separate_pure_run_bit_for_bit(tmp_path):
+def same_metrics(row: dict, expected: dict) -> bool:
+    """Equal, the floats to 1e-12 relative: a batched row's friction carries numpy's SIMD
+    exp and tanh, 1 ulp from the C library's the single run uses (test/model/test_batch.py)."""
+    return row.keys() == expected.keys() and all(
+        row[k] == pytest.approx(v, rel=1e-12, abs=0.0) if isinstance(v, float) else row[k] == v
+        for k, v in expected.items())
+
+
+def test_every_row_is_the_metrics_json_of_a_separate_pure_run_to_1e_12(tmp_path):
     out = tmp_path / 'grid'
     assert cli.main(['study', '--vary', 'load.slide.mass=200:500:2', '--vary',
                      'controller.demand.profile=trapezoid,sine', '--duration', '0.2',
@@ -103,11 +111,11 @@ def test_every_row_is_the_metrics_json_of_a_separate_pure_run_bit_for_bit(tmp_pa
                                                          f'controller.demand.profile={profile}'])
         assert table[i]['load.slide.mass'] == mass
         assert table[i]['controller.demand.profile'] == profile
-        assert {k: table[i][k] for k in expected} == expected
+        assert same_metrics({k: table[i][k] for k in expected}, expected)
         assert set(table[i]) == {'set', 'load.slide.mass', 'controller.demand.profile',
                                  *expected}
-        for key, value in expected.items():   # the CSV: repr, read back bit for bit
-            text = rows[i][key]
+        for key in expected:   # the CSV: repr, read back bit for bit
+            value, text = table[i][key], rows[i][key]
             if value is None:
                 assert text == ''
             elif isinstance(value, float):
@@ -257,15 +265,16 @@ def test_a_set_whose_machine_is_refused_stops_the_study_before_it_starts(tmp_pat
 
 
 def test_an_interrupted_study_leaves_nothing(tmp_path, capsys, monkeypatch):
-    real = study.run_set
+    real = study.run_together
     calls = []
 
-    def interrupted(base, values):
-        calls.append(values)
+    def interrupted(machines):
+        calls.append(machines)
         if len(calls) == 2:
             raise KeyboardInterrupt
-        return real(base, values)
-    monkeypatch.setattr(study, 'run_set', interrupted)
+        return real(machines)
+    monkeypatch.setattr(study, 'run_together', interrupted)
+    monkeypatch.setattr(study, 'BATCH_SETS', 2)
     assert cli.main(['study', '--vary', 'load.slide.mass=200:500:4', '--duration', '0.05',
                      '--out', str(tmp_path / 'out')]) == 130
     assert len(calls) == 2 and os.listdir(tmp_path) == []
@@ -309,3 +318,30 @@ def test_a_set_keeps_no_trace_whatever_its_length():
     growth = peak_memory_of_a_set(6.0) - peak_memory_of_a_set(1.0)
     outputs = sum(len(m.OUTPUTS) for m in Machine.default().build_modules())
     assert growth < 0.1 * 5000 * outputs * 8, growth
+
+
+def test_batched_rows_are_the_one_run_per_set_rows_and_a_compliant_set_runs_alone(
+        tmp_path, capsys):
+    # The batch path against the per-set path (each set alone on the pure scheduler),
+    # saturating sets among them; the compliant sets, which the batch scheduler does not
+    # run, are run alone and said so.
+    out = tmp_path / 'mixed'
+    capsys.readouterr()
+    assert cli.main(['study', '--vary', 'load.compliance.kind=rigid,axial', '--vary',
+                     'drive.amplifier.current_limit=4.0,12.0,30.0', '--duration', '0.15',
+                     '--out', str(out)]) == 0
+    said = capsys.readouterr().out
+    assert ("3 of them one at a time on the pure scheduler: the batch scheduler runs the "
+            "rigid axis without a cut, not load.compliance.kind = 'axial'") in said
+    assert json.loads((out / 'study.json').read_text())['sets_run_alone'] == 3
+    table = pq.read_table(out / 'study.parquet').to_pylist()
+    base = Machine.default().with_overrides(['run.duration=0.15'])
+    for row in table:
+        values = {k: row[k] for k in ('load.compliance.kind', 'drive.amplifier.current_limit')}
+        expected = study.run_set(base, values)
+        got = {k: row[k] for k in expected}
+        if values['load.compliance.kind'] == 'axial':
+            assert got == expected            # the same path: bit for bit
+        else:
+            assert same_metrics(got, expected)
+    assert table[0]['peak_current_a'] == pytest.approx(4.0, rel=0.05)   # at its limit
