@@ -28,6 +28,7 @@ from .commands.common import (
     simulate_in_mode,
 )
 from .commands.gcode import check_program
+from .model.demand import DemandParams
 from .model.machine import OTHER_NODES, ConfigError, Machine
 from .model.params import ParameterError, check_option
 from .output import FORCE_HELP, Output, OutputError, OutputRefused, size_text, tree_size
@@ -419,7 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--mode', choices=('processes', 'in-process', 'pure'), default='processes',
                      help='processes: every node its own process (default); in-process: all '
                           'nodes on one executor here; pure: the core scheduler, no ROS')
-    run.add_argument('--profile', choices=('trapezoid', 'sine', 'chirp'),
+    run.add_argument('--profile', choices=DemandParams.specs()['profile'].choices,
                      help='demand shape (default: controller.demand.profile, trapezoid)')
     run.add_argument('--program', metavar='FILE',
                      help='G-code part program (docs/gcode.md) the axis follows instead of the '

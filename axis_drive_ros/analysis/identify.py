@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Identify the drive's linear parameters from a recording: linear least squares.
+"""Identify the drive's parameters from a recording: least squares, linear and nonlinear.
 
 Two equations of the model, each integrated over every exchange step ``[t_k, t_k+1]``
 so that no signal is differentiated (the integrals of current and voltage by the
@@ -31,8 +31,20 @@ equation; without either, the ratios are reported and ``Kt`` is not.  A paramete
 regressor is zero, collinear with another's (condition number of the column-normalised
 regressor above :data:`MAX_CONDITION`) or whose standard error exceeds
 :data:`MAX_RELATIVE_ERROR` of its estimate is reported as not identifiable, with the
-reason, instead of a number.  The Stribeck hump (nonlinear in its velocity) is not
-identified yet: it needs the batch scheduler's nonlinear fit.
+reason, instead of a number.
+
+Stribeck friction (the hump's height ``Ts`` and velocity ``ws``, nonlinear in ``ws``) by
+the bounded nonlinear fit of analysis/friction_fit.py on the steps away from rest and
+reversals, slow ones included.  When the hump shows in the data, that fit's ``J, B, Tc,
+T0`` are reported (one model over more steps); else ``Ts`` and ``ws`` are not
+identifiable, with the reason, and the linear fit's are.
+
+Known bias: ``J`` comes out ~1-1.5 % low at a 1 ms exchange period (:data:`KNOWN_BIAS`):
+the D/A holds the command over each step and the current loop (0.15 ms) answers within
+it, so the current carries a ripple locked to the samples that their trapezoid misses;
+it grows with the acceleration, so it reads as inertia.  No formulation of the samples
+alone removes it (the right-end rule, a weighted trapezoid or a nuisance ``di`` column
+left 0.9-1 %); at a 0.5 ms period it is 0.1 %.
 """
 
 from __future__ import annotations
@@ -46,7 +58,13 @@ MAX_CONDITION = 1e8
 MAX_RELATIVE_ERROR = 0.1
 Z95 = 1.959963984540054                 # two-sided 95 % of the normal distribution
 DEFAULT_MIN_SPEED_FRACTION = 0.1
-STRIBECK = "not yet: needs the batch scheduler's nonlinear fit"
+J_SAMPLING_BIAS = 0.015
+KNOWN_BIAS = {'J': 'about 1-1.5 % low at a 1 ms exchange period: the current ripple within '
+                    'a step, locked to the samples, is missed by their trapezoid (it grows '
+                    'with the acceleration); not in the interval'}
+MODEL_EVALUATION = ('the rotor balance in closed form for a batch of candidate rows '
+                    '(friction_fit.RotorBalance.evaluate); the batch scheduler '
+                    '(model/batch.py) is not in this tree yet')
 FILES = ('identify.json', 'identify.png', 'identify.yaml')
 
 PARAMETERS = {
@@ -54,6 +72,9 @@ PARAMETERS = {
     'B': ('N*m*s/rad', 'viscous coefficient at the motor shaft', 'eq. 4 rotor, eq. 9'),
     'Tc': ('N*m', 'Coulomb friction torque at the motor shaft', 'eq. 5, 9'),
     'T0': ('N*m', 'constant torque offset (sensor offset, weight)', 'nuisance'),
+    'Ts': ('N*m', 'Stribeck hump height at the motor shaft (breakaway - Coulomb)',
+           'Fig. 3, eq. 9'),
+    'ws': ('rad/s', 'Stribeck velocity at the motor shaft', 'Fig. 3, eq. 9'),
     'Kt': ('N*m/A', 'torque constant (= Ke in SI)', 'eq. 4'),
     'Ke': ('V*s/rad', 'back-EMF constant', 'eq. 4'),
 }
@@ -89,7 +110,7 @@ def recording_from_trace(trace, resistance: float | None) -> Recording:
     load = trace.outputs.get('load', {})
     angle = np.asarray(drive['encoder_count']) / np.asarray(drive['encoder_counts_per_rad'])
     keep = ('reflected_inertia', 'torque_ballscrew_drag', 'torque_slideway_friction',
-            'torque_bearings')
+            'torque_bearings', 'motor_angle_per_metre')
     return Recording(trace.dt, np.asarray(drive['current'], float),
                      np.asarray(drive['speed'], float), angle,
                      np.asarray(drive['voltage'], float), resistance,
@@ -251,6 +272,35 @@ def rotor_fit(rec: Recording, min_speed: float) -> tuple[Fit, np.ndarray]:
     return fit, used
 
 
+FRICTION = ('J', 'B', 'Tc', 'Ts', 'ws', 'T0')   # friction_fit.NAMES
+
+
+@dataclass
+class Stribeck:
+    """The nonlinear fit (or why it was not run) and its estimates per unit ``Kt``."""
+
+    estimates: dict[str, Estimate]
+    fit: object | None = None           # friction_fit.NonlinearFit
+    used: np.ndarray | None = None
+    shown: bool = False                 # the hump is identified: this fit is reported
+
+    def summary(self) -> dict:
+        from . import friction_fit as ff
+        d = {'method': 'bounded nonlinear least squares (scipy.optimize.least_squares, trf) '
+                       'from a variable-projection grid over ws', 'reported': self.shown,
+             'model_evaluation': MODEL_EVALUATION}
+        f = self.fit
+        if f is None:
+            return d | {'reason': self.estimates['Ts'].reason}
+        return d | {
+            'confidence': 'Gauss-Newton: s^2 (A^T A)^-1, A the residual Jacobian at the '
+                          'solution, s^2 the residual variance (white residuals assumed)',
+            'steps_used': int(np.count_nonzero(self.used)), 'residual_rms': f.residual_rms,
+            'f_hump': f.f_hump, 'ws_bounds_rad_per_s': [f.lower[ff.WS], f.upper[ff.WS]],
+            'reversal_guard_s': ff.REVERSAL_GUARD_S, 'evaluations': f.evaluations,
+            'solver': f.status}
+
+
 @dataclass
 class Identification:
     """Result of :func:`identify`."""
@@ -262,6 +312,13 @@ class Identification:
     min_speed: float
     used: np.ndarray
     time: np.ndarray
+    stribeck: Stribeck | None = None
+
+    def load_share(self, rec: Recording) -> LoadShare | None:
+        """:func:`load_terms` over the steps and the model of the estimates reported."""
+        if self.stribeck is not None and self.stribeck.shown:
+            return load_terms(rec, self.stribeck.used, self.estimates['ws'].value)
+        return load_terms(rec, self.used)
 
     def summary(self, source: str) -> dict:
         """What ``identify.json`` holds."""
@@ -273,7 +330,66 @@ class Identification:
             'regressions': {k: {'condition_number': f.condition, 'rank': f.rank,
                                 'samples': f.samples, 'residual_rms': f.residual_rms}
                             for k, f in fits.items()},
-            'stribeck': STRIBECK}
+            'known_bias': KNOWN_BIAS,
+            'stribeck': self.stribeck.summary()}
+
+
+def _hump_not_seen(f, speed: np.ndarray) -> str | None:
+    """Why the fit's hump is not an estimate (the data do not show it), or None."""
+    from . import friction_fit as ff
+    ws = f.x[ff.WS]
+    slow = int(np.count_nonzero(np.abs(speed) < 1.5 * ws))
+    fast = int(np.count_nonzero(np.abs(speed) > 3.0 * ws))
+    slowest = float(np.min(np.abs(speed)))
+    dwell = (f'too little excitation: the speed does not dwell below the Stribeck velocity '
+             f'(ws = {ws:.3g} rad/s at the fit)')
+    if slow < ff.MIN_HUMP_STEPS:
+        return (f'{dwell}: {slow} of the steps used are slower than 1.5 ws, at least '
+                f'{ff.MIN_HUMP_STEPS} are needed (the slowest at {slowest:.3g} rad/s; steps '
+                f'within {ff.REVERSAL_GUARD_S:g} s of a reversal are not used)')
+    if f.f_hump < ff.HUMP_F_CRITICAL:
+        return (f'{dwell}: the hump lowers the residual by F = {f.f_hump:.3g}, at least '
+                f'{ff.HUMP_F_CRITICAL:g} is needed')
+    if fast < ff.MIN_HUMP_STEPS:
+        return (f'too little excitation: the speed never rises well above the Stribeck '
+                f'velocity ({fast} steps faster than 3 ws = {3 * ws:.3g} rad/s): the hump '
+                'cannot be told from the Coulomb level')
+    for name in ('ws', 'Ts'):
+        if f.at_bound(name):
+            return f'the fit ends at the bound {name} = {f.x[ff.NAMES.index(name)]:.4g}'
+    return None
+
+
+def stribeck_fit(rec: Recording, rotor: Fit, evaluator=None) -> Stribeck:
+    """The nonlinear fit of :mod:`.friction_fit`, per unit ``Kt``, with its reasons.
+
+    ``evaluator(model) -> evaluate``: what evaluates the model's ``RotorBalance`` for a
+    batch of candidate rows (default its closed form, ``model.evaluate``); the one place
+    a batch scheduler's simulation of the candidates would go in.
+    """
+    from . import friction_fit as ff
+    if not rotor.estimates['Tc'].identified:
+        why = ('not fitted: Coulomb friction is not identifiable '
+               f'({rotor.estimates["Tc"].reason}) and the hump is measured against it')
+        return Stribeck({n: Estimate(n, reason=why) for n in ('Ts', 'ws')})
+    used = ff.friction_steps(rec.speed, rec.dt)
+    model = ff.RotorBalance(rec.dt, rec.current, rec.speed, rec.angle, used)
+    if len(model.target) < 4 * len(ff.NAMES):
+        why = f'too little excitation: only {len(model.target)} steps away from rest and reversals'
+        return Stribeck({n: Estimate(n, reason=why) for n in ('Ts', 'ws')})
+    speeds = np.abs(model.speed)
+    f = ff.fit(model, (float(np.min(speeds)), float(np.max(speeds))),
+               evaluator(model) if evaluator else None)
+    estimates = {n: Estimate(n, float(v), float(sd))
+                 for n, v, sd in zip(ff.NAMES, f.x, f.std)}
+    why = _hump_not_seen(f, model.speed)
+    if why is None:
+        withhold_poorly_determined(estimates, ('Ts', 'ws'))
+        why = estimates['Ts'].reason or estimates['ws'].reason
+    if why is not None:
+        for n in ('Ts', 'ws'):
+            estimates[n] = Estimate(n, reason=why)
+    return Stribeck(estimates, f, used, shown=why is None)
 
 
 def _scaled(e: Estimate, kt: Estimate, name: str) -> Estimate:
@@ -289,12 +405,13 @@ def _scaled(e: Estimate, kt: Estimate, name: str) -> Estimate:
     return Estimate(name, value, std, note=e.note)
 
 
-def identify(rec: Recording, kt: float | None = None,
-             min_speed: float | None = None) -> Identification:
+def identify(rec: Recording, kt: float | None = None, min_speed: float | None = None,
+             evaluator=None) -> Identification:
     """Estimate J, B, Tc, T0, Kt (and Ke) from ``rec``; see the module docstring.
 
     ``kt``: a known torque constant (else ``Kt = Ke`` from the armature equation).
     ``min_speed``: rad/s; default a tenth of the largest speed recorded.
+    ``evaluator``: see :func:`stribeck_fit`.
     """
     if min_speed is None:
         min_speed = DEFAULT_MIN_SPEED_FRACTION * float(np.max(np.abs(rec.speed)))
@@ -310,32 +427,52 @@ def identify(rec: Recording, kt: float | None = None,
         ke = armature.estimates['Ke']
         kt_est = Estimate('Kt', ke.value, ke.std, ke.reason, 'Kt = Ke (SI), eq. 4 armature')
         source = 'Ke (armature equation, Kt = Ke in SI)'
-    estimates = {n: _scaled(rotor.estimates[n], kt_est, n) for n in MECHANICAL}
-    withhold_poorly_determined(estimates, ('J', 'B', 'Tc'))
+    stribeck = stribeck_fit(rec, rotor, evaluator)
+    per_kt = stribeck.estimates | ({} if stribeck.shown else rotor.estimates)
+    estimates = {n: _scaled(per_kt[n], kt_est, n) for n in (*MECHANICAL, 'Ts')}
+    estimates['ws'] = per_kt['ws']
+    withhold_poorly_determined(estimates, ('J', 'B', 'Tc', 'Ts'))
     estimates['Kt'] = kt_est
     if armature is not None:
         estimates['Ke'] = armature.estimates['Ke']
     time = np.arange(len(rec.speed)) * rec.dt
-    return Identification(estimates, source, rotor, armature, min_speed, used, time)
+    return Identification(estimates, source, rotor, armature, min_speed, used, time, stribeck)
 
 
 # Outputs -------------------------------------------------------------------------------
 
-def load_terms(rec: Recording, used: np.ndarray) -> tuple[float, float, float] | None:
-    """``(J_L, B_L, Tc_L)``: the load's share as the bag records it, or None.
+@dataclass(frozen=True)
+class LoadShare:
+    """The load's share of the lumped terms as the bag records it (at the motor shaft)."""
 
-    ``J_L`` is the recorded reflected inertia; ``B_L`` and ``Tc_L`` the least-squares
-    projection of the recorded non-inertial load torques onto ``w`` and ``sign(w)`` over
-    the steps used.
+    inertia: float
+    viscous: float
+    coulomb: float
+    slideway_coulomb: float
+    angle_per_metre: float
+
+
+def load_terms(rec: Recording, used: np.ndarray, ws: float | None = None) -> LoadShare | None:
+    """The load's share as the bag records it, or None.
+
+    The inertia is the recorded reflected inertia; the viscous and Coulomb shares the
+    least-squares projection of the recorded non-inertial load torques onto ``w`` and
+    ``sign(w)`` (and the hump at ``ws`` if given) over the steps used (the slideway's
+    alone for its Coulomb share).
     """
     needed = ('reflected_inertia', 'torque_ballscrew_drag', 'torque_slideway_friction',
-              'torque_bearings')
+              'torque_bearings', 'motor_angle_per_metre')
     if not all(k in rec.load for k in needed):
         return None
-    torque = sum(rec.load[k] for k in needed[1:])[1:][used]
     w = rec.speed[1:][used]
-    (b, tc), *_ = np.linalg.lstsq(np.column_stack([w, np.sign(w)]), torque, rcond=None)
-    return float(rec.load['reflected_inertia'][-1]), float(b), float(tc)
+    from .friction_fit import hump
+    basis = np.column_stack([w, np.sign(w)] + ([hump(w, ws)] if ws else []))
+    total = sum(rec.load[k] for k in needed[1:4])[1:][used]
+    b, tc = np.linalg.lstsq(basis, total, rcond=None)[0][:2]
+    slideway = rec.load['torque_slideway_friction'][1:][used]
+    tc_slide = np.linalg.lstsq(basis, slideway, rcond=None)[0][1]
+    return LoadShare(float(rec.load['reflected_inertia'][-1]), float(b), float(tc),
+                     float(tc_slide), float(rec.load['motor_angle_per_metre'][-1]))
 
 
 def _text(e: Estimate) -> str:
@@ -348,8 +485,8 @@ def config_fragment(result: Identification, load) -> str:
     est = result.estimates
     lines = ['# axis-sim identify: estimates with 95 % confidence half-widths.',
              '# Lumped at the motor shaft (no single parameter holds them):']
-    lines += [f'#   {n} = {_text(est[n])} {PARAMETERS[n][0]}' for n in MECHANICAL]
-    lines += [f'# Stribeck friction: {STRIBECK}.', '/**:', '  ros__parameters:', '    motor:']
+    lines += [f'#   {n} = {_text(est[n])} {PARAMETERS[n][0]}' for n in (*MECHANICAL, 'Ts', 'ws')]
+    lines += ['/**:', '  ros__parameters:', '    motor:']
     kt = est['Kt']
     if kt.identified:
         lines += [f'      torque_constant: {kt.value!r}  # Kt, {kt.note}',
@@ -362,7 +499,7 @@ def config_fragment(result: Identification, load) -> str:
             why = 'the bag records no load to subtract' if e.identified else _text(e)
             lines.append(f'      # {key}: {why}')
             continue
-        share = load[0] if n == 'J' else load[1]
+        share = load.inertia if n == 'J' else load.viscous
         value = e.value - share
         if value > 0:
             lines.append(f'      {key}: {value!r}  # {n} - the load\'s {share:.6g} '
@@ -370,14 +507,37 @@ def config_fragment(result: Identification, load) -> str:
         else:
             lines.append(f'      # {key}: {n} = {e.value:.6g} is not above the load\'s '
                          f'{share:.6g}: no positive motor share')
+    lines += _slide_lines(est, load)
     if load is not None and est['Tc'].identified:
-        lines.append(f'# Coulomb: the load the bag records accounts for {load[2]:.6g} N*m of '
-                     f'Tc = {est["Tc"].value:.6g} N*m.')
+        lines.append(f'# Coulomb: the load the bag records accounts for {load.coulomb:.6g} N*m '
+                     f'of Tc = {est["Tc"].value:.6g} N*m.')
     return '\n'.join(lines) + '\n'
 
 
+def _slide_lines(est: dict[str, Estimate], load: LoadShare | None) -> list[str]:
+    """``slide.stribeck_velocity`` and ``breakaway_ratio``, the hump taken as the slideway's."""
+    ts, ws = est['Ts'], est['ws']
+    if not (ts.identified and ws.identified):
+        return [f'    # slide.stribeck_velocity: {_text(ws) if not ws.identified else _text(ts)}']
+    if load is None:
+        return ['    # slide: the bag records no load (no lead, ratio or slideway share): '
+                f'Ts = {ts.value:.6g} N*m, ws = {ws.value:.6g} rad/s at the motor']
+    lines = ['    slide:',
+             f'      stribeck_velocity: {ws.value / load.angle_per_metre!r}  # ws / '
+             f'{load.angle_per_metre:.6g} rad/m (the bag\'s motor_angle_per_metre)']
+    if load.slideway_coulomb > 0:
+        lines.append(f'      breakaway_ratio: {1.0 + ts.value / load.slideway_coulomb!r}  # 1 + '
+                     f'Ts / the slideway\'s Coulomb {load.slideway_coulomb:.6g} N*m (as the '
+                     'bag records it)')
+    return lines
+
+
 def plot_identification(rec: Recording, result: Identification, path: str, title: str) -> None:
-    """``identify.png``: measured against fitted torque-impulse per step, and residuals."""
+    """``identify.png``: measured against fitted torque-impulse per step, and residuals.
+
+    With the Stribeck fit, a first row: the friction each step implies against speed, the
+    fitted curve and the estimates with their intervals.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -386,9 +546,13 @@ def plot_identification(rec: Recording, result: Identification, path: str, title
     fits = [('rotor balance: int i dt (A*s)', result.rotor)]
     if result.armature is not None:
         fits.append(('armature: int V dt - R int i dt (V*s)', result.armature))
-    fig, ax = plt.subplots(len(fits), 2, figsize=(11, 3.2 * len(fits) + 0.6), squeeze=False,
+    friction = int(result.stribeck is not None and result.stribeck.fit is not None)
+    rows = len(fits) + friction
+    fig, ax = plt.subplots(rows, 2, figsize=(11, 3.2 * rows + 0.6), squeeze=False,
                            gridspec_kw={'width_ratios': (3, 2)})
-    for row, (label, fit) in zip(ax, fits):
+    if friction:
+        _plot_friction(ax[0], result)
+    for row, (label, fit) in zip(ax[friction:], fits):
         t = result.time[1:][result.used] if fit is result.rotor else result.time[1:]
         gaps = np.flatnonzero(np.diff(t) > 1.5 * rec.dt) + 1      # no line across a gap
         row[0].plot(t, fit.target, '.', ms=2, label='measured')
@@ -398,6 +562,28 @@ def plot_identification(rec: Recording, result: Identification, path: str, title
         row[0].legend(loc='best', fontsize=7)
         row[1].plot(t, fit.target - fit.fitted, '.', ms=2, color='C3')
         row[1].set_ylabel('residual', fontsize=8)
-    ax[0][0].set_title(title, fontsize=9)
-    ax[0][1].set_title(f'min speed {result.min_speed:.3g} rad/s', fontsize=9)
+    ax[friction][0].set_title(title, fontsize=9)
+    ax[friction][1].set_title(f'linear fit above {result.min_speed:.3g} rad/s', fontsize=9)
     save_figure(fig, ax, path, 'time (s)')
+
+
+def _plot_friction(row, result: Identification) -> None:
+    """Friction implied per step, ``Kt (int i dt - J dw - B dtheta - T0 dt) / dt``, on speed."""
+    from . import friction_fit as ff
+    f = result.stribeck.fit
+    kt = result.estimates['Kt'].value if result.estimates['Kt'].identified else 1.0
+    _, _, tc, ts, ws, _ = f.x
+    dt = result.time[1] - result.time[0]
+    w = f.speed
+    curve = tc * np.sign(w) + ts * ff.hump(w, ws)
+    implied = (f.target - f.fitted) / dt + curve
+    order = np.argsort(w)
+    row[0].plot(w, kt * implied, '.', ms=1.5, label='measured, per step')
+    row[0].plot(w[order], kt * curve[order], lw=1, label='fitted Tc sign(w) + Ts g(w / ws)')
+    row[0].set_ylabel('friction (N*m)', fontsize=8)
+    row[0].legend(loc='best', fontsize=7)
+    est = result.estimates
+    row[0].set_title('; '.join(f'{n} = {_text(est[n])}' for n in ('Tc', 'Ts', 'ws'))[:150]
+                     + ' (95 %)', fontsize=7)
+    row[1].plot(w, kt * (f.target - f.fitted) / dt, '.', ms=1.5, color='C3')
+    row[1].set_ylabel('residual (N*m), on speed (rad/s)', fontsize=8)

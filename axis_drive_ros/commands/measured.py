@@ -87,11 +87,12 @@ def _print_comparison(summary: dict, out: str) -> None:
 def add_identify(subparsers) -> None:
     """Register ``identify BAG [--out DIR] [--kt KT] [--resistance R] [--min-speed W]``."""
     p = subparsers.add_parser(
-        'identify', help='J, B, Coulomb friction and Kt of a recording by least squares',
-        description='Linear least squares on the rotor balance and the armature equation '
-                    '(eq. 4), integrated over each step: total inertia J, viscous B, Coulomb '
-                    'Tc and a torque offset at the motor shaft, and Kt (= Ke from the '
-                    'armature, or --kt), each with a 95 % confidence interval; a parameter '
+        'identify', help='J, B, Coulomb and Stribeck friction and Kt of a recording',
+        description='Least squares on the rotor balance and the armature equation (eq. 4), '
+                    'integrated over each step: total inertia J, viscous B, Coulomb Tc, the '
+                    'Stribeck hump Ts and velocity ws (a bounded nonlinear fit) and a torque '
+                    'offset at the motor shaft, and Kt (= Ke from the armature, or --kt), '
+                    'each with a 95 % confidence interval; a parameter '
                     'the recording does not excite is reported as not identifiable, with '
                     'the reason.  Writes identify.json, identify.png and identify.yaml (a '
                     'parameters fragment).  docs/compare.md.')
@@ -152,7 +153,7 @@ def cmd_identify(args) -> int:
     except ident.IdentifyError as err:
         raise CliError(f'{where.bag}: {err}') from None
     summary = result.summary(where.bag)
-    fragment = ident.config_fragment(result, ident.load_terms(rec, result.used))
+    fragment = ident.config_fragment(result, result.load_share(rec))
 
     def write(name, path):
         if name == 'identify.json':
@@ -182,5 +183,6 @@ def _print_identification(summary: dict, out: str) -> None:
                   f'{note}')
         else:
             print(f'{name:<3} not identifiable: {p["reason"]}')
-    print(f'Stribeck: {summary["stribeck"]}')
+    if summary['stribeck']['reported']:
+        print('J, B, Tc, T0 from the Stribeck fit (bounded nonlinear least squares)')
     print(f'written: {out}/{{identify.json,identify.png,identify.yaml}}')

@@ -15,8 +15,9 @@ RAPID_MM_PER_MIN = 5000.0
 
 @dataclass(frozen=True)
 class DemandParams(Params):
-    profile: str = param('trapezoid', choices=('trapezoid', 'sine', 'chirp'),
-                         desc='demand shape (paper Fig. 6 trapezoid, Fig. 7 sine)')
+    profile: str = param('trapezoid', choices=('trapezoid', 'sine', 'chirp', 'multisine'),
+                         desc='demand shape (paper Fig. 6 trapezoid, Fig. 7 sine; multisine: '
+                              'identification, docs/compare.md)')
     peak_velocity: float = param(RAPID_MM_PER_MIN / 60e3, 'm/s', 0.0, 2.0, lo_open=True,
                                  desc='peak slide speed',
                                  source='paper: fast traverse 5000 mm/min = 0.0833 m/s')
@@ -34,6 +35,17 @@ class DemandParams(Params):
                                        desc='chirp frequency at start_time + chirp_duration')
     chirp_duration: float = param(2.0, 's', 0.0, 1e4, lo_open=True,
                                   desc='duration of the linear frequency sweep')
+    reversal_period: float = param(4.0, 's', 0.0, 1e4, lo_open=True,
+                                   desc='multisine: period of the slow triangular reversal '
+                                        '(+-peak_velocity) the tones ride on')
+    excitation_velocity: float = param(1e-3, 'm/s', 0.0, 1.0,
+                                       desc='multisine: RMS slide speed of the tones')
+    excitation_base_frequency: float = param(1.0, 'Hz', 0.0, 1e3, lo_open=True,
+                                             desc='multisine: the lowest tone; the others are '
+                                                  'its multiples')
+    excitation_tones: int = param(10, '1', 1, 1000, integer=True,
+                                  desc='multisine: number of tones (the highest at '
+                                       'excitation_tones x excitation_base_frequency)')
 
 
 class DemandGenerator:
@@ -55,6 +67,8 @@ class DemandGenerator:
 
     def __init__(self, params: DemandParams):
         self.p = params
+        if params.profile == 'multisine':
+            self._tones = multisine_tones(params)
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Demand at times ``t`` (array, s): ``(position, velocity, acceleration)``."""
@@ -88,6 +102,28 @@ class DemandGenerator:
         acc = np.where(on, p.peak_velocity * w * np.cos(w * tau), 0.0)
         pos = p.peak_velocity / w * (1.0 - np.cos(w * tau))
         return pos, vel, acc
+
+    def _multisine(self, t):
+        """A triangle of +-peak_velocity (period reversal_period) plus the tones."""
+        p = self.p
+        tau = np.clip(t - p.start_time, 0.0, None)
+        on = t >= p.start_time
+        period, v = p.reversal_period, p.peak_velocity
+        s = np.mod(tau / period, 1.0)
+        up = (s < 0.25) | (s >= 0.75)
+        tri = np.where(s < 0.25, 4 * s, np.where(s < 0.75, 2 - 4 * s, 4 * s - 4))
+        # int_0^s tri ds' (per period 0): 2 s^2, 2 s - 2 s^2 - 1/4, 2 (1 - s)^2.
+        area = np.where(s < 0.25, 2 * s * s, np.where(s < 0.75, 2 * s - 2 * s * s - 0.25,
+                                                       2 * (1 - s) ** 2))
+        amp, omega, phase = (a[:, None] for a in self._tones)
+        arg = omega * tau.ravel()[None, :] + phase
+        shape = tau.shape
+        vel = v * tri + (amp * np.sin(arg)).sum(0).reshape(shape)
+        acc = np.where(up, 4 * v / period, -4 * v / period) + (
+            amp * omega * np.cos(arg)).sum(0).reshape(shape)
+        pos = v * period * area + (amp / omega * (np.cos(phase) - np.cos(arg))).sum(0).reshape(
+            shape)
+        return pos, np.where(on, vel, 0.0), np.where(on, acc, 0.0)
 
     def _chirp_phase(self, tau):
         p = self.p
@@ -135,20 +171,52 @@ class DemandGenerator:
         return float('inf')
 
 
+def multisine_tones(p: DemandParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(amplitude, omega, phase)`` of the multisine's tones.
+
+    Tone ``k = 1..N`` at ``k f0``, amplitude ``rms sqrt(2 / N)`` (the sum's RMS is
+    ``excitation_velocity``), Schroeder's phases ``-pi k (k - 1) / N`` (a low crest factor,
+    ~1.5 rather than sqrt(2 N)), all shifted in time to an upward zero crossing of the sum,
+    so the demand starts at rest.
+    """
+    n = p.excitation_tones
+    k = np.arange(1, n + 1)
+    omega = 2.0 * np.pi * p.excitation_base_frequency * k
+    amp = np.full(n, p.excitation_velocity * np.sqrt(2.0 / n))
+    phase = -np.pi * k * (k - 1) / n
+    grid = np.linspace(0.0, 2 * np.pi / omega[0], 64 * n + 1)
+    v = (amp[:, None] * np.sin(omega[:, None] * grid + phase[:, None])).sum(0)
+    up = np.flatnonzero((v[:-1] <= 0) & (v[1:] > 0))
+    if up.size:
+        j = up[0]
+        t0 = grid[j] - v[j] * (grid[j + 1] - grid[j]) / (v[j + 1] - v[j])
+        for _ in range(3):          # Newton on the sum, from the chord's root
+            arg = omega * t0 + phase
+            t0 -= (amp * np.sin(arg)).sum() / (amp * omega * np.cos(arg)).sum()
+        phase = phase + omega * t0
+    return amp, omega, phase
+
+
 def check_sampling(machine) -> None:
-    """A sine or chirp demand below the Nyquist frequency of ``machine``'s exchange.
+    """A sine, chirp or multisine demand below the Nyquist frequency of the exchange.
 
     The controller samples the demand once a step: at or above ``1 / (2 exchange_period)``
     a sine aliases to a slower one (at exactly that frequency, to zero).
     """
     demand, run = machine['controller.demand'], machine.run
+    nyquist = 0.5 / run.exchange_period
+    within = (f'must be below {nyquist:g} Hz, the Nyquist frequency of run.exchange_period = '
+              f'{run.exchange_period:g} s ({demand.profile} profile)')
+    if demand.profile == 'multisine':
+        top = demand.excitation_tones * demand.excitation_base_frequency
+        if top >= nyquist:
+            raise ParameterError('controller.demand.excitation_base_frequency',
+                                 demand.excitation_base_frequency,
+                                 f'x excitation_tones = {demand.excitation_tones}, the highest '
+                                 f'tone {top:g} Hz, {within}')
     names = {'sine': ('frequency',),
              'chirp': ('chirp_start_frequency', 'chirp_end_frequency')}.get(demand.profile, ())
-    nyquist = 0.5 / run.exchange_period
     for name in names:
         value = getattr(demand, name)
         if value >= nyquist:
-            raise ParameterError(f'controller.demand.{name}', value,
-                                 f'must be below {nyquist:g} Hz, the Nyquist frequency of '
-                                 f'run.exchange_period = {run.exchange_period:g} s '
-                                 f'({demand.profile} profile)')
+            raise ParameterError(f'controller.demand.{name}', value, within)

@@ -14,6 +14,7 @@ neither viscous nor Coulomb (docs/compare.md).
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -91,8 +92,10 @@ def test_a_sine_run_gives_back_its_parameters(exciting_run, capsys):
         lo, hi = p['ci95']
         assert lo < p['value'] < hi and hi - lo < 0.1 * abs(p['value']), name
     assert result['kt_from'].startswith('Ke')
-    assert result['stribeck'].startswith('not yet')
-    assert 'not identifiable' not in printed and 'Kt' in printed
+    assert not result['stribeck']['reported']
+    assert 'does not dwell below the Stribeck' in result['parameters']['Ts']['reason']
+    assert not re.search(r'^(J|B|Tc|Kt) .*not identifiable', printed, re.M)
+    assert 'Kt' in printed
     assert (run / 'identify.png').read_bytes().startswith(b'\x89PNG\r\n\x1a\n')
 
 
@@ -194,3 +197,112 @@ def test_a_missing_bag_is_one_line(tmp_path, capsys):
     assert cli.main(['identify', str(tmp_path / 'none')]) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'no such bag' in err
+
+
+# Stribeck friction: the bounded nonlinear fit (analysis/friction_fit.py) -----------------
+
+MULTISINE = ['controller.demand.profile=multisine', 'controller.demand.peak_velocity=0.04',
+             'controller.demand.reversal_period=2', 'run.duration=2.05',
+             'drive.motor.viscous_friction=0.01', 'load.bearings.enabled=false',
+             'load.ballscrew.smoothing_speed=0.02', 'load.slide.coulomb_velocity=2e-5']
+"""The excitation profile: one slow reversal (+-0.04 m/s, 10 x v_St, in 2 s) with ten tones
+of 1 mm/s RMS on it.  The simulator's tanh smoothing of sign(w) (numerical, no real axis
+has it) is made small: at its default 0.5 rad/s (screw) it bends the friction curve where
+the hump is and biased Ts by -6 %, ws by +13 %."""
+
+
+def stribeck_truth(machine) -> dict:
+    """Ts (breakaway - Coulomb) and ws at the motor shaft, closed form (eq. 9, Fig. 3)."""
+    cp, bs, sl = machine['load.coupling'], machine['load.ballscrew'], machine['load.slide']
+    coulomb = sl.friction_coefficient * (sl.mass * GRAVITY + sl.normal_load) + sl.seal_drag
+    force = bs.lead / (2 * math.pi) / bs.efficiency / (cp.ratio * cp.efficiency)
+    rad_per_m = 2 * math.pi * cp.ratio / bs.lead
+    return truth(machine) | {'Ts': (sl.breakaway_ratio - 1) * coulomb * force,
+                             'ws': sl.stribeck_velocity * rad_per_m}
+
+
+@pytest.fixture(scope='module', params=[0.0, CURRENT_NOISE_A], ids=lambda n: f'noise{n:g}')
+def multisine_run(request, tmp_path_factory):
+    machine = Machine.default().with_overrides(MULTISINE)
+    run = write_run(machine, tmp_path_factory.mktemp('identify') / 'multisine', request.param)
+    assert cli.main(['identify', str(run)]) == 0
+    return machine, run, json.loads((run / 'identify.json').read_text())
+
+
+def test_the_multisine_run_gives_back_stribeck_friction_in_its_intervals(multisine_run):
+    machine, _, result = multisine_run
+    true = stribeck_truth(machine)
+    assert result['stribeck']['reported'] and 'Gauss-Newton' in result['stribeck']['confidence']
+    for name, tol in (TOLERANCE | {'Ts': 0.05, 'ws': 0.05}).items():
+        p = result['parameters'][name]
+        assert p['identifiable'], (name, p)
+        assert p['value'] == pytest.approx(true[name], rel=tol), name
+        lo, hi = p['ci95']
+        if name == 'J':                      # the known bias of the 1 ms samples
+            hi += ident.J_SAMPLING_BIAS * p['value']
+        assert lo <= true[name] <= hi, (name, true[name], p)
+    assert 'J' in result['known_bias']
+
+
+def test_the_fragment_sets_the_slideways_stribeck_velocity_and_breakaway(multisine_run):
+    machine, run, _ = multisine_run
+    fitted = Machine.load(str(run / 'identify.yaml'))['load.slide']
+    slide = machine['load.slide']
+    assert fitted.stribeck_velocity == pytest.approx(slide.stribeck_velocity, rel=0.05)
+    assert fitted.breakaway_ratio == pytest.approx(slide.breakaway_ratio, rel=0.01)
+    assert (run / 'identify.png').read_bytes().startswith(b'\x89PNG\r\n\x1a\n')
+
+
+def test_a_fast_sine_does_not_show_the_hump(exciting_run):
+    machine, run = exciting_run
+    if not (run / 'identify.json').exists():
+        assert cli.main(['identify', str(run)]) == 0
+    result = json.loads((run / 'identify.json').read_text())
+    for name in ('Ts', 'ws'):
+        p = result['parameters'][name]
+        assert not p['identifiable'] and 'value' not in p
+        assert 'does not dwell below the Stribeck velocity' in p['reason']
+
+
+def stribeck_recording(speed, params, dt=1e-3, kt=0.6):
+    """A closed-form recording: the current the rotor balance with Stribeck friction asks."""
+    j, b, tc, ts, ws = params
+    accel = np.gradient(speed, dt)
+    hump = math.sqrt(2 * math.e) * np.exp(-(speed / ws) ** 2) * speed / ws
+    current = (j * accel + b * speed + tc * np.sign(speed) + ts * hump) / kt
+    return synthetic(speed, current)
+
+
+def test_closed_form_data_give_back_all_five_and_the_jacobian_is_one_batch():
+    t = np.arange(6000) * 1e-3
+    speed = 20.0 * (2 * np.abs(2 * (t / 3 - np.floor(t / 3 + 0.5))) - 1) \
+        + 0.5 * np.sin(2 * np.pi * 7 * t)          # a slow triangle with a tone
+    true = (4e-3, 1e-2, 0.7, 0.12, 1.9)
+    rec = stribeck_recording(speed, true)
+    batches = []
+
+    def counted(model):          # what a batch scheduler's evaluator would be handed
+        def evaluate(rows):
+            batches.append(len(np.atleast_2d(rows)))
+            return model.evaluate(rows)
+        return evaluate
+    result = ident.identify(rec, kt=0.6, evaluator=counted)
+    assert result.stribeck.shown
+    for name, value in zip(('J', 'B', 'Tc', 'Ts', 'ws'), true):
+        assert result.estimates[name].value == pytest.approx(value, rel=2e-3), name
+    assert 7 in batches and set(batches) <= {1, 7}
+
+
+@pytest.mark.parametrize('amplitude, hz, text', [
+    (2.5, 0.5, 'never rises well above the Stribeck velocity'),
+    (60.0, 2.0, 'does not dwell below the Stribeck velocity'),
+])
+def test_a_speed_range_without_both_sides_of_the_hump_is_reported(amplitude, hz, text):
+    t = np.arange(4000) * 1e-3
+    speed = amplitude * np.sin(2 * np.pi * hz * t) + 0.05 * amplitude * np.sin(
+        2 * np.pi * 9 * t)
+    rec = stribeck_recording(speed, (4e-3, 1e-2, 0.7, 0.12, 1.9))
+    result = ident.identify(rec, kt=0.6, min_speed=0.1 * amplitude)
+    for name in ('Ts', 'ws'):
+        assert not result.estimates[name].identified
+        assert text in result.estimates[name].reason

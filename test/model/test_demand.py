@@ -235,3 +235,44 @@ def test_chirp_instantaneous_frequency_sweeps_f0_to_f1(over):
     slope, intercept = np.polyfit(mid - p.start_time, freq, 1)
     np.testing.assert_allclose([intercept, intercept + slope * dur], [f0, f1], rtol=1e-6,
                                atol=0)
+
+
+MULTISINES = [
+    dict(profile='multisine'),  # defaults: +-0.083 m/s in 4 s, ten tones 1-10 Hz, 1 mm/s RMS
+    dict(profile='multisine', peak_velocity=0.02, reversal_period=2.0, start_time=0.05,
+         excitation_velocity=3e-3, excitation_base_frequency=0.7, excitation_tones=25),
+]
+
+
+@pytest.mark.parametrize('over', MULTISINES)
+def test_multisine_is_a_triangle_plus_tones_of_the_rms_asked(over):
+    p = DemandParams(**over)
+    t = p.start_time + np.linspace(0.0, 2 * p.reversal_period, 400001)
+    pos, vel, acc = DemandGenerator(p).sample(t)
+    s = np.mod((t - p.start_time) / p.reversal_period, 1.0)
+    triangle = p.peak_velocity * np.interp(s, [0, 0.25, 0.75, 1], [0, 1, -1, 0])
+    tones = vel - triangle
+    period = 1 / p.excitation_base_frequency       # the tones repeat over whole periods
+    whole = t - p.start_time < period * math.floor(2 * p.reversal_period / period)
+    assert np.sqrt(np.mean(tones[whole] ** 2)) == pytest.approx(p.excitation_velocity,
+                                                                rel=1e-3)
+    assert abs(vel[0]) < 1e-6 * p.excitation_velocity          # starts at rest
+    spectrum = np.abs(np.fft.rfft(tones[whole]))
+    freqs = np.fft.rfftfreq(np.count_nonzero(whole), t[1] - t[0])
+    top = freqs[spectrum > 0.1 * spectrum.max()]
+    assert top.max() == pytest.approx(p.excitation_tones * p.excitation_base_frequency,
+                                      rel=1e-2)
+    assert np.allclose(pos - pos[0], cumulative_trapezoid(vel, t, initial=0.0), atol=1e-10)
+    off = np.mod(s - 0.25, 0.5)                  # the triangle's corners at s = 1/4, 3/4
+    corner = np.minimum(off, 0.5 - off) * p.reversal_period < 2 * (t[1] - t[0])
+    corner[[0, -1]] = True                       # np.gradient is one-sided there
+    assert np.allclose(np.gradient(vel, t)[~corner], acc[~corner],
+                       atol=1e-5 * np.abs(acc).max())
+
+
+def test_multisine_tones_above_nyquist_are_refused():
+    from axis_drive_ros.model.machine import Machine
+    from axis_drive_ros.model.params import ParameterError
+    with pytest.raises(ParameterError, match='highest tone 600 Hz, must be below 500 Hz'):
+        Machine.default().with_overrides(['controller.demand.profile=multisine',
+                                          'controller.demand.excitation_base_frequency=60'])
