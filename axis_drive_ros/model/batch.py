@@ -115,23 +115,30 @@ class _ArrayForm(ast.NodeTransformer):
         return body
 
 
-_ARRAY_MATH = types.SimpleNamespace(
-    **{name: getattr(math, name) for name in ('pi', 'e', 'inf', 'nan', 'tau')},
-    exp=np.exp, tanh=np.tanh, pow=np.power, floor=np.floor, sqrt=np.sqrt, log=np.log, sin=np.sin,
-    cos=np.cos, isfinite=np.isfinite)
+def _array_names(xp) -> dict:
+    """The names an array form is compiled with, for the array module ``xp``."""
+    def where(condition, if_true, if_false):
+        """``xp.where`` for numbers and tuples of them; one truth value picks a branch."""
+        if isinstance(condition, (bool, np.bool_)):
+            return if_true if condition else if_false
+        if isinstance(if_true, tuple):
+            return tuple(map(functools.partial(where, condition), if_true, if_false))
+        return xp.where(condition, if_true, if_false)
+    functions = types.SimpleNamespace(
+        **{name: getattr(math, name) for name in ('pi', 'e', 'inf', 'nan', 'tau')},
+        exp=xp.exp, tanh=xp.tanh, pow=xp.power, floor=xp.floor, sqrt=xp.sqrt, log=xp.log,
+        sin=xp.sin, cos=xp.cos, isfinite=xp.isfinite)
+    return {'math': functions, 'abs': xp.abs, 'float': lambda x: x * 1.0, '_where': where,
+            '_and': xp.logical_and, '_or': xp.logical_or}
 
 
-def _where(condition, if_true, if_false):
-    """``np.where`` for numbers and tuples of them; a single truth value picks a branch."""
-    if isinstance(condition, (bool, np.bool_)):
-        return if_true if condition else if_false
-    if isinstance(if_true, tuple):
-        return tuple(map(functools.partial(_where, condition), if_true, if_false))
-    return np.where(condition, if_true, if_false)
+BACKENDS = {'numpy': lambda: np}
+"""Array modules an array form can be compiled for (bench/batch.py adds ``jax.numpy``)."""
 
 
-_ARRAY_NAMES = {'math': _ARRAY_MATH, 'abs': np.abs, 'float': lambda x: x * 1.0,
-                '_where': _where, '_and': np.logical_and, '_or': np.logical_or}
+@functools.cache
+def backend_names(backend: str) -> dict:
+    return _array_names(BACKENDS[backend]())
 
 
 def _ours(obj) -> bool:
@@ -139,22 +146,22 @@ def _ours(obj) -> bool:
 
 
 @functools.cache
-def array_function(func):
-    """``func`` compiled again for arrays (numpy elementwise), from its own source."""
+def array_function(func, backend: str = 'numpy'):
+    """``func`` compiled again from its own source, elementwise on ``BACKENDS[backend]``."""
     tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
     tree = ast.fix_missing_locations(_ArrayForm().visit(tree))
     names = dict(func.__globals__)
     for n in func.__code__.co_names:   # the model's functions it calls: their array forms
         f = names.get(n)
         if isinstance(f, types.FunctionType) and _ours(f) and f is not func:
-            names[n] = array_function(f)
-    names.update(_ARRAY_NAMES)
+            names[n] = array_function(f, backend)
+    names.update(backend_names(backend))
     exec(compile(tree, inspect.getsourcefile(func), 'exec'), names)  # noqa: S102 - our source
     return names[func.__name__]
 
 
 @functools.cache
-def array_class(cls):
+def array_class(cls, backend: str = 'numpy'):
     """A subclass of component class ``cls`` whose methods are their array forms."""
     methods = {}
     for base in reversed(cls.__mro__):
@@ -162,9 +169,9 @@ def array_class(cls):
             continue
         for name, value in vars(base).items():
             if isinstance(value, types.FunctionType) and name != '__init__':
-                methods[name] = array_function(value)
+                methods[name] = array_function(value, backend)
             elif isinstance(value, staticmethod):
-                methods[name] = staticmethod(array_function(value.__func__))
+                methods[name] = staticmethod(array_function(value.__func__, backend))
     return type(cls.__name__, (cls,), methods)
 
 
@@ -204,8 +211,9 @@ def stack(objects: list, memo: dict | None = None):
     else:
         stacked = object.__new__(array_class(cls))
     memo[key] = stacked
-    for name in vars(first):
-        stacked.__dict__[name] = stack([vars(o)[name] for o in objects], memo)
+    attributes = [vars(o) for o in objects]
+    for name in attributes[0]:
+        stacked.__dict__[name] = stack([a[name] for a in attributes], memo)
     return stacked
 
 
@@ -229,9 +237,10 @@ def restrict(stacked, rows: np.ndarray, size: int, memo: dict | None = None):
 def structure_key(machine) -> tuple:
     """What sets must share to run in one batch: the run's timing, every non-number."""
     return (machine.run, tuple(
-        (section, comp, name, value) for section, comps in machine.nested().items()
-        for comp, values in comps.items() for name, value in values.items()
-        if section != 'run' and (isinstance(value, (bool, str)) or value is None)))
+        (section, comp, name, value) for section, comps in machine.values.items()
+        if section != 'run' for comp, params in comps.items()
+        for name, value in vars(params).items()
+        if isinstance(value, (bool, str)) or value is None))
 
 
 OPTIONAL_WHY = {'cutting_force': 'a cutting force profile', 'interpolator': 'a part program'}
@@ -274,6 +283,10 @@ class BatchDrive:
         self.dt, self.substeps = stacked.dt, stacked.substeps
         self.linear = array_function(DriveModule._linear)
         self.mode = array_function(DriveModule.mode)
+        distinct: dict = {}   # rows of the same drive and load inertia share their systems
+        self.kind = np.array([distinct.setdefault(
+            (d.preamp.p, d.amp.p, d.motor.p, d.tacho.p, j), len(distinct))
+            for d, j in zip(self.rows, self.inertia)])
         self.tables: dict = {}
         self.one_piece = self.systems(np.arange(self.size), (0, 0), self.dt)
 
@@ -281,10 +294,12 @@ class BatchDrive:
         """``DriveModule._discrete`` of every row in ``rows`` for ``mode`` and ``h``, stacked."""
         table, done = self.tables.setdefault((mode, h), (np.empty((self.size, 46)),
                                                          np.zeros(self.size, bool)))
-        for r in rows[~done[rows]]:  # once per row and mode: each row's own matrix exponential
-            rows_r, gamma_t, g = self.rows[r]._discrete(self.inertia[r], mode, h)
-            table[r] = [*(c for row in rows_r for c in row), *gamma_t, g]
-            done[r] = True
+        for kind in np.unique(self.kind[rows[~done[rows]]]):
+            # Once per distinct drive and mode: that row's own matrix exponential.
+            same = np.flatnonzero(self.kind == kind)
+            rows_r, gamma_t, g = self.rows[same[0]]._discrete(self.inertia[same[0]], mode, h)
+            table[same] = [*(c for row in rows_r for c in row), *gamma_t, g]
+            done[same] = True
         columns = np.ascontiguousarray(table[rows].T)
         return tuple(tuple(columns[8 * j:8 * j + 8]) for j in range(5)), list(columns[40:45]), \
             columns[45]

@@ -109,8 +109,9 @@ def test_with_the_c_librarys_exp_tanh_and_pow_the_rows_are_the_single_runs_bit_f
         rows, monkeypatch):
     # The one difference: numpy's SIMD exp, tanh and power round some arguments to the
     # neighbouring double.  With the C library's (math's) elementwise, nothing differs.
+    functions = batch.backend_names('numpy')['math']
     for name, scalar in (('exp', math.exp), ('tanh', math.tanh), ('pow', math.pow)):
-        monkeypatch.setattr(batch._ARRAY_MATH, name, np.vectorize(scalar, otypes=[float]))
+        monkeypatch.setattr(functions, name, np.vectorize(scalar, otypes=[float]))
     ms, singles, _, _ = rows
     batched, _ = run_batch(ms, chunk=1000)
     for r, (single, row) in enumerate(zip(singles, batched)):

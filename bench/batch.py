@@ -1,0 +1,159 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Benchmark of the batch scheduler (model/batch.py) and of the engines it could use.
+
+Prints, measured side by side in one run on the same machine sets (the default trapezoid,
+0.6 s at 1 kHz, the slide mass, position gain and torque constant drawn per set):
+
+1. The whole machine: the batch scheduler (numpy rows) for N = 1, 10, 100, 1000 sets,
+   recording the signals the study's metrics read: aggregate real-time factor (simulated
+   time of all sets / wall time, set-up included: each set's modules, the stacking and
+   the discretisations; the array forms' one-time compilation is printed apart), the
+   cost per set, and the ratio to N single runs of the pure
+   scheduler (each measured: min(N, 40) runs, scaled to N).
+   Target (issue 15): 1000 sets at >= 5000x real time aggregate on 2 cores.
+2. The engines on one kernel, the slideway's Stribeck friction (friction.stribeck, the
+   largest piece of a batch step): numpy's array form (what the batch scheduler runs),
+   numba compiling the same scalar source (njit, a loop over the rows) and JAX
+   compiling its array form for jax.numpy (jit + vmap): first-call (compile) time and
+   per-call time for N rows, and how far each is from the scalar function's values.
+   numba and JAX are optional: a missing one is skipped with a line.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from axis_drive_ros.model import batch
+from axis_drive_ros.model.batch import BatchScheduler
+from axis_drive_ros.model.friction import stribeck
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.scheduler import simulate
+
+COUNTS = (1, 10, 100, 1000)
+SIGNALS = ('load.motor_angle_per_metre', 'drive.second_angle', 'drive.second_speed',
+           'controller.demand_position', 'controller.demand_velocity', 'drive.current',
+           'drive.motor_torque', 'drive.voltage', 'load.torque_slideway_friction')
+
+
+def machine_sets(count, seed=0):
+    rng = np.random.default_rng(seed)
+    base = Machine.default()
+    return [base.with_overrides([
+        f'load.slide.mass={float(rng.uniform(200, 500))!r}',
+        f'controller.position_controller.pot_setting={float(rng.uniform(4, 8))!r}',
+        f'drive.motor.torque_constant={float(rng.uniform(0.5, 0.8))!r}'])
+        for _ in range(count)]
+
+
+def timed(fn, repeats=1):
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def whole_machine():
+    sets = machine_sets(max(COUNTS))
+    simulated = sets[0].run.steps * sets[0].run.exchange_period
+    singles = sets[:40]
+    single = timed(lambda: [simulate(m) for m in singles]) / len(singles)
+    print(f'1. whole machine: {sets[0].run.steps} steps ({simulated:g} s simulated) per set; '
+          f'one pure run {single * 1e3:.2f} ms = {simulated / single:.0f}x real time')
+    start = time.perf_counter()
+    BatchScheduler(sets[:1]).run(lambda chunk: None, record=SIGNALS)
+    print(f'   the array forms, compiled once per process: {time.perf_counter() - start:.3f} s '
+          '(not in the times below)')
+    print(f'   {"N":>5} {"batch s":>9} {"set-up s":>9} {"per set ms":>10} '
+          f'{"aggregate RTF":>14} {"vs N single runs":>17}')
+    rtf = {}
+    for n in COUNTS:
+        machines = sets[:n]
+        start = time.perf_counter()
+        scheduler = BatchScheduler(machines)
+        setup = time.perf_counter() - start
+        scheduler.run(lambda chunk: None, record=SIGNALS)
+        wall = time.perf_counter() - start
+        rtf[n] = n * simulated / wall
+        print(f'   {n:5d} {wall:9.3f} {setup:9.3f} {wall / n * 1e3:10.3f} {rtf[n]:13.0f}x '
+              f'{n * single / wall:16.2f}x')
+    top = max(COUNTS)
+    print(f'   target: {top} sets >= 5000x real time aggregate: '
+          f'{"met" if rtf[top] >= 5000 else "NOT met"} ({rtf[top]:.0f}x)')
+
+
+def friction_rows(n, seed=1):
+    rng = np.random.default_rng(seed)
+    coulomb = rng.uniform(400, 900, n)
+    return (rng.uniform(-0.01, 0.01, n), 1.2 * coulomb, coulomb, np.full(n, 2e-3),
+            np.full(n, 2e-4), rng.uniform(20, 80, n))
+
+
+def scalar_truth(args):
+    return np.array([stribeck(*map(float, row))[0] for row in zip(*args)])
+
+
+def numpy_engine():
+    form = batch.array_function(stribeck)
+    return 'numpy array form', lambda args: form(*args)[0]
+
+
+def numba_engine():
+    import numba
+    kernel = numba.njit(stribeck)       # the scalar source, compiled
+
+    @numba.njit
+    def over_rows(v, breakaway, coulomb, v_st, v_c, viscous):
+        out = np.empty(v.shape[0])
+        for r in range(v.shape[0]):
+            out[r] = kernel(v[r], breakaway[r], coulomb[r], v_st[r], v_c[r], viscous[r])[0]
+        return out
+    return f'numba {numba.__version__} njit', lambda args: over_rows(*args)
+
+
+def jax_engine():
+    import jax
+    import jax.numpy as jnp
+    jax.config.update('jax_enable_x64', True)
+    batch.BACKENDS['jax'] = lambda: jnp
+    compiled = jax.jit(jax.vmap(batch.array_function(stribeck, 'jax')))
+    return (f'JAX {jax.__version__} jit+vmap',
+            lambda args: np.asarray(compiled(*args)[0].block_until_ready()))
+
+
+def engines():
+    print('2. one kernel, the slideway friction (friction.stribeck) over N rows:')
+    print(f'   {"engine":28} {"first call s":>12} ' + ' '.join(f'{f"N={n} us":>11}'
+                                                          for n in COUNTS)
+          + '  max rel. diff. from the scalar code')
+    for make in (numpy_engine, numba_engine, jax_engine):
+        try:
+            name, run = make()
+        except ImportError as err:
+            print(f'   {make.__name__.removesuffix("_engine")}: skipped ({err.name} is not '
+                  'installed; pip install it to compare)')
+            continue
+        cells, worst = [], 0.0
+        first = None
+        for n in COUNTS:
+            args = friction_rows(n)
+            start = time.perf_counter()
+            out = run(args)
+            first = time.perf_counter() - start if first is None else first
+            per_call = timed(lambda: run(args), 200 if n < 1000 else 50)
+            cells.append(f'{per_call * 1e6:11.2f}')
+            truth = scalar_truth(args)
+            worst = max(worst, float(np.max(np.abs(out - truth) / np.abs(truth))))
+        print(f'   {name:28} {first:12.3f} ' + ' '.join(cells) + f'  {worst:.1e}')
+
+
+def main():
+    whole_machine()
+    engines()
+
+
+if __name__ == '__main__':
+    main()
