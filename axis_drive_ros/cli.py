@@ -468,9 +468,10 @@ def build_parser() -> argparse.ArgumentParser:
     from .commands.analysis import add_analyze, add_sweep
     add_analyze(sub)
     add_sweep(sub)
-    from .commands.measured import add_compare, add_identify
+    from .commands.measured import add_compare, add_identify, add_import
     add_compare(sub)
     add_identify(sub)
+    add_import(sub)
     from .commands.gcode import add_gcode_check
     add_gcode_check(sub)
     from .commands.study import add_study

@@ -92,7 +92,7 @@ class Recording:
     """What identification reads of a run: per-step samples (SI) and the known values.
 
     ``angle`` is the measured angle (the encoder count over counts per radian: quantised
-    if the encoder is); ``voltage`` None if not recorded.
+    if the encoder is); ``voltage`` None if not recorded (all NaN: an imported CSV's).
     """
 
     dt: float
@@ -111,9 +111,10 @@ def recording_from_trace(trace, resistance: float | None) -> Recording:
     angle = np.asarray(drive['encoder_count']) / np.asarray(drive['encoder_counts_per_rad'])
     keep = ('reflected_inertia', 'torque_ballscrew_drag', 'torque_slideway_friction',
             'torque_bearings', 'motor_angle_per_metre')
+    voltage = np.asarray(drive['voltage'], float)
     return Recording(trace.dt, np.asarray(drive['current'], float),
                      np.asarray(drive['speed'], float), angle,
-                     np.asarray(drive['voltage'], float), resistance,
+                     None if np.all(np.isnan(voltage)) else voltage, resistance,
                      {k: np.asarray(load[k], float) for k in keep if k in load})
 
 

@@ -1,10 +1,12 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""``axis-sim compare`` and ``axis-sim identify``: a run against a measurement.
+"""``axis-sim compare``, ``identify`` and ``import``: a run against a measurement.
 
-``identify`` estimates the parameters a recording implies.
+``identify`` estimates the parameters a recording implies; ``import`` turns a measured
+CSV into a run directory whose bag a replay (``--as drive``) plays to the load model.
 
-``cli.build_parser`` registers them with :func:`add_compare` and :func:`add_identify`;
+``cli.build_parser`` registers them with :func:`add_compare`, :func:`add_identify` and
+:func:`add_import`;
 the analysis modules are imported inside the commands.  Exit status: 0 done; 1 the output
 could not be written; 2 bad or unreadable input (one line naming the file, line and
 column).  docs/compare.md describes both.
@@ -16,7 +18,7 @@ import json
 import os
 import sys
 
-from .common import CliError, warn
+from .common import CliError, load_machine, machine_options, warn
 
 
 def add_compare(subparsers) -> None:
@@ -186,3 +188,50 @@ def _print_identification(summary: dict, out: str) -> None:
     if summary['stribeck']['reported']:
         print('J, B, Tc, T0 from the Stribeck fit (bounded nonlinear least squares)')
     print(f'written: {out}/{{identify.json,identify.png,identify.yaml}}')
+
+
+def add_import(subparsers) -> None:
+    """Register ``import MEASURED.csv --out DIR [--config PATH] [--set K=V] [--force]``."""
+    from ..output import FORCE_HELP
+    p = subparsers.add_parser(
+        'import', help='a measured CSV as a run directory (its bag: the drive\'s topics)',
+        description='Read a measured CSV (the columns of compare: time_s and any of '
+                    'position_m, speed_m_per_s, motor_speed_rad_per_s, current_a) and write '
+                    'DIR as a run directory: bag/ with every topic a run records, the drive\'s '
+                    'carrying the measurement (what was not measured is NaN), and '
+                    'config.yaml, the machine the signals are read with (its lead and ratio, '
+                    'encoder, exchange period).  axis-sim replay DIR --as drive then plays '
+                    'the measured motion to the load model.  docs/compare.md.')
+    p.add_argument('measured', metavar='MEASURED.csv', help='the measured CSV')
+    machine_options(p)
+    p.add_argument('--out', required=True, metavar='DIR', help='output directory')
+    p.add_argument('--force', action='store_true', help=FORCE_HELP)
+    p.set_defaults(func=cmd_import)
+
+
+def cmd_import(args) -> int:
+    from ..analysis.compare import CompareError, read_csv
+    from ..analysis.measurement import trace_of
+    from ..bag.messages import write_trace
+    from ..output import Output
+    machine = load_machine(args)
+    try:
+        trace, interpolated = trace_of(read_csv(args.measured), machine)
+    except CompareError as err:
+        raise CliError(str(err)) from None
+    steps = len(trace) - 1
+    if steps < 1:
+        raise CliError(f'{args.measured}: shorter than one step of run.exchange_period = '
+                       f'{trace.dt:g} s')
+    machine = machine.with_overrides([f'run.duration={steps * trace.dt!r}'])
+    if interpolated:
+        warn(f'{args.measured}: its time stamps are not on the {trace.dt:g} s grid of '
+             'run.exchange_period: resampled onto it (linear interpolation)')
+    with Output(args.out, args.force, 'import') as output:
+        write_trace(trace, os.path.join(output.path, 'bag'))
+        with open(os.path.join(output.path, 'config.yaml'), 'w', encoding='utf-8') as f:
+            f.write(machine.to_yaml())
+        output.publish()
+    print(f'{steps + 1} steps of {trace.dt:g} s from {args.measured}; written: '
+          f'{os.path.abspath(args.out)}/{{bag,config.yaml}}')
+    return 0
