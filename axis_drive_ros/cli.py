@@ -251,19 +251,15 @@ def cmd_run(args) -> int:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)
     if not args.quiet:
         print_metrics((key, metrics.get(key)) for key in SUMMARY + RUN_TIMING)
-        program = f',{RUN_PROGRAM}' if machine['interpolator.program'].file else ''
+        program = ',program.nc' if machine['interpolator.program'].file else ''
         print(f'written: {os.path.abspath(args.out)}/'
               f'{{metrics.json,response.png,config.yaml{program},bag/}}')
     return 0
 
 
-RUN_PROGRAM = 'program.nc'
-"""The run's copy of its part program (``--program``), beside its bag: what ran, for
-``analyze`` (the config records the path it was read from)."""
-
-
 def copy_program(machine: Machine, directory: str) -> None:
     """The program the run's interpolator played, copied into ``directory``."""
+    from .model.interpolator import RUN_PROGRAM
     path = machine['interpolator.program'].file
     if path:
         shutil.copyfile(path, os.path.join(directory, RUN_PROGRAM))

@@ -6,6 +6,7 @@ The controller follows the program's demand sampled on the exchange grid at the 
 describes, within every limit of the axis as the bag holds it (read with rosbags); a bad
 program is one line naming its line, and nothing runs; the ROS modes give the pure bits."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -125,3 +126,24 @@ def test_a_run_with_a_program_is_bit_identical_in_every_mode(program, tmp_path,
                          ('in_process', runner.run_in_process)):
         (tmp_path / mode).mkdir()
         assert_bit_identical(pure, run_in(machine, str(tmp_path / mode)))
+
+
+def test_analyze_reads_the_program_back_from_the_run_directory(program, tmp_path, capsys):
+    from axis_drive_ros.cli import main
+    out = tmp_path / 'run'
+    assert main(['run', '--mode', 'pure', '--program', str(program), '--out', str(out),
+                 '--quiet', '--set', 'interpolator.x_limits.jerk=150.0']) == 0
+    assert (out / 'program.nc').read_text(encoding='utf-8') == PROGRAM
+    program.rename(program.with_suffix('.moved'))   # the run's copy is what analyze reads
+    try:
+        assert main(['analyze', str(out), '--json']) == 0
+    finally:
+        program.with_suffix('.moved').rename(program)
+    contour = json.loads(capsys.readouterr().out)['contour']
+    bag = signals(str(out / 'bag'))
+    error = bag['/x_axis/demand:demand_position'][1] - bag['/x_axis/load/torques:slide_position'][1]
+    assert contour['following_error']['x']['max_abs_m'] == pytest.approx(
+        np.abs(error).max(), rel=1e-12)
+    assert contour['contour_error_max_m'] < 1e-12   # one axis: always on its line
+    assert [c['line'] for c in contour['corners']] == [3, 5]   # the two reversals
+    assert (out / 'path.png').stat().st_size > 10_000

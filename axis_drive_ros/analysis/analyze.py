@@ -306,6 +306,52 @@ def write_plots(view, out: str, title: str) -> tuple[str, ...]:
     return paths
 
 
+def run_machine(config: str) -> Machine:
+    """The machine of a run's ``config``, its program the run's copy beside it if there is one.
+
+    The copy (``program.nc``, :data:`~..model.interpolator.RUN_PROGRAM`) is what ran; the
+    file the config names may have changed or gone since.
+    """
+    from ..model import yamlfile
+    from ..model.interpolator import RUN_PROGRAM
+    from ..model.machine import parse_parameter_file
+    copy = os.path.join(os.path.dirname(config), RUN_PROGRAM)
+    if not os.path.isfile(copy):
+        return Machine.load(config)
+    try:
+        with open(config, encoding='utf-8') as f:
+            nested = parse_parameter_file(yamlfile.load(yamlfile.read_text(f)))
+        nested.setdefault('interpolator', {}).setdefault('program', {})['file'] = copy
+        return Machine.from_nested(nested)
+    except Exception:  # noqa: BLE001 - Machine.load names whatever is wrong with the file
+        return Machine.load(config)
+
+
+def program_contour(where: Located, machine) -> tuple[dict, str]:
+    """Contour metrics of a program's run and its ``path.png`` (:mod:`.contour_run`)."""
+    from .contour_run import (
+        ProgramMissing,
+        axis_columns,
+        contour_metrics,
+        plot_path,
+        run_program,
+    )
+    try:
+        name, segments = run_program(os.path.dirname(where.config),   # a program: a config
+                                     machine['interpolator.program'].file)
+    except ProgramMissing as err:
+        raise AnalysisError(str(err)) from None
+    trace = read_bag(where.bag).trace
+    letters = machine['interpolator.program'].axis
+    demand, actual = axis_columns(letters, {letters: (trace['controller.demand_position'],
+                                                      trace['load.slide_position'])})
+    path = os.path.join(where.out, 'path.png')
+    metrics = contour_metrics(segments, demand, actual, letters)
+    metrics['magnification'] = plot_path(segments, actual, path,
+                                         f'{os.path.basename(name)}, {where.name}')
+    return metrics, path
+
+
 def digest_bag(bag: str, machine) -> tuple[RunDigest, object]:
     """The :class:`RunDigest` of the bag at ``bag``, and its ``read_run`` result.
 
@@ -337,20 +383,26 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
         An unreadable machine file.
     """
     where = locate(path, out, config)
-    machine = Machine.load(where.config) if where.config else Machine.default()
+    machine = run_machine(where.config) if where.config else Machine.default()
     digest, run = digest_bag(where.bag, machine)
     metrics = digest.result()
     metrics['complete'] = bool(run.complete)
     try:
-        new = output.prepare_files(where.out, PLOTS, 'plots')
+        new = output.prepare_files(where.out, PLOTS + (('path.png',) if machine[
+            'interpolator.program'].file else ()), 'plots')
     except OSError as err:
         raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror}') from None
     except output.OutputRefused as err:
         raise AnalysisError(str(err)) from None
     title = f'{machine["controller.demand"].profile} demand, {where.name}'
+    program = machine['interpolator.program'].file
+    names = PLOTS + (('path.png',) if program else ())
     try:
         plots = write_plots(digest.view, where.out, title)
-        output.record_files(where.out, PLOTS)
+        if program:
+            metrics['contour'], path_plot = program_contour(where, machine)
+            plots += (path_plot,)
+        output.record_files(where.out, names)
     except OSError as err:
         output.remove_files(where.out, new)
         raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror or err}') from None

@@ -29,26 +29,37 @@ def _xy(points) -> np.ndarray:
 def segment_distance(points, seg: Segment) -> np.ndarray:
     """Distance (m) of each XY point (n, 2+) from one segment's XY projection."""
     p = _xy(points)
+    return np.linalg.norm(p - segment_nearest(p, seg), axis=1)
+
+
+def segment_nearest(points, seg: Segment) -> np.ndarray:
+    """The point (n, 2) of one segment's XY projection nearest to each XY point (n, 2+)."""
+    p = _xy(points)
     start, end = np.array(seg.start[:2]), np.array(seg.end[:2])
     if seg.kind == 'arc':
-        return _arc_distance(p, seg, start, end)
+        return _arc_nearest(p, seg, start, end)
     chord = end - start
     length2 = float(chord @ chord)
     along = np.zeros(len(p)) if length2 == 0.0 else np.clip((p - start) @ chord / length2,
                                                             0.0, 1.0)
-    return np.linalg.norm(p - start - along[:, None] * chord, axis=1)
+    return start + along[:, None] * chord
 
 
-def _arc_distance(p, seg: Segment, start, end) -> np.ndarray:
+def _arc_nearest(p, seg: Segment, start, end) -> np.ndarray:
+    """On the circle where the point's angle is within the sweep, else the nearer end."""
     centre = np.array(seg.centre)
     rel = p - centre
     turn = -1.0 if seg.clockwise else 1.0
     angle0 = math.atan2(start[1] - centre[1], start[0] - centre[0])
     travelled = (turn * (np.arctan2(rel[:, 1], rel[:, 0]) - angle0)) % (2.0 * math.pi)
     on_arc = travelled <= abs(seg.sweep)
-    to_circle = np.abs(np.linalg.norm(rel, axis=1) - seg.radius)
-    to_ends = np.minimum(np.linalg.norm(p - start, axis=1), np.linalg.norm(p - end, axis=1))
-    return np.where(on_arc, to_circle, to_ends)
+    norm = np.linalg.norm(rel, axis=1)
+    safe = np.where(norm > 0.0, norm, 1.0)
+    on_circle = centre + rel * (seg.radius / safe)[:, None]
+    on_circle[norm == 0.0] = start          # the centre: every point of the arc is nearest
+    nearer_end = np.where((np.linalg.norm(p - start, axis=1)
+                           <= np.linalg.norm(p - end, axis=1))[:, None], start, end)
+    return np.where(on_arc[:, None], on_circle, nearer_end)
 
 
 def moves(segments: list[Segment]) -> list[Segment]:
@@ -63,16 +74,25 @@ def path_distance(points, segments: list[Segment]) -> tuple[np.ndarray, np.ndarr
     Returns the distances and the index (into :func:`moves`) of the segment each point is
     nearest to: the distance is taken segment by segment, the smallest kept.
     """
+    best, nearest, _ = path_nearest(points, segments)
+    return best, nearest
+
+
+def path_nearest(points, segments: list[Segment]):
+    """:func:`path_distance` with the nearest point (n, 2) of the path to each point."""
     path = moves(segments)
     if not path:
         raise ValueError('the program does not move in XY: no path to measure against')
-    best = segment_distance(points, path[0])
+    p = _xy(points)
+    foot = segment_nearest(p, path[0])
+    best = np.linalg.norm(p - foot, axis=1)
     nearest = np.zeros(len(best), dtype=np.int64)
     for index, seg in enumerate(path[1:], start=1):   # a running minimum: memory O(points)
-        distance = segment_distance(points, seg)
+        here = segment_nearest(p, seg)
+        distance = np.linalg.norm(p - here, axis=1)
         closer = distance < best
-        best[closer], nearest[closer] = distance[closer], index
-    return best, nearest
+        best[closer], nearest[closer], foot[closer] = distance[closer], index, here[closer]
+    return best, nearest, foot
 
 
 def corner_overshoot(points, segments: list[Segment], min_angle_deg: float = 1.0) -> list[dict]:

@@ -9,7 +9,9 @@ line naming the file and, for the program, its line number).
 
 from __future__ import annotations
 
+import json
 import math
+import os
 
 from .common import CliError
 
@@ -73,6 +75,36 @@ def check_program(args) -> None:
     if getattr(args, 'profile', None):
         raise CliError(f'--profile {args.profile}: the demand is the program\'s (--program)')
     program_segments(args.program)
+
+
+def program_letters(names) -> str:
+    """The program axes (``'xy'``) of a machine's axes ``names`` (``x_axis``, ``y_axis``).
+
+    CliError for an axis that is not ``x_axis``, ``y_axis`` or ``z_axis``: no program
+    letter drives it.
+    """
+    letters = ''
+    for name in names:
+        letter = name.removesuffix('_axis')
+        if letter not in ('x', 'y', 'z') or not name.endswith('_axis'):
+            raise CliError(f'--program: axis {name} is not x_axis, y_axis or z_axis: no '
+                           'program axis drives it')
+        letters += letter
+    return letters
+
+
+def program_axes(axes, path: str):
+    """``axes`` (a machine of several axes) with every axis following the program ``path``.
+
+    Each axis hosts an interpolator of the same plan (the limits of all the machine's
+    axes), following its own letter (``y_axis``: Y).
+    """
+    letters = program_letters(axes.names)
+    return axes.with_overrides(
+        [f'interpolator.program.file={json.dumps(os.path.abspath(path))}',
+         f'interpolator.program.machine_axes={letters}',
+         *(f'{name}.interpolator.program.axis={letter}'
+           for name, letter in zip(axes.names, letters))])
 
 
 def cmd_gcode_check(args) -> int:

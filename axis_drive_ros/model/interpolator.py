@@ -48,6 +48,9 @@ class AxisLimits(Params):
                         source='typical machine-tool jerk limits 50-1000 m/s^3')
 
 
+RUN_PROGRAM = 'program.nc'
+"""A run's copy of its program in its output directory (``axis-sim run --program``): what
+ran, for ``analyze`` (the config records the path it was read from)."""
 MAX_PROGRAM_CHARS = 64 << 20
 """Longest program read (64 M characters): a device that never ends is refused."""
 
