@@ -14,7 +14,8 @@ The physics is written once, in the components and modules.
 The drive's step is the one piece with data-dependent control flow (one exact step while
 the amplifier is linear, else sub-steps halved at each saturation mode change):
 :class:`BatchDrive` runs it per row with masks, each row's discretisations computed by
-that row's own ``DriveModule`` (the matrix exponential, once per row and mode met) and
+that row's own ``DriveModule.linear_system`` (once per distinct drive and mode met,
+discretised for all rows at once by ``linalg.zoh_stack``, the same bits as ``zoh``) and
 advanced by ``DriveModule._advance``; rows in sub-steps are grouped by (mode, piece
 length), a loop over the few groups present, never over rows.
 
@@ -43,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .linalg import zoh_stack
 from .modules import ControllerModule, DriveModule, Module
 from .params import Params
 from .scheduler import Trace, gather, resolve_wiring
@@ -287,6 +289,7 @@ class BatchDrive:
         self.kind = np.array([distinct.setdefault(
             (d.preamp.p, d.amp.p, d.motor.p, d.tacho.p, j), len(distinct))
             for d, j in zip(self.rows, self.inertia)])
+        self.first_of_kind = np.unique(self.kind, return_index=True)[1]
         self.tables: dict = {}
         self.one_piece = self.systems(np.arange(self.size), (0, 0), self.dt)
 
@@ -294,12 +297,18 @@ class BatchDrive:
         """``DriveModule._discrete`` of every row in ``rows`` for ``mode`` and ``h``, stacked."""
         table, done = self.tables.setdefault((mode, h), (np.empty((self.size, 46)),
                                                          np.zeros(self.size, bool)))
-        for kind in np.unique(self.kind[rows[~done[rows]]]):
-            # Once per distinct drive and mode: that row's own matrix exponential.
-            same = np.flatnonzero(self.kind == kind)
-            rows_r, gamma_t, g = self.rows[same[0]]._discrete(self.inertia[same[0]], mode, h)
-            table[same] = [*(c for row in rows_r for c in row), *gamma_t, g]
-            done[same] = True
+        kinds = np.unique(self.kind[rows[~done[rows]]])
+        if kinds.size:
+            # Once per distinct drive and mode: DriveModule._discrete's, for all at once.
+            first = [self.first_of_kind[k] for k in kinds]
+            systems = [self.rows[r].linear_system(self.inertia[r], mode) for r in first]
+            phi, gamma = zoh_stack(np.array([a for a, _ in systems]),
+                                   np.array([b for _, b in systems]), h)
+            values = np.concatenate([np.concatenate([phi, gamma], axis=2).reshape(
+                len(first), -1), gamma[:, :, 1], gamma[:, 3:4, 1]], axis=1)
+            members = np.flatnonzero(np.isin(self.kind, kinds))
+            table[members] = values[np.searchsorted(kinds, self.kind[members])]
+            done[members] = True
         columns = np.ascontiguousarray(table[rows].T)
         return tuple(tuple(columns[8 * j:8 * j + 8]) for j in range(5)), list(columns[40:45]), \
             columns[45]

@@ -71,3 +71,79 @@ def zoh(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
     block[:n, n:] = b
     e = expm(block * h)
     return e[:n, :n], e[:n, n:]
+
+
+def _sum8(x: np.ndarray) -> np.ndarray:
+    """``x.sum(axis=-1)`` for 8 values, in numpy's pairwise order (as ``.sum()`` of 8)."""
+    return (((x[..., 0] + x[..., 1]) + (x[..., 2] + x[..., 3]))
+            + ((x[..., 4] + x[..., 5]) + (x[..., 6] + x[..., 7])))
+
+
+def balance_stack(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`balance` of every matrix of a stack ``(K, 8, 8)``, the same bits as one by one.
+
+    Each sweep is :func:`balance`'s for every matrix at once, a matrix's column and row
+    scaled where its own test says so; a matrix already converged is left as it is by a
+    further sweep (the sweep is deterministic), so sweeping until all have converged
+    gives each matrix its own result.
+    """
+    b = np.array(a, dtype=float)
+    count, n = b.shape[0], b.shape[1]
+    if n != 8:
+        raise ValueError('balance_stack: 8 x 8 matrices only (the pairwise sum of 8)')
+    d = np.ones((count, n))
+    mag = np.abs(b)
+    for _ in range(100):
+        converged = True
+        for i in range(n):
+            diagonal = mag[:, i, i]
+            c = _sum8(mag[:, :, i]) - diagonal
+            r = _sum8(mag[:, i, :]) - diagonal
+            live = (c != 0.0) & (r != 0.0)
+            with np.errstate(divide='ignore', invalid='ignore'):
+                f = 2.0 ** np.round(np.log2(np.sqrt(r / c)))
+                change = live & (f != 1.0) & ((c * f + r / f) < 0.95 * (c + r))
+            if not change.any():
+                continue
+            f = np.where(change, f, 1.0)
+            b[:, :, i] *= f[:, None]
+            b[:, i, :] /= f[:, None]
+            mag[:, :, i] *= f[:, None]
+            mag[:, i, :] /= f[:, None]
+            d[:, i] *= f
+            converged = False
+        if converged:
+            break
+    return b, d
+
+
+def expm_stack(a: np.ndarray) -> np.ndarray:
+    """:func:`expm` of every matrix of a stack ``(K, 8, 8)``, the same bits as one by one."""
+    bal, d = balance_stack(a)
+    norm = np.max(np.sum(np.abs(bal), axis=-2), axis=-1)
+    with np.errstate(divide='ignore'):
+        squarings = np.where(norm > 0.5, np.ceil(np.log2(norm / 0.5)), 0).astype(int)
+    squarings = np.maximum(squarings, 0)
+    scaled = bal / (2.0 ** squarings.astype(float))[:, None, None]
+    result = np.broadcast_to(np.eye(a.shape[-1]), a.shape).copy()
+    term = result.copy()
+    for n in range(1, 19):
+        term = term @ scaled / n
+        result = result + term
+    for s in range(int(squarings.max(initial=0))):
+        more = squarings > s
+        result[more] = result[more] @ result[more]
+    return result * d[:, :, None] / d[:, None, :]
+
+
+def zoh_stack(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`zoh` of every system of a stack: the same bits as one by one.
+
+    ``a`` is ``(K, n, n)``, ``b`` ``(K, n, m)`` with ``n + m = 8``.
+    """
+    count, n, m = b.shape
+    block = np.zeros((count, n + m, n + m))
+    block[:, :n, :n] = a
+    block[:, :n, n:] = b
+    e = expm_stack(block * h)
+    return e[:, :n, :n], e[:, :n, n:]

@@ -188,3 +188,27 @@ def test_expm_rotation_to_rounding_above_the_scaling_threshold(w):
     c, s = np.cos(w), np.sin(w)
     np.testing.assert_allclose(expm(np.array([[0.0, -w], [w, 0.0]])), [[c, -s], [s, c]],
                                rtol=0, atol=4e-15)
+
+
+def test_the_stacked_zoh_is_zoh_of_each_system_bit_for_bit():
+    # The batch scheduler discretises its rows' drives at once (linalg.zoh_stack); each
+    # must be the discretisation the row's single run computes (linalg.zoh), to the bit.
+    from axis_drive_ros.model.linalg import zoh_stack
+    from axis_drive_ros.model.machine import Machine
+    rng = np.random.default_rng(3)
+    systems = []
+    for mass, gain, current in zip(*rng.uniform((100, 3e5, 2), (900, 4e6, 60), (12, 3)).T.tolist()):
+        m = Machine.default().with_overrides([f'load.slide.mass={mass!r}',
+                                              f'drive.preamplifier.gain={gain!r}',
+                                              f'drive.amplifier.current_limit={current!r}'])
+        drive, load = m.build('drive'), m.build('load')
+        for mode in ((0, 0), (1, 0), (-1, 0), (0, 1), (1, -1)):
+            systems.append(drive.linear_system(load.reflected_inertia, mode))
+    systems += [(_stiff_matrix(s, 5, 1e4), rng.standard_normal((5, 3))) for s in range(20)]
+    for h in (1e-3, 1e-4, 1e-4 / 2 ** 8):
+        phi, gamma = zoh_stack(np.array([a for a, _ in systems]),
+                               np.array([b for _, b in systems]), h)
+        for (a, b), p, g in zip(systems, phi, gamma):
+            one_phi, one_gamma = zoh(a, b, h)
+            np.testing.assert_array_equal(p, one_phi)
+            np.testing.assert_array_equal(g, one_gamma)
