@@ -309,6 +309,14 @@ def markdown_table(namespace: str = '/x_axis') -> str:
                 'each step boundary (not deterministic); recorded with a profile only (the '
                 'applied force always: `force_cutting`) | cutting_force (only with a profile), '
                 'else any node | load, recorder (with a profile) |')
+    interpolator = OPTIONAL_TOPICS['interpolator']
+    topic = next(iter(interpolator))
+    units = dict(OPTIONAL_MODULES['interpolator'].OUTPUTS)
+    signals = ', '.join(f'`{s}`: {f} ({units[s]})' for s, f in interpolator[topic])
+    stamp = next(spec.stamps[topic] for spec in OPTIONAL_SYSTEM if topic in spec.stamps)
+    rows.append(f'| `{namespace}/{topic}` | sensor_msgs/JointState | {signals}, of the '
+                f'axis\'s program letter | {stamp}; recorded with a program only | '
+                'interpolator (only with a program) | controller, recorder |')
     rows.append(f'| `{CLOCK_TOPIC}` | rosgraph_msgs/Clock | `clock`: the same sim time, for ROS '
                 f'tools (`use_sim_time`) | the step announced | {CLOCK} | {observers} |')
     return '\n'.join(rows)
