@@ -18,9 +18,14 @@ Prints, measured side by side in one run on the same machine sets (the default t
    compiling its array form for jax.numpy (jit + vmap): first-call (compile) time and
    per-call time for N rows, and how far each is from the scalar function's values.
    numba and JAX are optional: a missing one is skipped with a line.
+3. The study's engines (analysis/study.py), metrics included, for 1000 sets: the local
+   engine (batches of the batch scheduler in this process), the per-set path it replaced
+   (run_set, measured on 40 sets, scaled) and a Dask LocalCluster of 2 workers (batches
+   as tasks; its start-up is printed apart).  ``--no-dask`` skips the cluster.
 """
 
 import math
+import sys
 import time
 
 import numpy as np
@@ -150,9 +155,45 @@ def engines():
         print(f'   {name:28} {first:12.3f} ' + ' '.join(cells) + f'  {worst:.1e}')
 
 
+def study_engines(dask=True):
+    from axis_drive_ros.analysis import study
+    rng = np.random.default_rng(2)
+    base = Machine.default()
+    sets = [{'load.slide.mass': float(m), 'controller.position_controller.pot_setting': float(a)}
+            for m, a in zip(rng.uniform(200, 500, 1000), rng.uniform(4, 8, 1000))]
+    simulated = len(sets) * base.run.steps * base.run.exchange_period
+    print(f'3. the study, metrics included, {len(sets)} sets:')
+    per_set = timed(lambda: [study.run_set(base, v) for v in sets[:40]]) / 40 * len(sets)
+    print(f'   per-set path (run_set)       {per_set:8.2f} s  {simulated / per_set:7.0f}x real '
+          'time (40 sets, scaled)')
+    local = timed(lambda: list(study.LocalEngine().rows(base, sets)))
+    print(f'   local engine (batches)       {local:8.2f} s  {simulated / local:7.0f}x real time '
+          f'({per_set / local:.1f}x the per-set path)')
+    if not dask:
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        print('   Dask: skipped (distributed is not installed)')
+        return
+    import logging
+    start = time.perf_counter()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None, silence_logs=logging.CRITICAL) as cluster, \
+            Client(cluster) as client:
+        up = time.perf_counter() - start
+        client.run(lambda: __import__('axis_drive_ros.model.batch'))
+        engine = study.DaskEngine(address=cluster.scheduler_address)
+        wall = timed(lambda: list(engine.rows(base, sets)))
+    print(f'   Dask LocalCluster, 2 workers {wall:8.2f} s  {simulated / wall:7.0f}x real time '
+          f'({per_set / wall:.1f}x the per-set path; the cluster started in {up:.1f} s, '
+          'not counted)')
+
+
 def main():
     whole_machine()
     engines()
+    study_engines(dask='--no-dask' not in sys.argv[1:])
 
 
 if __name__ == '__main__':

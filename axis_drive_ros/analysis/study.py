@@ -258,6 +258,30 @@ def machine_for(base: Machine, values: dict[str, Any]) -> Machine:
     return base.with_overrides(overrides(values))
 
 
+def checked_machine(base: Machine, values: dict[str, Any]) -> Machine:
+    """:func:`machine_for` of a set :func:`check_sets` accepted, without the text round trip.
+
+    Each component the set touches is built again from the base's parameters and the
+    set's, the others are the base's (already checked); then the checks across
+    components run: the machine ``with_overrides`` gives, at a fraction of the cost.
+    """
+    from ..model.system import MODULES, OPTIONAL
+    changed: dict[tuple[str, str], dict[str, Any]] = {}
+    for key, value in values.items():
+        section, _, rest = key.partition('.')
+        component, _, name = rest.rpartition('.')
+        changed.setdefault((section, component), {})[name] = value
+    nested = {section: dict(components) for section, components in base.values.items()}
+    for (section, component), names in changed.items():
+        params = nested[section][component]
+        nested[section][component] = type(params).from_dict({**params.as_dict(), **names})
+    machine = Machine(nested)
+    for spec in (*MODULES, *OPTIONAL):
+        for check in spec.checks:
+            check(machine)
+    return machine
+
+
 def describe(values: dict[str, Any]) -> str:
     return ', '.join(overrides(values))
 
@@ -291,8 +315,11 @@ def run_machine(machine: Machine) -> dict[str, Any]:
     return metrics.result()
 
 
-def run_together(machines: Sequence[Machine]) -> list[dict[str, Any]]:
-    """:func:`run_machine` of each, the machines (of one structure) on the batch scheduler."""
+def run_together(machines: Sequence[Machine], built=None) -> list[dict[str, Any]]:
+    """:func:`run_machine` of each, the machines (of one structure) on the batch scheduler.
+
+    ``built``: each machine's modules, if built already.
+    """
     from ..model.batch import BatchScheduler
     metrics = [RunMetrics(m['controller.demand'], m.run.exchange_period) for m in machines]
 
@@ -300,7 +327,7 @@ def run_together(machines: Sequence[Machine]) -> list[dict[str, Any]]:
         for r, row in enumerate(metrics):
             row.add(chunk.row(r))
     steps = max(1, min(1000, CHUNK_VALUES // (len(machines) * len(SIGNALS))))
-    BatchScheduler(machines).run(add, record=SIGNALS, chunk=steps)
+    BatchScheduler(machines, built).run(add, record=SIGNALS, chunk=steps)
     return [row.result() for row in metrics]
 
 
@@ -317,18 +344,20 @@ def run_batch(base: Machine, sets: Sequence[dict[str, Any]]) -> list[dict[str, A
     together on the batch scheduler, at most :data:`BATCH_SETS` at once; a set it does
     not run (:func:`per_set`) runs alone on the pure scheduler.
     """
-    from ..model.batch import structure_key
-    machines = [machine_for(base, values) for values in sets]
+    from ..model.batch import refusal, structure_key
+    machines = [checked_machine(base, values) for values in sets]
+    built = [m.build_modules() for m in machines]
     rows: list[dict[str, Any] | None] = [None] * len(sets)
     groups: dict[tuple, list[int]] = {}
     for i, machine in enumerate(machines):
-        if per_set(machine):
+        if refusal(machine, built[i]):
             rows[i] = run_machine(machine)
         else:
             groups.setdefault(structure_key(machine), []).append(i)
     for members in groups.values():
         for part in batches(members, BATCH_SETS):
-            for i, row in zip(part, run_together([machines[i] for i in part])):
+            for i, row in zip(part, run_together([machines[i] for i in part],
+                                                 [built[i] for i in part])):
                 rows[i] = row
     return rows
 

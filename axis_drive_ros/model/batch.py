@@ -453,18 +453,21 @@ class BatchScheduler:
     machines : sequence of Machine
         The sets, each a whole machine; they must share :func:`structure_key` and be
         rigid and without a cutting force (else :class:`BatchError`).
+    built : sequence of tuple of Module, optional
+        Each machine's ``build_modules()``, if built already.
     """
 
-    def __init__(self, machines):
+    def __init__(self, machines, built=None):
         machines = list(machines)
         if not machines:
             raise BatchError('no parameter sets to run')
-        if len({structure_key(m) for m in machines}) > 1:
-            raise BatchError('the sets differ in structure (a boolean, a choice or the run '
-                             'settings): batch them separately (structure_key)')
+        if len({m.run for m in machines}) > 1:   # the rest of the structure: stack()'s
+            raise BatchError('the sets differ in structure (the run settings): batch them '
+                             'separately (structure_key)')
         run = machines[0].run
         self.dt, self.steps, self.size = run.exchange_period, run.steps, len(machines)
-        rows = [m.build_modules() for m in machines]   # each set's modules, by the model
+        # Each set's modules, by the model (``built``: already built, one tuple a set).
+        rows = list(built) if built is not None else [m.build_modules() for m in machines]
         for m, modules in zip(machines, rows):
             why = refusal(m, modules)
             if why:

@@ -268,11 +268,11 @@ def test_an_interrupted_study_leaves_nothing(tmp_path, capsys, monkeypatch):
     real = study.run_together
     calls = []
 
-    def interrupted(machines):
+    def interrupted(machines, built):
         calls.append(machines)
         if len(calls) == 2:
             raise KeyboardInterrupt
-        return real(machines)
+        return real(machines, built)
     monkeypatch.setattr(study, 'run_together', interrupted)
     monkeypatch.setattr(study, 'BATCH_SETS', 2)
     assert cli.main(['study', '--vary', 'load.slide.mass=200:500:4', '--duration', '0.05',
@@ -345,3 +345,16 @@ def test_batched_rows_are_the_one_run_per_set_rows_and_a_compliant_set_runs_alon
         else:
             assert same_metrics(got, expected)
     assert table[0]['peak_current_a'] == pytest.approx(4.0, rel=0.05)   # at its limit
+
+
+@pytest.mark.parametrize('values', [
+    {'load.slide.mass': 250.0, 'controller.position_controller.pot_setting': 7.5},
+    {'run.duration': 0.3, 'drive.encoder.counts_per_rev': 4096},
+    {'drive.encoder.quantised': False, 'controller.demand.profile': 'sine'},
+    {'load.compliance.kind': 'axial', 'load.slide.mass': 400.0},
+])
+def test_the_checked_sets_machine_is_the_one_set_gives(values):
+    # run_batch builds the machines of checked sets directly (checked_machine); each
+    # must be the machine --set gives (machine_for: the YAML text round trip).
+    base = Machine.default().with_overrides(['load.coupling.ratio=2.0'])
+    assert study.checked_machine(base, values) == study.machine_for(base, values)
