@@ -18,9 +18,9 @@ slowest and the fastest speed used).
 
 The model is evaluated only through :meth:`RotorBalance.evaluate`, a function of a
 batch of candidate parameter rows (``N x 6 -> N x steps``): the Jacobian is one call of
-``1 + 6`` rows (forward differences).  An output-error fit that simulates each candidate
-(the batch scheduler, model/batch.py, once it is there) is the same call with another
-``evaluate``.
+``1 + 6`` rows (forward differences).  The output-error fit that simulates each
+candidate on the batch scheduler (analysis/output_error.py) is the same :func:`solve`
+with another ``evaluate``.
 
 Confidence intervals: the Gauss-Newton (linearised) approximation at the solution,
 ``cov = s^2 (A^T A)^-1`` with ``A`` the residuals' Jacobian and ``s^2`` the residual
@@ -132,13 +132,14 @@ class RotorBalance:
 
 
 def batch_jacobian(evaluate: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
-                   upper: np.ndarray, scale: np.ndarray) -> np.ndarray:
+                   upper: np.ndarray, scale: np.ndarray, step: float | None = None) -> np.ndarray:
     """``d evaluate / d x`` by forward differences: one call of ``1 + len(x)`` rows.
 
-    The step is ``sqrt(eps)`` of ``max(|x|, scale)`` (a parameter near 0 still moves the
-    model above rounding); one that would cross the upper bound is taken backwards.
+    The step is ``step`` (default ``sqrt(eps)``) of ``max(|x|, scale)`` (a parameter near
+    0 still moves the model above rounding); one that would cross the upper bound is
+    taken backwards.
     """
-    h = np.sqrt(np.finfo(float).eps) * np.maximum(np.abs(x), scale)
+    h = (step or np.sqrt(np.finfo(float).eps)) * np.maximum(np.abs(x), scale)
     h = np.where(x + h > upper, -h, h)
     rows = np.vstack([x, x + np.diag(h)])
     y = evaluate(rows)
@@ -177,31 +178,56 @@ class NonlinearFit:
         return False
 
 
+@dataclass
+class Solution:
+    """What :func:`solve` found: the row, its covariance, the residuals."""
+
+    x: np.ndarray
+    covariance: np.ndarray
+    ss: float
+    residual: np.ndarray
+    dof: int
+    evaluations: int
+    status: str
+
+
+def solve(evaluate: Callable[[np.ndarray], np.ndarray], target: np.ndarray,
+          start: np.ndarray, lower: np.ndarray, upper: np.ndarray, scale: np.ndarray,
+          step: float | None = None) -> Solution:
+    """Bounded least squares of ``evaluate(row) - target`` from ``start``, its intervals.
+
+    The Jacobian is :func:`batch_jacobian`'s (relative step ``step``, default
+    ``sqrt(eps)``); the covariance the Gauss-Newton ``s^2 (A^T A)^-1`` at the solution.
+    """
+    from scipy.optimize import least_squares
+    result = least_squares(lambda x: evaluate(x[None])[0] - target, start,
+                           jac=lambda x: batch_jacobian(evaluate, x, upper, scale, step),
+                           bounds=(lower, upper), x_scale='jac', method='trf')
+    dof = max(len(target) - len(start), 1)
+    ss = float(result.fun @ result.fun)
+    a = result.jac
+    try:
+        covariance = ss / dof * np.linalg.inv(a.T @ a)
+    except np.linalg.LinAlgError:
+        covariance = np.full((len(start), len(start)), np.inf)
+    return Solution(result.x, covariance, ss, result.fun, dof, result.nfev, result.message)
+
+
 def fit(model: RotorBalance, ws_range: tuple[float, float],
         evaluate: Callable[[np.ndarray], np.ndarray] | None = None) -> NonlinearFit:
     """Fit :data:`NAMES` to ``model.target``; ``evaluate`` defaults to the closed form."""
-    from scipy.optimize import least_squares as solve
     evaluate = evaluate or model.evaluate
     lo, hi = ws_range
     grid = np.geomspace(lo, hi, GRID_POINTS)
-    start, best = min((model.profile(ws) for ws in grid), key=lambda p: p[1])
+    start, _ = min((model.profile(ws) for ws in grid), key=lambda p: p[1])
     lower = np.array([0.0, 0.0, 0.0, 0.0, lo, -np.inf])
     upper = np.array([np.inf, np.inf, np.inf, np.inf, hi, np.inf])
     start = np.clip(start, lower, upper)
     target = model.target
-    scale = model.scales(start)
-    result = solve(lambda x: evaluate(x[None])[0] - target, start,
-                   jac=lambda x: batch_jacobian(evaluate, x, upper, scale),
-                   bounds=(lower, upper), x_scale='jac', method='trf')
-    m, p = len(target), len(NAMES)
-    ss = float(result.fun @ result.fun)
-    a = result.jac
-    try:
-        covariance = ss / max(m - p, 1) * np.linalg.inv(a.T @ a)
-    except np.linalg.LinAlgError:
-        covariance = np.full((p, p), np.inf)
+    found = solve(evaluate, target, start, lower, upper, model.scales(start))
     free = model.without_hump()
-    f_hump = ((free - ss) / 2) / (ss / max(m - p, 1)) if ss > 0 else math.inf
-    return NonlinearFit(result.x, covariance, math.sqrt(ss / max(m - p, 1)),
-                        target + result.fun, target, model.speed, lower, upper, f_hump,
-                        result.nfev, result.message)
+    ss, dof = found.ss, found.dof
+    f_hump = ((free - ss) / 2) / (ss / dof) if ss > 0 else math.inf
+    return NonlinearFit(found.x, found.covariance, math.sqrt(ss / dof), target + found.residual,
+                        target, model.speed, lower, upper, f_hump, found.evaluations,
+                        found.status)

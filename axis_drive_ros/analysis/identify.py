@@ -44,7 +44,8 @@ the D/A holds the command over each step and the current loop (0.15 ms) answers 
 it, so the current carries a ripple locked to the samples that their trapezoid misses;
 it grows with the acceleration, so it reads as inertia.  No formulation of the samples
 alone removes it (the right-end rule, a weighted trapezoid or a nuisance ``di`` column
-left 0.9-1 %); at a 0.5 ms period it is 0.1 %.
+left 0.9-1 %); at a 0.5 ms period it is 0.1 %.  The output-error fit (``machine`` given,
+``--simulate``: analysis/output_error.py) simulates the samples and has none of it.
 """
 
 from __future__ import annotations
@@ -63,8 +64,8 @@ KNOWN_BIAS = {'J': 'about 1-1.5 % low at a 1 ms exchange period: the current rip
                     'a step, locked to the samples, is missed by their trapezoid (it grows '
                     'with the acceleration); not in the interval'}
 MODEL_EVALUATION = ('the rotor balance in closed form for a batch of candidate rows '
-                    '(friction_fit.RotorBalance.evaluate); the batch scheduler '
-                    '(model/batch.py) is not in this tree yet')
+                    '(friction_fit.RotorBalance.evaluate); with --simulate, then candidate '
+                    'machines on the batch scheduler (output_error.SimulatedBalance.evaluate)')
 FILES = ('identify.json', 'identify.png', 'identify.yaml')
 
 PARAMETERS = {
@@ -284,6 +285,7 @@ class Stribeck:
     fit: object | None = None           # friction_fit.NonlinearFit
     used: np.ndarray | None = None
     shown: bool = False                 # the hump is identified: this fit is reported
+    simulated: dict | None = None       # the output-error fit's summary, if asked for
 
     def summary(self) -> dict:
         from . import friction_fit as ff
@@ -291,6 +293,8 @@ class Stribeck:
                        'from a variable-projection grid over ws', 'reported': self.shown,
              'model_evaluation': MODEL_EVALUATION}
         f = self.fit
+        if self.simulated is not None:
+            d['simulated'] = self.simulated
         if f is None:
             return d | {'reason': self.estimates['Ts'].reason}
         return d | {
@@ -315,6 +319,11 @@ class Identification:
     time: np.ndarray
     stribeck: Stribeck | None = None
 
+    @property
+    def simulated_run(self) -> bool:
+        s = self.stribeck
+        return bool(s is not None and s.simulated and s.simulated['run'])
+
     def load_share(self, rec: Recording) -> LoadShare | None:
         """:func:`load_terms` over the steps and the model of the estimates reported."""
         if self.stribeck is not None and self.stribeck.shown:
@@ -331,7 +340,8 @@ class Identification:
             'regressions': {k: {'condition_number': f.condition, 'rank': f.rank,
                                 'samples': f.samples, 'residual_rms': f.residual_rms}
                             for k, f in fits.items()},
-            'known_bias': KNOWN_BIAS,
+            'known_bias': KNOWN_BIAS if not self.simulated_run else {
+                'J': 'none from the sampling: the output-error fit simulates the samples'},
             'stribeck': self.stribeck.summary()}
 
 
@@ -365,8 +375,7 @@ def stribeck_fit(rec: Recording, rotor: Fit, evaluator=None) -> Stribeck:
     """The nonlinear fit of :mod:`.friction_fit`, per unit ``Kt``, with its reasons.
 
     ``evaluator(model) -> evaluate``: what evaluates the model's ``RotorBalance`` for a
-    batch of candidate rows (default its closed form, ``model.evaluate``); the one place
-    a batch scheduler's simulation of the candidates would go in.
+    batch of candidate rows (default its closed form, ``model.evaluate``).
     """
     from . import friction_fit as ff
     if not rotor.estimates['Tc'].identified:
@@ -407,12 +416,14 @@ def _scaled(e: Estimate, kt: Estimate, name: str) -> Estimate:
 
 
 def identify(rec: Recording, kt: float | None = None, min_speed: float | None = None,
-             evaluator=None) -> Identification:
+             evaluator=None, machine=None) -> Identification:
     """Estimate J, B, Tc, T0, Kt (and Ke) from ``rec``; see the module docstring.
 
     ``kt``: a known torque constant (else ``Kt = Ke`` from the armature equation).
     ``min_speed``: rad/s; default a tenth of the largest speed recorded.
     ``evaluator``: see :func:`stribeck_fit`.
+    ``machine``: the recording's machine: refine the Stribeck fit's estimates by
+    simulating candidate machines on the batch scheduler (:func:`simulated_fit`).
     """
     if min_speed is None:
         min_speed = DEFAULT_MIN_SPEED_FRACTION * float(np.max(np.abs(rec.speed)))
@@ -436,8 +447,40 @@ def identify(rec: Recording, kt: float | None = None, min_speed: float | None = 
     estimates['Kt'] = kt_est
     if armature is not None:
         estimates['Ke'] = armature.estimates['Ke']
+    if machine is not None:
+        stribeck.simulated = simulated_fit(machine, stribeck, kt_est, estimates)
     time = np.arange(len(rec.speed)) * rec.dt
     return Identification(estimates, source, rotor, armature, min_speed, used, time, stribeck)
+
+
+def simulated_fit(machine, stribeck: Stribeck, kt: Estimate, estimates: dict) -> dict:
+    """The output-error fit (analysis/output_error.py): its estimates replace the five.
+
+    Returns what ``identify.json`` says of it (or why it was not run).  ``Kt``'s own
+    uncertainty is added to each of ``J, B, Tc, Ts`` (they scale with it).
+    """
+    from . import friction_fit as ff
+    from . import output_error as oe
+    if not stribeck.shown or not kt.identified:
+        return {'run': False, 'reason': 'needs the Stribeck fit and Kt' + (
+            '' if kt.identified else f' (Kt: {kt.reason})')}
+    model = oe.SimulatedBalance(machine, kt.value, stribeck.fit.target, stribeck.used)
+    found = oe.refine(model, oe.start_row(stribeck.fit.x, kt.value))
+    std = np.sqrt(np.maximum(np.diag(found.covariance), 0.0))
+    relative_kt = kt.std / kt.value
+    for name, value, sd in zip(oe.NAMES, found.x, std):
+        sd = sd if name == 'ws' else math.hypot(sd, value * relative_kt)
+        estimates[name] = Estimate(name, float(value), float(sd),
+                                   note='output error: candidate machines simulated')
+    withhold_poorly_determined(estimates, oe.NAMES)
+    return {'run': True, 'method': 'output error: the bag\'s machine with candidate '
+                                   'lumped terms, simulated by the batch scheduler '
+                                   '(model/batch.py), from the equation-error estimate',
+            'evaluations': found.evaluations, 'machines_per_jacobian': 1 + len(oe.NAMES),
+            'residual_rms': math.sqrt(found.ss / found.dof),
+            'equation_error_residual_rms': stribeck.fit.residual_rms,
+            'relative_step': oe.STEP, 'solver': found.status,
+            'equation_error_estimates': dict(zip(ff.NAMES, stribeck.fit.x.tolist()))}
 
 
 # Outputs -------------------------------------------------------------------------------

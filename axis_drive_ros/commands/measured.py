@@ -110,6 +110,11 @@ def add_identify(subparsers) -> None:
     p.add_argument('--min-speed', type=float, metavar='RAD_PER_S',
                    help='use only steps faster than this (default: a tenth of the largest '
                         'speed recorded)')
+    p.add_argument('--simulate', action='store_true',
+                   help='refine J, B, Tc, Ts, ws by output error: candidate machines (the '
+                        "run's, with those terms changed) simulated on the batch scheduler "
+                        'against the recorded current; removes the 1 ms sampling bias of J '
+                        '(needs the machine the bag recorded: its config.yaml)')
     p.add_argument('--json', action='store_true', help='print identify.json on stdout')
     p.set_defaults(func=cmd_identify)
 
@@ -143,17 +148,24 @@ def _identify_inputs(args):
         if beyond := module.beyond_the_paper():
             warn(f'{beyond}: the rotor balance assumes the paper\'s rigid axis (J is then not '
                  'one inertia)')
-    return recording_from_trace(run.trace, resistance), where
+    return recording_from_trace(run.trace, resistance), where, machine
 
 
 def cmd_identify(args) -> int:
     from ..analysis import identify as ident
+    from ..model.batch import BatchError
     from ..output import write_files
-    rec, where = _identify_inputs(args)
+    rec, where, machine = _identify_inputs(args)
+    if args.simulate and where.config is None:
+        raise CliError(f'--simulate: no config.yaml beside {where.bag} (give --config): the '
+                       'candidates are the machine that recorded it')
     try:
-        result = ident.identify(rec, args.kt, args.min_speed)
+        result = ident.identify(rec, args.kt, args.min_speed,
+                                machine=machine if args.simulate else None)
     except ident.IdentifyError as err:
         raise CliError(f'{where.bag}: {err}') from None
+    except BatchError as err:
+        raise CliError(f'--simulate: {err}') from None
     summary = result.summary(where.bag)
     fragment = ident.config_fragment(result, result.load_share(rec))
 
@@ -185,7 +197,13 @@ def _print_identification(summary: dict, out: str) -> None:
                   f'{note}')
         else:
             print(f'{name:<3} not identifiable: {p["reason"]}')
-    if summary['stribeck']['reported']:
+    simulated = summary['stribeck'].get('simulated')
+    if simulated and simulated['run']:
+        print(f'J, B, Tc, Ts, ws by output error: {simulated["evaluations"]} batches of '
+              'candidate machines simulated')
+    elif simulated:
+        print(f'--simulate not run: {simulated["reason"]}')
+    elif summary['stribeck']['reported']:
         print('J, B, Tc, T0 from the Stribeck fit (bounded nonlinear least squares)')
     print(f'written: {out}/{{identify.json,identify.png,identify.yaml}}')
 

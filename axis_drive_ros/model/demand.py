@@ -67,8 +67,8 @@ class DemandGenerator:
 
     def __init__(self, params: DemandParams):
         self.p = params
-        if params.profile == 'multisine':
-            self._tones = multisine_tones(params)
+        if params.profile == 'multisine':    # plain floats: the batch scheduler stacks them
+            self._tones = tuple(tuple(a.tolist()) for a in multisine_tones(params))
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Demand at times ``t`` (array, s): ``(position, velocity, acceleration)``."""
@@ -115,7 +115,7 @@ class DemandGenerator:
         # int_0^s tri ds' (per period 0): 2 s^2, 2 s - 2 s^2 - 1/4, 2 (1 - s)^2.
         area = np.where(s < 0.25, 2 * s * s, np.where(s < 0.75, 2 * s - 2 * s * s - 0.25,
                                                        2 * (1 - s) ** 2))
-        amp, omega, phase = (a[:, None] for a in self._tones)
+        amp, omega, phase = (np.asarray(a)[:, None] for a in self._tones)
         arg = omega * tau.ravel()[None, :] + phase
         shape = tau.shape
         vel = v * tri + (amp * np.sin(arg)).sum(0).reshape(shape)
