@@ -623,11 +623,14 @@ def _plot_friction(row, result: Identification) -> None:
     implied = (f.target - f.fitted) / dt + curve
     order = np.argsort(w)
     row[0].plot(w, kt * implied, '.', ms=1.5, label='measured, per step')
-    row[0].plot(w[order], kt * curve[order], lw=1, label='fitted Tc sign(w) + Ts g(w / ws)')
+    row[0].plot(w[order], kt * curve[order], lw=1,
+                label='fitted Tc sign(w) + Ts g(w / ws) (equation error)')
     row[0].set_ylabel('friction (N*m)', fontsize=8)
     row[0].legend(loc='best', fontsize=7)
     est = result.estimates
-    row[0].set_title('; '.join(f'{n} = {_text(est[n])}' for n in ('Tc', 'Ts', 'ws'))[:150]
-                     + ' (95 %)', fontsize=7)
+    row[0].set_title('reported, 95 %: ' + '; '.join(
+        f'{n} = {_text(est[n])}'[:60] for n in ('J', 'B', 'Tc', 'Ts', 'ws')), fontsize=6)
     row[1].plot(w, kt * (f.target - f.fitted) / dt, '.', ms=1.5, color='C3')
-    row[1].set_ylabel('residual (N*m), on speed (rad/s)', fontsize=8)
+    row[1].set_ylabel('residual (N*m)', fontsize=8)
+    for axis in row:
+        axis.set_xlabel('motor speed (rad/s)', fontsize=8)
