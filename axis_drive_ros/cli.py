@@ -37,8 +37,8 @@ RUN_TIMING = ('wall_time_s', 'real_time_factor')
 """What ``run`` prints after the :data:`SUMMARY` metrics: how fast it stepped."""
 
 
-PATH_OPTIONS = {'config': '--config', 'out': '--out', 'path': 'BAG_OR_RUN_DIR', 'bag': 'BAG',
-                'sim': 'SIM', 'measured': 'MEASURED'}
+PATH_OPTIONS = {'config': '--config', 'machine': '--machine', 'out': '--out',
+                'path': 'BAG_OR_RUN_DIR', 'bag': 'BAG', 'sim': 'SIM', 'measured': 'MEASURED'}
 
 
 def refuse_empty_paths(args) -> None:
@@ -176,6 +176,8 @@ def long_run_warning(machine: Machine, mode: str, out: str) -> str | None:
 
 def cmd_run(args) -> int:
     from . import runner
+    if getattr(args, 'machine', None):
+        return cmd_run_machine(args)
     check_namespace(args.namespace)
     check_program(args)
     ros_sets, given = ros_params(args)
@@ -207,17 +209,10 @@ def cmd_run(args) -> int:
         if args.mode == 'pure':  # the ROS modes' recorder writes STAGING/bag itself
             bag = open_pure_bag(machine, staging, args, node_params)
             sink = PureRecording(bag, digest)
-        progress, close = progress_bar(steps, machine.run.exchange_period, show)
-        start = time.perf_counter()
-        try:
-            stepping = simulate_in_mode(machine, args.mode, staging, progress, node_params,
-                                        args.namespace, sink, commands, replayed)
-        finally:
-            close()
-        wall = time.perf_counter() - start
-        if bag is not None:
-            bag.close()
-            stepping = wall - sink.wall_time
+        stepping, wall = timed_run(
+            lambda progress: simulate_in_mode(machine, args.mode, staging, progress, node_params,
+                                              args.namespace, sink, commands, replayed),
+            steps, machine.run.exchange_period, show, bag, sink)
         # Real-time factor of the stepping itself; start-up (processes, discovery) apart.
         metrics = digest.result(stepping or wall)
         metrics['total_wall_time_s'] = wall
@@ -226,25 +221,13 @@ def cmd_run(args) -> int:
             metrics['participants'] = {n: shlex.join(c) for n, c in commands.items()}
         if replayed:
             metrics['replayed'] = replayed.describe()
-        with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
-            json.dump(metrics, f, indent=2)
-        with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
-            f.write(config)
+        write_run_files(staging, metrics, config)
         copy_program(machine, staging)
         plot_response(digest.view, os.path.join(staging, 'response.png'),
                       f'{demand_title(machine)}, {args.mode} mode')
         output.publish()
-    except (RunError, KeyboardInterrupt, Terminated) as err:
-        abort_bag(bag, end_reason(err))
-        kept = keep_recorded_steps(output, config, err)
-        if kept and isinstance(err, RunError):
-            raise RunError(f'{err}; {kept}') from None
-        if kept:
-            err.kept = kept
-        raise
     except BaseException as err:
-        abort_bag(bag, 'run failed')
-        output.abandon(err)
+        end_failed_run(err, bag, output, config)
         raise
     warning = following_warning(metrics, machine)
     if warning:
@@ -270,6 +253,109 @@ def demand_title(machine: Machine) -> str:
     path = machine['interpolator.program'].file
     return f'program {os.path.basename(path)}' if path else \
         f'{machine["controller.demand"].profile} demand'
+
+
+def cmd_run_machine(args) -> int:
+    """``run --machine FILE``: every axis of a machine on one clock, in one bag.
+
+    The run directory holds ``metrics.json`` (``axes``: axis -> that axis's metrics, as a
+    single axis's run has them), ``config.yaml`` (the run's machine file, every axis in
+    full), one ``response_<axis>.png`` per axis and the ``bag/`` (topics ``/<axis>/...``).
+    """
+    from . import runner
+    from .analysis.analyze import AxesDigest
+    from .analysis.metrics import following_warning
+    from .analysis.plots import plot_response
+    from .bag.messages import TraceBag
+    from .commands.axes import load_axes, simulate_axes_in_mode
+    axes = load_axes(args)
+    steps = axes.run.steps
+    warning = long_run_warning(axes[axes.names[0]], args.mode, args.out)
+    if warning:
+        print(f'axis-sim: warning: {warning} (per axis)', file=sys.stderr)
+    config = axes.to_yaml()
+    output = Output(args.out, args.force, 'run')
+    staging = output.path
+    bag = None
+    try:
+        long_run = steps >= 20000 or args.mode != 'pure' and steps >= 2000
+        show = args.progress or (args.progress is None and long_run and sys.stderr.isatty())
+        digest = AxesDigest(axes, steps + 1, energy=False)
+        sink = digest.add
+        if args.mode == 'pure':
+            bag = TraceBag(os.path.join(staging, runner.BAG), axes.run.exchange_period, steps,
+                           axes=axes.optional_modules())
+            sink = PureRecording(bag, digest)
+        stepping, wall = timed_run(
+            lambda progress: simulate_axes_in_mode(axes, args.mode, staging, progress, sink),
+            steps, axes.run.exchange_period, show, bag, sink)
+        metrics = {'axes': digest.result(stepping or wall), 'total_wall_time_s': wall,
+                   'mode': args.mode}
+        write_run_files(staging, metrics, config)
+        for axis, view in digest.views().items():
+            plot_response(view, os.path.join(staging, f'response_{axis}.png'),
+                          f'{axis}: {demand_title(axes[axis])}, {args.mode} mode')
+        output.publish()
+    except BaseException as err:
+        end_failed_run(err, bag, output, config)
+        raise
+    for axis, axis_metrics in metrics['axes'].items():
+        warning = following_warning(axis_metrics, axes[axis])
+        if warning:
+            print(f'axis-sim: warning: {axis}: {warning}', file=sys.stderr)
+    if not args.quiet:
+        timing = next(iter(metrics['axes'].values()))   # one clock: the same for every axis
+        print_metrics([*((f'{axis}.{key}', m.get(key)) for axis, m in metrics['axes'].items()
+                         for key in SUMMARY), *((key, timing.get(key)) for key in RUN_TIMING)])
+        print(f'written: {os.path.abspath(args.out)}/'
+              '{metrics.json,response_<axis>.png,config.yaml,bag/}')
+    return 0
+
+
+def timed_run(run, steps: int, dt: float, show: bool, bag, sink) -> tuple[float | None, float]:
+    """``run(progress)`` under a progress bar: (stepping wall time, total wall time).
+
+    The pure run's ``bag`` (``sink`` a :class:`PureRecording`) is closed after it, and the
+    time its writing took is not stepping; the ROS modes' ``run`` returns their stepping.
+    """
+    progress, close = progress_bar(steps, dt, show)
+    start = time.perf_counter()
+    try:
+        stepping = run(progress)
+    finally:
+        close()
+    wall = time.perf_counter() - start
+    if bag is not None:
+        bag.close()
+        stepping = wall - sink.wall_time
+    return stepping, wall
+
+
+def write_run_files(staging: str, metrics: dict, config: str) -> None:
+    """A run directory's ``metrics.json`` and ``config.yaml``."""
+    with open(os.path.join(staging, 'metrics.json'), 'w', encoding='utf-8') as f:
+        json.dump(metrics, f, indent=2)
+    with open(os.path.join(staging, 'config.yaml'), 'w', encoding='utf-8') as f:
+        f.write(config)
+
+
+def end_failed_run(err: BaseException, bag, output: Output, config: str) -> None:
+    """A run that failed or was interrupted: its bag closed, what it recorded kept.
+
+    A run error, an interruption or a stop signal keeps the steps recorded (the error
+    then says where: a RunError is raised again with the note); any other failure
+    leaves nothing.
+    """
+    if not isinstance(err, (RunError, KeyboardInterrupt, Terminated)):
+        abort_bag(bag, 'run failed')
+        output.abandon(err)
+        return
+    abort_bag(bag, end_reason(err))
+    kept = keep_recorded_steps(output, config, err)
+    if kept and isinstance(err, RunError):
+        raise RunError(f'{err}; {kept}') from None
+    if kept:
+        err.kept = kept
 
 
 def end_reason(err) -> str:
@@ -424,6 +510,9 @@ def build_parser() -> argparse.ArgumentParser:
                           'anything starts; copied into the output as program.nc (default '
                           'duration: the program and 0.2 s)')
     run.add_argument('--namespace', metavar='NS', help='axis namespace (default /x_axis)')
+    run.add_argument('--machine', metavar='PATH',
+                     help='a machine of several axes (e.g. config/xyz.yaml, docs/axes.md): '
+                          'every axis under its own namespace, on one clock, in one bag')
     run.add_argument('--ros-param', action='append', metavar='NODE.NAME=VALUE',
                      help='a parameter of one node, e.g. lockstep_clock.participant_timeout=5, '
                           'in every mode and recorded in config.yaml (repeatable; a machine '

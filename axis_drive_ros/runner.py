@@ -331,15 +331,30 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra,
                           participants + added)
     args = ros_args(params, namespace)
+    starts = {name: (name, args + (['-r', f'__node:={name}'] if name in commands else []),
+                     commands.get(name))
+              for name in (*run_nodes(machine.optional_modules()), *added)}
+    return launch(starts, workdir, log_dir, machine.run.steps, progress, sink)
+
+
+def launch(starts: dict[str, tuple[str, list[str], list[str] | None]], workdir: str,
+           log_dir: str, steps: int, progress, sink):
+    """Start every node of ``starts`` as its own process, wait for them; the recorded Trace.
+
+    ``starts``: key (the name in logs and errors) -> (node, its ROS arguments, the command
+    that starts it instead of the stock node or None).  ``log_dir`` gets ``KEY.log`` per
+    node (a ``/`` in the key as ``.``) and the recorder's stats; ``workdir`` has the bag.
+    """
+    stats = os.path.join(log_dir, RECORDER_STATS)
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
     shm_locks: set[str] = set()   # the Fast DDS lock files the nodes held (see shm.py)
     scanned = [0.0]
     try:
-        for name in (*run_nodes(machine.optional_modules()), *added):
-            logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'w+', encoding='utf-8')
-            own = ['-r', f'__node:={name}'] if name in commands else []
-            procs[name] = start_node(name, args + own, logs[name], command=commands.get(name))
+        for key, (name, args, command) in starts.items():
+            logs[key] = open(os.path.join(log_dir, f'{key.replace("/", ".")}.log'), 'w+',
+                             encoding='utf-8')
+            procs[key] = start_node(name, args, logs[key], command=command)
 
         def wait(timeout):   # the recorder rewrites its stats file at every chunk
             time.sleep(timeout)
@@ -347,9 +362,9 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
                 scanned[0] = time.monotonic()
                 for p in procs.values():
                     shm_locks.update(shm.held_locks(p.pid))
-            steps = read_stats(stats).get('steps') if progress is not None else None
-            if steps:
-                progress(steps - 1)
+            done = read_stats(stats).get('steps') if progress is not None else None
+            if done:
+                progress(done - 1)
 
         try:
             wait_for_processes(procs, logs, wait)
@@ -359,7 +374,7 @@ def _run_processes(machine, workdir, namespace, progress, extra_params, log_dir,
         result = trace_from_bag(os.path.join(workdir, BAG),
                                 read_stats(stats).get('stepping_wall_time'), sink)
         if progress is not None:
-            progress(machine.run.steps)
+            progress(steps)
         return result
     finally:
         stop_processes(procs, StopRequest.signum or signal.SIGINT)
@@ -482,23 +497,34 @@ def run_in_process(machine: Machine, workdir: str, namespace: str = DEFAULT_NAME
 
 
 def _run_in_process(machine, workdir, namespace, progress, extra_params, sink, hosts):
-    from rclpy.experimental import EventsExecutor
-
     from .nodes.host import ModuleHost
-    from .nodes.lockstep import ros_session
     from .nodes.lockstep_clock import LockstepClock
     from .nodes.recorder import Recorder
     extra = recorder_params(extra_params, os.path.join(workdir, BAG))
     params = write_params(machine, os.path.join(workdir, 'params.yaml'), extra)
-    with ros_session(ros_args(params, namespace), signal_handlers=False):
-        names = run_nodes(machine.optional_modules())
-        factories = {**{p: functools.partial(ModuleHost, p) for p in run_participants(machine)},
-                     system.CLOCK: LockstepClock, 'recorder': Recorder}   # it opens the bag
-        factories.update(hosts)
-        nodes = [create_node(name, factories[name]) for name in names]
-        clock, recorder = nodes[names.index(system.CLOCK)], nodes[names.index('recorder')]
+    factories = {**{p: functools.partial(ModuleHost, p) for p in run_participants(machine)},
+                 system.CLOCK: LockstepClock, 'recorder': Recorder}   # it opens the bag
+    factories.update(hosts)
+    return host_nodes(ros_args(params, namespace),
+                      {name: factories[name] for name in run_nodes(machine.optional_modules())},
+                      progress, sink)
+
+
+def host_nodes(args: list[str], factories: dict, progress, sink):
+    """Host every node of ``factories`` here on one EventsExecutor; the recorded Trace.
+
+    ``factories``: key -> the function making the node, in the ROS session of the global
+    ``args``, in order.  The keys name the nodes in errors; ``lockstep_clock`` and
+    ``recorder`` are among them.
+    """
+    from rclpy.experimental import EventsExecutor
+
+    from .nodes.lockstep import ros_session
+    with ros_session(args, signal_handlers=False):
+        nodes = {key: create_node(key, factory) for key, factory in factories.items()}
+        clock, recorder = nodes[system.CLOCK], nodes['recorder']
         executor = EventsExecutor()
-        for n in nodes:
+        for n in nodes.values():
             executor.add_node(n)
         try:
             while not clock.finished.done():
@@ -517,7 +543,90 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params, sink, h
         if progress is not None:
             progress(recorder.k)
         result = trace_from_bag(recorder.close(), recorder.stepping_wall_time, sink)
-        for n in nodes:
+        for n in nodes.values():
             executor.remove_node(n)
             n.destroy_node()
         return result
+
+
+MACHINE_NAMESPACE = '/'
+"""The namespace of a machine's clock and recorder (docs/axes.md): its lockstep topics are
+``/lockstep/...``, and every axis's hosts are remapped to them: one clock for all axes."""
+
+
+def axis_remaps() -> list[str]:
+    """ROS arguments remapping an axis host's lockstep topics to the machine's clock's."""
+    return [arg for topic in (topics.STEP_TOPIC, topics.STOP_TOPIC, topics.DONE_TOPIC)
+            for arg in ('-r', f'{topic}:={MACHINE_NAMESPACE}{topic}')]
+
+
+def write_axes_params(axes, workdir: str, extra: dict) -> tuple[str, dict[str, str]]:
+    """The parameters files of a machine's run: the clock's and recorder's, each axis's.
+
+    Each axis's hosts get their axis resolved into one ``/**`` section (``-p`` then wins,
+    docs/axes.md); the clock gets the run settings and every axis's hosts as participants
+    (``y_axis/drive``), the recorder the axes to record (``extra``: its output).
+    """
+    from .model.axes import module_name
+    if any(axes.optional_modules().values()):
+        raise ValueError("a machine's axes with an optional module (a cutting force "
+                         'profile) run in --mode pure only')
+    per_axis = {}
+    for axis in axes.names:
+        per_axis[axis] = os.path.join(workdir, f'params_{axis}.yaml')
+        with open(per_axis[axis], 'w', encoding='utf-8') as f:
+            f.write(config_text(axes[axis]))
+    extra = {node: dict(p) for node, p in extra.items()}
+    extra.setdefault('recorder', {})['axes'] = list(axes.names)
+    clock_machine = Machine.from_nested({'run': {'': axes.run.as_dict()}})
+    participants = [module_name(axis, p) for axis in axes.names for p in PARTICIPANTS]
+    return write_params(clock_machine, os.path.join(workdir, 'params.yaml'), extra,
+                        participants), per_axis
+
+
+def axis_host_args(per_axis: dict[str, str], axis: str) -> list[str]:
+    """The ROS arguments of an axis's host: its parameters, its namespace, the clock's topics."""
+    return [*ros_args(per_axis[axis], f'/{axis}'), *axis_remaps()]
+
+
+def run_axes_processes(axes, workdir: str, progress=None, sink=None, log_dir: str | None = None):
+    """A machine's run (:class:`~.model.axes.Axes`), every node its own process.
+
+    One clock and one recorder (namespace :data:`MACHINE_NAMESPACE`), each axis's hosts in
+    its namespace.  Returns the recorded Trace (its modules named per axis); a machine of
+    one axis is :func:`run_processes` in its namespace.
+    """
+    if len(axes) == 1:
+        axis = axes.names[0]
+        return run_processes(axes[axis], workdir, f'/{axis}', progress, log_dir=log_dir,
+                             sink=sink)
+    with stop_on_signals():
+        log_dir = log_dir or workdir
+        extra = recorder_params({}, os.path.join(workdir, BAG),
+                                os.path.join(log_dir, RECORDER_STATS))
+        params, per_axis = write_axes_params(axes, workdir, extra)
+        from .model.axes import module_name
+        starts = {module_name(axis, p): (p, axis_host_args(per_axis, axis), None)
+                  for axis in axes.names for p in PARTICIPANTS}
+        starts.update({n: (n, ros_args(params, MACHINE_NAMESPACE), None)
+                       for n in (system.CLOCK, *OBSERVERS)})
+        return launch(starts, workdir, log_dir, axes.run.steps, progress, sink)
+
+
+def run_axes_in_process(axes, workdir: str, progress=None, sink=None):
+    """:func:`run_axes_processes` with every node hosted in this process (one executor)."""
+    if len(axes) == 1:
+        axis = axes.names[0]
+        return run_in_process(axes[axis], workdir, f'/{axis}', progress, sink=sink)
+    from .model.axes import module_name
+    from .nodes.host import ModuleHost
+    from .nodes.lockstep_clock import LockstepClock
+    from .nodes.recorder import Recorder
+    with stop_on_signals():
+        params, per_axis = write_axes_params(
+            axes, workdir, recorder_params({}, os.path.join(workdir, BAG)))
+        factories = {module_name(axis, p): functools.partial(
+            ModuleHost, p, cli_args=axis_host_args(per_axis, axis))
+            for axis in axes.names for p in PARTICIPANTS}
+        factories.update({system.CLOCK: LockstepClock, 'recorder': Recorder})
+        return host_nodes(ros_args(params, MACHINE_NAMESPACE), factories, progress, sink)

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import output
+from ..model.axes import Axes, axis_trace, is_machine_file
 from ..model.machine import Machine
 from .metrics import RunMetrics, following_warning, ordered_sum
 from .view import PlotView
@@ -198,6 +199,28 @@ class RunDigest:
         return metrics
 
 
+class AxesDigest:
+    """Per-axis :class:`RunDigest`s of a machine's run (:mod:`~..model.axes`), a chunk at a time.
+
+    Each axis's part of a chunk (:func:`~..model.axes.axis_trace`) goes to a digest of its
+    own: ``result()`` is axis -> the metrics a single axis's run has, ``views()`` axis -> its
+    :class:`~.view.PlotView`.
+    """
+
+    def __init__(self, axes, rows: int, energy: bool = True):
+        self.digests = {axis: RunDigest(axes[axis], rows, energy) for axis in axes.names}
+
+    def add(self, chunk) -> None:
+        for axis, digest in self.digests.items():
+            digest.add(axis_trace(chunk, axis))
+
+    def result(self, wall_time: float | None = None) -> dict[str, dict]:
+        return {axis: digest.result(wall_time) for axis, digest in self.digests.items()}
+
+    def views(self) -> dict:
+        return {axis: digest.view for axis, digest in self.digests.items()}
+
+
 def analyze_trace(trace, machine) -> dict:
     """Metrics of ``metrics.json`` (:func:`compute_metrics`) with the energy split added."""
     digest = RunDigest(machine, len(trace))
@@ -265,6 +288,23 @@ def read_bag(path: str, sink=None):
     return run
 
 
+def bag_axes(path: str) -> list[str]:
+    """The axes of a machine's bag at ``path`` (``['x_axis', ...]``); [] for one axis's.
+
+    Read from its channels, before the first message; [] too if it cannot be read
+    (:func:`read_bag` says why).
+    """
+    try:
+        from ..bag.reader import BagError, channel_topics, topic_namespaces
+    except ImportError:
+        return []
+    try:
+        namespaces = topic_namespaces(channel_topics(path))
+    except (BagError, OSError):
+        return []
+    return [ns.rsplit('/', 1)[-1] for ns in namespaces] if len(namespaces) > 1 else []
+
+
 def bag_rows(path: str) -> int:
     """The steps the bag at ``path`` was meant to hold (1 if that cannot be read)."""
     try:
@@ -293,14 +333,15 @@ class Analysis:
 PLOTS = ('response.png', 'torques.png', 'electrical.png')
 
 
-def write_plots(view, out: str, title: str) -> tuple[str, ...]:
+def write_plots(view, out: str, title: str, names=PLOTS) -> tuple[str, ...]:
     """``response.png`` (as ``axis-sim run`` writes it), ``torques.png``, ``electrical.png``.
 
-    ``view`` is the run's :class:`~axis_drive_ros.analysis.view.PlotView`.
+    ``view`` is the run's :class:`~axis_drive_ros.analysis.view.PlotView`; ``names`` the
+    three files' names, in that order.
     """
     from .plots import plot_response
     from .plots_more import plot_electrical, plot_torques
-    paths = tuple(os.path.join(out, name) for name in PLOTS)
+    paths = tuple(os.path.join(out, name) for name in names)
     for plot, p in zip((plot_response, plot_torques, plot_electrical), paths):
         plot(view, p, title)
     return paths
@@ -383,28 +424,69 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
         An unreadable machine file.
     """
     where = locate(path, out, config)
+    axes = bag_axes(where.bag)
+    if axes or (where.config and is_machine_file(where.config)):
+        return analyze_axes(where, axes)
     machine = run_machine(where.config) if where.config else Machine.default()
     digest, run = digest_bag(where.bag, machine)
     metrics = digest.result()
     metrics['complete'] = bool(run.complete)
-    try:
-        new = output.prepare_files(where.out, PLOTS + (('path.png',) if machine[
-            'interpolator.program'].file else ()), 'plots')
-    except OSError as err:
-        raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror}') from None
-    except output.OutputRefused as err:
-        raise AnalysisError(str(err)) from None
     title = f'{machine["controller.demand"].profile} demand, {where.name}'
     program = machine['interpolator.program'].file
-    names = PLOTS + (('path.png',) if program else ())
-    try:
-        plots = write_plots(digest.view, where.out, title)
-        if program:
-            metrics['contour'], path_plot = program_contour(where, machine)
-            plots += (path_plot,)
-        output.record_files(where.out, names)
-    except OSError as err:
-        output.remove_files(where.out, new)
-        raise AnalysisError(f'--out {where.out}: cannot write: {err.strerror or err}') from None
+
+    def path_plot() -> tuple[str, ...]:
+        metrics['contour'], plot = program_contour(where, machine)
+        return (plot,)
+    plots = write_plot_files(where.out, {'': (digest.view, title)},
+                             ('path.png',) if program else (), path_plot if program else None)
     return Analysis(metrics, bool(run.complete), run.problem, where.out, plots, where.config,
                     following_warning(metrics, machine))
+
+
+def write_plot_files(out: str, views: dict, more=(), write_more=None) -> tuple[str, ...]:
+    """:data:`PLOTS` of each view into ``out``: ``views`` maps a name suffix to (view, title).
+
+    The suffix ``''`` gives ``response.png``, ``'_x_axis'`` ``response_x_axis.png``.
+    ``more``: the names of other plots, which ``write_more()`` writes, returning their
+    paths.  Only files this program wrote are replaced; on a write error the new ones are
+    removed.
+    """
+    names = {suffix: [name.replace('.png', f'{suffix}.png') for name in PLOTS]
+             for suffix in views}
+    every = [n for group in names.values() for n in group] + list(more)
+    try:
+        new = output.prepare_files(out, every, 'plots')
+    except OSError as err:
+        raise AnalysisError(f'--out {out}: cannot write: {err.strerror}') from None
+    except output.OutputRefused as err:
+        raise AnalysisError(str(err)) from None
+    try:
+        plots = tuple(p for suffix, (view, title) in views.items()
+                      for p in write_plots(view, out, title, names[suffix]))
+        if write_more is not None:
+            plots += write_more()
+        output.record_files(out, every)
+    except OSError as err:
+        output.remove_files(out, new)
+        raise AnalysisError(f'--out {out}: cannot write: {err.strerror or err}') from None
+    return plots
+
+
+def analyze_axes(where: Located, names) -> Analysis:
+    """:func:`analyze` of a machine's run: every axis's metrics (``axes``) and plots.
+
+    The machine is the run's machine file (config.yaml), else every axis of the bag
+    (``names``) the default machine.
+    """
+    axes = Axes.load(where.config) if where.config else Axes.from_nested({}, dict.fromkeys(
+        names, {}))
+    digest = AxesDigest(axes, bag_rows(where.bag))
+    run = read_bag(where.bag, digest.add)
+    metrics = {'axes': digest.result(), 'complete': bool(run.complete)}
+    views = {f'_{axis}': (view, f'{axis}: {axes[axis]["controller.demand"].profile} demand, '
+                                f'{where.name}') for axis, view in digest.views().items()}
+    plots = write_plot_files(where.out, views)
+    warnings = [f'{axis}: {w}' for axis, m in metrics['axes'].items()
+                if (w := following_warning(m, axes[axis]))]
+    return Analysis(metrics, bool(run.complete), run.problem, where.out, plots, where.config,
+                    warnings[0] if warnings else None)

@@ -107,6 +107,16 @@ def bag_topics(namespace: str, optional=()) -> list[TopicSpec]:
     return specs
 
 
+def machine_topics(axes: dict[str, tuple[str, ...]]) -> list[TopicSpec]:
+    """:func:`bag_topics` of a machine of several axes: /clock, then axis after axis.
+
+    ``axes``: axis (``x_axis``) -> its optional modules; each axis's topics are
+    :func:`bag_topics`'s in its namespace ``/<axis>``.
+    """
+    return [bag_topics('/')[0]] + [spec for axis, optional in axes.items()
+                                   for spec in bag_topics(f'/{axis}', optional)[1:]]
+
+
 def normalize(type_name: str, package: str | None = None) -> str:
     """``pkg/Type``, ``pkg/msg/Type`` or (inside ``package``) ``Type`` -> ``pkg/msg/Type``."""
     parts = type_name.split('/')

@@ -13,8 +13,9 @@ from __future__ import annotations
 from ..interface.stamps import stamp_of, step_nanoseconds
 from ..interface.topics import MODULES, OPTIONAL_MODULES, codecs
 from ..interface.wire import clock_bytes, wire_for
+from ..model.axes import split_name, trace_axes
 from ..model.scheduler import Trace
-from .definitions import bag_topics
+from .definitions import bag_topics, machine_topics
 from .writer import DEFAULT_CHUNK_STEPS, BagWriter
 
 
@@ -24,8 +25,26 @@ def clock_message(k: int, dt_ns: int) -> bytes:
 
 
 def recorded_modules(trace: Trace) -> list[str]:
-    """The modules whose topics the bag of ``trace`` holds (the optional ones last)."""
-    return [*MODULES, *(m for m in OPTIONAL_MODULES if m in trace.outputs)]
+    """The modules whose topics the bag of ``trace`` holds (the optional ones last).
+
+    A machine of several axes: axis after axis, each axis's modules in that order
+    (``x_axis/controller``, ..., ``y_axis/controller``, ...; :mod:`~..model.axes`).
+    """
+    axes = trace_axes(trace)
+    if not axes:
+        return [*MODULES, *(m for m in OPTIONAL_MODULES if m in trace.outputs)]
+    return [f'{axis}/{m}' for axis in axes for m in (*MODULES, *OPTIONAL_MODULES)
+            if f'{axis}/{m}' in trace.outputs]
+
+
+def recorded_axes(trace: Trace) -> dict[str, tuple[str, ...]]:
+    """Axis -> its optional modules, of a Trace of several axes (:func:`machine_topics`)."""
+    out: dict[str, tuple[str, ...]] = {axis: () for axis in trace_axes(trace)}
+    for name in recorded_modules(trace) if out else ():
+        axis, module = split_name(name)
+        if module in OPTIONAL_MODULES:
+            out[axis] += (module,)
+    return out
 
 
 class TraceMessages:
@@ -37,7 +56,7 @@ class TraceMessages:
         self.steps = len(trace)
         self.encoders = []
         for module in recorded_modules(trace):
-            for codec in codecs(module):
+            for codec in codecs(split_name(module)[1]):
                 columns = [trace.outputs[module][s].tolist() for s in codec.signals]
                 self.encoders.append((wire_for(codec), list(zip(*columns))))
 
@@ -58,9 +77,14 @@ class TraceBag:
 
     def __init__(self, path: str, dt: float, final_step: int, namespace: str = '/x_axis',
                  compression: str = 'zstd', chunk_steps: int = DEFAULT_CHUNK_STEPS,
-                 optional=()):
-        self.writer = BagWriter(path, bag_topics(namespace, optional), step_nanoseconds(dt),
-                                final_step, compression, chunk_steps)
+                 optional=(), axes=None):
+        """The bag of one axis's run, or with ``axes`` of a machine's.
+
+        ``axes``: axis -> its optional modules (``namespace`` and ``optional`` unused).
+        """
+        topics = machine_topics(axes) if axes else bag_topics(namespace, optional)
+        self.writer = BagWriter(path, topics, step_nanoseconds(dt), final_step, compression,
+                                chunk_steps)
 
     def add(self, chunk: Trace) -> None:
         messages = TraceMessages(chunk)
@@ -82,7 +106,8 @@ class TraceBag:
 def write_trace(trace: Trace, path: str, namespace: str = '/x_axis', compression: str = 'zstd',
                 chunk_steps: int = DEFAULT_CHUNK_STEPS) -> str:
     """Write ``trace`` as the bag a recorder would have written; return the bag directory."""
+    axes = recorded_axes(trace)
     bag = TraceBag(path, trace.dt, trace.first_step + len(trace) - 1, namespace, compression,
-                   chunk_steps, recorded_modules(trace)[len(MODULES):])
+                   chunk_steps, () if axes else recorded_modules(trace)[len(MODULES):], axes)
     bag.add(trace)
     return bag.close()

@@ -26,6 +26,7 @@ from mcap.stream_reader import StreamReader
 from ..interface.cdr import JOINT_STATE, deserialize
 from ..interface.topics import CLOCK_TOPIC, MODULES, OPTIONAL_MODULES, codecs, module_class
 from ..interface.wire import wire_for
+from ..model.axes import module_name
 from ..model.scheduler import Trace
 from .writer import COMPLETE, INFO_RECORD, MCAP_FILE, METADATA_FILE, PARTIAL
 
@@ -275,6 +276,19 @@ def info_record(path: str) -> dict:
     raise BagError(f'{mcap}: no {INFO_RECORD!r} record before the first message')
 
 
+def channel_topics(path: str) -> list[str]:
+    """The topics of the bag at ``path``: its channels before the first message."""
+    mcap, _ = locate(path)
+    topics = []
+    with contextlib.closing(iter(Records(mcap))) as records:
+        for record in records:
+            if isinstance(record, Channel):
+                topics.append(record.topic)
+            elif isinstance(record, Message):
+                break
+    return topics
+
+
 def read_metadata(bag_dir: str, problems: list[str]) -> dict | None:
     """``metadata.yaml``'s bag information, or None (with the reason in ``problems``)."""
     path = os.path.join(bag_dir, METADATA_FILE)
@@ -288,16 +302,42 @@ def read_metadata(bag_dir: str, problems: list[str]) -> dict | None:
     return None
 
 
+def topic_namespaces(topics: list[str]) -> list[str]:
+    """The axis namespaces of a bag's topics, in order (``['/x_axis']`` for one axis's run).
+
+    A namespace is an axis's if the controller's first topic is in it.
+    """
+    first = codecs(next(iter(MODULES)))[0].topic
+    return [name[:-len(first) - 1] for name in topics
+            if name != CLOCK_TOPIC and name.endswith('/' + first)]
+
+
 def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
                 first_step: int = 0, modules=None) -> Trace:
     """The Trace of the axis topics in ``rows`` (one list of payloads per step).
 
     An optional module's (the cut's) is in it when the bag has its topics.  ``modules``:
-    of these modules only (default: every module).
+    of these modules only (default: every module).  A bag of several axes (topics in
+    several axis namespaces) gives a machine's Trace, its modules named per axis
+    (``x_axis/controller``, :mod:`~axis_drive_ros.model.axes`).
     """
+    namespaces = topic_namespaces(topics)
+    if len(namespaces) < 2:
+        return Trace(dt, _axis_outputs(topics, rows, modules, None), first_step=first_step)
+    outputs = {}
+    for namespace in namespaces:
+        axis = namespace.rsplit('/', 1)[-1]
+        for module, values in _axis_outputs(topics, rows, modules, namespace).items():
+            outputs[module_name(axis, module)] = values
+    return Trace(dt, outputs, first_step=first_step)
+
+
+def _axis_outputs(topics, rows, modules, namespace) -> dict:
+    """Module -> its outputs from the topics in ``namespace`` (None: any namespace)."""
     def where(codec):
-        return next((j for j, name in enumerate(topics) if name != CLOCK_TOPIC
-                     and name.endswith('/' + codec.topic)), None)
+        return next((j for j, name in enumerate(topics) if name != CLOCK_TOPIC and (
+            name == f'{namespace}/{codec.topic}' if namespace
+            else name.endswith('/' + codec.topic))), None)
 
     recorded = [m for m in OPTIONAL_MODULES
                 if all(where(c) is not None for c in codecs(m))]
@@ -307,17 +347,17 @@ def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
         for codec in codecs(module):
             i = where(codec)
             if i is None and rows:
-                raise BagError(f'no topic .../{codec.topic} in the bag')
+                raise BagError(f'no topic {namespace or "..."}/{codec.topic} in the bag')
             decode = wire_for(codec).decode
             try:
                 data = np.array([decode(r[i])[2] for r in rows],
                                 dtype=np.float64).reshape(len(rows), len(codec.signals))
             except ValueError as err:
-                raise BagError(f'.../{codec.topic}: {err}') from None
+                raise BagError(f'{namespace or "..."}/{codec.topic}: {err}') from None
             for j, name in enumerate(codec.signals):
                 values[name] = data[:, j].copy()
         outputs[module] = {n: values[n] for n in module_class(module).output_names()}
-    return Trace(dt, outputs, first_step=first_step)
+    return outputs
 
 
 def read_outputs(path: str, module: str) -> tuple[BagRun, Iterator[dict[str, np.ndarray]]]:

@@ -75,8 +75,10 @@ def cmd_analyze(args) -> int:
         json.dump(m, sys.stdout, indent=2)
         print()
     else:
-        print_metrics([(k, m.get(k)) for k in SUMMARY]
-                      + [(k, m['energy'][k]) for k in ENERGY_SUMMARY])
+        per_axis = m['axes'] if 'axes' in m else {'': m}   # a machine's run: axis by axis
+        print_metrics([(f'{axis}.{k}' if axis else k, v) for axis, am in per_axis.items()
+                       for k, v in [*((k, am.get(k)) for k in SUMMARY),
+                                    *((k, am['energy'][k]) for k in ENERGY_SUMMARY)]])
         names = ','.join(os.path.basename(p) for p in result.plots)
         print(f'written: {result.out}/{{{names}}}')
     return 0 if result.complete else 1

@@ -60,6 +60,21 @@ never delays the next module's step.  The topics of outputs that describe a modu
 inputs (``Module.FROM_INPUTS``: load/torques) are published after its update, stamped with
 the step updated, so they go out with the next step's: never a module's last topic."""
 
+
+
+def host_last_topic(participant: str) -> str | None:
+    """The topic a module host ``participant`` reports its steps on; None for another node.
+
+    ``drive``: ``velocity`` (relative: the axis's namespace is the clock's); the host of an
+    axis of a machine, ``y_axis/drive`` (:mod:`~axis_drive_ros.model.axes`):
+    ``/y_axis/velocity``.
+    """
+    axis, _, module = participant.rpartition('/')
+    if module not in LAST_TOPIC:
+        return None
+    return f'/{axis}/{LAST_TOPIC[module]}' if axis else LAST_TOPIC[module]
+
+
 CUTTING_TOPIC = 'cutting_force'
 """geometry_msgs/WrenchStamped, ``wrench.force.x``: the cutting force at the slide (N, positive
 against positive slide motion; ``header.frame_id`` :data:`CUTTING_FRAME`).  With a profile

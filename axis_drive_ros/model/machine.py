@@ -107,6 +107,12 @@ def yaml_scalar(value) -> str:
     return text.removesuffix('\n...').removesuffix('...').strip()
 
 
+def component_lines(name: str, params: Params) -> list[str]:
+    """A component's mapping under ``ros__parameters``, each value with its unit and range."""
+    return [f'    {name}:', *(f'      {key}: {yaml_scalar(getattr(params, key))}  '
+                              f'# {spec_note(spec)}' for key, spec in params.specs().items())]
+
+
 def spec_note(spec) -> str:
     note = f'{spec.range_text()}; {spec.description}'
     return note + (f' [{spec.source}]' if spec.source else '')
@@ -223,23 +229,7 @@ class Machine:
         the machine's (a run's ``config.yaml`` holds those given with ``--ros-param``):
         they are skipped in that node's section.
         """
-        try:
-            with open(path, encoding='utf-8') as f:
-                doc = yamlfile.load(yamlfile.read_text(f))
-        except yamlfile.TooLarge as err:
-            raise ConfigError(f'{path}: {err}') from None
-        except OSError as err:
-            raise ConfigError(f'{path}: cannot read: {err.strerror}') from None
-        except UnicodeDecodeError as err:
-            raise ConfigError(f'{path}: not a text file (byte {err.start}: not UTF-8); '
-                              'expected a ROS 2 parameters file (YAML)') from None
-        except yaml.YAMLError as err:
-            mark = getattr(err, 'problem_mark', None)
-            where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
-            problem = getattr(err, 'problem', None) or 'invalid YAML'
-            raise ConfigError(f'{path}: malformed YAML{where}: {problem}') from None
-        except ValueError as err:  # PyYAML: an integer of more than 4300 digits
-            raise ConfigError(f'{path}: malformed YAML: {str(err).split(":")[0]}') from None
+        doc = read_document(path)
         try:
             return cls.from_nested(parse_parameter_file(doc, node_parameters))
         except (ParameterError, ConfigError) as err:
@@ -258,10 +248,7 @@ class Machine:
         for section, comps in self.values.items():
             lines.append(f'    # {RUN_NODES if section == "run" else "node " + section}')
             for comp, p in comps.items():
-                lines.append(f'    {comp or RUN}:')
-                for name, spec in p.specs().items():
-                    lines.append(f'      {name}: {yaml_scalar(getattr(p, name))}  '
-                                 f'# {spec_note(spec)}')
+                lines += component_lines(comp or RUN, p)
         return '\n'.join(lines) + '\n'
 
     # Building ------------------------------------------------------------------------
@@ -295,6 +282,28 @@ class Machine:
 
     def build_load(self) -> LoadModule:
         return self.build('load')
+
+
+def read_document(path: str) -> Any:
+    """The YAML document of the parameters file ``path``; ConfigError, one line, if unreadable."""
+    try:
+        with open(path, encoding='utf-8') as f:
+            doc = yamlfile.load(yamlfile.read_text(f))
+    except yamlfile.TooLarge as err:
+        raise ConfigError(f'{path}: {err}') from None
+    except OSError as err:
+        raise ConfigError(f'{path}: cannot read: {err.strerror}') from None
+    except UnicodeDecodeError as err:
+        raise ConfigError(f'{path}: not a text file (byte {err.start}: not UTF-8); '
+                          'expected a ROS 2 parameters file (YAML)') from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        problem = getattr(err, 'problem', None) or 'invalid YAML'
+        raise ConfigError(f'{path}: malformed YAML{where}: {problem}') from None
+    except ValueError as err:  # PyYAML: an integer of more than 4300 digits
+        raise ConfigError(f'{path}: malformed YAML: {str(err).split(":")[0]}') from None
+    return doc
 
 
 def parse_parameter_file(doc: Any, node_parameters=None) -> dict[str, dict[str, dict[str, Any]]]:

@@ -13,19 +13,24 @@ from .modules import Module
 from .system import WIRING
 
 
-def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int, int]]]:
+def resolve_wiring(modules: list[Module], wiring=WIRING,
+                   names=None) -> list[list[tuple[int, int]]]:
     """For each module, where each of its inputs comes from: ``(module index, output index)``.
+
+    ``names``: the modules' names in ``wiring`` (default: each one's ``NAME``; a machine
+    of several axes names them per axis, :mod:`~axis_drive_ros.model.axes`).
 
     Every input must be fed exactly once, from an existing output; an input with a
     default (``Module.DEFAULTS``) whose source module is not in the run gets
     ``(None, default)``, and one fed by a constant output (``Module.constant_outputs``)
     ``(None, value)``.
     """
-    index = {m.NAME: i for i, m in enumerate(modules)}
+    names = [m.NAME for m in modules] if names is None else list(names)
+    index = {name: i for i, name in enumerate(names)}
     sources: dict[tuple[str, str], tuple[int | None, float]] = {}
     fed = set()
-    for m in modules:
-        sources.update({(m.NAME, n): (None, v) for n, v in m.DEFAULTS.items()})
+    for name, m in zip(names, modules):
+        sources.update({(name, n): (None, v) for n, v in m.DEFAULTS.items()})
     for src, dst in wiring:
         sm, so = src.split('.')
         dm, di = dst.split('.')
@@ -44,11 +49,11 @@ def resolve_wiring(modules: list[Module], wiring=WIRING) -> list[list[tuple[int,
         sources[(dm, di)] = ((None, constants[so]) if so in constants else
                              (index[sm], modules[index[sm]].output_names().index(so)))
     plan = []
-    for m in modules:
-        missing = [n for n in m.input_names() if (m.NAME, n) not in sources]
+    for name, m in zip(names, modules):
+        missing = [n for n in m.input_names() if (name, n) not in sources]
         if missing:
-            raise ValueError(f'wiring: {m.NAME}.{missing[0]} is not fed')
-        plan.append([sources[(m.NAME, n)] for n in m.input_names()])
+            raise ValueError(f'wiring: {name}.{missing[0]} is not fed')
+        plan.append([sources[(name, n)] for n in m.input_names()])
     return plan
 
 
@@ -93,10 +98,12 @@ class Trace:
 class LockstepScheduler:
     """Advance modules together: each sees the others' outputs of the previous step."""
 
-    def __init__(self, modules: list[Module], dt: float, wiring=WIRING):
+    def __init__(self, modules: list[Module], dt: float, wiring=WIRING, names=None):
+        """``names``: the modules' names in ``wiring`` and the Trace (default: their NAME)."""
         self.modules = list(modules)
         self.dt = dt
-        self.plan = resolve_wiring(self.modules, wiring)
+        self.names = [m.NAME for m in self.modules] if names is None else list(names)
+        self.plan = resolve_wiring(self.modules, wiring, self.names)
 
     def run(self, steps: int, progress=None, progress_every: int = 1000,
             changes=(), sink=None) -> Trace | None:
@@ -111,7 +118,7 @@ class LockstepScheduler:
         steps (and of the steps around each change), and nothing is kept or returned.
         """
         modules = self.modules
-        by_name = {m.NAME: m for m in modules}
+        by_name = dict(zip(self.names, modules))
         states = [m.initial_state() for m in modules]
         record = array.array('d')  # every output of every step, row after row
         loop = self._compiled_loop()
@@ -154,13 +161,13 @@ class LockstepScheduler:
         widths = [len(m.OUTPUTS) for m in self.modules]
         table = np.frombuffer(record, dtype=float).reshape(-1, sum(widths))
         edges = np.cumsum([0] + widths)
-        outputs = {m.NAME: dict(zip(m.output_names(), table[:, edges[i]:edges[i + 1]].T.copy()))
-                   for i, m in enumerate(self.modules)}
-        for m, x in zip(self.modules, states):
+        outputs = {key: dict(zip(m.output_names(), table[:, edges[i]:edges[i + 1]].T.copy()))
+                   for i, (key, m) in enumerate(zip(self.names, self.modules))}
+        for key, m, x in zip(self.names, self.modules, states):
             if m.FROM_INPUTS:
                 after_last = m.output(first_step + len(table), x)
                 for name in m.FROM_INPUTS:
-                    column = outputs[m.NAME][name]
+                    column = outputs[key][name]
                     column[:-1] = column[1:]
                     column[-1] = after_last[m.output_index(name)]
         return Trace(self.dt, outputs, first_step=first_step)

@@ -38,6 +38,7 @@ from ..interface.topics import (
     LAST_TOPIC,
     STEP_TOPIC,
     codec_by_topic,
+    host_last_topic,
 )
 from ..interface.wire import HeaderWire, JointStateWire, clock_bytes, header_fields
 from ..model.machine import Machine
@@ -96,10 +97,13 @@ class LockstepClock(Node):
         self.grant_every = grant_interval(self.window)
         # Serialized messages (raw): see wire.py.
         wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
+        # A host of a machine's axis (y_axis/drive) reports on its axis's topic.
+        self.hosts = {p: host_last_topic(p) for p in self.participants if host_last_topic(p)}
         self.done_subs = [subscribe(
-            self, JointState, LAST_TOPIC[p], lambda data, p=p, w=wires[LAST_TOPIC[p]]:
+            self, JointState, topic,
+            lambda data, p=p, w=wires[LAST_TOPIC[p.rpartition('/')[2]]]:
             self.on_last_topic(p, w, data), LOCKSTEP_QOS)
-            for p in self.participants if p in LAST_TOPIC]
+            for p, topic in self.hosts.items()]
         self.finished = Future()
         self.error: str | None = None
         self.k = 0
@@ -118,7 +122,7 @@ class LockstepClock(Node):
             participant, sec, nanosec = header_fields(data, self.done_forms)
         except ValueError:
             return
-        if participant not in LAST_TOPIC:
+        if participant not in self.hosts:
             self.on_step(participant, sec, nanosec)
 
     def on_last_topic(self, participant: str, wire: JointStateWire, data: bytes) -> None:
@@ -135,7 +139,7 @@ class LockstepClock(Node):
             return
         if self.latest.get(participant, step) >= step:
             return
-        if step > self.k + self.window and participant in LAST_TOPIC \
+        if step > self.k + self.window and participant in self.hosts \
                 and not self.finished.done():
             # No host of this run gets further ahead than the lockstep window (an observer
             # may: one that only watches can report the last step at once).

@@ -34,7 +34,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
 
-from ..bag.definitions import bag_topics
+from ..bag.definitions import bag_topics, machine_topics
 from ..bag.messages import clock_message
 from ..bag.writer import (
     COMPLETE,
@@ -108,7 +108,9 @@ class Recorder(Node):
         chunk_steps = int(self.get_parameter('chunk_steps').value)
         output = str(self.get_parameter('output').value) or default_output()
         self.stats_file = str(self.get_parameter('stats_file').value)
-        self.specs = bag_topics(self.get_namespace(), machine.optional_modules())
+        axes = [a for a in self.get_parameter('axes').value if a]
+        self.specs = (machine_topics(dict.fromkeys(axes, ())) if axes else
+                      bag_topics(self.get_namespace(), machine.optional_modules()))
         self.bag = BagWriter(output, self.specs, self.dt_ns, self.final_step, compression,
                              chunk_steps)
         self.k = 0
@@ -120,7 +122,8 @@ class Recorder(Node):
         self.finished = Future()
         self.error: str | None = None
         self.topic_names = [CLOCK_TOPIC, *codec_by_topic(), *(   # as in bag_topics, relative
-            c.topic for m in machine.optional_modules() for c in codecs(m))]
+            c.topic for m in machine.optional_modules() for c in codecs(m))] if not axes else [
+            spec.name for spec in self.specs]
         self.done = DoneReporter(self, self.dt_ns, self.final_step)
         self.subs = [subscribe(
             self, message_class(spec.type), spec.name, lambda data, i=i: self.on_message(i, data),

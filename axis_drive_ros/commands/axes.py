@@ -1,0 +1,59 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""``axis-sim run --machine FILE``: the machine's axes from the command line, run in a mode.
+
+The machine file and the module names: :mod:`axis_drive_ros.model.axes`; the command
+itself is ``cli.cmd_run_machine``.
+"""
+
+from __future__ import annotations
+
+from ..model.axes import Axes
+from .common import CliError, RunError, Terminated, own_parameters
+
+PER_AXIS = ('each axis has its namespace and parameters in the machine file; '
+            '--set AXIS.SECTION.KEY=VALUE')
+REFUSED_WITH_MACHINE = {'config': ('--config', PER_AXIS), 'namespace': ('--namespace', PER_AXIS),
+                        'participant': ('--participant', PER_AXIS),
+                        'ros_param': ('--ros-param', PER_AXIS),
+                        'program': ('--program', 'not yet: a machine without a program follows '
+                                                 "each axis's controller.demand")}
+"""Options of ``run`` a machine's run does not take, and why."""
+
+
+def load_axes(args) -> Axes:
+    """The machine file with the command line's overrides (``--set``, ``--duration``...)."""
+    for dest, (option, why) in REFUSED_WITH_MACHINE.items():
+        if getattr(args, dest, None):
+            raise CliError(f'{option}: not with --machine ({why})')
+    axes = Axes.load(args.machine, own_parameters)
+    overrides = list(args.set or [])
+    if getattr(args, 'profile', None):
+        overrides.append(f'controller.demand.profile={args.profile}')
+    if getattr(args, 'duration', None) is not None:
+        overrides.append(f'run.duration={args.duration!r}')
+    axes = axes.with_overrides(overrides) if overrides else axes
+    optional = [axis for axis, modules in axes.optional_modules().items() if modules]
+    if optional and len(axes) > 1 and args.mode != 'pure':
+        raise CliError(f'--machine: {optional[0]} has a cutting force profile: a machine of '
+                       'several axes with one runs in --mode pure only (so far)')
+    return axes
+
+
+def simulate_axes_in_mode(axes: Axes, mode: str, workdir: str, progress, sink):
+    """The machine's run in ``mode`` into ``sink``; the ROS modes' stepping wall time."""
+    if mode == 'pure':
+        from ..model.axes import simulate_axes
+        return simulate_axes(axes, progress=progress, sink=sink)
+    from .. import runner
+    from .common import require_ros
+    require_ros(f'--mode {mode}')
+    run = runner.run_axes_processes if mode == 'processes' else runner.run_axes_in_process
+    try:
+        return run(axes, workdir, progress=progress, sink=sink)
+    except runner.RunFailed as err:
+        raise RunError(str(err)) from None
+    except runner.Interrupted as err:
+        import signal
+        raise KeyboardInterrupt if err.signum == signal.SIGINT else Terminated(
+            err.signum) from None

@@ -1,0 +1,37 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""A machine of three axes in every mode: one clock, one bag, processes == in-process == pure."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from axis_drive_ros import runner
+from axis_drive_ros.model.axes import Axes, simulate_axes
+
+sys.path.insert(0, str(Path(__file__).parents[1] / 'data'))
+from signals_of import signals  # noqa: E402
+
+XYZ = str(Path(__file__).parents[2] / 'config' / 'xyz.yaml')
+
+
+def test_three_axes_give_the_same_bits_in_every_mode(tmp_path, assert_bit_identical):
+    axes = Axes.load(XYZ).with_overrides(['run.duration=0.05'])
+    pure = simulate_axes(axes)
+    (tmp_path / 'p').mkdir()
+    (tmp_path / 'i').mkdir()
+    procs = runner.run_axes_processes(axes, str(tmp_path / 'p'))
+    inproc = runner.run_axes_in_process(axes, str(tmp_path / 'i'))
+    assert_bit_identical(pure, procs)
+    assert_bit_identical(pure, inproc)
+    # One bag per run, read with rosbags: every axis's topics in its namespace, the same
+    # values in both ROS modes, and they are the pure run's.
+    bags = [signals(tmp_path / mode / 'bag') for mode in ('p', 'i')]
+    assert bags[0].keys() == bags[1].keys()
+    assert {key.split('/')[1] for key in bags[0]} == {'x_axis', 'y_axis', 'z_axis'}
+    for key, (stamps, values) in bags[0].items():
+        assert np.array_equal(stamps, bags[1][key][0])
+        assert np.array_equal(values.view(np.uint64), bags[1][key][1].view(np.uint64)), key
+    drive_speed = bags[0]['/z_axis/velocity:speed'][1]
+    assert np.array_equal(drive_speed, pure['z_axis/drive.speed'])

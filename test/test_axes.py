@@ -1,0 +1,125 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""A machine of several axes (config/xyz.yaml): the file, the per-axis wiring, one bag."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from axis_drive_ros.analysis.analyze import analyze, analyze_trace
+from axis_drive_ros.model.axes import Axes, axis_trace, module_name, simulate_axes, trace_axes
+from axis_drive_ros.model.machine import ConfigError
+from axis_drive_ros.model.scheduler import simulate
+
+sys.path.insert(0, str(Path(__file__).parent / 'data'))
+from signals_of import signals  # noqa: E402
+
+XYZ = str(Path(__file__).parents[1] / 'config' / 'xyz.yaml')
+SHORT = ['run.duration=0.05']
+
+
+@pytest.fixture(scope='module')
+def xyz():
+    axes = Axes.load(XYZ).with_overrides(SHORT)
+    return axes, simulate_axes(axes)
+
+
+def test_each_axis_runs_as_that_axis_alone_bit_for_bit(xyz):
+    axes, trace = xyz
+    assert trace_axes(trace) == axes.names == ('x_axis', 'y_axis', 'z_axis')
+    for axis in axes.names:
+        alone = simulate(axes[axis])
+        mine = axis_trace(trace, axis)
+        assert list(mine.outputs) == list(alone.outputs)
+        for module, outputs in alone.outputs.items():
+            for name, values in outputs.items():
+                assert np.array_equal(mine.outputs[module][name], values, equal_nan=True), \
+                    f'{axis}: {module}.{name}'
+    # The axes differ (the file's masses): an axis wired to another's modules would show.
+    x, y = (trace[module_name(a, 'load') + '.slide_force'] for a in ('x_axis', 'y_axis'))
+    assert not np.array_equal(x, y)
+
+
+def test_axis_sections_over_the_shared_default_and_set_over_both(tmp_path):
+    path = tmp_path / 'm.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    slide: {mass: 250.0}\n    run: {duration: 0.1}\n'
+                    '/a_axis/**:\n  ros__parameters: {}\n'
+                    '/b_axis/**:\n  ros__parameters:\n    slide: {mass: 120.0}\n')
+    axes = Axes.load(str(path))
+    assert axes.names == ('a_axis', 'b_axis')
+    assert [axes[a]['load.slide'].mass for a in axes.names] == [250.0, 120.0]
+    assert axes['b_axis'].run.duration == 0.1
+    one = axes.with_overrides(['b_axis.load.slide.mass=99'])
+    assert [one[a]['load.slide'].mass for a in axes.names] == [250.0, 99.0]
+    every = axes.with_overrides(['load.slide.mass=77'])
+    assert [every[a]['load.slide'].mass for a in axes.names] == [77.0, 77.0]
+
+
+@pytest.mark.parametrize('text, message', [
+    ('/**:\n  ros__parameters:\n    run: {duration: 0.1}\n', 'no axis section'),
+    ('/x_axis/**:\n  ros__parameters:\n    run: {duration: 0.1}\n', 'run settings'),
+    ('/x_axis/**:\n  ros__parameters:\n    slide: {mass: -3.0}\n',
+     'x_axis.load.slide.mass = -3.0'),
+])
+def test_a_bad_machine_file_is_one_line_naming_it(tmp_path, text, message):
+    path = tmp_path / 'm.yaml'
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=message) as err:
+        Axes.load(str(path))
+    assert str(path) in str(err.value) and '\n' not in str(err.value)
+
+
+def test_run_machine_pure_records_every_axis_in_one_bag(tmp_path, xyz):
+    axes, trace = xyz
+    out = tmp_path / 'run'
+    done = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--machine', XYZ,
+                           '--mode', 'pure', '--out', str(out), '--quiet', '--set', *SHORT],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    recorded = signals(out / 'bag')      # rosbags, a third-party reader
+    for axis in axes.names:
+        mine = axis_trace(trace, axis)
+        for module, outputs in mine.outputs.items():
+            for name, values in outputs.items():
+                topic = next(t for t in recorded if t.startswith(f'/{axis}/')
+                             and t.endswith(f':{name}') and _published_by(t, module))
+                stamps, got = recorded[topic]
+                assert np.array_equal(stamps, np.arange(len(values)) * 1_000_000)
+                assert np.array_equal(got, values, equal_nan=True), topic
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert list(metrics['axes']) == list(axes.names)
+    assert Axes.load(str(out / 'config.yaml')).machines == axes.machines
+    # analyze reads the machine's bag back axis by axis: each axis's metrics are those of
+    # its part of the run, as a single axis's are computed.
+    analysis = analyze(str(out), str(tmp_path / 'plots'))
+    for axis in axes.names:
+        alone = analyze_trace(axis_trace(trace, axis), axes[axis])
+        mine = analysis.metrics['axes'][axis]
+        assert {k: v for k, v in mine.items() if 'wall' not in k and 'real_time' not in k} == {
+            k: v for k, v in alone.items() if 'wall' not in k and 'real_time' not in k}
+        assert (tmp_path / 'plots' / f'response_{axis}.png').is_file()
+
+
+def _published_by(key: str, module: str) -> bool:
+    from axis_drive_ros.interface.topics import publisher_of
+    topic = key.split(':')[0].split('/', 2)[2]
+    return publisher_of(topic) == module
+
+
+def test_an_axis_with_a_cut_has_its_cut_in_its_namespace(tmp_path, assert_bit_identical):
+    from axis_drive_ros.bag.messages import write_trace
+    from axis_drive_ros.bag.reader import read_run
+    cut = ['y_axis.cutting_force.cutting.profile=step', 'y_axis.cutting_force.cutting.force=200',
+           'y_axis.cutting_force.cutting.start_time=0.01']
+    axes = Axes.load(XYZ).with_overrides([*SHORT, *cut])
+    trace = simulate_axes(axes)
+    assert 'y_axis/cutting_force' in trace.outputs and 'x_axis/cutting_force' not in trace.outputs
+    assert np.count_nonzero(trace['y_axis/load.force_cutting']) > 30
+    assert not np.any(trace['x_axis/load.force_cutting'])
+    run = read_run(write_trace(trace, str(tmp_path / 'bag')))
+    assert run.complete and '/y_axis/cutting_force' in run.topics
+    assert_bit_identical(trace, run.trace)
