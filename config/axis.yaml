@@ -13,7 +13,7 @@
       batch_scheduling: true  # true or false; ROS node processes run under the SCHED_BATCH policy (Linux, no privilege needed): a node woken by a message does not preempt the one that published it (false: the default policy) [bench/lockstep.py: ~1.3-1.5x the steps/s of the default policy on 2 cores]
     # node controller
     demand:
-      profile: trapezoid  # one of trapezoid, sine, chirp; demand shape (paper Fig. 6 trapezoid, Fig. 7 sine)
+      profile: trapezoid  # one of trapezoid, sine, chirp, multisine; demand shape (paper Fig. 6 trapezoid, Fig. 7 sine; multisine: identification, docs/compare.md)
       peak_velocity: 0.08333333333333333  # (0, 2] m/s; peak slide speed [paper: fast traverse 5000 mm/min = 0.0833 m/s]
       acceleration: 2.0  # (0, 100] m/s^2; trapezoid acceleration [typical rapid-traverse acceleration 1-5 m/s^2]
       deceleration: 2.0  # (0, 100] m/s^2; trapezoid deceleration [as acceleration]
@@ -23,6 +23,10 @@
       chirp_start_frequency: 0.5  # (0, 1000] Hz; chirp frequency at start_time
       chirp_end_frequency: 50.0  # (0, 1000] Hz; chirp frequency at start_time + chirp_duration
       chirp_duration: 2.0  # (0, 10000] s; duration of the linear frequency sweep
+      reversal_period: 4.0  # (0, 10000] s; multisine: period of the slow triangular reversal (+-peak_velocity) the tones ride on
+      excitation_velocity: 0.001  # [0, 1] m/s; multisine: RMS slide speed of the tones
+      excitation_base_frequency: 1.0  # (0, 1000] Hz; multisine: the lowest tone; the others are its multiples
+      excitation_tones: 10  # [1, 1000]; multisine: number of tones (the highest at excitation_tones x excitation_base_frequency)
     position_controller:
       dac_gain: 0.00030517578125  # (0, 1] V/count; G2, D/A conversion scaling [16-bit DAC, +-10 V full scale]
       dac_scaling: 1.0  # (0, 1000]; G3, D/A interface scaling
@@ -85,6 +89,8 @@
       coulomb_velocity: 0.0002  # (0, 1] m/s; v_C, speed scale of tanh(v/v_C) standing in for sign(v) [v_St / 10]
       viscous_friction: 50.0  # [0, 1e+06] N*s/m; f_v, guideway viscous friction [estimate]
       variable_friction: true  # true or false; false: the slideway has no friction at all
+      gravity: none  # one of none, negative, positive; gravity along the axis: none (a horizontal axis), negative (a vertical axis whose positive motion raises the slide: a Z axis, REP 103), positive (its positive motion lowers it)
+      counterweight_mass: 0.0  # [0, 100000] kg; m_c, counterweight of a vertical axis: its weight offsets the slide's, its mass moves with it
     compliance:
       kind: rigid  # one of rigid, axial, torsional; rigid: the paper model; axial: ballscrew axial stiffness with the slide on it; torsional: belt (coupling) torsional stiffness at the driven pulley [ballscrew axial mode 50-150 Hz (docs/compliance.md)]
       axial_stiffness: 100000000.0  # (0, 1e+12] N/m; k_ax, screw + nut + support bearing axial stiffness (kind axial) [32 mm screw, 1 m, fixed-fixed: 1e8-4e8 N/m]
@@ -99,3 +105,21 @@
       tooth_frequency: 100.0  # (0, 100000] Hz; pulses: tooth-passing frequency (spindle speed times teeth) [3000 rpm, 2 teeth]
       engagement: 0.5  # (0, 1]; pulses: fraction of a tooth period in the cut (a half-sine pulse)
       csv_file: ''  # text; csv: a file of "time, force" rows (s, N), times increasing; linear between rows, the first and last force held beyond
+    # node interpolator
+    program:
+      file: ''  # text; G-code program (docs/gcode.md) whose demand the axes follow, from rest at 0; empty: no interpolator in the run, the controller's demand generator drives the axis
+      rapid: 0.08333333333333333  # (0, 10] m/s; path speed of G0 moves, before the axes' limits [paper: fast traverse 5000 mm/min = 0.0833 m/s]
+      axis: x  # one of x, y, z; the program's axis this axis follows
+      machine_axes: x  # text; the machine's axes, each once (x, y, z: 'xy', 'xyz'): the path keeps within their limits, a program moving another is refused
+    x_limits:
+      velocity: 0.08333333333333333  # (0, 10] m/s; largest demanded axis speed [paper: fast traverse 5000 mm/min = 0.0833 m/s]
+      acceleration: 2.0  # (0, 1000] m/s^2; largest demanded axis acceleration [typical feed-axis acceleration 1-5 m/s^2]
+      jerk: 200.0  # (0, 1e+06] m/s^3; largest demanded axis jerk [typical machine-tool jerk limits 50-1000 m/s^3]
+    y_limits:
+      velocity: 0.08333333333333333  # (0, 10] m/s; largest demanded axis speed [paper: fast traverse 5000 mm/min = 0.0833 m/s]
+      acceleration: 2.0  # (0, 1000] m/s^2; largest demanded axis acceleration [typical feed-axis acceleration 1-5 m/s^2]
+      jerk: 200.0  # (0, 1e+06] m/s^3; largest demanded axis jerk [typical machine-tool jerk limits 50-1000 m/s^3]
+    z_limits:
+      velocity: 0.08333333333333333  # (0, 10] m/s; largest demanded axis speed [paper: fast traverse 5000 mm/min = 0.0833 m/s]
+      acceleration: 2.0  # (0, 1000] m/s^2; largest demanded axis acceleration [typical feed-axis acceleration 1-5 m/s^2]
+      jerk: 200.0  # (0, 1e+06] m/s^3; largest demanded axis jerk [typical machine-tool jerk limits 50-1000 m/s^3]

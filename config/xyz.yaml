@@ -16,3 +16,5 @@
   ros__parameters:
     slide:
       mass: 150.0                # kg: the spindle head
+      gravity: negative          # vertical: positive motion raises it (REP 103 z up)
+      counterweight_mass: 100.0  # kg: offsets 100 kg of its weight (0: none)

@@ -18,8 +18,8 @@ import numpy as np
 from ..model.modules import LOAD_TERMS
 from .metrics import slide_motion
 
-TORQUE_TERMS = (*LOAD_TERMS, 'cutting')
-"""The torque breakdown's terms: eq. 5's and the cutting force's."""
+TORQUE_TERMS = (*LOAD_TERMS, 'cutting', 'weight')
+"""The torque breakdown's terms: eq. 5's, the cutting force's and a vertical slide's weight."""
 
 PLOT_BINS = 4000
 
@@ -122,5 +122,6 @@ class PlotView:
 
 
 def shown_terms(view) -> list[str]:
-    """The breakdown's terms to plot: the cutting force's only in a run with a cut."""
-    return [t for t in TORQUE_TERMS if t != 'cutting' or np.any(view['torque_cutting'])]
+    """The breakdown's terms to plot: the cutting force's, the weight's only in a run with it."""
+    return [t for t in TORQUE_TERMS if t not in ('cutting', 'weight')
+            or np.any(view['torque_' + t])]

@@ -559,10 +559,12 @@ class LoadModule(Module):
                + tuple(('torque_' + t, 'N*m') for t in LOAD_TERMS)
                + tuple(('force_' + t, 'N') for t in LOAD_TERMS)
                + SECOND_INERTIA_PORTS
-               + (('torque_cutting', 'N*m'), ('force_cutting', 'N')))
+               + (('torque_cutting', 'N*m'), ('force_cutting', 'N'))
+               + (('torque_weight', 'N*m'), ('force_weight', 'N')))
     FROM_INPUTS = ('reaction_torque', 'slide_position', 'slide_speed', 'slide_acceleration',
                    'slide_force', *('torque_' + t for t in LOAD_TERMS),
-                   *('force_' + t for t in LOAD_TERMS), 'torque_cutting', 'force_cutting')
+                   *('force_' + t for t in LOAD_TERMS), 'torque_cutting', 'force_cutting',
+                   'torque_weight', 'force_weight')
     """The reaction torque, its breakdown and the slide's motion: of the motion it is sent."""
 
     def __init__(self, coupling: Coupling, ballscrew: Ballscrew, bearings: SupportBearings,
@@ -595,6 +597,7 @@ class LoadModule(Module):
         self._screw_per_motor = cp.speed_b(1.0)
         self._screw_slope = self._screw_to_motor * self._screw_per_motor
         self._slide_slope = self._force_to_motor * self.metres_per_rad
+        self.weight = slide.force_weight()
         self._split_at_spring()
         if not self.second_inertia:   # the per-step path without the compliance's test
             self.update = self._update_rigid
@@ -695,12 +698,13 @@ class LoadModule(Module):
                 t0, t1, t2, t3, t4, t5, t6,
                 t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
                 cp.stiffness, cp.damping, self.second_inertia, far, far_slope, w2_ref,
-                0.0, 0.0)
+                0.0, 0.0, 0.0, 0.0)
 
     def update(self, k, x, u):
         if self.second_inertia:
             y = self._update_compliant(u)
-            return self._with_cutting(y, u[self._CUT]) if u[self._CUT] else y
+            return self._with_slide_forces(y, u[self._CUT]) if u[self._CUT] or self.weight \
+                else y
         return self._update_rigid(k, x, u)
 
     def _update_rigid(self, k, x, u):
@@ -717,24 +721,28 @@ class LoadModule(Module):
              (t4 + t5) * f,
              t0, t1, t2, t3, t4, t5, t6,
              t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
-             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        # Without a cut the arithmetic is the same as before it existed (no + 0.0).
-        return self._with_cutting(y, cutting) if cutting else y
+             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        # Without a cut or a weight the arithmetic is as before they existed (no + 0.0).
+        return self._with_slide_forces(y, cutting) if cutting or self.weight else y
 
-    def _with_cutting(self, y, force: float) -> tuple:
-        """``y`` with the cutting force ``force`` (N, at the slide) added.
+    def _with_slide_forces(self, y, cutting: float) -> tuple:
+        """``y`` with the cutting force ``cutting`` and the slide's weight (N) added.
 
-        At the motor it is ``T = F lead / (2 pi eta_screw i eta_coupling)`` (eq. 5's slide
-        forces' path), speed-independent: no slope.  Beyond a compliant transmission's
-        spring, as the slide is, it loads the second inertia.
+        Each is a force at the slide, ``T = F lead / (2 pi eta_screw i eta_coupling)`` at
+        the motor (eq. 5's slide forces' path), speed-independent: no slope.  Beyond a
+        compliant transmission's spring, as the slide is, it loads the second inertia.
+        The weight (:meth:`.Slide.force_weight`, 0 on a horizontal axis) is constant.
         """
-        torque = force * self._force_to_motor
         beyond = self.second_inertia and 'slideway_friction' in self.compliance.second_side
         y = list(y)
-        for name, extra in (('second_torque' if beyond else 'load_torque', torque),
-                            ('reaction_torque', torque), ('slide_force', force),
-                            ('torque_cutting', torque), ('force_cutting', force)):
-            y[self.output_index(name)] += extra
+        for force, own in ((cutting, 'cutting'), (self.weight, 'weight')):
+            if not force:
+                continue
+            torque = force * self._force_to_motor
+            for name, extra in (('second_torque' if beyond else 'load_torque', torque),
+                                ('reaction_torque', torque), ('slide_force', force),
+                                ('torque_' + own, torque), ('force_' + own, force)):
+                y[self.output_index(name)] += extra
         return tuple(y)
 
 

@@ -138,7 +138,8 @@ MODULES: tuple[ModuleSpec, ...] = (
          'load/torques': (*('torque_' + t for t in LOAD_TERMS),
                           *('force_' + t for t in LOAD_TERMS),
                           'slide_position', 'slide_speed', 'slide_acceleration', 'slide_force',
-                          'reaction_torque', 'torque_cutting', 'force_cutting')},
+                          'reaction_torque', 'torque_cutting', 'force_cutting',
+                          'torque_weight', 'force_weight')},
         done_topic='reaction_torque',
         stamps={'reaction_torque': 'what the drive applies over [t_k, t_k+1], from the motion '
                                    'of t_k-1: `load_torque` and its slope at '
@@ -147,7 +148,8 @@ MODULES: tuple[ModuleSpec, ...] = (
                                    'stuck slide\'s: its speed at t_k-1); constants',
                 'load/torques': 'the load at t_k, from the motion of t_k (published after the '
                                 'step\'s update); `*_cutting`: the cutting force applied in '
-                                'the update of step k'},
+                                'the update of step k; `*_weight`: a vertical slide\'s '
+                                'weight less its counterweight\'s'},
         checks=(check_machine,)),
 )
 """The modules, in the order they are built, stepped, recorded and started."""

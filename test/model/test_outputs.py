@@ -20,6 +20,7 @@ from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.system import MODULES, OPTIONAL
 
 RTOL = 1e-12
+STANDARD_GRAVITY = 9.80665   # m/s^2, CGPM 1901
 DT = Machine.default().run.exchange_period
 
 
@@ -133,6 +134,16 @@ def _expected_load(load, k, u):
     out['reaction_torque'] += cut
     out['slide_force'] += force
     out.update({'torque_cutting': cut, 'force_cutting': force})
+    # A vertical slide's weight less its counterweight's, against positive motion when
+    # gravity points to negative positions, likewise at the slide.
+    sl = load.slide.p
+    weight = {'none': 0.0, 'negative': 1.0, 'positive': -1.0}[sl.gravity] * (
+        sl.mass - sl.counterweight_mass) * STANDARD_GRAVITY
+    held = cp.torque_at_a(bs.torque_for_force(weight))
+    out[beyond] += held
+    out['reaction_torque'] += held
+    out['slide_force'] += weight
+    out.update({'torque_weight': held, 'force_weight': weight})
     return out
 
 
@@ -154,6 +165,7 @@ def _expected_interpolated_controller(controller, k, x):
 
 
 TORSIONAL = ['load.compliance.kind=torsional']
+VERTICAL = ['load.slide.gravity=positive', 'load.slide.counterweight_mass=40']
 CUT = ['cutting_force.cutting.profile=step', 'cutting_force.cutting.force=250.0',
        'cutting_force.cutting.start_time=0.05']
 PROGRAM = [f"interpolator.program.file={Path(__file__).parent.parent / 'data' / 'x_move.nc'}"]
@@ -170,6 +182,10 @@ CASES = [
      lambda m, k, u: m.update(k, None, u)),
     ('load', TORSIONAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.29, 40.2, 255.0, -157.0),
      lambda m, k, u: m.update(k, None, u)),
+    ('load', VERTICAL, _expected_load, 9, (3.3, 41.0, 260.0, 3.3, 41.0, 260.0, 157.0),
+     lambda m, k, u: m.update(k, None, u)),
+    ('load', [*TORSIONAL, *VERTICAL[:1]], _expected_load, 9,
+     (3.3, 41.0, 260.0, 3.29, 40.2, 255.0, -157.0), lambda m, k, u: m.update(k, None, u)),
     ('cutting_force', CUT, _expected_cutting_force, 120, (), lambda m, k, x: m.output(k, x)),
     ('interpolator', PROGRAM, _expected_interpolator, 40, (), lambda m, k, x: m.output(k, x)),
     ('controller', PROGRAM, _expected_interpolated_controller, 120,

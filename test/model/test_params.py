@@ -387,6 +387,8 @@ def _compatible(cls, name, value):
         return {'coulomb_velocity': value}
     if cls is SlideParams and name == 'coulomb_velocity':
         return {'stribeck_velocity': 1.0}
+    if cls is SlideParams and name == 'counterweight_mass':   # a vertical axis's
+        return {'gravity': 'negative'}
     if cls is RunParams and name == 'exchange_period':
         return {'internal_step': value}
     if cls is RunParams and name == 'internal_step':
