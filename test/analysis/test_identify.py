@@ -308,6 +308,8 @@ def test_a_speed_range_without_both_sides_of_the_hump_is_reported(amplitude, hz,
         assert text in result.estimates[name].reason
 
 
+@pytest.mark.parametrize('multisine_run', [CURRENT_NOISE_A], indirect=True,
+                         ids=['noise0.05'])
 def test_simulated_candidates_remove_the_sampling_bias_of_j(multisine_run, tmp_path):
     machine, run, _ = multisine_run
     assert cli.main(['identify', str(run), '--simulate', '--out', str(tmp_path)]) == 0
@@ -315,11 +317,9 @@ def test_simulated_candidates_remove_the_sampling_bias_of_j(multisine_run, tmp_p
     simulated = result['stribeck']['simulated']
     assert simulated['run'] and simulated['machines_per_jacobian'] == 6
     true = stribeck_truth(machine)
-    for name in ('J', 'B', 'Tc', 'Ts', 'ws'):       # J's interval too: no bias left
+    for name in ('J', 'B', 'Tc', 'Ts', 'ws'):
         p = result['parameters'][name]
-        half = (p['ci95'][1] - p['ci95'][0]) / 2
-        # Noise-free, the interval is the residual's rounding; ws, which Kt's 0.03 %
-        # error does not scale, is then within 2e-6 of the truth.
-        assert abs(p['value'] - true[name]) <= max(half, 1e-5 * true[name]), (name, p)
+        lo, hi = p['ci95']
+        assert lo <= true[name] <= hi, (name, true[name], p)     # J's too: no bias left
     assert result['parameters']['J']['value'] == pytest.approx(true['J'], rel=2e-3)
     assert 'none from the sampling' in result['known_bias']['J']
