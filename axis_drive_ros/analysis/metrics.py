@@ -233,6 +233,124 @@ class RunMetrics:
                 'cruise_following_error_m': self.cruise_error}
 
 
+class BatchMetrics:
+    """:class:`RunMetrics` of every row of a batch, accumulated for all rows at once.
+
+    Takes the batch scheduler's chunks (``model.batch.BatchTrace``: every signal an
+    array ``(rows, steps)``) and keeps each row's :class:`RunMetrics` state as arrays
+    over the rows, each updated with the operations :meth:`RunMetrics.add` makes, in
+    its order; :meth:`results` hands every row's state to its own :class:`RunMetrics`,
+    whose ``result`` computes the metrics.  The same metrics as a RunMetrics per row,
+    bit for bit (tested), for a few numpy calls a chunk instead of a few per row.
+
+    Parameters
+    ----------
+    runs : sequence of RunMetrics
+        One per row, unfed (their demands and the exchange period, one for all).
+    """
+
+    def __init__(self, runs):
+        self.runs, self.dt = list(runs), runs[0].dt
+        count = len(self.runs)
+        self.peaks = {name: np.zeros(count) for name in self.runs[0].peaks}
+        self.squares = {name: np.zeros(count) for name in RMS}
+        self.max_speed = np.full(count, -math.inf)
+        self.levels = np.array([[c.level for c in r.crossings] for r in self.runs]).T
+        self.crossed = np.full(self.levels.shape, math.nan)
+        self.window = np.array([(r.settling.first, r.settling.last) for r in self.runs]).T
+        self.target = np.array([r.settling.target for r in self.runs])
+        self.tolerance = np.array([r.settling.tolerance for r in self.runs])
+        self.last_outside = np.full(count, -1)          # -1: none yet
+        self.cruise_step = np.array([r.cruise_step for r in self.runs])
+        self.cruise_error = np.full(count, math.nan)
+        self.before = None                               # (t, v of every row)
+        self.last_error = np.full(count, math.nan)
+        self.steps, self.last_step = 0, -1
+
+    def add(self, chunk) -> None:
+        """The next steps of every row (``chunk.first_step`` follows the last added)."""
+        if chunk.first_step != self.last_step + 1:
+            raise ValueError(f'chunk starts at step {chunk.first_step}, '
+                             f'expected {self.last_step + 1}')
+        n = len(chunk)
+        if n == 0:
+            return
+        k = chunk.first_step + np.arange(n)
+        t = k * self.dt
+        x, v = slide_motion(chunk)
+        error = chunk['controller.demand_position'] - x
+        self._peak('error', error)
+        self._peak('speed', v)
+        self._peak('demand_speed', chunk['controller.demand_velocity'])
+        for name, signal in PEAKS.items():
+            self._peak(name, chunk[signal])
+        for name, signal in RMS.items():
+            with_total = np.concatenate((self.squares[name][:, None], chunk[signal] ** 2), 1)
+            self.squares[name] = np.add.accumulate(with_total, axis=1)[:, -1]
+        self.max_speed = _larger(self.max_speed, np.max(v, axis=1))
+        with np.errstate(invalid='ignore', divide='ignore'):
+            for j in range(len(self.levels)):
+                self._cross(j, t, v)
+        self._settle(k, v)
+        at = self.cruise_step - k[0]
+        inside = np.flatnonzero((at >= 0) & (at < n))
+        self.cruise_error[inside] = np.abs(error[inside, at[inside]])
+        self.before = (t[-1], v[:, -1].copy())
+        self.last_error = np.abs(error[:, -1])
+        self.steps += n
+        self.last_step = int(k[-1])
+
+    def _peak(self, name: str, values: np.ndarray) -> None:
+        self.peaks[name] = _larger(self.peaks[name], np.max(np.abs(values), axis=1))
+
+    def _cross(self, j: int, t: np.ndarray, v: np.ndarray) -> None:
+        """:meth:`FirstCrossing.add` of crossing ``j`` on every row still below it."""
+        level = self.levels[j]
+        reached = v >= level[:, None]
+        i = np.argmax(reached, axis=1)
+        rows = np.arange(len(v))
+        vi = v[rows, i]
+        live = ~np.isfinite(self.crossed[j]) & ~(vi < level)
+        if self.before is None:
+            t0, v0, known = t[i - 1], v[rows, i - 1], i > 0
+        else:
+            t0 = np.where(i > 0, t[i - 1], self.before[0])
+            v0 = np.where(i > 0, v[rows, i - 1], self.before[1])
+            known = np.ones(len(v), bool)
+        crossed = np.where(known, t0 + (level - v0) * (t[i] - t0) / (vi - v0), t[i])
+        self.crossed[j] = np.where(live, crossed, self.crossed[j])
+
+    def _settle(self, k: np.ndarray, v: np.ndarray) -> None:
+        """:meth:`Settling.add` on every row."""
+        window = (k >= self.window[0][:, None]) & (k <= self.window[1][:, None])
+        outside = window & (np.abs(v - self.target[:, None]) > self.tolerance[:, None])
+        last = len(k) - 1 - np.argmax(outside[:, ::-1], axis=1)
+        self.last_outside = np.where(outside.any(axis=1), k[last], self.last_outside)
+
+    def results(self) -> list[dict]:
+        """Every row's metrics, by its own :meth:`RunMetrics.result`."""
+        for r, run in enumerate(self.runs):
+            run.peaks = {name: float(values[r]) for name, values in self.peaks.items()}
+            run.squares = {name: float(values[r]) for name, values in self.squares.items()}
+            run.max_speed = float(self.max_speed[r])
+            for crossing, crossed in zip(run.crossings, self.crossed[:, r]):
+                crossing.time = float(crossed)
+            run.settling.seen = self.last_step
+            run.settling.last_outside = (int(self.last_outside[r])
+                                         if self.last_outside[r] >= 0 else None)
+            run.cruise_error = float(self.cruise_error[r])
+            run.last_error = float(self.last_error[r])
+            run.rows, run.last_step = self.steps, self.last_step
+            if self.before is not None:
+                run.before = (float(self.before[0]), float(self.before[1][r]))
+        return [run.result() for run in self.runs]
+
+
+def _larger(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``max(a, b)`` of Python, elementwise: ``b`` where it is larger, else ``a``."""
+    return np.where(b > a, b, a)
+
+
 def compute_metrics(trace, demand_params, wall_time: float | None = None) -> dict:
     """Every metric of ``metrics.json`` for a whole Trace (see :class:`RunMetrics`)."""
     metrics = RunMetrics(demand_params, trace.dt)

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..model.machine import ConfigError, Machine, override_value, yaml_scalar
 from ..model.params import ParameterError, Spec, check_option
-from .metrics import SIGNALS, RunMetrics
+from .metrics import SIGNALS, BatchMetrics, RunMetrics
 
 MAX_SETS = 100_000
 BATCH_SETS = 500
@@ -321,14 +321,11 @@ def run_together(machines: Sequence[Machine], built=None) -> list[dict[str, Any]
     ``built``: each machine's modules, if built already.
     """
     from ..model.batch import BatchScheduler
-    metrics = [RunMetrics(m['controller.demand'], m.run.exchange_period) for m in machines]
-
-    def add(chunk):
-        for r, row in enumerate(metrics):
-            row.add(chunk.row(r))
+    metrics = BatchMetrics([RunMetrics(m['controller.demand'], m.run.exchange_period)
+                            for m in machines])
     steps = max(1, min(1000, CHUNK_VALUES // (len(machines) * len(SIGNALS))))
-    BatchScheduler(machines, built).run(add, record=SIGNALS, chunk=steps)
-    return [row.result() for row in metrics]
+    BatchScheduler(machines, built).run(metrics.add, record=SIGNALS, chunk=steps)
+    return metrics.results()
 
 
 def per_set(machine: Machine) -> str:
