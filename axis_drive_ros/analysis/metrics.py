@@ -129,6 +129,26 @@ class Settling:
         return entered * self.dt - self.start if entered <= end else math.nan
 
 
+def _following(chunk, last_step: int) -> int:
+    """The number of steps of ``chunk``, which must start right after ``last_step``."""
+    if chunk.first_step != last_step + 1:
+        raise ValueError(f'chunk starts at step {chunk.first_step}, '
+                         f'expected {last_step + 1}')
+    return len(chunk)
+
+
+def _peaks(metrics, chunk):
+    """The chunk's peaks into ``metrics`` (its ``_peak``); the slide's motion and error."""
+    x, v = slide_motion(chunk)
+    error = chunk['controller.demand_position'] - x
+    metrics._peak('error', error)
+    metrics._peak('speed', v)
+    metrics._peak('demand_speed', chunk['controller.demand_velocity'])
+    for name, signal in PEAKS.items():
+        metrics._peak(name, chunk[signal])
+    return x, v, error
+
+
 class RunMetrics:
     """Every metric of ``metrics.json``, accumulated one chunk of the run at a time.
 
@@ -160,20 +180,11 @@ class RunMetrics:
 
     def add(self, chunk) -> None:
         """The next rows of the run: a Trace whose ``first_step`` follows the last added."""
-        if chunk.first_step != self.last_step + 1:
-            raise ValueError(f'chunk starts at step {chunk.first_step}, '
-                             f'expected {self.last_step + 1}')
-        n = len(chunk)
+        n = _following(chunk, self.last_step)
         if n == 0:
             return
         k, t = chunk.steps, chunk.time
-        x, v = slide_motion(chunk)
-        error = chunk['controller.demand_position'] - x
-        self._peak('error', error)
-        self._peak('speed', v)
-        self._peak('demand_speed', chunk['controller.demand_velocity'])
-        for name, signal in PEAKS.items():
-            self._peak(name, chunk[signal])
+        x, v, error = _peaks(self, chunk)
         for name, signal in RMS.items():
             self.squares[name] = ordered_sum(self.squares[name], chunk[signal] ** 2)
         self.max_speed = max(self.max_speed, float(np.max(v)))
@@ -269,21 +280,12 @@ class BatchMetrics:
 
     def add(self, chunk) -> None:
         """The next steps of every row (``chunk.first_step`` follows the last added)."""
-        if chunk.first_step != self.last_step + 1:
-            raise ValueError(f'chunk starts at step {chunk.first_step}, '
-                             f'expected {self.last_step + 1}')
-        n = len(chunk)
+        n = _following(chunk, self.last_step)
         if n == 0:
             return
         k = chunk.first_step + np.arange(n)
         t = k * self.dt
-        x, v = slide_motion(chunk)
-        error = chunk['controller.demand_position'] - x
-        self._peak('error', error)
-        self._peak('speed', v)
-        self._peak('demand_speed', chunk['controller.demand_velocity'])
-        for name, signal in PEAKS.items():
-            self._peak(name, chunk[signal])
+        x, v, error = _peaks(self, chunk)
         for name, signal in RMS.items():
             with_total = np.concatenate((self.squares[name][:, None], chunk[signal] ** 2), 1)
             self.squares[name] = np.add.accumulate(with_total, axis=1)[:, -1]
