@@ -18,7 +18,8 @@ of slide, eq. 6-8):
   central differences, one-sided at the ends);
 * the encoder count, the tacho voltage and the motor torque ``Kt i``: the machine's
   encoder, tacho and ``Kt`` applied to the measured angle, speed and current; the
-  preamplifier's parameters: the machine's; ``second_*`` the motor's own (a rigid axis).
+  preamplifier's parameters: the machine's; the motion beyond a spring the motor's own
+  (a rigid axis: ``DriveModule.RIGID_SAME``).
 
 Everything else (the voltage, the current demand, the controller's outputs, the load's
 torques) was not measured: NaN, so nothing downstream mistakes it for a value.  The
@@ -96,12 +97,13 @@ def trace_of(series: Series, machine) -> tuple[Trace, bool]:
         'encoder_counts_per_rad': drive.encoder.counts_per_rad,
         'tacho_voltage': drive.tacho.voltage(speed), 'current': current,
         'motor_torque': drive.motor.p.torque_constant * current,
-        'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2, 'preamp_t3': pre.t3,
-        'second_angle': angle, 'second_speed': speed, 'second_acceleration': accel},
+        'preamp_gain': pre.gain, 'preamp_t1': pre.t1, 'preamp_t2': pre.t2, 'preamp_t3': pre.t3},
         'load': {'motor_angle_per_metre': rad_per_m,
                  'slide_position': signals.get('position_m', angle / rad_per_m),
                  'slide_speed': signals.get('speed_m_per_s', speed / rad_per_m),
                  'slide_acceleration': accel / rad_per_m}}
+    known['drive'].update({alias: known['drive'][same]
+                           for alias, same in drive.RIGID_SAME.items()})   # a rigid axis
     outputs = {}
     for name, module in MODULES.items():
         given = known.get(name, {})

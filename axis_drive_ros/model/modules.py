@@ -264,6 +264,9 @@ class DriveModule(Module):
     """The preamplifier's (tunable) parameters are outputs, so a bag records changes.
     ``second_*``: the motion beyond a compliant transmission's spring, at the motor shaft
     (the motor's own for a rigid one)."""
+    RIGID_SAME = {'second_angle': 'angle', 'second_speed': 'speed',
+                  'second_acceleration': 'acceleration'}
+    """Outputs that are another output on a rigid axis (analysis/measurement.py reads it)."""
     STATES = (('p1', 'V*s^2'), ('p2', 'V*s'), ('current', 'A'), ('speed', 'rad/s'),
               ('angle', 'rad'), ('load_torque_applied', 'N*m'), ('load_inertia', 'kg*m^2'))
 
