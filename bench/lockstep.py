@@ -2,19 +2,21 @@
 # SPDX-License-Identifier: Apache-2.0
 """Lockstep throughput: processes / in-process / pure modes against a bare rclpy floor.
 
-Everything is measured in this one run, on the default machine, for ``--duration``
-simulated seconds at the 1 ms exchange period.  Steps/s count the stepping phase only:
-from step 1, the first after the start barrier, to the last, in the floor as in the ROS
-modes (their recorder's ``stepping_wall_time``).  The floor is a bare rclpy ping-pong
-among the same number of processes (clock, controller, drive, load, recorder) sending the
-same message types and sizes in the same dependency pattern (grants, done reports, the
-recorder on every topic), serialized the same way (interface/wire.py), with no physics, no
-bookkeeping and no bag.  Each scheduling policy (``run.batch_scheduling``) is measured for
-the floor and the processes mode alike: the floor's processes run under the policy the
-nodes use.
+Everything is measured in this one run, on the default machine (``--axes N``: a machine of
+N default axes, docs/axes.md, each axis's nodes in its namespace on one clock), for
+``--duration`` simulated seconds at the 1 ms exchange period.  Steps/s count the stepping
+phase only: from step 1, the first after the start barrier, to the last, in the floor as
+in the ROS modes (their recorder's ``stepping_wall_time``).  The floor is a bare rclpy
+ping-pong among the same number of processes (clock, recorder, and a controller, drive and
+load per axis: 3 N + 2) sending the same message types and sizes in the same dependency
+pattern (grants, done reports, the recorder on every topic), serialized the same way
+(interface/wire.py), with no physics, no bookkeeping and no bag.  Each scheduling policy
+(``run.batch_scheduling``) is measured for the floor and the processes mode alike: the
+floor's processes run under the policy the nodes use.
 
 Targets (issue 3): processes >= 1x real time (1000 steps/s) and within 1.25x of the
-floor; in-process >= 3x real time.
+floor; in-process >= 3x real time.  Issue 14: a 3-axis machine at >= 1x real time
+in-process and within 1.25x of the floor (11 processes) in processes mode.
 """
 
 from __future__ import annotations
@@ -33,10 +35,23 @@ from axis_drive_ros.interface.topics import MODULES, input_topics, publishing_or
 ROLES = {module: (tuple(c.topic for c in publishing_order(module)), input_topics(module))
          for module in MODULES}
 """role: (topics published in order (last = step done), topics it waits for)."""
+AXIS_NAMES = ('x_axis', 'y_axis', 'z_axis')
+BENCH = '/bench'
+"""The floor's clock and recorder namespace; its hosts' too for one axis."""
 
 
-def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
-    """One process of the bare ping-pong: publish on clock + inputs, nothing else."""
+def host_namespaces(axes: int) -> list[str]:
+    """The floor's hosts' namespaces: /bench for one axis, /bench/<axis> for several."""
+    return [BENCH] if axes == 1 else [f'{BENCH}/{a}' for a in AXIS_NAMES[:axes]]
+
+
+def floor_role(role: str, steps: int, window: int, batch: bool, namespace: str = BENCH,
+               axes: int = 1) -> None:
+    """One process of the bare ping-pong: publish on clock + inputs, nothing else.
+
+    A host runs in ``namespace`` and takes the grants of the one clock (in /bench); the
+    clock waits for the hosts of every one of the ``axes``.
+    """
     import rclpy
     from rclpy.duration import Duration
     from rclpy.experimental import EventsExecutor
@@ -56,18 +71,21 @@ def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
     )
 
     wires = {t: JointStateWire(c) for t, c in codec_by_topic().items()}
-    rclpy.init(args=['--ros-args', '-r', '__ns:=/bench'])
+    rclpy.init(args=['--ros-args', '-r', f'__ns:={namespace}'])
     node = Node(role)
     use_batch_scheduling(batch)
+    grants = f'{BENCH}/lockstep/clock'
+
     state = {'k': 0, 'clock': 0, 'inbox': {}, 'done': False}
 
     def message(topic, k):
         return wires[topic].encode(*stamp(k), [float(k)] * len(wires[topic].codec.signals))
 
     if role == 'clock':
-        pub = node.create_publisher(Clock, 'lockstep/clock', CLOCK_QOS)
+        pub = node.create_publisher(Clock, grants, CLOCK_QOS)
         ros_clock = node.create_publisher(Clock, '/clock', CLOCK_QOS)
-        latest = {name: -1 for name in (*ROLES, 'recorder')}
+        latest = {(ns, name): -1 for ns in host_namespaces(axes) for name in ROLES}
+        latest['recorder'] = -1
         every = grant_interval(window)
 
         def tick():
@@ -89,9 +107,11 @@ def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
         def seen(name, data):
             latest[name] = step_of(data)
             tick()
-        for name, (topics, _) in ROLES.items():
-            node.create_subscription(JointState, topics[-1], lambda m, n=name: seen(n, m),
-                                     LOCKSTEP_QOS, raw=True)
+        for ns in host_namespaces(axes):
+            for name, (topics, _) in ROLES.items():
+                node.create_subscription(JointState, f'{ns}/{topics[-1]}',
+                                         lambda m, n=(ns, name): seen(n, m), LOCKSTEP_QOS,
+                                         raw=True)
         node.create_subscription(Header, 'lockstep/done', lambda m: seen('recorder', m),
                                  LOCKSTEP_QOS, raw=True)
         pub.publish(clock_bytes(*stamp(0)))
@@ -123,7 +143,7 @@ def floor_role(role: str, steps: int, window: int, batch: bool) -> None:
         for t in ins:
             node.create_subscription(JointState, t, lambda m, t=t: on_input(t, m), LOCKSTEP_QOS,
                                      raw=True)
-        node.create_subscription(Clock, 'lockstep/clock', on_clock, CLOCK_QOS, raw=True)
+        node.create_subscription(Clock, grants, on_clock, CLOCK_QOS, raw=True)
         for t, p in pubs:
             p.publish(message(t, 0))
     executor = EventsExecutor()
@@ -148,8 +168,8 @@ def step_of(data: bytes) -> int:
     return (sec * 10 ** 9 + nanosec) // 1_000_000
 
 
-def floor(steps: int, window: int, batch: bool) -> float:
-    """Steps/s of the bare ping-pong; this process plays the recorder."""
+def floor(steps: int, window: int, batch: bool, axes: int = 1) -> float:
+    """Steps/s of the bare ping-pong of ``axes`` axes; this process plays the recorder."""
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
@@ -166,14 +186,17 @@ def floor(steps: int, window: int, batch: bool) -> float:
         use_batch_scheduling,
     )
 
+    roles = [('clock', BENCH)] + [(role, ns) for ns in host_namespaces(axes) for role in ROLES]
     procs = [subprocess.Popen([sys.executable, __file__, '--floor-role', role,
+                               '--namespace', ns, '--axes', str(axes),
                                '--steps', str(steps), '--window', str(window),
                                *(['--batch'] if batch else [])])
-             for role in ('clock', *ROLES)]
-    rclpy.init(args=['--ros-args', '-r', '__ns:=/bench'])
+             for role, ns in roles]
+    rclpy.init(args=['--ros-args', '-r', f'__ns:={BENCH}'])
     node = Node('recorder')
     use_batch_scheduling(batch)   # this process plays the recorder; reset below
-    topics = [(Clock, '/clock', CLOCK_QOS)] + [(JointState, t, LOCKSTEP_QOS)
+    topics = [(Clock, '/clock', CLOCK_QOS)] + [(JointState, f'{ns}/{t}', LOCKSTEP_QOS)
+                                               for ns in host_namespaces(axes)
                                                for t in codec_by_topic()]
     done = node.create_publisher(Header, 'lockstep/done', LOCKSTEP_QOS)
     report = HeaderWire('recorder')
@@ -217,22 +240,23 @@ def floor(steps: int, window: int, batch: bool) -> float:
 MODES = ('floor', 'processes', 'in-process', 'pure')
 
 
-def measure(mode: str, duration: float, window: int, batch: bool) -> float:
-    """Steps/s of one run of ``mode`` (``batch``: the node processes' scheduling)."""
+def measure(mode: str, duration: float, window: int, batch: bool, axes: int = 1) -> float:
+    """Steps/s of one run of ``mode`` (``batch``: the node processes' scheduling).
+
+    ``axes``: 1, the default machine; more, a machine of that many default axes.
+    """
     from axis_drive_ros import runner
-    from axis_drive_ros.model.machine import Machine
-    from axis_drive_ros.model.scheduler import simulate
-    machine = Machine.default().with_overrides([f'run.duration={duration}',
-                                                f'run.lockstep_window={window}',
-                                                f'run.batch_scheduling={batch}'])
+    from axis_drive_ros.model.axes import Axes, simulate_axes
+    run_settings = {'duration': duration, 'lockstep_window': window, 'batch_scheduling': batch}
+    machine = Axes.from_nested({'run': {'': run_settings}}, dict.fromkeys(AXIS_NAMES[:axes], {}))
     steps = machine.run.steps
     if mode == 'floor':
-        return floor(steps, window, batch)
+        return floor(steps, window, batch, axes)
     if mode == 'pure':
         start = time.perf_counter()
-        simulate(machine)
+        simulate_axes(machine)
         return steps / (time.perf_counter() - start)
-    run = runner.run_processes if mode == 'processes' else runner.run_in_process
+    run = runner.run_axes_processes if mode == 'processes' else runner.run_axes_in_process
     with tempfile.TemporaryDirectory() as d:
         return steps / run(machine, d).stepping_wall_time
 
@@ -251,13 +275,18 @@ def main():
                              '(run.batch_scheduling true / false)')
     parser.add_argument('--repeat', type=int, default=3,
                         help='runs of each mode, interleaved; the median is reported')
+    parser.add_argument('--axes', type=int, nargs='+', default=[1], choices=(1, 2, 3),
+                        help='machines of this many axes (each a row set; 1: the default '
+                             'machine)')
     parser.add_argument('--floor-role')
+    parser.add_argument('--namespace', default=BENCH)
     parser.add_argument('--steps', type=int)
     parser.add_argument('--window', type=int, default=1)
     parser.add_argument('--batch', action='store_true')
     args = parser.parse_args()
     if args.floor_role:
-        return floor_role(args.floor_role, args.steps, args.window, args.batch)
+        return floor_role(args.floor_role, args.steps, args.window, args.batch, args.namespace,
+                          args.axes[0])
     os.environ.setdefault('ROS_DOMAIN_ID', '42')
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     steps = int(round(args.duration / 1e-3))
@@ -265,16 +294,17 @@ def main():
           f'median of {args.repeat} interleaved runs')
     runs = [(p, m) for p in args.policies for m in args.modes if m in POLICY_MODES]
     runs += [(None, m) for m in args.modes if m not in POLICY_MODES]
-    for window in args.windows:
+    for window, axes in ((w, n) for w in args.windows for n in args.axes):
         rates: dict[tuple, list[float]] = {r: [] for r in runs}
         for _ in range(args.repeat):
             for policy, mode in runs:
                 batch = POLICIES[policy] if policy else True
-                rates[policy, mode].append(measure(mode, args.duration, window, batch))
+                rates[policy, mode].append(measure(mode, args.duration, window, batch, axes))
         median = {r: statistics.median(v) for r, v in rates.items()}
-        print(f'lockstep_window={window}:')
+        print(f'lockstep_window={window}, {axes} ax{"es" if axes > 1 else "is"}:')
         for (policy, mode), rate in median.items():
-            label = 'bare rclpy floor (5 processes)' if mode == 'floor' else mode
+            label = (f'bare rclpy floor ({3 * axes + 2} processes)' if mode == 'floor'
+                     else mode)
             if policy:
                 label = f'{label}, {"SCHED_BATCH" if POLICIES[policy] else "default policy"}'
             spread = f'[{min(rates[policy, mode]):.0f}..{max(rates[policy, mode]):.0f}]'
