@@ -555,8 +555,12 @@ MACHINE_NAMESPACE = '/'
 
 
 def axis_remaps() -> list[str]:
-    """ROS arguments remapping an axis host's lockstep topics to the machine's clock's."""
-    return [arg for topic in (topics.STEP_TOPIC, topics.STOP_TOPIC, topics.DONE_TOPIC)
+    """ROS arguments remapping an axis node's grant and stop topics to the machine's clock's.
+
+    An optional module's node reports its steps on its axis's own ``lockstep/done``: the
+    clock hears each axis's there (its report names the node, not the axis).
+    """
+    return [arg for topic in (topics.STEP_TOPIC, topics.STOP_TOPIC)
             for arg in ('-r', f'{topic}:={MACHINE_NAMESPACE}{topic}')]
 
 
@@ -567,21 +571,28 @@ def write_axes_params(axes, workdir: str, extra: dict) -> tuple[str, dict[str, s
     docs/axes.md); the clock gets the run settings and every axis's hosts as participants
     (``y_axis/drive``), the recorder the axes to record (``extra``: its output).
     """
-    from .model.axes import module_name
-    if any(axes.optional_modules().values()):
-        raise ValueError("a machine's axes with an optional module (a cutting force "
-                         'profile) run in --mode pure only')
+    from .bag.definitions import axes_parameter
     per_axis = {}
     for axis in axes.names:
         per_axis[axis] = os.path.join(workdir, f'params_{axis}.yaml')
         with open(per_axis[axis], 'w', encoding='utf-8') as f:
             f.write(config_text(axes[axis]))
     extra = {node: dict(p) for node, p in extra.items()}
-    extra.setdefault('recorder', {})['axes'] = list(axes.names)
+    extra.setdefault('recorder', {})['axes'] = axes_parameter(axes.optional_modules())
     clock_machine = Machine.from_nested({'run': {'': axes.run.as_dict()}})
-    participants = [module_name(axis, p) for axis in axes.names for p in PARTICIPANTS]
     return write_params(clock_machine, os.path.join(workdir, 'params.yaml'), extra,
-                        participants), per_axis
+                        list(axes_participants(axes))), per_axis
+
+
+def axes_participants(axes) -> dict[str, tuple[str, str]]:
+    """A machine's participants (``y_axis/drive``) -> (their axis, their module).
+
+    Axis after axis, its hosts, then its optional modules' nodes.
+    """
+    from .model.axes import module_name
+    return {module_name(axis, m): (axis, m)
+            for axis, optional in axes.optional_modules().items()
+            for m in (*PARTICIPANTS, *optional)}
 
 
 def axis_host_args(per_axis: dict[str, str], axis: str) -> list[str]:
@@ -605,9 +616,8 @@ def run_axes_processes(axes, workdir: str, progress=None, sink=None, log_dir: st
         extra = recorder_params({}, os.path.join(workdir, BAG),
                                 os.path.join(log_dir, RECORDER_STATS))
         params, per_axis = write_axes_params(axes, workdir, extra)
-        from .model.axes import module_name
-        starts = {module_name(axis, p): (p, axis_host_args(per_axis, axis), None)
-                  for axis in axes.names for p in PARTICIPANTS}
+        starts = {name: (module, axis_host_args(per_axis, axis), None)
+                  for name, (axis, module) in axes_participants(axes).items()}
         starts.update({n: (n, ros_args(params, MACHINE_NAMESPACE), None)
                        for n in (system.CLOCK, *OBSERVERS)})
         return launch(starts, workdir, log_dir, axes.run.steps, progress, sink)
@@ -618,15 +628,14 @@ def run_axes_in_process(axes, workdir: str, progress=None, sink=None):
     if len(axes) == 1:
         axis = axes.names[0]
         return run_in_process(axes[axis], workdir, f'/{axis}', progress, sink=sink)
-    from .model.axes import module_name
     from .nodes.host import ModuleHost
     from .nodes.lockstep_clock import LockstepClock
     from .nodes.recorder import Recorder
     with stop_on_signals():
         params, per_axis = write_axes_params(
             axes, workdir, recorder_params({}, os.path.join(workdir, BAG)))
-        factories = {module_name(axis, p): functools.partial(
-            ModuleHost, p, cli_args=axis_host_args(per_axis, axis))
-            for axis in axes.names for p in PARTICIPANTS}
+        factories = {name: functools.partial(ModuleHost, module,
+                                             cli_args=axis_host_args(per_axis, axis))
+                     for name, (axis, module) in axes_participants(axes).items()}
         factories.update({system.CLOCK: LockstepClock, 'recorder': Recorder})
         return host_nodes(ros_args(params, MACHINE_NAMESPACE), factories, progress, sink)

@@ -123,3 +123,21 @@ def test_an_axis_with_a_cut_has_its_cut_in_its_namespace(tmp_path, assert_bit_id
     run = read_run(write_trace(trace, str(tmp_path / 'bag')))
     assert run.complete and '/y_axis/cutting_force' in run.topics
     assert_bit_identical(trace, run.trace)
+
+
+def test_each_axis_nodes_get_their_axis_in_one_wildcard_section(tmp_path):
+    # rcl applies a /x_axis/** section after /** and after every -p, so the nodes must not
+    # be handed the machine file: each axis's hosts get a file of one /** section (where
+    # -p wins, test/nodes/test_overrides.py), the clock every axis's hosts as participants.
+    import yaml
+
+    from axis_drive_ros import runner
+    from axis_drive_ros.model.machine import Machine
+    axes = Axes.load(XYZ)
+    params, per_axis = runner.write_axes_params(axes, str(tmp_path), {})
+    for axis, path in per_axis.items():
+        assert list(yaml.safe_load(Path(path).read_text())) == ['/**']
+        assert Machine.load(path) == axes[axis]
+    clock = yaml.safe_load(Path(params).read_text())['/**/lockstep_clock']['ros__parameters']
+    assert clock['participants'] == [module_name(a, m) for a in axes.names
+                                     for m in ('controller', 'drive', 'load')]

@@ -117,6 +117,19 @@ def machine_topics(axes: dict[str, tuple[str, ...]]) -> list[TopicSpec]:
                                    for spec in bag_topics(f'/{axis}', optional)[1:]]
 
 
+def axes_parameter(axes: dict[str, tuple[str, ...]]) -> list[str]:
+    """The recorder's ``axes`` parameter for :func:`machine_topics`'s ``axes``.
+
+    One string per axis: its name, then its optional modules, space-separated.
+    """
+    return [' '.join((axis, *optional)) for axis, optional in axes.items()]
+
+
+def parse_axes_parameter(entries) -> dict[str, tuple[str, ...]]:
+    """:func:`axes_parameter` read back ('' entries: none)."""
+    return {words[0]: tuple(words[1:]) for words in (e.split() for e in entries) if words}
+
+
 def normalize(type_name: str, package: str | None = None) -> str:
     """``pkg/Type``, ``pkg/msg/Type`` or (inside ``package``) ``Type`` -> ``pkg/msg/Type``."""
     parts = type_name.split('/')

@@ -32,12 +32,7 @@ def load_axes(args) -> Axes:
         overrides.append(f'controller.demand.profile={args.profile}')
     if getattr(args, 'duration', None) is not None:
         overrides.append(f'run.duration={args.duration!r}')
-    axes = axes.with_overrides(overrides) if overrides else axes
-    optional = [axis for axis, modules in axes.optional_modules().items() if modules]
-    if optional and len(axes) > 1 and args.mode != 'pure':
-        raise CliError(f'--machine: {optional[0]} has a cutting force profile: a machine of '
-                       'several axes with one runs in --mode pure only (so far)')
-    return axes
+    return axes.with_overrides(overrides) if overrides else axes
 
 
 def simulate_axes_in_mode(axes: Axes, mode: str, workdir: str, progress, sink):

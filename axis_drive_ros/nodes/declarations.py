@@ -81,6 +81,7 @@ RECORDER_PARAMETERS = (
                   'steps per MCAP chunk, flushed to disk when full [step]', 1, MAX_CHUNK_STEPS),
     NodeParameter('stats_file', '', 'JSON file for the stepping wall time and counts (optional)'),
     NodeParameter('axes', [''], "a machine's axes, each recorded in its namespace /<axis> "
-                  "(docs/axes.md); [''] for the one axis of the recorder's namespace"),
+                  '(docs/axes.md): its name, then its optional modules, space-separated; '
+                  "[''] for the one axis of the recorder's namespace"),
     PEER_TIMEOUT)
 """The recorder's own parameters besides the run settings."""

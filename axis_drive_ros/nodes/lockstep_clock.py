@@ -104,6 +104,13 @@ class LockstepClock(Node):
             lambda data, p=p, w=wires[LAST_TOPIC[p.rpartition('/')[2]]]:
             self.on_last_topic(p, w, data), LOCKSTEP_QOS)
             for p, topic in self.hosts.items()]
+        # Any other participant of a machine's axis (y_axis/cutting_force) reports on its
+        # axis's lockstep/done, naming itself without the axis.
+        self.axis_done_subs = [subscribe(
+            self, Header, f'/{axis}/{DONE_TOPIC}', lambda data, a=axis: self.on_done(data, a),
+            LOCKSTEP_QOS)
+            for axis in dict.fromkeys(p.rpartition('/')[0] for p in self.participants
+                                      if '/' in p and p not in self.hosts)]
         self.finished = Future()
         self.error: str | None = None
         self.k = 0
@@ -117,11 +124,12 @@ class LockstepClock(Node):
             self.pub.publish(data)
         self.ros_clock.publish(data)
 
-    def on_done(self, data: bytes) -> None:
+    def on_done(self, data: bytes, axis: str = '') -> None:
         try:
             participant, sec, nanosec = header_fields(data, self.done_forms)
         except ValueError:
             return
+        participant = f'{axis}/{participant}' if axis else participant
         if participant not in self.hosts:
             self.on_step(participant, sec, nanosec)
 

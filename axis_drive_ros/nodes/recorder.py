@@ -34,7 +34,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
 
-from ..bag.definitions import bag_topics, machine_topics
+from ..bag.definitions import bag_topics, machine_topics, parse_axes_parameter
 from ..bag.messages import clock_message
 from ..bag.writer import (
     COMPLETE,
@@ -108,8 +108,8 @@ class Recorder(Node):
         chunk_steps = int(self.get_parameter('chunk_steps').value)
         output = str(self.get_parameter('output').value) or default_output()
         self.stats_file = str(self.get_parameter('stats_file').value)
-        axes = [a for a in self.get_parameter('axes').value if a]
-        self.specs = (machine_topics(dict.fromkeys(axes, ())) if axes else
+        axes = parse_axes_parameter(self.get_parameter('axes').value)
+        self.specs = (machine_topics(axes) if axes else
                       bag_topics(self.get_namespace(), machine.optional_modules()))
         self.bag = BagWriter(output, self.specs, self.dt_ns, self.final_step, compression,
                              chunk_steps)

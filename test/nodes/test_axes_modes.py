@@ -1,6 +1,9 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""A machine of three axes in every mode: one clock, one bag, processes == in-process == pure."""
+"""A machine of three axes in every mode: one clock, one bag, processes == in-process == pure.
+
+Its Y axis has a cut: an optional module's node in an axis's namespace.
+"""
 
 import sys
 from pathlib import Path
@@ -16,9 +19,15 @@ from signals_of import signals  # noqa: E402
 XYZ = str(Path(__file__).parents[2] / 'config' / 'xyz.yaml')
 
 
+CUT_ON_Y = ['y_axis.cutting_force.cutting.profile=step', 'y_axis.cutting_force.cutting.force=200',
+            'y_axis.cutting_force.cutting.start_time=0.01']
+"""An optional module on one axis: its node a participant in that axis's namespace."""
+
+
 def test_three_axes_give_the_same_bits_in_every_mode(tmp_path, assert_bit_identical):
-    axes = Axes.load(XYZ).with_overrides(['run.duration=0.05'])
+    axes = Axes.load(XYZ).with_overrides(['run.duration=0.05', *CUT_ON_Y])
     pure = simulate_axes(axes)
+    assert np.count_nonzero(pure['y_axis/load.force_cutting']) > 30
     (tmp_path / 'p').mkdir()
     (tmp_path / 'i').mkdir()
     procs = runner.run_axes_processes(axes, str(tmp_path / 'p'))
