@@ -514,6 +514,7 @@ class BatchScheduler:
                                   for m, upd, x, src in zip(modules, updates, states,
                                                             self.plan)]
                 sink(self._trace(buffers, wanted, first, stop, states))
+                buffers = None   # freed before the next chunk's are made
                 first = stop
 
     def _recorded(self, record):

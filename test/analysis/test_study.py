@@ -21,6 +21,7 @@ import pytest
 
 from axis_drive_ros import cli
 from axis_drive_ros.analysis import study
+from axis_drive_ros.analysis.metrics import SIGNALS, BatchMetrics
 from axis_drive_ros.model.machine import Machine
 
 TIMING = ('wall_time_s', 'real_time_factor', 'total_wall_time_s', 'mode')
@@ -358,3 +359,23 @@ def test_the_checked_sets_machine_is_the_one_set_gives(values):
     # must be the machine --set gives (machine_for: the YAML text round trip).
     base = Machine.default().with_overrides(['load.coupling.ratio=2.0'])
     assert study.checked_machine(base, values) == study.machine_for(base, values)
+
+
+def test_a_batch_holds_one_chunk_of_the_metrics_signals_at_a_time(monkeypatch):
+    # What a batched study holds of its runs: the chunk its metrics take, of the metrics'
+    # signals only and at most CHUNK_VALUES values whatever the runs' length.
+    monkeypatch.setattr(study, 'CHUNK_VALUES', 4 * len(SIGNALS) * 150)
+    seen = []
+    real = BatchMetrics.add
+
+    def add(self, chunk):
+        seen.append({name: a.shape for m, names in chunk.outputs.items()
+                     for name, a in ((f'{m}.{n}', a) for n, a in names.items())})
+        real(self, chunk)
+    monkeypatch.setattr(BatchMetrics, 'add', add)
+    sets = [{'load.slide.mass': m} for m in (220.0, 310.0, 480.0, 390.0)]
+    rows = study.run_batch(Machine.default().with_overrides(['run.duration=0.7']), sets)
+    assert [r['steps'] for r in rows] == [700] * 4
+    assert [set(shapes) for shapes in seen] == [set(SIGNALS)] * 5
+    assert [{shape for shape in shapes.values()} for shapes in seen] == [
+        {(4, 150)}] * 4 + [{(4, 101)}]
