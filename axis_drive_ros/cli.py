@@ -292,6 +292,7 @@ def cmd_run_machine(args) -> int:
         metrics = {'axes': digest.result(stepping or wall), 'total_wall_time_s': wall,
                    'mode': args.mode}
         write_run_files(staging, metrics, config)
+        copy_program(axes[axes.names[0]], staging)
         for axis, view in digest.views().items():
             plot_response(view, os.path.join(staging, f'response_{axis}.png'),
                           f'{axis}: {demand_title(axes[axis])}, {args.mode} mode')
@@ -307,8 +308,9 @@ def cmd_run_machine(args) -> int:
         timing = next(iter(metrics['axes'].values()))   # one clock: the same for every axis
         print_metrics([*((f'{axis}.{key}', m.get(key)) for axis, m in metrics['axes'].items()
                          for key in SUMMARY), *((key, timing.get(key)) for key in RUN_TIMING)])
+        program = ',program.nc' if args.program else ''
         print(f'written: {os.path.abspath(args.out)}/'
-              '{metrics.json,response_<axis>.png,config.yaml,bag/}')
+              f'{{metrics.json,response_<axis>.png,config.yaml{program},bag/}}')
     return 0
 
 
@@ -559,6 +561,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_import(sub)
     from .commands.gcode import add_gcode_check
     add_gcode_check(sub)
+    from .commands.circle import add_circle
+    add_circle(sub)
     from .commands.study import add_study
     add_study(sub)
 

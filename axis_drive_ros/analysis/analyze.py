@@ -347,29 +347,57 @@ def write_plots(view, out: str, title: str, names=PLOTS) -> tuple[str, ...]:
     return paths
 
 
-def run_machine(config: str) -> Machine:
-    """The machine of a run's ``config``, its program the run's copy beside it if there is one.
+def run_document(config: str):
+    """The document of a run's ``config``, its program the run's copy beside it.
+
+    None if there is no copy (or the file is not YAML: its loader then says why).
 
     The copy (``program.nc``, :data:`~..model.interpolator.RUN_PROGRAM`) is what ran; the
     file the config names may have changed or gone since.
     """
     from ..model import yamlfile
     from ..model.interpolator import RUN_PROGRAM
-    from ..model.machine import parse_parameter_file
     copy = os.path.join(os.path.dirname(config), RUN_PROGRAM)
     if not os.path.isfile(copy):
-        return Machine.load(config)
+        return None
     try:
         with open(config, encoding='utf-8') as f:
-            nested = parse_parameter_file(yamlfile.load(yamlfile.read_text(f)))
-        nested.setdefault('interpolator', {}).setdefault('program', {})['file'] = copy
-        return Machine.from_nested(nested)
+            doc = yamlfile.load(yamlfile.read_text(f))
+    except Exception:  # noqa: BLE001 - the loader names whatever is wrong with the file
+        return None
+    for block in doc.values() if isinstance(doc, dict) else ():
+        params = block.get('ros__parameters') if isinstance(block, dict) else None
+        program = params.get('program') if isinstance(params, dict) else None
+        if isinstance(program, dict):
+            program['file'] = copy
+    return doc
+
+
+def run_machine(config: str) -> Machine:
+    """The machine of a run's ``config`` (:func:`run_document`)."""
+    from ..model.machine import parse_parameter_file
+    doc = run_document(config)
+    try:
+        return Machine.from_nested(parse_parameter_file(doc)) if doc else Machine.load(config)
     except Exception:  # noqa: BLE001 - Machine.load names whatever is wrong with the file
         return Machine.load(config)
 
 
-def program_contour(where: Located, machine) -> tuple[dict, str]:
-    """Contour metrics of a program's run and its ``path.png`` (:mod:`.contour_run`)."""
+def run_axes(config: str) -> Axes:
+    """The machine of several axes of a run's ``config`` (:func:`run_document`)."""
+    doc = run_document(config)
+    try:
+        return Axes.from_document(doc) if doc else Axes.load(config)
+    except Exception:  # noqa: BLE001 - Axes.load names whatever is wrong with the file
+        return Axes.load(config)
+
+
+def program_contour(where: Located, program, axis_paths) -> tuple[dict, str]:
+    """Contour metrics of a program's run and its ``path.png`` (:mod:`.contour_run`).
+
+    ``program``: the run's ``interpolator.program`` parameters; ``axis_paths(trace)``:
+    program letter -> (demand, actual position) of each axis of the run's Trace.
+    """
     from .contour_run import (
         ProgramMissing,
         axis_columns,
@@ -378,19 +406,22 @@ def program_contour(where: Located, machine) -> tuple[dict, str]:
         run_program,
     )
     try:
-        name, segments = run_program(os.path.dirname(where.config),   # a program: a config
-                                     machine['interpolator.program'].file)
+        name, segments = run_program(os.path.dirname(where.config), program.file)
     except ProgramMissing as err:
         raise AnalysisError(str(err)) from None
-    trace = read_bag(where.bag).trace
-    letters = machine['interpolator.program'].axis
-    demand, actual = axis_columns(letters, {letters: (trace['controller.demand_position'],
-                                                      trace['load.slide_position'])})
+    paths = axis_paths(read_bag(where.bag).trace)
+    letters = ''.join(a for a in program.machine_axes if a in paths)
+    demand, actual = axis_columns(letters, paths)
     path = os.path.join(where.out, 'path.png')
     metrics = contour_metrics(segments, demand, actual, letters)
     metrics['magnification'] = plot_path(segments, actual, path,
                                          f'{os.path.basename(name)}, {where.name}')
     return metrics, path
+
+
+def demand_and_slide(trace) -> tuple:
+    """An axis's demand and slide positions in its run's Trace (m)."""
+    return trace['controller.demand_position'], trace['load.slide_position']
 
 
 def digest_bag(bag: str, machine) -> tuple[RunDigest, object]:
@@ -435,7 +466,10 @@ def analyze(path: str, out: str | None = None, config: str | None = None) -> Ana
     program = machine['interpolator.program'].file
 
     def path_plot() -> tuple[str, ...]:
-        metrics['contour'], plot = program_contour(where, machine)
+        letter = machine['interpolator.program'].axis
+        metrics['contour'], plot = program_contour(
+            where, machine['interpolator.program'],
+            lambda trace: {letter: demand_and_slide(trace)})
         return (plot,)
     plots = write_plot_files(where.out, {'': (digest.view, title)},
                              ('path.png',) if program else (), path_plot if program else None)
@@ -478,14 +512,22 @@ def analyze_axes(where: Located, names) -> Analysis:
     The machine is the run's machine file (config.yaml), else every axis of the bag
     (``names``) the default machine.
     """
-    axes = Axes.load(where.config) if where.config else Axes.from_nested({}, dict.fromkeys(
+    axes = run_axes(where.config) if where.config else Axes.from_nested({}, dict.fromkeys(
         names, {}))
     digest = AxesDigest(axes, bag_rows(where.bag))
     run = read_bag(where.bag, digest.add)
     metrics = {'axes': digest.result(), 'complete': bool(run.complete)}
     views = {f'_{axis}': (view, f'{axis}: {axes[axis]["controller.demand"].profile} demand, '
                                 f'{where.name}') for axis, view in digest.views().items()}
-    plots = write_plot_files(where.out, views)
+    program = axes[axes.names[0]]['interpolator.program']
+
+    def path_plot() -> tuple[str, ...]:
+        metrics['contour'], plot = program_contour(where, program, lambda trace: {
+            axes[axis]['interpolator.program'].axis: demand_and_slide(axis_trace(trace, axis))
+            for axis in axes.names})
+        return (plot,)
+    plots = write_plot_files(where.out, views, ('path.png',) if program.file else (),
+                             path_plot if program.file else None)
     warnings = [f'{axis}: {w}' for axis, m in metrics['axes'].items()
                 if (w := following_warning(m, axes[axis]))]
     return Analysis(metrics, bool(run.complete), run.problem, where.out, plots, where.config,

@@ -9,15 +9,14 @@ itself is ``cli.cmd_run_machine``.
 from __future__ import annotations
 
 from ..model.axes import Axes
-from .common import CliError, RunError, Terminated, own_parameters
+from .common import PROGRAM_SETTLE_S, CliError, RunError, Terminated, own_parameters
+from .gcode import check_program, program_axes
 
 PER_AXIS = ('each axis has its namespace and parameters in the machine file; '
             '--set AXIS.SECTION.KEY=VALUE')
 REFUSED_WITH_MACHINE = {'config': ('--config', PER_AXIS), 'namespace': ('--namespace', PER_AXIS),
                         'participant': ('--participant', PER_AXIS),
-                        'ros_param': ('--ros-param', PER_AXIS),
-                        'program': ('--program', 'not yet: a machine without a program follows '
-                                                 "each axis's controller.demand")}
+                        'ros_param': ('--ros-param', PER_AXIS)}
 """Options of ``run`` a machine's run does not take, and why."""
 
 
@@ -26,13 +25,20 @@ def load_axes(args) -> Axes:
     for dest, (option, why) in REFUSED_WITH_MACHINE.items():
         if getattr(args, dest, None):
             raise CliError(f'{option}: not with --machine ({why})')
+    check_program(args)
     axes = Axes.load(args.machine, own_parameters)
     overrides = list(args.set or [])
     if getattr(args, 'profile', None):
         overrides.append(f'controller.demand.profile={args.profile}')
     if getattr(args, 'duration', None) is not None:
         overrides.append(f'run.duration={args.duration!r}')
-    return axes.with_overrides(overrides) if overrides else axes
+    axes = axes.with_overrides(overrides) if overrides else axes
+    if getattr(args, 'program', None):
+        axes = program_axes(axes, args.program)
+        if getattr(args, 'duration', None) is None:
+            duration = axes[axes.names[0]].build('interpolator').duration + PROGRAM_SETTLE_S
+            axes = axes.with_overrides([f'run.duration={duration!r}'])
+    return axes
 
 
 def simulate_axes_in_mode(axes: Axes, mode: str, workdir: str, progress, sink):

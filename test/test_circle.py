@@ -1,0 +1,98 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""``axis-sim circle`` (issue 14, item 3): the ISO 230-4 test against closed forms.
+
+Friction off (slideway, support bearings and screw preload drag: the loops' linear regime)
+and low gains (Kv = 3-4 1/s), each axis follows its sinusoid through very nearly the
+first-order loop Kv / (s + Kv): the velocity loop's lag T (about 1.6 ms) shortens the
+radius loss by about 2 T Kv relative (1.3 % at Kv = 4, 9 % at the default 28.8 1/s), so
+the first-order closed forms hold within 2 % only at such gains (docs/gcode.md).  The Kv
+the closed forms take is set here, through the potentiometer A = 2 pi K_tach Kv / (G2 G3 N).
+"""
+
+import json
+import math
+
+import pytest
+
+from axis_drive_ros.analysis.contour import first_order_circle
+from axis_drive_ros.cli import main
+from axis_drive_ros.model.machine import Machine
+
+RADIUS, FEED = 0.005, 0.01
+FRICTION_OFF = ['load.slide.variable_friction=false', 'load.bearings.enabled=false',
+                'load.ballscrew.preload_drag=0']
+
+
+def pot_for(kv: float) -> float:
+    """The potentiometer setting A of a position gain ``kv`` (1/s), by hand from eq. 1."""
+    m = Machine.default()
+    pc = m['controller.position_controller']
+    return (2 * math.pi * m['drive.tachometer'].gain * kv
+            / (pc.dac_gain * pc.dac_scaling * m['drive.encoder'].counts_per_rev))
+
+
+def circle(out, kv_x, kv_y, sets=FRICTION_OFF, radius=RADIUS, feed=FEED, overrun=180):
+    args = ['circle', '--radius', repr(radius), '--feed', repr(feed), '--ccw', '--overrun',
+            repr(overrun), '--out', str(out), '--quiet',
+            '--set', f'x_axis.controller.position_controller.pot_setting={pot_for(kv_x)!r}',
+            '--set', f'y_axis.controller.position_controller.pot_setting={pot_for(kv_y)!r}']
+    for s in sets:
+        args += ['--set', s]
+    assert main(args) == 0
+    with open(out / 'metrics.json', encoding='utf-8') as f:
+        return json.load(f)['directions']['ccw']
+
+
+@pytest.fixture(scope='module')
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp('circle')
+    return root, {name: circle(root / name, *kv) for name, kv in
+                  (('equal', (4.0, 4.0)), ('y_lags', (4.0, 3.0)), ('x_lags', (3.0, 4.0)))}
+
+
+def test_equal_loops_lose_the_first_order_radius(runs):
+    root, metrics = runs
+    m = metrics['equal']
+    kv = 4.0
+    expected = RADIUS * (1 - 1 / math.sqrt(1 + (FEED / (RADIUS * kv)) ** 2))   # 528 um
+    assert m['radius_loss'] == pytest.approx(expected, rel=0.02)   # measured 1.2 % short
+    assert m['kv_x'] == pytest.approx(kv, rel=1e-9)
+    # Equal loops make a circle: G and the ellipse are small beside the loss (G: 6 um, the
+    # lead-in's transient, 6.3 time constants old at 0 deg, where the measured circle starts).
+    assert m['circular_deviation'] < 0.02 * expected
+    assert m['ellipse']['major'] - m['ellipse']['minor'] < 0.01 * expected
+    assert (root / 'equal' / 'circle.png').stat().st_size > 10_000
+    assert (root / 'equal' / 'circle_ccw.nc').read_text().count('G3') == 3
+
+
+@pytest.mark.parametrize('case, kv_x, kv_y, quadrant', [
+    ('y_lags', 4.0, 3.0, (90.0, 180.0)), ('x_lags', 3.0, 4.0, (0.0, 90.0))])
+def test_mismatched_gains_make_the_predicted_ellipse(runs, case, kv_x, kv_y, quadrant):
+    m = runs[1][case]
+    predicted = first_order_circle(RADIUS, FEED, kv_x, kv_y)
+    # The lagging axis tilts the major axis towards 135 deg (Y lags) or 45 deg (X lags);
+    # at w/Kv = 0.5-0.67 the lags themselves turn it 15 deg further (ccw): 150 and 60 deg.
+    assert quadrant[0] < m['ellipse']['angle_deg'] < quadrant[1]
+    assert m['ellipse']['angle_deg'] == pytest.approx(predicted['angle_deg'], abs=1.0)
+    size = m['ellipse']['major'] - m['ellipse']['minor']               # 620 um predicted
+    assert size == pytest.approx(predicted['major'] - predicted['minor'], rel=0.02)
+    assert m['ellipse']['minor'] == pytest.approx(predicted['minor'], rel=0.005)
+
+
+def test_slideway_friction_makes_outward_spikes_at_the_quadrants(runs):
+    root, metrics = runs
+    friction = circle(root / 'friction', 4.0, 4.0, sets=(), overrun=90)
+    for angle in ('0', '90', '180', '270'):
+        assert friction['reversal_spikes'][angle] > 4e-6        # an axis stuck: outward, 6-7 um
+    for angle in ('90', '180', '270'):   # (at 0 deg, the lead-in's transient: 0.9 um)
+        assert abs(metrics['equal']['reversal_spikes'][angle]) < 0.1e-6
+
+
+def test_an_earlier_output_is_not_replaced_without_force(runs, capsys):
+    root, _ = runs
+    before = (root / 'equal' / 'metrics.json').read_bytes()
+    assert main(['circle', '--radius', '0.01', '--feed', '0.01', '--out',
+                 str(root / 'equal')]) == 2
+    assert (root / 'equal' / 'metrics.json').read_bytes() == before
+    assert capsys.readouterr().err.count('\n') == 1

@@ -1,0 +1,83 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""A part program on a machine of several axes (issue 14, items 2 and 4): the jerk-limited
+corner within every axis's limits, as the bag holds the demand (read with rosbags), and
+``analyze``'s contour metrics against distances to the programmed path by hand."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from axis_drive_ros.cli import main
+from axis_drive_ros.model.interpolator import AxisLimits
+
+sys.path.insert(0, str(Path(__file__).parent / 'data'))
+from signals_of import signals  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+# A sharp 90 deg corner, then a half circle entered at a change of curvature.
+PROGRAM = 'G21 G90\nG1 X6 F3000\nG1 Y4\nG3 X2 Y4 R2\n'
+LIMITS = AxisLimits()          # every axis's: the defaults
+DT = 1e-3
+
+
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    root = tmp_path_factory.mktemp('contour')
+    (root / 'corner.nc').write_text(PROGRAM, encoding='utf-8')
+    out = root / 'run'
+    assert main(['run', '--mode', 'pure', '--machine', str(ROOT / 'config' / 'xyz.yaml'),
+                 '--program', str(root / 'corner.nc'), '--out', str(out), '--quiet']) == 0
+    return out, signals(str(out / 'bag'))
+
+
+@pytest.mark.parametrize('axis', ['x_axis', 'y_axis', 'z_axis'])
+def test_no_axis_exceeds_its_limits_through_the_corner(run, axis):
+    _, bag = run
+    _, position = bag[f'/{axis}/demand:demand_position']
+    _, velocity = bag[f'/{axis}/demand:demand_velocity']
+    _, acceleration = bag[f'/{axis}/demand:demand_acceleration']
+    margin = 1.0 + 1e-6   # float rounding only
+    assert np.abs(velocity).max() <= LIMITS.velocity * margin
+    assert np.abs(acceleration).max() <= LIMITS.acceleration * margin
+    assert np.abs(np.diff(position, 2)).max() / DT ** 2 <= LIMITS.acceleration * margin
+    assert np.abs(np.diff(position, 3)).max() / DT ** 3 <= LIMITS.jerk * margin
+    assert np.abs(np.diff(acceleration)).max() / DT <= LIMITS.jerk * margin
+    if axis != 'z_axis':      # X and Y moved, at their limits' scale
+        assert np.abs(acceleration).max() > 0.5 * LIMITS.acceleration
+    else:
+        assert not np.any(position)
+
+
+def by_hand_distance(x, y) -> np.ndarray:
+    """Distance of each point to the program's path: two lines and a half circle (m)."""
+    to_x_line = np.hypot(x - np.clip(x, 0.0, 6e-3), y)
+    to_y_line = np.hypot(x - 6e-3, y - np.clip(y, 0.0, 4e-3))
+    rel_x, rel_y = x - 4e-3, y - 4e-3
+    on_arc = rel_y >= 0.0                       # the upper half, from (6, 4) to (2, 4) mm
+    to_arc = np.where(on_arc, np.abs(np.hypot(rel_x, rel_y) - 2e-3),
+                      np.minimum(np.hypot(x - 6e-3, rel_y), np.hypot(x - 2e-3, rel_y)))
+    return np.minimum(np.minimum(to_x_line, to_y_line), to_arc)
+
+
+def test_analyze_gives_the_contour_error_and_each_axis_following_error(run, capsys):
+    out, bag = run
+    assert main(['analyze', str(out), '--json']) == 0
+    contour = json.loads(capsys.readouterr().out)['contour']
+    x = bag['/x_axis/load/torques:slide_position'][1]
+    y = bag['/y_axis/load/torques:slide_position'][1]
+    distance = by_hand_distance(x, y)
+    assert contour['contour_error_max_m'] == pytest.approx(distance.max(), rel=1e-9)
+    assert contour['contour_error_rms_m'] == pytest.approx(np.sqrt(np.mean(distance ** 2)),
+                                                           rel=1e-9)
+    assert distance.max() > 1e-6                # the arc's radius loss: not nothing
+    for axis, letter in (('x_axis', 'x'), ('y_axis', 'y')):
+        error = (bag[f'/{axis}/demand:demand_position'][1]
+                 - bag[f'/{axis}/load/torques:slide_position'][1])
+        assert contour['following_error'][letter]['max_abs_m'] == pytest.approx(
+            np.abs(error).max(), rel=1e-12)
+    assert [c['line'] for c in contour['corners']] == [3]    # the arc enters tangentially
+    assert (out / 'path.png').stat().st_size > 10_000
