@@ -385,7 +385,8 @@ class DaskEngine:
         Instead, the scheduler of an existing cluster (``tcp://host:8786``); its workers
         need this package installed, at the same version.
     batch_size : int, optional
-        Sets per task (default: four tasks per worker thread, at most 100 sets each).
+        Sets per task (default: two tasks per worker thread, at most BATCH_SETS sets
+        each: the batch scheduler's cost per set falls with the batch's size).
     """
 
     connect_timeout = '10s'
@@ -423,7 +424,7 @@ class DaskEngine:
             else:
                 client = stack.enter_context(Client(self._cluster(stack)))
             threads = max(1, sum(client.nthreads().values()))
-            size = self.batch_size or min(100, max(1, math.ceil(len(sets) / (4 * threads))))
+            size = self.batch_size or min(BATCH_SETS, max(1, math.ceil(len(sets) / (2 * threads))))
             shared = client.scatter(base, broadcast=True)
             futures = [client.submit(run_batch, shared, list(batch), pure=False)
                        for batch in batches(sets, size)]
