@@ -53,8 +53,8 @@ def test_axis_sections_over_the_shared_default_and_set_over_both(tmp_path):
     assert axes.names == ('a_axis', 'b_axis')
     assert [axes[a]['load.slide'].mass for a in axes.names] == [250.0, 120.0]
     assert axes['b_axis'].run.duration == 0.1
-    one = axes.with_overrides(['b_axis.load.slide.mass=99'])
-    assert [one[a]['load.slide'].mass for a in axes.names] == [250.0, 99.0]
+    one = axes.with_overrides(['b_axis.load.slide.mass=99', 'load.slide.mass=98'])
+    assert [one[a]['load.slide'].mass for a in axes.names] == [98.0, 99.0]   # the axis's last
     every = axes.with_overrides(['load.slide.mass=77'])
     assert [every[a]['load.slide'].mass for a in axes.names] == [77.0, 77.0]
 
@@ -64,6 +64,9 @@ def test_axis_sections_over_the_shared_default_and_set_over_both(tmp_path):
     ('/x_axis/**:\n  ros__parameters:\n    run: {duration: 0.1}\n', 'run settings'),
     ('/x_axis/**:\n  ros__parameters:\n    slide: {mass: -3.0}\n',
      'x_axis.load.slide.mass = -3.0'),
+    ('/x_axis/**:\n  ros__parameters:\n    slidee: {mass: 3.0}\n',
+     "x_axis.slidee = '...': unknown component; did you mean 'slide'"),
+    ('/X_axis/**:\n  ros__parameters: {}\n', r'/X_axis/\*\*: not an axis section'),
 ])
 def test_a_bad_machine_file_is_one_line_naming_it(tmp_path, text, message):
     path = tmp_path / 'm.yaml'
@@ -71,6 +74,17 @@ def test_a_bad_machine_file_is_one_line_naming_it(tmp_path, text, message):
     with pytest.raises(ConfigError, match=message) as err:
         Axes.load(str(path))
     assert str(path) in str(err.value) and '\n' not in str(err.value)
+
+
+@pytest.mark.parametrize('assignment, message', [
+    ('w_axis.load.slide.mass=3', "unknown axis or section 'w_axis'; did you mean 'z_axis'"),
+    ('y_axis.load.slide.mass=-3', r'y_axis\.load\.slide\.mass = -3\.0: out of range'),
+    ('load.slide.mass=-3', r'^load\.slide\.mass = -3\.0: out of range'),
+    ('y_axis.run.duration=2', "the run settings are the machine's"),
+])
+def test_a_bad_set_is_one_line_naming_it(assignment, message):
+    with pytest.raises(ValueError, match=message):
+        Axes.load(XYZ).with_overrides([assignment])
 
 
 def test_run_machine_pure_records_every_axis_in_one_bag(tmp_path, xyz):

@@ -40,7 +40,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from .machine import (
+    COMPONENT_SECTION,
     RUN,
+    SECTIONS,
     ConfigError,
     Machine,
     RunParams,
@@ -49,7 +51,7 @@ from .machine import (
     read_document,
 )
 from .modules import Module
-from .params import ParameterError
+from .params import ParameterError, unknown_key_hint
 from .scheduler import LockstepScheduler, Trace
 from .system import WIRING
 
@@ -160,7 +162,15 @@ class Axes:
         for key, block in doc.items():
             match = AXIS_SECTION.fullmatch(str(key))
             if match:
-                own[match.group(1)] = parse_parameter_file({'/**': block}, node_parameters)
+                try:
+                    own[match.group(1)] = parse_parameter_file({'/**': block}, node_parameters)
+                except ParameterError as err:
+                    raise err.prefixed(match.group(1)) from None
+                except ConfigError as err:
+                    raise ConfigError(f'{key}: {err}') from None
+            elif str(key).endswith('/**') and str(key).count('/') == 2:
+                raise ConfigError(f'{key}: not an axis section: an axis is named by lower-case '
+                                  'letters, digits and _, starting with a letter (/x_axis/**)')
         shared = parse_parameter_file({k: v for k, v in doc.items()
                                        if not AXIS_SECTION.fullmatch(str(k))}, node_parameters)
         return cls.from_nested(shared, own)
@@ -181,19 +191,26 @@ class Axes:
         return next(iter(self.machines.values())).run
 
     def with_overrides(self, assignments: list[str]) -> 'Axes':
-        """``--set``: ``KEY=VALUE`` on every axis, ``AXIS.KEY=VALUE`` on that one.
+        """``--set``: ``KEY=VALUE`` on every axis, ``AXIS.KEY=VALUE`` on that one (after).
 
-        A refused value is named with its axis (``y_axis.load.slide.mass = ...``).
+        A refused value of one axis's is named with its axis (``y_axis.load.slide.mass``).
         """
-        sets: dict[str, list[str]] = {axis: [] for axis in self.names}
+        every, own = [], {axis: [] for axis in self.names}
         for text in assignments:
             first, dot, rest = text.partition('.')
-            for axis in ([first] if first in self.machines and dot else self.names):
-                sets[axis].append(rest if axis == first else text)
+            if first in self.machines and dot:
+                own[first].append(rest)
+            elif first in (*SECTIONS, *COMPONENT_SECTION):
+                every.append(text)
+            else:
+                raise ParameterError(text.partition('=')[0], text.partition('=')[2],
+                                     unknown_key_hint(first, (*self.names, *SECTIONS)).replace(
+                                         'parameter', f'axis or section {first!r}'))
         machines = {}
         for axis, machine in self.machines.items():
+            machine = machine.with_overrides(every) if every else machine
             try:
-                machines[axis] = machine.with_overrides(sets[axis]) if sets[axis] else machine
+                machines[axis] = machine.with_overrides(own[axis]) if own[axis] else machine
             except ParameterError as err:
                 raise err.prefixed(axis) from None
         if len({m.run for m in machines.values()}) > 1:
