@@ -9,7 +9,7 @@ section per axis (``/x_axis/**``, ``/y_axis/**``, ...), in the order the axes ar
 stepped and recorded, holds what that axis has of its own: components (``slide``,
 ``position_controller``, ...) in the same form as under ``/**``.  The run settings are
 the machine's (one clock): an axis section has none.  ``--set KEY=VALUE`` sets
-``KEY`` on every axis, ``--set AXIS.KEY=VALUE`` on one; either beats the file.
+``KEY`` on every axis, ``--set AXIS.KEY=VALUE`` on one (after those); either beats the file.
 
 Why not hand the file to the nodes as it is: rcl applies a ``/x_axis/**`` section after
 ``/**`` and after every ``-p NAME:=VALUE`` (``-p`` is filed under ``/**``), so a value of
