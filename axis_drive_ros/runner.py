@@ -554,14 +554,19 @@ MACHINE_NAMESPACE = '/'
 ``/lockstep/...``, and every axis's hosts are remapped to them: one clock for all axes."""
 
 
-def axis_remaps() -> list[str]:
-    """ROS arguments remapping an axis node's grant and stop topics to the machine's clock's.
+def axis_remappings() -> list[tuple[str, str]]:
+    """An axis node's grant and stop topics -> the machine's clock's.
 
     An optional module's node reports its steps on its axis's own ``lockstep/done``: the
     clock hears each axis's there (its report names the node, not the axis).
     """
-    return [arg for topic in (topics.STEP_TOPIC, topics.STOP_TOPIC)
-            for arg in ('-r', f'{topic}:={MACHINE_NAMESPACE}{topic}')]
+    return [(topic, f'{MACHINE_NAMESPACE}{topic}') for topic in (topics.STEP_TOPIC,
+                                                                 topics.STOP_TOPIC)]
+
+
+def axis_remaps() -> list[str]:
+    """:func:`axis_remappings` as ROS arguments."""
+    return [arg for old, new in axis_remappings() for arg in ('-r', f'{old}:={new}')]
 
 
 def write_axes_params(axes, workdir: str, extra: dict) -> tuple[str, dict[str, str]]:
@@ -639,3 +644,20 @@ def run_axes_in_process(axes, workdir: str, progress=None, sink=None):
                      for name, (axis, module) in axes_participants(axes).items()}
         factories.update({system.CLOCK: LockstepClock, 'recorder': Recorder})
         return host_nodes(ros_args(params, MACHINE_NAMESPACE), factories, progress, sink)
+
+
+class NodeFailed(RuntimeError):
+    """A node of a launched axis (``ros2 launch``) ended with an error."""
+
+
+def stop_on_failure(event, context):
+    """The launch files' handler of a node's exit: on an error, shut the launch down.
+
+    Launch's own ``Shutdown`` action ends ``ros2 launch`` with status 0; an error raised by
+    an event handler shuts the launched system down and makes it return 1 (launch_service's
+    run loop), so that is what a failed node does.  Exits during a shutdown already under
+    way (Ctrl-C, another node's failure) are not failures of their own.
+    """
+    if event.returncode != 0 and not context.is_shutdown:
+        raise NodeFailed(f'{event.process_name} exited with status {event.returncode}: '
+                         'shutting the axis down')

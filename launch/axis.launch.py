@@ -21,26 +21,9 @@ from launch_ros.actions import Node
 
 from axis_drive_ros.nodes.recorder import default_output
 from axis_drive_ros.model.system import OPTIONAL_NODES
-from axis_drive_ros.runner import run_nodes
+from axis_drive_ros.runner import NodeFailed, run_nodes, stop_on_failure  # noqa: F401
 
 PACKAGE = 'axis_drive_ros'
-
-
-class NodeFailed(RuntimeError):
-    """A node of the axis ended with an error."""
-
-
-def stop_on_failure(event, context):
-    """On a node's exit with an error: shut the launch down, with a non-zero status.
-
-    Launch's own ``Shutdown`` action ends ``ros2 launch`` with status 0; an error raised by
-    an event handler shuts the launched system down and makes it return 1 (launch_service's
-    run loop), so that is what a failed node does.  Exits during a shutdown already under
-    way (Ctrl-C, another node's failure) are not failures of their own.
-    """
-    if event.returncode != 0 and not context.is_shutdown:
-        raise NodeFailed(f'{event.process_name} exited with status {event.returncode}: '
-                         'shutting the axis down')
 
 
 def axis_node(name: str, params_file, namespace, bag) -> Node:

@@ -97,3 +97,61 @@ def test_a_node_ending_with_an_error_ends_the_launch(launch_file, returncode, sh
             stop(event, context)
     else:
         assert stop(event, context) is None
+
+
+class Configuration:
+    """LaunchConfiguration's stand-in for an OpaqueFunction: its value from the context."""
+
+    def __init__(self, name):
+        self.name = name
+
+    def perform(self, context):
+        return context[self.name]
+
+
+def test_machine_launch_starts_every_axis_nodes_in_its_namespace_on_one_clock(monkeypatch,
+                                                                              tmp_path):
+    import yaml
+
+    import axis_drive_ros.nodes.recorder  # noqa: F401  (imported with the real ament index)
+    from axis_drive_ros.model.axes import Axes
+    modules = {
+        'launch': types.SimpleNamespace(LaunchDescription=lambda actions: list(actions)),
+        'launch.actions': types.SimpleNamespace(DeclareLaunchArgument=Action,
+                                                RegisterEventHandler=Action,
+                                                OpaqueFunction=Action),
+        'launch.event_handlers': types.SimpleNamespace(OnProcessExit=Action),
+        'launch.substitutions': types.SimpleNamespace(LaunchConfiguration=Configuration),
+        'launch_ros.actions': types.SimpleNamespace(Node=Action),
+        'ament_index_python.packages': types.SimpleNamespace(
+            get_package_share_directory=lambda p: f'/opt/share/{p}'),
+    }
+    for name, module in modules.items():
+        monkeypatch.setitem(sys.modules, name, module)
+    monkeypatch.setenv('TMPDIR', str(tmp_path))   # where it writes the parameters files
+    namespace = {}
+    with open('launch/machine.launch.py', encoding='utf-8') as f:
+        exec(compile(f.read(), 'machine.launch.py', 'exec'), namespace)
+    actions = namespace['generate_launch_description']()
+    args = {a.args[0]: a.kwargs['default_value'] for a in actions if a.args}
+    assert args['machine'] == '/opt/share/axis_drive_ros/config/xyz.yaml'
+    opaque = next(a for a in actions if 'function' in a.kwargs)
+    launched = opaque.kwargs['function']({'machine': 'config/xyz.yaml',
+                                          'bag': str(tmp_path / 'bag')})
+    nodes = [a.kwargs for a in launched if 'executable' in a.kwargs]
+    axes = Axes.load('config/xyz.yaml')
+    hosts = [(n['namespace'], n['executable']) for n in nodes if n['namespace'] != '/']
+    assert hosts == [(f'/{a}', m) for a in axes.names for m in runner.PARTICIPANTS]
+    assert [n['executable'] for n in nodes if n['namespace'] == '/'] == [
+        'lockstep_clock', 'recorder']
+    for node in nodes:
+        params = yaml.safe_load(open(node['parameters'][0], encoding='utf-8'))
+        if node['namespace'] == '/':
+            assert params['/**/recorder']['ros__parameters']['output'] == str(tmp_path / 'bag')
+            continue
+        assert list(params) == ['/**']   # the axis resolved: a -p beats it
+        assert node['remappings'] == [('lockstep/clock', '/lockstep/clock'),
+                                      ('lockstep/stop', '/lockstep/stop')]
+    handlers = [a.args[0].kwargs for a in launched if not a.kwargs and a.args]
+    assert [h['target_action'].kwargs for h in handlers] == nodes
+    assert all(h['on_exit'] is runner.stop_on_failure for h in handlers)
