@@ -90,14 +90,17 @@ def test_no_node_outlives_a_sigkilled_runner(tmp_path, isolated_dds):
     assert again.returncode == 0, again.stderr
 
 
-@pytest.mark.parametrize('seconds', [3.0, 5.0])
-def test_a_clock_stopped_for_seconds_blames_nobody(tmp_path, seconds):
-    p = start_run(tmp_path / 'run', 8)
+def test_a_clock_stopped_for_5_s_blames_nobody(tmp_path):
+    # 5 s: past participant_timeout (2 s: a clock without the late-tick rule blames a
+    # host) and past Fast DDS's 3 s heartbeat (a message missed while stopped is resent
+    # only then: without RESUME_GRACE 'drive' was named; 3 s stops passed).  Lockstep, the
+    # run stalls until that resend, so 2 s of run left after the resume is enough to see it.
+    p = start_run(tmp_path / 'run', 2.4)
     try:
         wait_for_steps(tmp_path, p, 400)
         clock = node_children(p.pid)['lockstep_clock']
         os.kill(clock, signal.SIGSTOP)
-        time.sleep(seconds)
+        time.sleep(5.0)
         os.kill(clock, signal.SIGCONT)
         _, err = p.communicate(timeout=120)
     finally:
