@@ -8,13 +8,19 @@ import sys
 
 import pytest
 
-BAD = [('drive.peer_timeout=0.0', 'drive', 'peer_timeout'),
-       ('recorder.chunk_steps=0', 'recorder', 'chunk_steps'),
-       ('lockstep_clock.participant_timeout=0.0', 'lockstep_clock', 'participant_timeout')]
+BAD = [('in-process', 'drive.peer_timeout=0.0', 'drive', 'peer_timeout'),
+       ('in-process', 'recorder.chunk_steps=0', 'recorder', 'chunk_steps'),
+       ('in-process', 'lockstep_clock.participant_timeout=0.0', 'lockstep_clock',
+        'participant_timeout'),
+       ('processes', 'drive.peer_timeout=0.0', 'drive', 'peer_timeout'),
+       ('processes', 'lockstep_clock.participant_timeout=0.0', 'lockstep_clock',
+        'participant_timeout')]
+"""Every node's declared range refuses (the nodes' own code, the same in both modes).  In
+processes mode the runner ranks a failure by who failed (``runner.failure_rank``): a node
+of its own (the recorder's rank is the drive's) or the clock, so one case of each."""
 
 
-@pytest.mark.parametrize('mode', ['processes', 'in-process'])
-@pytest.mark.parametrize('assignment, node, name', BAD)
+@pytest.mark.parametrize('mode, assignment, node, name', BAD)
 def test_bad_node_parameter(tmp_path, mode, assignment, node, name):
     out = tmp_path / 'run'
     p = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', mode,
