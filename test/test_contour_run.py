@@ -81,3 +81,17 @@ def test_analyze_gives_the_contour_error_and_each_axis_following_error(run, caps
             np.abs(error).max(), rel=1e-12)
     assert [c['line'] for c in contour['corners']] == [3]    # the arc enters tangentially
     assert (out / 'path.png').stat().st_size > 10_000
+
+
+def test_a_machine_following_a_program_records_the_same_bag_in_process(run, tmp_path):
+    # Each axis's interpolator gets its letter through the nodes' parameters file: 'y'
+    # unquoted was a boolean to rcl, and y_axis's nodes refused it.
+    out, _ = run
+    program = out.parent / 'corner.nc'
+    bags = []
+    for mode in ('pure', 'in-process'):
+        assert main(['run', '--mode', mode, '--machine', str(ROOT / 'config' / 'xyz.yaml'),
+                     '--program', str(program), '--duration', '0.08', '--quiet',
+                     '--out', str(tmp_path / mode)]) == 0
+        bags.append(next((tmp_path / mode / 'bag').glob('*.mcap')).read_bytes())
+    assert bags[0] == bags[1]

@@ -101,8 +101,18 @@ def yaml_key(section: str) -> str:
     return '/**' if section == 'run' else f'/**/{section}'
 
 
+RCL_BOOLEANS = frozenset(('y', 'yes', 'true', 'on', 'n', 'no', 'false', 'off'))
+"""Words rcl's parameters file parser reads as a boolean (in any case), unless quoted."""
+
+
 def yaml_scalar(value) -> str:
-    """``value`` as one YAML scalar; a double always with a point or exponent."""
+    """``value`` as one YAML scalar; a double always with a point or exponent.
+
+    A text rcl would read as a boolean is quoted (PyYAML leaves ``y`` and ``n`` bare: the
+    choice ``y`` of ``interpolator.program.axis`` reached the nodes as True).
+    """
+    if isinstance(value, str) and value.lower() in RCL_BOOLEANS:
+        return "'" + value + "'"
     text = yaml.safe_dump(value, default_flow_style=True).strip()
     return text.removesuffix('\n...').removesuffix('...').strip()
 
