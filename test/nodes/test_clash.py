@@ -1,10 +1,10 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Two runs at once in one ROS domain and namespace: each says what probably happened."""
+"""Two runs at once in one ROS domain and namespace: each says what probably happened.
+
+Two namespaces of one domain are no clash: test_isolation runs two such at once."""
 
 import signal
-import subprocess
-import sys
 import time
 
 from test_liveness import end, start_run, wait_for_steps
@@ -39,16 +39,3 @@ def test_a_second_run_in_the_same_domain_and_namespace(tmp_path, isolated_dds):
     else:
         assert first.returncode == 130, first_err
 
-
-def test_runs_in_two_namespaces_of_one_domain_do_not_clash(tmp_path):
-    first = start_run(tmp_path / 'first', 1.0)
-    second = subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration',
-                               '1.0', '--out', str(tmp_path / 'second'), '--quiet',
-                               '--namespace', '/y_axis'], stderr=subprocess.PIPE, text=True)
-    try:
-        _, second_err = second.communicate(timeout=180)
-        _, first_err = first.communicate(timeout=180)
-    finally:
-        end(first)
-        end(second)
-    assert first.returncode == 0 and second.returncode == 0, first_err + second_err

@@ -7,7 +7,6 @@ import os
 import subprocess
 import sys
 
-import pytest
 from mcap.reader import make_reader
 
 from axis_drive_ros.bag.reader import read_run
@@ -31,11 +30,10 @@ def payloads(run_dir):
         return [(c.topic, m.log_time, bytes(m.data)) for _, c, m in make_reader(f).iter_messages()]
 
 
-@pytest.mark.parametrize('same_domain', [True, False], ids=['one domain', 'two domains'])
-def test_concurrent_runs_keep_to_themselves(tmp_path, isolated_dds, second_domain,
-                                            assert_bit_identical, same_domain):
-    domains = {'a': isolated_dds, 'b': isolated_dds if same_domain else second_domain}
-    procs = {k: start(tmp_path / k, RUNS[k], f'/axis_{k}', domains[k]) for k in RUNS}
+def run_at_once(tmp_path, runs: dict, assert_bit_identical) -> None:
+    """Start every run of ``runs`` (name -> overrides, namespace, domain) at once; each
+    exits 0, its bag is the pure scheduler's bit for bit and holds only its namespace's."""
+    procs = {k: start(tmp_path / k, *run) for k, run in runs.items()}
     try:
         codes = {k: p.wait(timeout=180) for k, p in procs.items()}
     finally:
@@ -43,20 +41,29 @@ def test_concurrent_runs_keep_to_themselves(tmp_path, isolated_dds, second_domai
             if p.poll() is None:
                 p.kill()
                 p.wait()
-    assert codes == {'a': 0, 'b': 0}, {k: p.stderr.read() for k, p in procs.items()}
-    for k, overrides in RUNS.items():
+    assert codes == dict.fromkeys(runs, 0), {k: p.stderr.read() for k, p in procs.items()}
+    for k, (overrides, namespace, _) in runs.items():
         machine = Machine.default().with_overrides(overrides + ['run.duration=0.3'])
         bag = read_run(str(tmp_path / k))
         assert bag.complete
         assert_bit_identical(simulate(machine), bag.trace)
-        assert all(t.startswith(f'/axis_{k}/') or t == '/clock' for t, _, _ in payloads(
+        assert all(t.startswith(f'{namespace}/') or t == '/clock' for t, _, _ in payloads(
             tmp_path / k))
 
 
-def test_two_runs_of_one_config_write_the_same_bytes(tmp_path):
-    for name in ('first', 'second'):
-        subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration', '0.2',
-                        '--quiet', '--out', str(tmp_path / name)], check=True, timeout=180)
+def test_concurrent_runs_in_two_namespaces_of_one_domain_keep_to_themselves(
+        tmp_path, isolated_dds, assert_bit_identical):
+    """Also the control of test_clash: two namespaces of one domain are no clash."""
+    run_at_once(tmp_path, {k: (RUNS[k], f'/axis_{k}', isolated_dds) for k in RUNS},
+                assert_bit_identical)
+
+
+def test_two_runs_of_one_config_in_two_domains_at_once_write_the_same_bytes(
+        tmp_path, isolated_dds, second_domain, assert_bit_identical):
+    """One namespace: only the domains keep them apart (in one they clash, test_clash)."""
+    run_at_once(tmp_path, {'first': (RUNS['a'], '/x_axis', isolated_dds),
+                           'second': (RUNS['a'], '/x_axis', second_domain)},
+                assert_bit_identical)
     assert payloads(tmp_path / 'first') == payloads(tmp_path / 'second')
     assert ((tmp_path / 'first/bag/bag_0.mcap').read_bytes()
             == (tmp_path / 'second/bag/bag_0.mcap').read_bytes())
