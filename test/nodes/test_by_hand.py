@@ -56,18 +56,14 @@ def messages(bag: Path) -> list[tuple[str, int, bytes]]:
         return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
 
 
-_reference: list = []
-
-
-@pytest.fixture
-def processes_run(tmp_path_factory):
-    """The messages of ``axis-sim run --mode processes`` (once, in a test's own domain)."""
-    if not _reference:
-        out = tmp_path_factory.mktemp('processes') / 'run'
-        subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode',
-                        'processes', '--out', str(out), '--quiet'], check=True, timeout=180)
-        _reference.append(messages(out / 'bag'))
-    return _reference[0]
+@pytest.fixture(scope='module')
+def runners_bag(tmp_path_factory):
+    """The messages of ``axis-sim run``'s bag: the pure mode's, byte for byte the ROS
+    modes' (test_recorder), without a ROS run."""
+    out = tmp_path_factory.mktemp('pure') / 'run'
+    subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
+                    '--out', str(out), '--quiet'], check=True, timeout=180)
+    return messages(out / 'bag')
 
 
 def test_the_ros_doc_starts_every_node_by_hand():
@@ -104,11 +100,11 @@ def start_by_hand(ws: Path, order, commands, extra=()) -> dict:
 @pytest.mark.parametrize('order', [
     ['recorder', 'lockstep_clock', 'controller', 'drive', 'load'],
     ['load', 'lockstep_clock', 'drive', 'controller', 'recorder']])
-def test_nodes_started_by_hand_record_the_runners_bag(tmp_path, order, processes_run):
+def test_nodes_started_by_hand_record_the_runners_bag(tmp_path, order, runners_bag):
     ws = workspace(tmp_path / 'ws')
     commands = documented_commands()
     start_by_hand(ws, order, commands)
-    assert messages(ws / bag_output(commands['recorder'])) == processes_run
+    assert messages(ws / bag_output(commands['recorder'])) == runners_bag
 
 
 def test_a_cut_by_hand_is_played_as_axis_sim_plays_it(tmp_path):
