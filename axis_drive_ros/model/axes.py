@@ -14,8 +14,8 @@ the machine's (one clock): an axis section has none.  ``--set KEY=VALUE`` sets
 Why not hand the file to the nodes as it is: rcl applies a ``/x_axis/**`` section after
 ``/**`` and after every ``-p NAME:=VALUE`` (``-p`` is filed under ``/**``), so a value of
 the axis section would beat the user's ``-p`` (checked on Jazzy's rclpy).  Each axis's
-nodes get their axis resolved into one ``/**`` file instead (:meth:`Axes.axis_yaml`), as
-a single-axis run's do, and ``-p`` wins there.
+nodes get their axis resolved into one ``/**`` file instead (``runner.write_axes_params``),
+as a single-axis run's do, and ``-p`` wins there.
 
 Public API (what the interpolator, the URDF's ``/joint_states`` and the plots build on):
 
@@ -30,7 +30,11 @@ Public API (what the interpolator, the URDF's ``/joint_states`` and the plots bu
   (``trace['y_axis/drive.speed']``); :func:`axis_trace` gives one axis's Trace keyed as a
   single axis's run (``'drive'``), :func:`trace_axes` the axes a Trace holds.  A machine
   of one axis is the single-axis run: plain names, the default bag.
-- :func:`simulate_axes`: the pure scheduler on every axis's modules and wiring.
+- :func:`simulate_axes`: the pure scheduler on every axis's modules and wiring;
+  ``runner.run_axes_processes`` / ``run_axes_in_process`` the ROS modes (nodes
+  ``/<axis>/<module>``, ``runner.axes_participants``), the same bits.
+- Reading a machine's bag: ``bag.reader.read_run(path).trace`` is the machine's Trace
+  (``axis_trace`` per axis); ``analysis.analyze.AxesDigest`` each axis's metrics.
 """
 
 from __future__ import annotations
