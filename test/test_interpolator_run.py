@@ -147,3 +147,12 @@ def test_analyze_reads_the_program_back_from_the_run_directory(program, tmp_path
     assert contour['contour_error_max_m'] < 1e-12   # one axis: always on its line
     assert [c['line'] for c in contour['corners']] == [3, 5]   # the two reversals
     assert (out / 'path.png').stat().st_size > 10_000
+
+
+@pytest.mark.parametrize('axes, axis', [('xq', 'x'), ('xx', 'x'), ('', 'x'), ('xz', 'y')])
+def test_the_machines_axes_are_letters_each_once_with_the_axis_own(axes, axis):
+    from axis_drive_ros.model.interpolator import ProgramParams
+    from axis_drive_ros.model.params import ParameterError
+    with pytest.raises(ParameterError, match=r"^machine_axes = .*: must list x, y, z each at "
+                                             rf"most once, with this axis's '{axis}'$"):
+        ProgramParams(machine_axes=axes, axis=axis)

@@ -127,9 +127,15 @@ def test_flags_accept_only_booleans(cls, name):
 TEXTS = [(cls, name) for _, cls in CLASSES for name, spec in cls.specs().items() if spec.text]
 
 
+CHECKED_TEXTS = {('ProgramParams', 'file'): str(Path(__file__).parents[1] / 'data' / 'x_move.nc'),
+                 ('ProgramParams', 'machine_axes'): 'xy'}
+"""Texts checked beyond their type (a program must parse, the axes be letters): a good one."""
+
+
 @pytest.mark.parametrize('cls, name', TEXTS, ids=[f'{c.__name__}.{n}' for c, n in TEXTS])
 def test_text_accepts_only_strings(cls, name):
-    assert getattr(cls(**{name: 'any text'}), name) == 'any text'
+    text = CHECKED_TEXTS.get((cls.__name__, name), 'any text')
+    assert getattr(cls(**{name: text}), name) == text
     for value in (1.0, 0, True, None, ['a']):
         with pytest.raises(ParameterError) as err:
             cls(**{name: value})
@@ -143,6 +149,8 @@ def test_choices(cls, name, choices):
         extra = {'ratio': 1.0} if (cls, value) == (CouplingParams, 'direct') else {}
         if (cls, value) == (CuttingForceParams, 'csv'):
             extra = {'csv_file': str(Path(__file__).parents[1] / 'data' / 'cutting_profile.csv')}
+        if cls.__name__ == 'ProgramParams':      # the axis must be one of the machine's
+            extra = {'machine_axes': 'xyz'}
         assert getattr(cls(**{name: value}, **extra), name) == value
     for value in ('bogus', choices[0].upper(), 1.0, None):
         with pytest.raises(ParameterError) as err:
