@@ -4,7 +4,7 @@ PIP := .venv/bin/pip
 # ament index marker and share/axis_drive_ros/package.xml would not reach .venv.
 # Reinstall whenever the lock or any packaged file changes.
 PKG_FILES := setup.py setup.cfg package.xml resource/axis_drive_ros \
-	$(shell find axis_drive_ros config launch scripts -type f ! -name '*.pyc' 2>/dev/null)
+	$(shell find axis_drive_ros config launch scripts urdf foxglove -type f ! -name '*.pyc' 2>/dev/null)
 
 .PHONY: venv run test bench mutation clean
 

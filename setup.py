@@ -17,6 +17,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
+        ('share/' + package_name + '/foxglove', glob('foxglove/*.json')),
     ],
     # requirements.txt lists the same names, pinned (test_package checks they agree).
     install_requires=['numpy', 'mcap', 'lz4', 'zstandard', 'scipy', 'control', 'matplotlib',

@@ -128,7 +128,7 @@ def open_pure_bag(machine: Machine, staging: str, args, node_params: dict):
                         machine.run.steps, namespace=args.namespace or runner.DEFAULT_NAMESPACE,
                         compression=str(recorder.get('compression', 'zstd')),
                         chunk_steps=int(recorder.get('chunk_steps', DEFAULT_CHUNK_STEPS)),
-                        optional=machine.optional_modules())
+                        optional=machine.optional_modules(), machine=machine)
     except ValueError as err:
         raise CliError(f'--ros-param recorder: {err}') from None
 
@@ -284,7 +284,8 @@ def cmd_run_machine(args) -> int:
         sink = digest.add
         if args.mode == 'pure':
             bag = TraceBag(os.path.join(staging, runner.BAG), axes.run.exchange_period, steps,
-                           axes=axes.optional_modules())
+                           axes=axes.optional_modules(),
+                           machines={axis: axes[axis] for axis in axes.names})
             sink = PureRecording(bag, digest)
         stepping, wall = timed_run(
             lambda progress: simulate_axes_in_mode(axes, args.mode, staging, progress, sink),
@@ -424,6 +425,16 @@ def cmd_params(args) -> int:
     if args.yaml:
         sys.stdout.write(machine.to_yaml())
         return 0
+    if args.urdf:
+        from . import runner
+        from .interface.urdf import machine_urdf
+        sys.stdout.write(machine_urdf([(runner.DEFAULT_NAMESPACE, machine)]))
+        return 0
+    if args.foxglove:
+        from . import runner
+        from .interface.foxglove import layout_json
+        sys.stdout.write(layout_json([runner.DEFAULT_NAMESPACE]))
+        return 0
     rows = parameter_rows(machine)
     if args.markdown:
         print('| node | parameter | unit | value | range | meaning | source |')
@@ -539,6 +550,10 @@ def build_parser() -> argparse.ArgumentParser:
     fmt = params.add_mutually_exclusive_group()
     fmt.add_argument('--yaml', action='store_true', help='print as a ROS 2 parameters file')
     fmt.add_argument('--markdown', action='store_true', help='print as a Markdown table')
+    fmt.add_argument('--urdf', action='store_true',
+                     help="print the machine's URDF (what a run publishes on /robot_description)")
+    fmt.add_argument('--foxglove', action='store_true',
+                     help="print a Foxglove layout for the machine's runs (docs/machine3d.md)")
     params.set_defaults(func=cmd_params)
 
     tune = sub.add_parser('tune', help='compute the loop gains by the documented method')

@@ -577,6 +577,7 @@ def write_axes_params(axes, workdir: str, extra: dict) -> tuple[str, dict[str, s
     (``y_axis/drive``), the recorder the axes to record (``extra``: its output).
     """
     from .bag.definitions import axes_parameter
+    from .interface.urdf import machine_urdf
     per_axis = {}
     for axis in axes.names:
         per_axis[axis] = os.path.join(workdir, f'params_{axis}.yaml')
@@ -584,6 +585,9 @@ def write_axes_params(axes, workdir: str, extra: dict) -> tuple[str, dict[str, s
             f.write(config_text(axes[axis]))
     extra = {node: dict(p) for node, p in extra.items()}
     extra.setdefault('recorder', {})['axes'] = axes_parameter(axes.optional_modules())
+    # Each axis's own parameters (its limits) in the URDF, as the pure run writes it.
+    extra['recorder']['robot_description'] = machine_urdf(
+        [(f'/{axis}', axes[axis]) for axis in axes.names])
     clock_machine = Machine.from_nested({'run': {'': axes.run.as_dict()}})
     return write_params(clock_machine, os.path.join(workdir, 'params.yaml'), extra,
                         list(axes_participants(axes))), per_axis

@@ -101,11 +101,16 @@ def test_replay_pacing_out_of_range(capsys, recorded_run, option, value, allowed
 
 
 def chunk_ends(mcap) -> list[tuple[int, int]]:
-    """``(end offset, messages up to it)`` of every chunk, from the file's own index."""
+    """``(end offset, messages up to it)`` of every chunk, from the file's own index.
+
+    The messages a replay publishes: not the machine's (a recorder makes them again).
+    """
+    from axis_drive_ros.nodes.replay import DERIVED_TOPICS
     with open(mcap, 'rb') as f:
         reader = make_reader(f)
         chunks = sorted(reader.get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
-        times = sorted(m.log_time for _, _, m in reader.iter_messages())
+        times = sorted(m.log_time for _, c, m in reader.iter_messages()
+                       if c.topic not in DERIVED_TOPICS)
     return [(c.chunk_start_offset + c.chunk_length,
              sum(t <= c.message_end_time for t in times)) for c in chunks]
 

@@ -60,7 +60,8 @@ def in_workspace(ws, command, timeout=60, wait=True):
 def test_install_space_layout(workspace):
     prefix = workspace / 'install' / 'axis_drive_ros'
     assert (prefix / 'share/ament_index/resource_index/packages/axis_drive_ros').is_file()
-    for f in ('package.xml', 'config/axis.yaml', 'launch/axis.launch.py'):
+    for f in ('package.xml', 'config/axis.yaml', 'launch/axis.launch.py', 'urdf/machine.urdf',
+              'foxglove/axis_layout.json'):
         assert (prefix / 'share/axis_drive_ros' / f).is_file(), f
     for exe in EXECUTABLES:
         path = prefix / 'lib/axis_drive_ros' / exe

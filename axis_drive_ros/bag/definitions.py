@@ -30,8 +30,15 @@ from dataclasses import dataclass
 import yaml
 
 from ..interface import qos
-from ..interface.cdr import CLOCK, JOINT_STATE, SHARE  # noqa: F401 - JOINT_STATE re-exported
+from ..interface.cdr import (  # noqa: F401 - JOINT_STATE re-exported
+    CLOCK,
+    JOINT_STATE,
+    SHARE,
+    STRING,
+    TF_MESSAGE,
+)
 from ..interface.topics import CLOCK_TOPIC, codec_by_topic, codecs, message_type
+from ..interface.urdf import JOINT_STATES_TOPIC, ROBOT_DESCRIPTION_TOPIC, TF_TOPIC
 
 DELIMITER = '=' * 80 + '\n'
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}   # RMW_DURATION_INFINITE
@@ -128,6 +135,23 @@ def axes_parameter(axes: dict[str, tuple[str, ...]]) -> list[str]:
 def parse_axes_parameter(entries) -> dict[str, tuple[str, ...]]:
     """:func:`axes_parameter` read back ('' entries: none)."""
     return {words[0]: tuple(words[1:]) for words in (e.split() for e in entries) if words}
+
+
+MACHINE_STATE_TOPICS = (
+    (JOINT_STATES_TOPIC, JOINT_STATE, qos.MACHINE_STATE),
+    (TF_TOPIC, TF_MESSAGE, qos.MACHINE_STATE),
+    (ROBOT_DESCRIPTION_TOPIC, STRING, qos.ROBOT_DESCRIPTION),
+)
+"""The machine's topics (:mod:`axis_drive_ros.interface.urdf`), recorded after the axes':
+made by the recorder from each step's messages (by the pure run from the same)."""
+ONCE_TOPICS = (ROBOT_DESCRIPTION_TOPIC,)
+"""Topics with one message, at step 0; every other topic has one at every step."""
+
+
+def machine_state_topics() -> list[TopicSpec]:
+    """The :data:`MACHINE_STATE_TOPICS`' entries, after :func:`bag_topics`'s in a bag."""
+    return [TopicSpec(name, kind, (offered_qos(profile),)) for name, kind, profile in
+            MACHINE_STATE_TOPICS]
 
 
 def normalize(type_name: str, package: str | None = None) -> str:

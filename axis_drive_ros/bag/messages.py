@@ -11,11 +11,13 @@ publish.
 from __future__ import annotations
 
 from ..interface.stamps import stamp_of, step_nanoseconds
-from ..interface.topics import MODULES, OPTIONAL_MODULES, codecs
-from ..interface.wire import clock_bytes, wire_for
+from ..interface.topics import MODULES, OPTIONAL_MODULES, codec_by_topic, codecs
+from ..interface.urdf import SLIDE_SIGNALS, SLIDE_TOPIC, MachineState, machine_urdf
+from ..interface.wire import JointStateWire, clock_bytes, picker, string_bytes, wire_for
 from ..model.axes import split_name, trace_axes
+from ..model.machine import Machine
 from ..model.scheduler import Trace
-from .definitions import bag_topics, machine_topics
+from .definitions import bag_topics, full_name, machine_state_topics, machine_topics
 from .writer import DEFAULT_CHUNK_STEPS, BagWriter
 
 
@@ -68,6 +70,35 @@ class TraceMessages:
                                                  for wire, rows in self.encoders]
 
 
+class MachineMessages:
+    """The machine's messages of a step (:data:`~.definitions.MACHINE_STATE_TOPICS`).
+
+    ``topics``: the names of the step's messages (:func:`bag_topics`, every axis's);
+    ``namespaces``: the axes', in the joints' order; ``description``: the machine's URDF
+    (:func:`~axis_drive_ros.interface.urdf.machine_urdf`).  :meth:`step` reads each axis's
+    slide from its ``load/torques`` message and gives ``/joint_states`` and ``/tf`` stamped
+    as that message (t_k), and ``/robot_description`` at step 0.  The recorder and the
+    pure run both write a step's messages followed by these: the same bytes.
+    """
+
+    def __init__(self, topics, namespaces, description: str):
+        names = list(topics)
+        codec = codec_by_topic()[SLIDE_TOPIC]
+        self.sources = [names.index(full_name(ns, SLIDE_TOPIC)) for ns in namespaces]
+        self.decode = JointStateWire(codec).decode
+        self.slide = picker([codec.signals.index(s) for s in SLIDE_SIGNALS])
+        self.state = MachineState(namespaces)
+        self.description = string_bytes(description)
+
+    def step(self, k: int, payloads) -> list[bytes | None]:
+        """/joint_states, /tf and (step 0 only, else None) /robot_description of step ``k``."""
+        slides = []
+        for i in self.sources:
+            sec, nanosec, values = self.decode(payloads[i])
+            slides.append(self.slide(values))
+        return [*self.state.messages(sec, nanosec, slides), None if k else self.description]
+
+
 class TraceBag:
     """A bag written from a run streamed a chunk at a time, as a recorder would write it.
 
@@ -77,20 +108,28 @@ class TraceBag:
 
     def __init__(self, path: str, dt: float, final_step: int, namespace: str = '/x_axis',
                  compression: str = 'zstd', chunk_steps: int = DEFAULT_CHUNK_STEPS,
-                 optional=(), axes=None):
+                 optional=(), axes=None, machine: Machine | None = None,
+                 machines: dict[str, Machine] | None = None):
         """The bag of one axis's run, or with ``axes`` of a machine's.
 
         ``axes``: axis -> its optional modules (``namespace`` and ``optional`` unused).
+        ``machine`` (one axis) or ``machines`` (axis -> its Machine): the parameters of
+        the URDF on ``/robot_description`` (default: the default axis's).
         """
         topics = machine_topics(axes) if axes else bag_topics(namespace, optional)
-        self.writer = BagWriter(path, topics, step_nanoseconds(dt), final_step, compression,
-                                chunk_steps)
+        described = ([(f'/{axis}', (machines or {}).get(axis) or Machine.default())
+                      for axis in axes] if axes else [(namespace, machine or Machine.default())])
+        self.machine = MachineMessages([t.name for t in topics], [ns for ns, _ in described],
+                                       machine_urdf(described))
+        self.writer = BagWriter(path, topics + machine_state_topics(), step_nanoseconds(dt),
+                                final_step, compression, chunk_steps)
 
     def add(self, chunk: Trace) -> None:
         messages = TraceMessages(chunk)
         try:
             for k in range(messages.first, messages.first + messages.steps):
-                self.writer.write_step(k, messages.step(k))
+                payloads = messages.step(k)
+                self.writer.write_step(k, payloads + self.machine.step(k, payloads))
         except BaseException:
             self.abort('writing failed')
             raise
@@ -104,10 +143,16 @@ class TraceBag:
 
 
 def write_trace(trace: Trace, path: str, namespace: str = '/x_axis', compression: str = 'zstd',
-                chunk_steps: int = DEFAULT_CHUNK_STEPS) -> str:
-    """Write ``trace`` as the bag a recorder would have written; return the bag directory."""
+                chunk_steps: int = DEFAULT_CHUNK_STEPS, machine: Machine | None = None,
+                machines: dict[str, Machine] | None = None) -> str:
+    """Write ``trace`` as the bag a recorder would have written; return the bag directory.
+
+    ``machine`` (one axis) or ``machines`` (axis -> Machine, a machine's trace): the
+    parameters ``trace`` was run with, for the URDF (default: the default axis's).
+    """
     axes = recorded_axes(trace)
     bag = TraceBag(path, trace.dt, trace.first_step + len(trace) - 1, namespace, compression,
-                   chunk_steps, () if axes else recorded_modules(trace)[len(MODULES):], axes)
+                   chunk_steps, () if axes else recorded_modules(trace)[len(MODULES):], axes,
+                   machine, machines)
     bag.add(trace)
     return bag.close()

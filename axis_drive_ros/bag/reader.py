@@ -28,6 +28,7 @@ from ..interface.topics import CLOCK_TOPIC, MODULES, OPTIONAL_MODULES, codecs, m
 from ..interface.wire import wire_for
 from ..model.axes import module_name
 from ..model.scheduler import Trace
+from .definitions import ONCE_TOPICS
 from .writer import COMPLETE, INFO_RECORD, MCAP_FILE, METADATA_FILE, PARTIAL
 
 
@@ -170,6 +171,8 @@ class _Steps:
         self.topics = list(dict.fromkeys(scan.channels.values()))
         self.index = {cid: self.topics.index(name) for cid, name in scan.channels.items()}
         self.counts = dict.fromkeys(self.topics, 0)
+        # A topic of step 0 alone never holds a step back: its slot is always filled.
+        self.blank = [b'' if name in ONCE_TOPICS else None for name in self.topics]
 
     def message(self, scan: _Scan, cid: int, t: int, payload: bytes) -> None:
         if self.topics is None:
@@ -177,8 +180,11 @@ class _Steps:
         if cid not in self.index:
             raise BagError(f'channel {cid} registered after the first message')
         k = t // self.dt_ns
-        self.pending.setdefault(k, [None] * len(self.topics))[self.index[cid]] = payload
-        self.counts[self.topics[self.index[cid]]] += 1
+        i = self.index[cid]
+        self.counts[self.topics[i]] += 1
+        if self.blank[i] is not None:
+            return
+        self.pending.setdefault(k, list(self.blank))[i] = payload
         while all(p is not None for p in self.pending.get(self.next, (None,))):
             self.rows.append(self.pending.pop(self.next))
             self.next += 1

@@ -2,6 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """An MCAP writer for lockstep runs: one message per channel per step, added a step at a time.
 
+A channel may skip a step (its payload None): ``/robot_description``, written at step 0
+only.
+
 It writes exactly the bytes ``mcap.writer.Writer`` writes for the same calls (chunked,
 every index, statistics and summary offsets, CRCs; test_steps.py compares the two), with
 one difference: a chunk ends only at :meth:`StepWriter.flush`, never because it grew past
@@ -63,6 +66,7 @@ class StepWriter:
         self.chunk_count = 0
         self.metadata_indexes: list[MetadataIndex] = []
         self.steps = 0
+        self.counts: list[int] = []   # messages written per channel
         self.start_time = self.end_time = 0
         self.metadata_count = 0
 
@@ -85,6 +89,7 @@ class StepWriter:
                           message_encoding=message_encoding, schema_id=schema_id,
                           metadata=metadata)
         self.channels.append(channel)
+        self.counts.append(0)
         self._to_chunk(channel)
         return channel.id
 
@@ -97,21 +102,27 @@ class StepWriter:
         self._flush_records()
 
     def add_step(self, log_time: int, payloads) -> None:
-        """One message per channel (in channel order), all at ``log_time`` (publish time too)."""
+        """One message per channel (in channel order), all at ``log_time`` (publish time too).
+
+        A payload of None: no message on that channel at this step.
+        """
         if len(payloads) != len(self.channels):
             raise ValueError(f'{len(payloads)} messages for a step of {len(self.channels)} '
                              'channels')
         step = bytearray()   # all or nothing: the chunk only takes a whole step
         offsets = []
         start = len(self.chunk)
-        for data in payloads:
-            offsets.append(start + len(step))
-            step += MESSAGE.pack(Opcode.MESSAGE, MESSAGE_FIELDS + len(data), len(offsets), 0,
+        for channel, data in enumerate(payloads, start=1):
+            if data is None:
+                continue
+            offsets.append((channel, start + len(step)))
+            step += MESSAGE.pack(Opcode.MESSAGE, MESSAGE_FIELDS + len(data), channel, 0,
                                  log_time, log_time)
             step += data
         self.chunk += step
-        for channel, offset in enumerate(offsets, start=1):
+        for channel, offset in offsets:
             self.chunk_index.setdefault(channel, []).append((log_time, offset))
+            self.counts[channel - 1] += 1
         self.chunk_times.append(log_time)
         if self.steps == 0:
             self.start_time = log_time
@@ -159,15 +170,15 @@ class StepWriter:
 
     def statistics(self) -> Statistics:
         return Statistics(
-            message_count=self.steps * len(self.channels), schema_count=len(self.schemas),
+            message_count=sum(self.counts), schema_count=len(self.schemas),
             channel_count=len(self.channels), attachment_count=0,
             metadata_count=self.metadata_count, chunk_count=self.chunk_count,
             message_start_time=self.start_time, message_end_time=self.end_time,
-            channel_message_counts={c.id: self.steps for c in self.channels} if self.steps
-            else {})
+            channel_message_counts={c.id: n for c, n in zip(self.channels, self.counts)}
+            if self.steps else {})
 
     def _before_steps(self, what: str) -> None:
-        if self.steps:   # the statistics count one message per channel and step
+        if self.steps:   # the chunk of step 0 holds the schemas and channels
             raise ValueError(f'a {what} registered after the first step')
 
     def _to_chunk(self, record) -> None:

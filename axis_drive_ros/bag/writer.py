@@ -122,20 +122,24 @@ class BagWriter:
         self._file.flush()
 
     def write_step(self, k: int, payloads) -> None:
-        """Write step ``k``'s serialized messages, one per topic in ``topics`` order."""
+        """Write step ``k``'s serialized messages, one per topic in ``topics`` order.
+
+        None for a topic: it has no message at this step.
+        """
         if k != self.steps:
             raise ValueError(f'step {k} written after step {self.steps - 1}')
-        payloads = [canonical(topic.type, data) for topic, data in zip(self.topics, payloads)]
+        payloads = [data if data is None else canonical(topic.type, data)
+                    for topic, data in zip(self.topics, payloads)]
         self._mcap.add_step(k * self.dt_ns, payloads)
-        self.bytes += sum(map(len, payloads))
+        self.bytes += sum(len(data) for data in payloads if data is not None)
         self.steps = k + 1
         if self.steps % self.chunk_steps == 0:
             self._mcap.flush()
 
     @property
     def counts(self) -> list[int]:
-        """Messages written per topic: one a step."""
-        return [self.steps] * len(self.topics)
+        """Messages written per topic: one a step (``/robot_description``: at step 0 alone)."""
+        return list(self._mcap.counts)
 
     def metadata(self, end: str) -> dict:
         return bag_metadata(self.topics, self.counts, self.dt_ns, self.steps, self.final_step,

@@ -246,7 +246,7 @@ def cmd_import(args) -> int:
         warn(f'{args.measured}: its time stamps are not on the {trace.dt:g} s grid of '
              'run.exchange_period: resampled onto it (linear interpolation)')
     with Output(args.out, args.force, 'import') as output:
-        write_trace(trace, os.path.join(output.path, 'bag'))
+        write_trace(trace, os.path.join(output.path, 'bag'), machine=machine)
         with open(os.path.join(output.path, 'config.yaml'), 'w', encoding='utf-8') as f:
             f.write(machine.to_yaml())
         output.publish()

@@ -29,6 +29,12 @@ HEADER = 'std_msgs/msg/Header'
 """Not recorded; the lockstep done report (see :mod:`axis_drive_ros.interface.wire`)."""
 WRENCH_STAMPED = 'geometry_msgs/msg/WrenchStamped'
 """Not recorded; the cutting force (see :data:`~axis_drive_ros.interface.topics.CUTTING_TOPIC`)."""
+STRING = 'std_msgs/msg/String'
+"""The machine's URDF on ``/robot_description`` (:mod:`axis_drive_ros.interface.urdf`)."""
+TF_MESSAGE = 'tf2_msgs/msg/TFMessage'
+"""The joints' transforms on ``/tf``: a sequence of structures, which :data:`LAYOUTS` does not
+describe; written by :class:`~axis_drive_ros.interface.wire.TransformsWire` alone, in the
+canonical form (:func:`canonical` leaves a type it has no layout of as it is)."""
 SHARE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'share')
 """The ``.msg`` and ``.json`` files of these types as ROS installs them (a copy)."""
 LITTLE_ENDIAN = b'\x00\x01\x00\x00'
@@ -39,6 +45,7 @@ LAYOUTS = {
     HEADER: ('time', 'string'),
     JOINT_STATE: ('time', 'string', 'string[]', 'float64[]', 'float64[]', 'float64[]'),
     WRENCH_STAMPED: ('time', 'string', *('float64',) * 6),   # force x y z, torque x y z
+    STRING: ('string',),
 }
 
 
@@ -51,8 +58,10 @@ def stamp_nanoseconds(data: bytes) -> int:
 def layout(type_name: str, data: bytes):
     """(padding, values): byte ranges of alignment padding and of the float64 values.
 
-    None if ``data`` does not parse as ``type_name``.
+    None if ``data`` does not parse as ``type_name`` or the type has no layout here.
     """
+    if type_name not in LAYOUTS:
+        return None
     u32 = struct.Struct('<I' if data[1] == 1 else '>I')
     size = len(data) - 4
     pos = 0

@@ -34,3 +34,11 @@ LOCKSTEP = Qos(history='keep_last', depth=20, reliability='reliable',
 # The clock keeps as deep a history, so an observer trailing by a few steps (the
 # recorder) still gets every /clock message.
 CLOCK = LOCKSTEP
+
+# The machine's state for ROS tools (robot_state_publisher, RViz, Foxglove): /joint_states
+# and /tf as sensor and tf2 publishers offer them, /robot_description latched as
+# robot_state_publisher offers it (a subscriber that comes late still gets the URDF).
+MACHINE_STATE = Qos(history='keep_last', depth=10, reliability='reliable',
+                    durability='volatile')
+ROBOT_DESCRIPTION = Qos(history='keep_last', depth=1, reliability='reliable',
+                        durability='transient_local')

@@ -23,6 +23,7 @@ from .cdr import (
     HEADER,
     JOINT_STATE,
     LITTLE_ENDIAN,
+    STRING,
     WRENCH_STAMPED,
     deserialize,
     layout,
@@ -107,6 +108,83 @@ class WrenchWire:
         """(sec, nanosec, (force.x,)); ValueError if it is not a WrenchStamped."""
         (sec, nanosec), _, force, *_ = deserialize(WRENCH_STAMPED, data)
         return sec, nanosec, (force,)
+
+
+class JointStatesWire:
+    """Serialized JointState of named joints, each with a position, a velocity and an effort.
+
+    The standard use of the message (``/joint_states``), where a topic's JointState
+    (:class:`JointStateWire`) carries one signal per name in one of the arrays.
+    """
+
+    def __init__(self, joints):
+        n = len(joints)
+        if not n:
+            raise ValueError('a JointState of no joints')
+        template = serialize(JOINT_STATE, [(0, 0), '', list(joints), *([0.0] * n,) * 3])
+        _, arrays = layout(JOINT_STATE, template)
+        edges = [0, *STAMP.indices(len(template))[:2]] + [x for a in arrays for x in a]
+        edges.append(len(template))
+        self.chunks = [template[a:b] for a, b in zip(edges[::2], edges[1::2])]
+        c = [len(chunk) for chunk in self.chunks]
+        self.struct = struct.Struct(f'<{c[0]}siI{c[1]}s{n}d{c[2]}s{n}d{c[3]}s{n}d{c[4]}s')
+
+    def encode(self, sec: int, nanosec: int, positions, velocities, efforts) -> bytes:
+        """The serialized message stamped (sec, nanosec): one value per joint in each array."""
+        head, *gaps, tail = self.chunks
+        return self.struct.pack(head, sec, nanosec, gaps[0], *positions, gaps[1], *velocities,
+                                gaps[2], *efforts, tail)
+
+
+class TransformsWire:
+    """Serialized tf2_msgs/TFMessage of fixed frames: each (parent, child) moved by a translation.
+
+    Every transform carries the message's stamp and no rotation (the quaternion 0 0 0 1):
+    the prismatic joints of :mod:`axis_drive_ros.interface.urdf`.  Little-endian CDR,
+    padding zero (the canonical form).
+    """
+
+    def __init__(self, frames):
+        fmt, pos = ['<4sI'], 4   # pos: the body's length so far (alignment is relative to it)
+        self.constants: list = [LITTLE_ENDIAN, len(frames)]
+
+        def align(n):
+            nonlocal pos
+            if -pos % n:
+                fmt.append(f'{-pos % n}x')
+                pos += -pos % n
+
+        def string(text):
+            nonlocal pos
+            raw = text.encode() + b'\x00'
+            align(4)
+            fmt.append(f'I{len(raw)}s')
+            pos += 4 + len(raw)
+            return [len(raw), raw]
+
+        self.layout = []   # per transform: the constants after its stamp and after its translation
+        for parent, child in frames:
+            align(4)
+            fmt.append('iI')
+            pos += 8
+            after_stamp = string(parent) + string(child)
+            align(8)
+            fmt.append('3d4d')
+            pos += 56
+            self.layout.append(after_stamp)
+        self.struct = struct.Struct(''.join(fmt))
+
+    def encode(self, sec: int, nanosec: int, translations) -> bytes:
+        """The message stamped (sec, nanosec), transform i translated by ``translations[i]``."""
+        args = list(self.constants)
+        for names, translation in zip(self.layout, translations, strict=True):
+            args += [sec, nanosec, *names, *translation, 0.0, 0.0, 0.0, 1.0]
+        return self.struct.pack(*args)
+
+
+def string_bytes(text: str) -> bytes:
+    """A serialized std_msgs/String."""
+    return serialize(STRING, [text])
 
 
 def wire_for(codec: TopicCodec):

@@ -83,5 +83,8 @@ RECORDER_PARAMETERS = (
     NodeParameter('axes', [''], "a machine's axes, each recorded in its namespace /<axis> "
                   '(docs/axes.md): its name, then its optional modules, space-separated; '
                   "[''] for the one axis of the recorder's namespace"),
+    NodeParameter('robot_description', '', "the machine's URDF, published on "
+                  '/robot_description and recorded (docs/machine3d.md); empty: written from '
+                  "the recorder's own parameters for each of its axes"),
     PEER_TIMEOUT)
 """The recorder's own parameters besides the run settings."""

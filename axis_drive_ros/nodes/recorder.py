@@ -2,6 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """The recorder: a lockstep observer writing every axis topic and /clock to a rosbag2 bag.
 
+With each step it writes the machine's topics (``/joint_states``, ``/tf``, and at step 0
+``/robot_description``: :class:`~axis_drive_ros.bag.messages.MachineMessages`) and
+publishes ``/joint_states`` and the latched ``/robot_description`` live, for
+robot_state_publisher, RViz or Foxglove (docs/machine3d.md).
+
 It subscribes to the serialized messages (``raw=True``: nothing is deserialized), reads
 the step from the stamp (bytes 4..12 of the CDR), and once it holds every topic of step k
 writes them in the fixed topic order (see :mod:`axis_drive_ros.bag.writer`) and reports
@@ -33,18 +38,27 @@ import time
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
-from ..bag.definitions import bag_topics, machine_topics, parse_axes_parameter
-from ..bag.messages import clock_message
+from ..bag.definitions import (
+    bag_topics,
+    machine_state_topics,
+    machine_topics,
+    parse_axes_parameter,
+)
+from ..bag.messages import MachineMessages, clock_message
 from ..bag.writer import (
     COMPLETE,
     COMPRESSION,
     BagExists,
     BagWriter,
 )
+from ..interface import qos
 from ..interface.cdr import CLOCK, stamp_nanoseconds
 from ..interface.stamps import step_nanoseconds
 from ..interface.topics import CLOCK_TOPIC, codec_by_topic, codecs
+from ..interface.urdf import JOINT_STATES_TOPIC, ROBOT_DESCRIPTION_TOPIC, machine_urdf
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from ..model.system import OPTIONAL_NODES
@@ -61,6 +75,7 @@ from .lockstep import (
     exit_guard,
     message_class,
     on_clock_stop,
+    qos_profile,
     ros_session,
     silent_peer,
     stopped,
@@ -111,8 +126,17 @@ class Recorder(Node):
         axes = parse_axes_parameter(self.get_parameter('axes').value)
         self.specs = (machine_topics(axes) if axes else
                       bag_topics(self.get_namespace(), machine.optional_modules()))
-        self.bag = BagWriter(output, self.specs, self.dt_ns, self.final_step, compression,
-                             chunk_steps)
+        namespaces = [f'/{axis}' for axis in axes] or [self.get_namespace()]
+        description = str(self.get_parameter('robot_description').value) or machine_urdf(
+            [(ns, machine) for ns in namespaces])
+        self.machine = MachineMessages([spec.name for spec in self.specs], namespaces,
+                                       description)
+        self.bag = BagWriter(output, self.specs + machine_state_topics(), self.dt_ns,
+                             self.final_step, compression, chunk_steps)
+        self.joint_states = self.create_publisher(
+            JointState, JOINT_STATES_TOPIC, qos_profile(qos.MACHINE_STATE))
+        self.description = self.create_publisher(
+            String, ROBOT_DESCRIPTION_TOPIC, qos_profile(qos.ROBOT_DESCRIPTION))
         self.k = 0
         self.latest_clock = -1
         self.clocks_filled = 0
@@ -195,7 +219,11 @@ class Recorder(Node):
             if None in box:
                 return
             del self.inbox[self.k]
-            self.bag.write_step(self.k, box)
+            joint_states, tf, description = self.machine.step(self.k, box)
+            self.bag.write_step(self.k, [*box, joint_states, tf, description])
+            self.joint_states.publish(joint_states)
+            if description is not None:
+                self.description.publish(description)
             self.watch.progress()
             if self.stats_file and self.bag.steps % self.bag.chunk_steps == 0:
                 self.write_stats(None)  # progress, for whoever watches

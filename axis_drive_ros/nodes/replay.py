@@ -6,7 +6,9 @@ What ``ros2 bag play --clock`` does, for users without rosbag2: every message go
 on its recorded topic, as the recorded bytes, in the order recorded (log-time order, for
 a recorder's bag), paced at ``rate`` times real time; ``/clock`` comes from the bag's own
 /clock messages or, for a bag without them, from the log times.  Of a bag cut short (its
-recorder killed) the readable part is replayed, with a warning.  Other ROS tools and our
+recorder killed) the readable part is replayed, with a warning.  The machine's topics
+(``/joint_states``, ``/tf``, ``/robot_description``) are not, unless ``--topics`` names them:
+a recorder listening makes them again.  Other ROS tools and our
 own nodes can then consume a recorded run (e.g. a controller node re-run against a
 recorded drive).
 """
@@ -25,6 +27,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from ..bag.definitions import MACHINE_STATE_TOPICS
 from ..bag.reader import BagError, Records, inspect_run
 from ..bag.writer import PARTIAL
 from ..interface.topics import CLOCK_TOPIC
@@ -56,6 +59,11 @@ def recorded_qos(channel) -> QoSProfile:
                           (1, 'transient_local') else DurabilityPolicy.VOLATILE)
         qos.depth = max(int(p.get('depth', 0) or 0), REPLAY_DEPTH)
     return qos
+
+
+DERIVED_TOPICS = tuple(name for name, _, _ in MACHINE_STATE_TOPICS)
+"""Not replayed unless named in ``--topics``: a recorder makes them again from the axes'
+topics (and /tf's tf2_msgs has no Python package here)."""
 
 
 class Replay(Node):
@@ -133,6 +141,7 @@ class Survey:
     channels: dict[int, Channel]
     messages: int
     problem: str | None       # None: whole; else the warning ``axis-sim analyze`` gives
+    topics: list[str] | None = None   # without --topics, those played: all but the derived
 
 
 class BadBag(Exception):
@@ -155,8 +164,8 @@ def unplayable(schema, channel) -> str | None:
 def survey(path: str, topics=None) -> Survey:
     """Read the bag at ``path`` once through, before any ROS node starts.
 
-    Every one of ``topics`` (default: all) must be in the bag, and publishable
-    (:func:`unplayable`).
+    Every one of ``topics`` (default: all but :data:`DERIVED_TOPICS`) must be in the bag,
+    and publishable (:func:`unplayable`).
 
     Raises
     ------
@@ -186,12 +195,15 @@ def survey(path: str, topics=None) -> Survey:
     if not header:
         raise BadBag(f'{mcap}: not an MCAP file ({records.error or "no header"})')
     recorded = sorted({c.topic for c in out.channels.values()})
+    if topics is None:
+        topics = [t for t in recorded if t not in DERIVED_TOPICS] or recorded
+        out.topics = topics
     missing = [t for t in topics or () if t not in recorded]
     if missing:
         raise BadBag(f'{mcap}: --topics {missing[0]}: not in the bag (it has '
                      f'{", ".join(recorded) or "no topics"})')
     for channel in out.channels.values():
-        if topics is None or channel.topic in topics:
+        if channel.topic in topics:
             problem = unplayable(out.schemas.get(channel.schema_id), channel)
             if problem:
                 raise BadBag(f'{mcap}: topic {channel.topic}: {problem}; replay plays ROS 2 '
@@ -284,7 +296,7 @@ def main(args=None, exit_guarded: bool = True) -> int:
     try:
         interrupted = guard_interruption() if exit_guarded else contextlib.nullcontext()
         with ros_session(args), interrupted:
-            node = Replay(bag.mcap, opts.rate, opts.topics, opts.wait_subscribers)
+            node = Replay(bag.mcap, opts.rate, opts.topics or bag.topics, opts.wait_subscribers)
             n = node.play(bag)
             node.get_logger().info(f'replayed {n} messages from {node.mcap}')
             status = 1 if bag.problem else 0

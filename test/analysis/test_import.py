@@ -66,8 +66,11 @@ def test_the_imported_bag_has_the_runs_layout_and_nan_where_nothing_was_measured
         with open(mcap, 'rb') as f:
             summary = make_reader(f).get_summary()
         topics.append(sorted(c.topic for c in summary.channels.values()))
-        counts = set(summary.statistics.channel_message_counts.values())
-    assert topics[0] == topics[1] and counts == {501}
+        counts = {summary.channels[i].topic: n
+                  for i, n in summary.statistics.channel_message_counts.items()}
+    # One message a step on every topic, the URDF's alone once.
+    assert topics[0] == topics[1] and counts.pop('/robot_description') == 1
+    assert set(counts.values()) == {501}
     trace = read_run(str(imported)).trace
     assert np.all(np.isnan(trace['drive.voltage'])) and np.all(np.isnan(trace['load.load_torque']))
     assert np.all(np.isnan(trace['controller.command']))

@@ -237,11 +237,37 @@ def test_the_copied_definitions_are_the_installed_ros_packages_files():
     from pathlib import Path
 
     from axis_drive_ros.interface.cdr import SHARE
-    copies = sorted(Path(SHARE).glob('*/msg/*'))
+    copies = sorted(p for p in Path(SHARE).glob('*/msg/*') if p.parent.parent.name != 'tf2_msgs')
     assert {p.stem for p in copies} == {'JointState', 'Header', 'Time', 'Clock',
-                                        'WrenchStamped', 'Wrench', 'Vector3'}
-    assert len(copies) == 14
+                                        'WrenchStamped', 'Wrench', 'Vector3', 'String',
+                                        'TransformStamped', 'Transform', 'Quaternion'}
+    assert len(copies) == 22
     for copy in copies:
         package = copy.parent.parent.name
         installed = Path(sys.prefix, 'share', package, 'msg', copy.name)   # the ROS wheels
         assert copy.read_bytes() == installed.read_bytes(), copy
+
+
+def test_the_tf_message_definition_is_rosbags_own_and_refers_to_the_installed_types():
+    # tf2_msgs has no wheel: its .msg is geometry2's (one line), its .json written here
+    # from TransformStamped's installed description; rosbags' RIHS01 of its own built-in
+    # TFMessage is the hash that ROS computes (RIHS01_e369d0f0...).
+    import json
+    import sys
+    from pathlib import Path
+
+    from axis_drive_ros.interface.cdr import SHARE
+    store = get_typestore(Stores.ROS2_JAZZY)
+    assert msg_text(cdr.TF_MESSAGE) == 'geometry_msgs/TransformStamped[] transforms\n'
+    assert type_hash(cdr.TF_MESSAGE) == store.hash_rihs01(cdr.TF_MESSAGE)
+    assert type_hash(cdr.TF_MESSAGE).startswith('RIHS01_e369d0f05a23ae')
+    ours = json.loads(Path(SHARE, 'tf2_msgs/msg/TFMessage.json').read_text())
+    stamped = json.loads(Path(sys.prefix, 'share/geometry_msgs/msg/TransformStamped.json')
+                         .read_text())['type_description_msg']
+    refs = ours['type_description_msg']['referenced_type_descriptions']
+    assert refs == sorted([stamped['type_description'], *stamped['referenced_type_descriptions']],
+                          key=lambda t: t['type_name'])
+    assert [h['type_name'] for h in ours['type_hashes']] == [
+        cdr.TF_MESSAGE, *(r['type_name'] for r in refs)]
+    assert all(h['hash_string'] == store.hash_rihs01(h['type_name'])
+               for h in ours['type_hashes'])

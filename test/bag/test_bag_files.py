@@ -9,6 +9,7 @@ byte for byte, in test/nodes/test_recorder.py).
 import hashlib
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,16 +21,19 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from axis_drive_ros.bag.definitions import bag_topics, message_definition
 from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.bag.reader import read_run
 from axis_drive_ros.bag.writer import LIBRARY
 from axis_drive_ros.interface.topics import MODULES, codecs
+from axis_drive_ros.interface.urdf import SLIDE_SIGNALS
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
 CHUNK_STEPS = 50
+SHIPPED_URDF = Path(__file__).resolve().parents[2] / 'urdf' / 'machine.urdf'
 DT_NS = 1_000_000
 
 
@@ -65,6 +69,7 @@ class Checker:
         self.want = expected(trace)
         self.steps = len(trace.time)
         self.seen = set()
+        self.slide = np.stack([trace[f'load.{s}'] for s in SLIDE_SIGNALS], axis=1)
 
     def check(self, topic, log_time, msg):
         k, rest = divmod(log_time, DT_NS)
@@ -74,7 +79,24 @@ class Checker:
         if topic == '/clock':
             assert (msg.clock.sec, msg.clock.nanosec) == stamp
             return
+        if topic == '/robot_description':
+            assert k == 0 and msg.data == SHIPPED_URDF.read_text()
+            return
+        if topic == '/tf':
+            (tf,) = msg.transforms   # the one joint's
+            assert (tf.header.stamp.sec, tf.header.stamp.nanosec) == stamp
+            assert (tf.header.frame_id, tf.child_frame_id) == ('base_link', 'x_slide')
+            moved = tf.transform.translation
+            assert same_bits([moved.x, moved.y, moved.z], [self.slide[k, 0], 0.0, 0.23])
+            rotation = tf.transform.rotation
+            assert (rotation.x, rotation.y, rotation.z, rotation.w) == (0, 0, 0, 1)
+            return
         assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == stamp
+        if topic == '/joint_states':
+            # The slide of load/torques stamped t_k: the joint's position, velocity, effort.
+            assert list(msg.name) == ['x_axis']
+            assert same_bits([msg.position[0], msg.velocity[0], msg.effort[0]], self.slide[k])
+            return
         codec, rows = self.want[topic]
         arrays = {f: getattr(msg, f) for f in ('position', 'velocity', 'effort')}
         assert same_bits(codec.values(msg.name, arrays), rows[k]), f'{topic} step {k}'
@@ -84,8 +106,10 @@ class Checker:
                 if other != field:
                     assert math.isnan(getattr(msg, other)[i])
 
-    def done(self):
-        assert len(self.seen) == (len(self.want) + 1) * self.steps
+    def done(self, unread=()):
+        """Every message seen but those of the topics ``unread``."""
+        per_step = len(self.want) + len({'/clock', '/joint_states', '/tf'} - set(unread))
+        assert len(self.seen) == per_step * self.steps + ('/robot_description' not in unread)
 
 
 def test_rosbags_reads_the_bag_directory_with_the_pure_values(pure):
@@ -93,9 +117,10 @@ def test_rosbags_reads_the_bag_directory_with_the_pure_values(pure):
     store = get_typestore(Stores.ROS2_JAZZY)
     checker = Checker(trace)
     with Reader(bag) as reader:
-        assert [c.topic for c in reader.connections] == [s.name for s in bag_topics('/x_axis')]
-        assert all(c.msgcount == len(trace.time) for c in reader.connections)
-        assert reader.message_count == 6 * len(trace.time)
+        assert [c.topic for c in reader.connections] == [s.name for s in bag_topics('/x_axis')] + [
+            '/joint_states', '/tf', '/robot_description']
+        assert [c.msgcount for c in reader.connections] == [len(trace.time)] * 8 + [1]
+        assert reader.message_count == 8 * len(trace.time) + 1
         for conn, t, raw in reader.messages():
             checker.check(conn.topic, t, store.deserialize_cdr(raw, conn.msgtype))
     checker.done()
@@ -118,10 +143,12 @@ def test_rclpy_deserializes_the_payloads_to_the_pure_values(pure):
     checker = Checker(trace)
     with open(f'{bag}/bag_0.mcap', 'rb') as f:
         for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            kind = Clock if channel.topic == '/clock' else JointState
+            if channel.topic == '/tf':
+                continue   # no tf2_msgs wheel
+            kind = {'/clock': Clock, '/robot_description': String}.get(channel.topic, JointState)
             checker.check(channel.topic, message.log_time,
                           deserialize_message(message.data, kind))
-    checker.done()
+    checker.done(unread=('/tf',))
 
 
 def test_read_run_gives_the_pure_trace_bit_for_bit(pure):
@@ -150,7 +177,7 @@ def test_metadata_yaml_matches_the_mcap(pure):
     assert (info['version'], info['storage_identifier'], info['ros_distro']) == (9, 'mcap',
                                                                                'jazzy')
     assert info['relative_file_paths'] == ['bag_0.mcap']
-    assert info['message_count'] == stats.message_count == 6 * len(trace.time)
+    assert info['message_count'] == stats.message_count == 8 * len(trace.time) + 1
     assert info['starting_time']['nanoseconds_since_epoch'] == stats.message_start_time == 0
     assert info['duration']['nanoseconds'] == stats.message_end_time - stats.message_start_time
     assert info['files'] == [{'path': 'bag_0.mcap',
@@ -193,7 +220,7 @@ def test_chunked_indexed_and_compressed(pure, tmp_path):
             assert all(c.compression == tag and c.message_index_offsets for c in chunks)
             payloads[compression] = [m.data for _, _, m in reader.iter_messages()]
         with Reader(path) as r:
-            assert sum(1 for _ in r.messages()) == 6 * len(trace.time)
+            assert sum(1 for _ in r.messages()) == 8 * len(trace.time) + 1
         assert read_run(path).complete
     assert payloads['zstd'] == payloads['lz4'] == payloads['none']
     # Log time and publish time are the step's sim time; the schema/channel records

@@ -87,9 +87,14 @@ def test_rosbags_reads_the_stamps_of_a_3_s_run(long_run):
     with Reader(long_run / 'bag') as reader:
         for conn, log_time, raw in reader.messages():
             msg = store.deserialize_cdr(raw, conn.msgtype)
-            stamp = msg.clock if conn.topic == '/clock' else msg.header.stamp
+            if conn.topic == '/robot_description':   # once, at step 0, no stamp
+                assert log_time == 0 and 'robot_description' not in seen
+                seen['robot_description'] = True
+                continue
+            stamp = msg.clock if conn.topic == '/clock' else msg.transforms[0].header.stamp \
+                if conn.topic == '/tf' else msg.header.stamp
             seen.setdefault(conn.topic, []).append((log_time, (stamp.sec, stamp.nanosec)))
-    assert len(seen) == 6
+    assert seen.pop('robot_description') and len(seen) == 8
     for topic, messages in seen.items():
         assert len(messages) == 3001, topic
         assert [t for t, _ in messages] == [k * 1_000_000 for k in range(3001)], topic
@@ -103,13 +108,13 @@ def test_metadata_of_a_3_s_run(long_run):
     with open(long_run / 'bag' / 'metadata.yaml', encoding='utf-8') as f:
         meta = yaml.safe_load(f)['rosbag2_bagfile_information']
     assert meta['duration'] == {'nanoseconds': 3_000_000_000}
-    assert meta['message_count'] == 6 * 3001
+    assert meta['message_count'] == 8 * 3001 + 1
     assert meta['custom_data']['axis_drive_ros.final_step'] == '3000'
     assert meta['custom_data']['axis_drive_ros.steps_recorded'] == '3001'
     assert meta['files'] == [{'path': 'bag_0.mcap',
                               'starting_time': {'nanoseconds_since_epoch': 0},
                               'duration': {'nanoseconds': 3_000_000_000},
-                              'message_count': 6 * 3001}]
+                              'message_count': 8 * 3001 + 1}]
     with open(long_run / 'bag' / 'bag_0.mcap', 'rb') as f:
         records = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
     assert records['axis_drive_ros'] == {'format': '1', 'exchange_period_ns': '1000000',
@@ -131,6 +136,7 @@ def test_writer_log_times_past_one_second(long_run, tmp_path):
         for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
             assert message.log_time == message.publish_time
             times.setdefault(channel.topic, []).append(message.log_time)
+    assert times.pop('/robot_description') == [0]
     for topic, log_times in times.items():
         assert log_times[1000] == 2_500_000_000 and log_times[3000] == 7_500_000_000, topic
         assert log_times == list(range(0, 7_500_000_001, 2_500_000)), topic

@@ -39,5 +39,6 @@ def test_replayed_bag_recorded_again_is_the_same(tmp_path, rate):
             recorder.kill()
             recorder.wait()
     original = messages(run)
-    assert len(original) == 301 * 6
+    # The machine's topics, not replayed, are made again by the recorder from the axes'.
+    assert len(original) == 301 * 8 + 1
     assert messages(again) == original

@@ -20,9 +20,10 @@ def payload(k: int, i: int) -> bytes:
     return bytes([0, 1, 0, 0]) + (k * 1_000_000).to_bytes(8, 'little') + bytes(range(i * 7 % 40))
 
 
-def script(writer, steps: int, flush_every: int, add) -> None:
+def script(writer, steps: int, flush_every: int, add, once: bool = False) -> None:
     """The recorder's calls: start, schemas, channels, a metadata record, steps and chunk
-    flushes, one more metadata record at the end, finish."""
+    flushes, one more metadata record at the end, finish.  ``once``: the last channel has a
+    message at step 0 alone (as /robot_description)."""
     writer.start('ros2', 'test')
     schemas = {}
     for _, t in TOPICS:
@@ -32,7 +33,8 @@ def script(writer, steps: int, flush_every: int, add) -> None:
         writer.register_channel(name, 'cdr', schemas[t], {'offered_qos_profiles': f'q{i}'})
     writer.add_metadata('axis_drive_ros', {'format': '1'})
     for k in range(steps):
-        add(writer, k * 1_000_000, [payload(k, i) for i in range(len(TOPICS))])
+        add(writer, k * 1_000_000, [None if once and k and i == len(TOPICS) - 1
+                                    else payload(k, i) for i in range(len(TOPICS))])
         if (k + 1) % flush_every == 0:
             writer.flush()
     writer.flush()
@@ -42,7 +44,8 @@ def script(writer, steps: int, flush_every: int, add) -> None:
 
 def mcap_add(writer, t, payloads):
     for channel, data in enumerate(payloads, start=1):
-        writer.add_message(channel, log_time=t, data=data, publish_time=t)
+        if data is not None:
+            writer.add_message(channel, log_time=t, data=data, publish_time=t)
 
 
 @pytest.mark.parametrize('compression', COMPRESSIONS)
@@ -70,14 +73,25 @@ def test_a_step_is_one_message_per_channel_written_whole():
     before = bytes(writer.chunk)   # the schema and the channel
     with pytest.raises(ValueError, match='2 messages for a step of 1 channels'):
         writer.add_step(0, [b'one', b'two'])
-    with pytest.raises(TypeError):
-        writer.add_step(0, [None])
     assert (bytes(writer.chunk), writer.chunk_index, writer.chunk_times) == (before, {}, [])
     writer.add_step(0, [b'one'])
     with pytest.raises(ValueError, match='a channel registered after the first step'):
         writer.register_channel('/b', 'cdr', 1, {})
     with pytest.raises(ValueError, match='a schema registered after the first step'):
         writer.register_schema('t', 'ros2msg', b'')
+
+
+@pytest.mark.parametrize('steps, flush_every', [(1, 5), (12, 5)])
+def test_a_channel_written_at_the_first_step_alone(steps, flush_every):
+    expected, got = io.BytesIO(), io.BytesIO()
+    script(Writer(expected, chunk_size=2 ** 30, compression=CompressionType.ZSTD),
+           steps, flush_every, mcap_add, once=True)
+    script(StepWriter(got), steps, flush_every, StepWriter.add_step, once=True)
+    assert got.getvalue() == expected.getvalue()
+    got.seek(0)
+    statistics = make_reader(got).get_summary().statistics
+    assert statistics.channel_message_counts == {1: steps, 2: steps, 3: 1}
+    assert statistics.message_count == 2 * steps + 1
 
 
 def test_chunks_are_zstd_by_default():

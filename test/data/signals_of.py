@@ -22,13 +22,16 @@ FIELDS = ('position', 'velocity', 'effort')
 def signals(bag) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """``'topic:signal'`` -> (stamps in ns, values), for every JointState signal of ``bag``.
 
-    A signal's value is the one of its message's three arrays that is not NaN.
+    A signal's value is the one of its message's three arrays that is not NaN.  The
+    machine's ``/joint_states`` (each joint in all three arrays, the slide signals of
+    ``load/torques`` again) is not a topic of signals.
     """
     store = get_typestore(Stores.ROS2_JAZZY)
     rows: dict[str, tuple[list, list]] = {}
     with Reader(bag) as reader:
         for connection, _, raw in reader.messages():
-            if connection.msgtype != 'sensor_msgs/msg/JointState':
+            if connection.msgtype != 'sensor_msgs/msg/JointState' or \
+                    connection.topic == '/joint_states':
                 continue
             msg = store.deserialize_cdr(raw, connection.msgtype)
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec

@@ -148,8 +148,8 @@ def test_recorder_stopped_by_sigterm_closes_a_valid_bag(tmp_path, faulty_nodes):
     assert 150 <= run.steps < 500
     assert_prefix(run.trace, pure, run.steps + 1)
     with Reader(tmp_path / 'bag') as reader:   # metadata.yaml matches what the MCAP holds
-        assert [c.msgcount for c in reader.connections] == [run.steps + 1] * 6
-        assert sum(1 for _ in reader.messages()) == 6 * (run.steps + 1)
+        assert [c.msgcount for c in reader.connections] == [run.steps + 1] * 8 + [1]
+        assert sum(1 for _ in reader.messages()) == 8 * (run.steps + 1) + 1
 
 
 @pytest.mark.parametrize('mode', ['processes', 'in-process'])
