@@ -19,6 +19,7 @@ from rosbags.typesys import Stores, get_typestore
 from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.cli import main
 from axis_drive_ros.interface.foxglove import layout, layout_json
+from axis_drive_ros.interface.topics import codec_by_topic
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -79,7 +80,9 @@ def test_every_panel_is_laid_out_once_and_of_a_known_type():
 def test_every_series_is_a_signal_of_the_recorded_bag(last_messages):
     config = json.loads(SHIPPED.read_text())
     found = series_of(config)
-    assert len(found) == 2 + 1 + 9   # path and demand, following error, 9 torques
+    # The path and the demand, the following error, the motor torque and every load term.
+    terms = [s for s in codec_by_topic()['load/torques'].signals if s.startswith('torque_')]
+    assert len(found) == 2 + 1 + 1 + len(terms) and len(terms) >= 8
     for path, label in found:
         topic, array, index = MESSAGE_PATH.fullmatch(path).groups()
         kind, msg = last_messages[topic]
