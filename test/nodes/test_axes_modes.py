@@ -44,3 +44,25 @@ def test_three_axes_give_the_same_bits_in_every_mode(tmp_path, assert_bit_identi
         assert np.array_equal(values.view(np.uint64), bags[1][key][1].view(np.uint64)), key
     drive_speed = bags[0]['/z_axis/velocity:speed'][1]
     assert np.array_equal(drive_speed, pure['z_axis/drive.speed'])
+    # The machine's topics (docs/machine3d.md) of the three axes: the processes run's bag is
+    # the pure run's, byte for byte, and /joint_states names the URDF's joints.
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    from urdf_parser_py.urdf import URDF
+
+    from axis_drive_ros.bag.messages import write_trace
+    bag = Path(write_trace(pure, str(tmp_path / 'pure' / 'bag'),
+                           machines={axis: axes[axis] for axis in axes.names}))
+    for name in ('bag_0.mcap', 'metadata.yaml'):
+        assert (tmp_path / 'p' / 'bag' / name).read_bytes() == (bag / name).read_bytes(), name
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        machine = {c.topic: [store.deserialize_cdr(raw, c.msgtype) for _, _, raw in
+                             reader.messages(connections=[c])]
+                   for c in reader.connections
+                   if c.topic in ('/joint_states', '/robot_description')}
+    robot = URDF.from_xml_string(machine['/robot_description'][0].data.encode())
+    assert [j.name for j in robot.joints] == ['x_axis', 'y_axis', 'z_axis']
+    assert all(list(m.name) == ['x_axis', 'y_axis', 'z_axis'] for m in machine['/joint_states'])
+    assert np.array_equal([m.position[1] for m in machine['/joint_states']],
+                          pure['y_axis/load.slide_position'])
