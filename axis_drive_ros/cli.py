@@ -420,20 +420,38 @@ def parameter_rows(machine: Machine) -> list[tuple[str, ...]]:
     return rows
 
 
+def print_machine_description(args) -> int:
+    """``params --urdf`` / ``--foxglove``: the URDF or the Foxglove layout of the machine.
+
+    One axis (``--config``, the default one in /x_axis), or every axis of ``--machine``.
+    """
+    from . import runner
+    from .interface.foxglove import layout_json
+    from .interface.urdf import machine_urdf
+    if args.machine:
+        from .commands.common import own_parameters
+        from .model.axes import Axes
+        if args.config:
+            raise CliError('--config: not with --machine (each axis has its parameters in the '
+                           'machine file)')
+        axes = Axes.load(args.machine, own_parameters)
+        axes = axes.with_overrides(args.set) if args.set else axes
+        described = [(f'/{axis}', axes[axis]) for axis in axes.names]
+    else:
+        described = [(runner.DEFAULT_NAMESPACE, load_machine(args))]
+    sys.stdout.write(machine_urdf(described) if args.urdf
+                     else layout_json([ns for ns, _ in described]))
+    return 0
+
+
 def cmd_params(args) -> int:
+    if args.urdf or args.foxglove:
+        return print_machine_description(args)
+    if args.machine:
+        raise CliError('--machine: only with --urdf or --foxglove')
     machine = load_machine(args)
     if args.yaml:
         sys.stdout.write(machine.to_yaml())
-        return 0
-    if args.urdf:
-        from . import runner
-        from .interface.urdf import machine_urdf
-        sys.stdout.write(machine_urdf([(runner.DEFAULT_NAMESPACE, machine)]))
-        return 0
-    if args.foxglove:
-        from . import runner
-        from .interface.foxglove import layout_json
-        sys.stdout.write(layout_json([runner.DEFAULT_NAMESPACE]))
         return 0
     rows = parameter_rows(machine)
     if args.markdown:
@@ -554,6 +572,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="print the machine's URDF (what a run publishes on /robot_description)")
     fmt.add_argument('--foxglove', action='store_true',
                      help="print a Foxglove layout for the machine's runs (docs/machine3d.md)")
+    params.add_argument('--machine', metavar='FILE',
+                        help='with --urdf or --foxglove: every axis of a machine file '
+                             '(config/xyz.yaml)')
     params.set_defaults(func=cmd_params)
 
     tune = sub.add_parser('tune', help='compute the loop gains by the documented method')

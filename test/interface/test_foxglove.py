@@ -20,10 +20,12 @@ from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.cli import main
 from axis_drive_ros.interface.foxglove import layout, layout_json
 from axis_drive_ros.interface.topics import codec_by_topic
+from axis_drive_ros.model.axes import Axes, simulate_axes
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
-SHIPPED = Path(__file__).resolve().parents[2] / 'foxglove' / 'axis_layout.json'
+REPO = Path(__file__).resolve().parents[2]
+SHIPPED = REPO / 'foxglove' / 'axis_layout.json'
 MESSAGE_PATH = re.compile(r'(/[^.]+)\.(position|velocity|effort)\[(\d+)\]')
 
 
@@ -106,6 +108,29 @@ def test_the_3d_panel_shows_the_bags_urdf_in_a_frame_of_its_tf(last_messages):
     kind, tf = last_messages['/tf']
     assert kind == 'tf2_msgs/msg/TFMessage'
     assert view['followTf'] in {t.header.frame_id for t in tf.transforms}
+
+
+def test_the_xyz_layout_is_the_machine_files_and_its_series_are_in_its_bag(capsys, tmp_path):
+    # The three axes' layout resolved in a three-axis run's bag, as the default's above.
+    xyz = str(REPO / 'config' / 'xyz.yaml')
+    assert main(['params', '--foxglove', '--machine', xyz]) == 0
+    shipped = (REPO / 'foxglove' / 'xyz_layout.json').read_text()
+    assert capsys.readouterr().out == shipped
+    axes = Axes.load(xyz).with_overrides(['run.duration=0.01'])
+    bag = write_trace(simulate_axes(axes), str(tmp_path / 'bag'),
+                      machines={axis: axes[axis] for axis in axes.names})
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        last = {c.topic: store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()}
+    for path, label in series_of(json.loads(shipped)):
+        topic, array, index = MESSAGE_PATH.fullmatch(path).groups()
+        name = last[topic].name[int(index)]
+        if label is None:   # the path's x axis: the X slide
+            assert (topic, name) == ('/joint_states', 'x_axis')
+        elif topic == '/joint_states':
+            assert label == f'{name} position'
+        else:
+            assert label == f'{topic.split("/")[1]} {name}', path
 
 
 def test_a_machine_with_x_and_y_plots_its_path_y_against_x():

@@ -17,10 +17,12 @@ from urdf_parser_py.urdf import URDF
 from axis_drive_ros.bag.messages import write_trace
 from axis_drive_ros.cli import main
 from axis_drive_ros.interface.urdf import machine_urdf
+from axis_drive_ros.model.axes import Axes
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
-SHIPPED = Path(__file__).resolve().parents[2] / 'urdf' / 'machine.urdf'
+REPO = Path(__file__).resolve().parents[2]
+SHIPPED = REPO / 'urdf' / 'machine.urdf'
 
 
 def parse(text):
@@ -31,6 +33,15 @@ def test_the_shipped_urdf_is_the_default_axis_generated(capsys):
     assert main(['params', '--urdf']) == 0
     assert capsys.readouterr().out == SHIPPED.read_text() == machine_urdf(
         [('/x_axis', Machine.default())])
+
+
+def test_the_shipped_xyz_urdf_is_the_machine_files_generated(capsys):
+    axes = Axes.load(str(REPO / 'config' / 'xyz.yaml'))
+    assert main(['params', '--urdf', '--machine', str(REPO / 'config' / 'xyz.yaml')]) == 0
+    assert capsys.readouterr().out == (REPO / 'urdf' / 'xyz.urdf').read_text() == machine_urdf(
+        [(f'/{axis}', axes[axis]) for axis in axes.names])
+    robot = parse((REPO / 'urdf' / 'xyz.urdf').read_text())
+    assert [j.name for j in robot.joints] == list(axes.names) == ['x_axis', 'y_axis', 'z_axis']
 
 
 def test_one_prismatic_joint_along_x_with_the_axis_limits():
