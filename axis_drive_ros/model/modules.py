@@ -39,6 +39,8 @@ from __future__ import annotations
 import functools
 import math
 import operator
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -56,6 +58,26 @@ from .motor import DCMotor
 from .preamplifier import Preamplifier
 from .sensors import Encoder, Tachometer
 from .slide import Slide
+
+
+@dataclass(frozen=True)
+class Stepping:
+    """A module's step functions for one pure run (:meth:`Module.stepping`).
+
+    ``initial_state()``, ``output(k, x)`` and ``update(k, x, u)`` as the module's, except
+    that ``update`` takes the first ``inputs`` of its ``INPUTS`` only (the others are not
+    passed), and the outputs (what ``output`` returns, and ``update`` for a module whose
+    state is its outputs) leave out the last ``len(constants) + len(copies)`` of its
+    ``OUTPUTS``: those in ``constants`` have that value at every step, each in
+    ``copies`` is at every step the output it names.
+    """
+
+    initial_state: Callable
+    output: Callable
+    update: Callable
+    inputs: int
+    constants: dict[str, float]
+    copies: dict[str, str] = field(default_factory=dict)
 
 
 class Module:
@@ -76,10 +98,12 @@ class Module:
     """Inputs that may go unfed (their source module is not in the run): their value."""
 
     @classmethod
+    @functools.cache
     def input_names(cls) -> tuple[str, ...]:
         return tuple(n for n, _ in cls.INPUTS)
 
     @classmethod
+    @functools.cache
     def output_names(cls) -> tuple[str, ...]:
         return tuple(n for n, _ in cls.OUTPUTS)
 
@@ -88,13 +112,16 @@ class Module:
     def output_index(cls, name: str) -> int:
         return cls.output_names().index(name)
 
-    def constant_outputs(self) -> dict[str, float]:
-        """Outputs that keep one value over this module's whole run.
+    def stepping(self, fixed: dict[str, float]) -> Stepping:
+        """How the pure scheduler steps this module in a run (its :class:`Stepping`).
 
-        The pure scheduler wires them as constants: the same values, without indexing
-        them every step.
+        ``fixed``: the inputs that keep one value throughout the run (defaults of unfed
+        inputs, other modules' constants), and that value.  A module may then leave out
+        what its configuration lacks (a rigid load's spring), so that the paper's axis
+        steps as it did before the compliance and the cut existed.  The default: this
+        module's own methods, every port.
         """
-        return {}
+        return Stepping(self.initial_state, self.output, self.update, len(self.INPUTS), {})
 
     def initial_state(self):
         raise NotImplementedError
@@ -210,12 +237,22 @@ class ControllerModule(Module):
         return (x[0], *demand, x[1], *self._gains)
 
     def update(self, k, x, u):
-        encoder, counts_per_rad, rad_per_metre = u[0], u[1], u[2]
+        return self._update_own(k, x, u[:3])
+
+    def _update_own(self, k, x, u):
+        """:meth:`update` with its own demand generator: the first three inputs only."""
+        encoder, counts_per_rad, rad_per_metre = u
         counts_per_metre = counts_per_rad * rad_per_metre
         chunk, i = divmod(k, self.CHUNK)
         position = (self._table[i] if chunk == self._chunk else self.demand_at(k))[0]
         error = position * counts_per_metre - encoder
         return (self.controller.command(error), error / counts_per_metre)
+
+    def stepping(self, fixed):
+        # Its own demand generator: the demand inputs (unfed) are not passed.
+        if self.interpolated:
+            return super().stepping(fixed)
+        return Stepping(self.initial_state, self.output, self._update_own, 3, {})
 
     # With the interpolator: the state is (command, error, the demand of its step).
     def _initial_interpolated(self):
@@ -422,9 +459,21 @@ class DriveModule(Module):
     def initial_state(self):
         return (0.0,) * 7
 
+    def stepping(self, fixed):
+        # A load without a spring (stiffness 0 throughout): the rigid step, 5 inputs.
+        if fixed.get('load_stiffness') == 0.0:
+            return Stepping(self.initial_state, self._output_rigid, self._update_rigid, 5, {},
+                            self.RIGID_SAME)
+        return super().stepping(fixed)
+
     def output(self, k, x):
         if len(x) > 7:
             return self._output_compliant(x)
+        y = self._output_rigid(k, x)
+        return (*y, y[0], y[1], y[2])   # second_*: the motor's own motion
+
+    def _output_rigid(self, k, x):
+        """The outputs but ``second_*`` (:attr:`RIGID_SAME`) of a rigid state."""
         p1, p2, i, w, theta, t_applied, load_inertia = x
         motor, amp = self.motor.p, self.amp
         demand = self._preamp_gain * (p1 + self._t1 * p2)
@@ -433,15 +482,15 @@ class DriveModule(Module):
             motor.rotor_inertia + load_inertia)
         return (theta, w, accel, self.encoder.count(theta), self.encoder.counts_per_rad,
                 self.tacho.voltage(w), i, amp.voltage(demand, i), torque,
-                amp.clamped_demand(demand), t_applied, *self._preamp_params, theta, w, accel)
+                amp.clamped_demand(demand), t_applied, *self._preamp_params)
 
     def _output_compliant(self, x):
         """``load_torque_applied`` is the motor side's: held ``T`` plus the spring's now."""
         (p1, p2, i, w, theta, t_applied, load_inertia, w2, twist, t2_applied, stiffness,
          damping, second_inertia) = x
         spring = stiffness * twist + damping * (w - w2)
-        y = self.output(0, (p1, p2, i, w, theta, t_applied + spring, load_inertia))
-        return (*y[:-3], theta - twist, w2, (spring - t2_applied) / second_inertia)
+        y = self._output_rigid(0, (p1, p2, i, w, theta, t_applied + spring, load_inertia))
+        return (*y, theta - twist, w2, (spring - t2_applied) / second_inertia)
 
     LINEAR_MARGIN = 0.8
     """A whole step is taken in one piece only while both its ends stay within this
@@ -493,9 +542,14 @@ class DriveModule(Module):
                 *structure[1:])
 
     def update(self, k, x, u):
-        if len(u) > 5 and u[5]:
-            return self._update_compliant(x, u)
-        command, torque, slope, w_ref, load_inertia = u[:5]
+        if len(u) > 5:
+            if u[5]:
+                return self._update_compliant(x, u)
+            u = u[:5]
+        return self._update_rigid(k, x, u)
+
+    def _update_rigid(self, k, x, u):
+        command, torque, slope, w_ref, load_inertia = u
         if slope < 0.0:
             slope = 0.0
         t_const = torque - slope * w_ref
@@ -530,6 +584,11 @@ LOAD_TERMS = ('driving_pulley', 'driven_pulley', 'ballscrew_inertia', 'ballscrew
 NON_INERTIAL = ('ballscrew_drag', 'slideway_friction', 'bearings')
 """The non-inertial terms among them, in the order :meth:`LoadModule.non_inertial_terms`
 gives them."""
+
+
+_NOT_RIGID = (0.0,) * (len(SECOND_INERTIA_PORTS) + 4)
+"""A rigid load's last outputs: the spring's ports, the cut's and the weight's torque and
+force, all 0 (a cut and a weight added by :meth:`LoadModule._with_slide_forces`)."""
 
 
 class LoadModule(Module):
@@ -605,8 +664,12 @@ class LoadModule(Module):
         if not self.second_inertia:   # the per-step path without the compliance's test
             self.update = self._update_rigid
 
-    def constant_outputs(self):
-        return {} if self.second_inertia else {n: 0.0 for n, _ in SECOND_INERTIA_PORTS}
+    def stepping(self, fixed):
+        # Rigid, horizontal, no cut in the run: the paper's load, 24 outputs from 3 inputs.
+        if self.second_inertia or self.weight or fixed.get('cutting_force') != 0.0:
+            return super().stepping(fixed)
+        return Stepping(functools.partial(self._rigid, 0, None, (0.0, 0.0, 0.0)), self.output,
+                        self._rigid, 3, dict.fromkeys(self.output_names()[-len(_NOT_RIGID):], 0.0))
 
     def _split_at_spring(self) -> None:
         """Which inertial and non-inertial terms act beyond the spring, and ``J1``, ``J2``."""
@@ -711,7 +774,14 @@ class LoadModule(Module):
         return self._update_rigid(k, x, u)
 
     def _update_rigid(self, k, x, u):
-        theta, w, alpha, cutting = u[0], u[1], u[2], u[self._CUT]
+        y = self._rigid(k, x, u[:3]) + _NOT_RIGID
+        cutting = u[self._CUT]
+        # Without a cut or a weight the arithmetic is as before they existed (no + 0.0).
+        return self._with_slide_forces(y, cutting) if cutting or self.weight else y
+
+    def _rigid(self, k, x, u):
+        """The rigid load's outputs but the last ``len(_NOT_RIGID)``, from the motor's motion."""
+        theta, w, alpha = u
         _, _, (t3, t5, t6) = self.non_inertial_torque(w)
         w_ref = w + self.lookahead * alpha
         non_inertial, slope, _ = self.non_inertial_torque(w_ref)
@@ -719,14 +789,11 @@ class LoadModule(Module):
         t0, t1, t2, t4 = c0 * alpha, c1 * alpha, c2 * alpha, c4 * alpha
         f = self.force_per_torque
         mpr = self.metres_per_rad
-        y = (self.reflected_inertia, non_inertial, slope, w_ref, 1.0 / mpr,
-             t0 + t1 + t2 + t4 + t3 + t5 + t6, theta * mpr, w * mpr, alpha * mpr,
-             (t4 + t5) * f,
-             t0, t1, t2, t3, t4, t5, t6,
-             t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f,
-             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        # Without a cut or a weight the arithmetic is as before they existed (no + 0.0).
-        return self._with_slide_forces(y, cutting) if cutting or self.weight else y
+        return (self.reflected_inertia, non_inertial, slope, w_ref, 1.0 / mpr,
+                t0 + t1 + t2 + t4 + t3 + t5 + t6, theta * mpr, w * mpr, alpha * mpr,
+                (t4 + t5) * f,
+                t0, t1, t2, t3, t4, t5, t6,
+                t0 * f, t1 * f, t2 * f, t3 * f, t4 * f, t5 * f, t6 * f)
 
     def _with_slide_forces(self, y, cutting: float) -> tuple:
         """``y`` with the cutting force ``cutting`` and the slide's weight (N) added.

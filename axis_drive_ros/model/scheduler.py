@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .modules import Module
+from .modules import Module, Stepping
 from .system import WIRING
 
 
@@ -22,8 +22,7 @@ def resolve_wiring(modules: list[Module], wiring=WIRING,
 
     Every input must be fed exactly once, from an existing output; an input with a
     default (``Module.DEFAULTS``) whose source module is not in the run gets
-    ``(None, default)``, and one fed by a constant output (``Module.constant_outputs``)
-    ``(None, value)``.
+    ``(None, default)``.
     """
     names = [m.NAME for m in modules] if names is None else list(names)
     index = {name: i for i, name in enumerate(names)}
@@ -45,9 +44,7 @@ def resolve_wiring(modules: list[Module], wiring=WIRING,
         if (dm, di) in fed:
             raise ValueError(f'wiring: {dst} fed twice')
         fed.add((dm, di))
-        constants = modules[index[sm]].constant_outputs()
-        sources[(dm, di)] = ((None, constants[so]) if so in constants else
-                             (index[sm], modules[index[sm]].output_names().index(so)))
+        sources[(dm, di)] = (index[sm], modules[index[sm]].output_names().index(so))
     plan = []
     for name, m in zip(names, modules):
         missing = [n for n in m.input_names() if (name, n) not in sources]
@@ -55,6 +52,46 @@ def resolve_wiring(modules: list[Module], wiring=WIRING,
             raise ValueError(f'wiring: {name}.{missing[0]} is not fed')
         plan.append([sources[(name, n)] for n in m.input_names()])
     return plan
+
+
+def steppings(modules: list[Module], plan) -> tuple[list[Stepping], list[list[tuple]]]:
+    """Each module's :class:`~.modules.Stepping` for this run, and its inputs' sources.
+
+    A module is told the inputs that keep one value over the run: the defaults of unfed
+    ones and the other modules' ``constants``, which may grow as the modules are told (a
+    rigid load's spring ports make the drive's step the rigid one): repeated until they
+    settle.  The sources are ``plan``'s, for the inputs each module's update takes, a
+    constant as ``(None, value)``, a copy as the output it copies.
+    """
+    def source(i, j, found):
+        f = found[i]
+        if f.constants or f.copies:
+            name = modules[i].output_names()[j]
+            if name in f.constants:
+                return None, f.constants[name]
+            if name in f.copies:
+                return i, modules[i].output_index(f.copies[name])
+        return i, j
+    found = [Stepping(None, None, None, 0, {}) for _ in modules]
+    for _ in range(len(modules) + 1):
+        given = [[(i, j) if i is None else source(i, j, found) for i, j in sources]
+                 for sources in plan]
+        told = [m.stepping({n: v for n, (i, v) in zip(m.input_names(), g) if i is None})
+                for m, g in zip(modules, given)]
+        settled = [(f.constants, f.copies) for f in told] == [(f.constants, f.copies)
+                                                               for f in found]
+        found = told
+        if settled:
+            break
+    else:
+        raise RuntimeError('the modules\' constant outputs do not settle')
+    for m, f in zip(modules, found):
+        left_out = m.output_names()[len(m.OUTPUTS) - len(f.constants) - len(f.copies):]
+        if set(left_out) != {*f.constants, *f.copies} or any(
+                (n in m.FROM_INPUTS) != (c in m.FROM_INPUTS) for n, c in f.copies.items()):
+            raise ValueError(f'{m.NAME}: the outputs its stepping leaves out are not its last '
+                             'ones, or a copy is not stamped as what it copies')
+    return found, [g[:f.inputs] for f, g in zip(found, given)]
 
 
 def gather(ys, sources) -> tuple:
@@ -104,6 +141,8 @@ class LockstepScheduler:
         self.dt = dt
         self.names = [m.NAME for m in self.modules] if names is None else list(names)
         self.plan = resolve_wiring(self.modules, wiring, self.names)
+        # What each module's step takes and returns in this run (Module.stepping).
+        self.steppings, self.sources = steppings(self.modules, self.plan)
 
     def run(self, steps: int, progress=None, progress_every: int = 1000,
             changes=(), sink=None) -> Trace | None:
@@ -117,9 +156,9 @@ class LockstepScheduler:
         ``sink(chunk)`` gets the run as consecutive Traces of at most ``progress_every``
         steps (and of the steps around each change), and nothing is kept or returned.
         """
-        modules = self.modules
+        modules, stepping = self.modules, self.steppings
         by_name = dict(zip(self.names, modules))
-        states = [m.initial_state() for m in modules]
+        states = [s.initial_state() for s in stepping]
         record = array.array('d')  # every output of every step, row after row
         loop = self._compiled_loop()
         # Each change splits the loop: outputs of its step, retune, then that step's update.
@@ -141,12 +180,12 @@ class LockstepScheduler:
                 first = start
             if progress is not None:
                 progress(start)
-        ys = [m.output(steps, x) for m, x in zip(modules, states)]
+        ys = [s.output(steps, x) for s, x in zip(stepping, states)]
         for y in ys:
             record.extend(y)
         # The last step's outputs of its inputs: its update, whose state is not used.
-        states = [m.update(steps, x, gather(ys, src)) if m.FROM_INPUTS else x
-                  for m, x, src in zip(modules, states, self.plan)]
+        states = [s.update(steps, x, gather(ys, src)) if m.FROM_INPUTS else x
+                  for m, s, x, src in zip(modules, stepping, states, self.sources)]
         if sink is None:
             return self._trace(record, 0, states)
         sink(self._trace(record, first, states))
@@ -157,30 +196,41 @@ class LockstepScheduler:
 
         ``states`` are the modules' states after the last row's update: the outputs of
         its inputs (``Module.FROM_INPUTS``) of each row are read from the row after it.
+        The outputs a module's stepping leaves out (``Stepping.constants`` and
+        ``copies``) are not in the rows.
         """
-        widths = [len(m.OUTPUTS) for m in self.modules]
+        widths = [len(m.OUTPUTS) - len(s.constants) - len(s.copies)
+                  for m, s in zip(self.modules, self.steppings)]
         table = np.frombuffer(record, dtype=float).reshape(-1, sum(widths))
         edges = np.cumsum([0] + widths)
         outputs = {key: dict(zip(m.output_names(), table[:, edges[i]:edges[i + 1]].T.copy()))
                    for i, (key, m) in enumerate(zip(self.names, self.modules))}
-        for key, m, x in zip(self.names, self.modules, states):
+        for key, m, s, x in zip(self.names, self.modules, self.steppings, states):
             if m.FROM_INPUTS:
-                after_last = m.output(first_step + len(table), x)
+                after_last = s.output(first_step + len(table), x)
                 for name in m.FROM_INPUTS:
+                    if name not in outputs[key]:
+                        continue   # left out of the rows
                     column = outputs[key][name]
                     column[:-1] = column[1:]
                     column[-1] = after_last[m.output_index(name)]
+        for key, m, s in zip(self.names, self.modules, self.steppings):
+            if s.constants or s.copies:   # the left-out outputs, in their declared places
+                columns = outputs[key]
+                columns.update({n: columns[c].copy() for n, c in s.copies.items()})
+                columns.update({n: np.full(len(table), v) for n, v in s.constants.items()})
+                outputs[key] = {n: columns[n] for n in m.output_names()}
         return Trace(self.dt, outputs, first_step=first_step)
 
     def _step_with_changes(self, k, states, keep, changes):
         """Step ``k`` with the generic gather: outputs, retune, update."""
-        ys = [m.output(k, x) for m, x in zip(self.modules, states)]
+        ys = [s.output(k, x) for s, x in zip(self.steppings, states)]
         for y in ys:
             keep(y)
         for module, component, params in changes:
             module.retune(component, params)
-        return [m.update(k, x, gather(ys, src))
-                for m, x, src in zip(self.modules, states, self.plan)]
+        return [s.update(k, x, gather(ys, src))
+                for s, x, src in zip(self.steppings, states, self.sources)]
 
     def _compiled_loop(self):
         """The step loop with the wiring written out, generated from the wiring plan.
@@ -199,13 +249,13 @@ class LockstepScheduler:
                  '    for k in range(start, stop):']
         lines += [f'        y{i} = out{i}(k, x{i})' for i in range(n)]
         lines += [f'        keep(y{i})' for i in range(n)]
-        for i, src in enumerate(self.plan):
+        for i, src in enumerate(self.sources):
             args = ', '.join(f'y{a}[{b}]' if a is not None else repr(float(b))
                              for a, b in src)
             lines.append(f'        x{i} = upd{i}(k, x{i}, ({args}{"," if args else ""}))')
         lines.append('    return [' + ', '.join(f'x{i}' for i in range(n)) + ']')
-        env = {f'out{i}': m.output for i, m in enumerate(self.modules)}
-        env.update({f'upd{i}': m.update for i, m in enumerate(self.modules)})
+        env = {f'out{i}': s.output for i, s in enumerate(self.steppings)}
+        env.update({f'upd{i}': s.update for i, s in enumerate(self.steppings)})
         exec('\n'.join(lines), env)  # noqa: S102 - code generated from our own wiring plan
         return env['loop']
 

@@ -221,20 +221,31 @@ def test_declared_outputs_are_what_the_module_returns(case):
 
 
 @pytest.mark.parametrize('kind', ['rigid', 'axial', 'torsional'])
-def test_constant_outputs_are_what_the_module_returns_every_step(kind):
-    # The pure scheduler wires a module's constant_outputs() as constants: each must be
-    # the value the module returns at every step, and a compliant load declares none of
-    # its spring's ports constant (they feed the drive's integration of the spring).
-    from axis_drive_ros.model.scheduler import simulate
+def test_each_stepping_is_the_modules_own_step_less_its_constants(kind):
+    # The pure scheduler steps each module as its Stepping for the run says (the ports
+    # its configuration has): step after step, its outputs followed by its constants must
+    # be the module's own full step's, bit for bit, fed by the full wiring; and a compliant
+    # load leaves out none of its spring's ports (they feed the drive's integration).
+    from axis_drive_ros.model.scheduler import LockstepScheduler, gather
     machine = Machine.default().with_overrides(
         [f'load.compliance.kind={kind}', 'run.duration=0.3'])
     modules = machine.build_modules()
-    trace = simulate(machine)
-    declared = 0
-    for module in modules:
-        for name, value in module.constant_outputs().items():
-            declared += 1
-            assert (trace[f'{module.NAME}.{name}'] == value).all(), (module.NAME, name)
-    load = next(m for m in modules if m.NAME == 'load')
-    assert bool(load.constant_outputs()) == (kind == 'rigid')
-    assert declared == (6 if kind == 'rigid' else 0)
+    scheduler = LockstepScheduler(modules, machine.run.exchange_period)
+    steppings = scheduler.steppings
+    full = [m.initial_state() for m in modules]
+    fast = [s.initial_state() for s in steppings]
+    for k in range(machine.run.steps):
+        ys = [m.output(k, x) for m, x in zip(modules, full)]
+        yf = [s.output(k, x) for s, x in zip(steppings, fast)]
+        for m, s, y, f in zip(modules, steppings, ys, yf):
+            left_out = [s.constants[n] if n in s.constants else f[m.output_index(s.copies[n])]
+                        for n in m.output_names()[len(f):]]
+            assert np.array([*f, *left_out]).tobytes() == np.array(y).tobytes(), (m.NAME, k)
+        full = [m.update(k, x, gather(ys, src))
+                for m, x, src in zip(modules, full, scheduler.plan)]
+        fast = [s.update(k, x, gather(yf, src))
+                for s, x, src in zip(steppings, fast, scheduler.sources)]
+    by_name = dict(zip((m.NAME for m in modules), steppings))
+    assert len(by_name['load'].constants) == (10 if kind == 'rigid' else 0)
+    assert by_name['drive'].inputs == (5 if kind == 'rigid' else len(modules[1].INPUTS))
+    assert len(by_name['drive'].copies) == (3 if kind == 'rigid' else 0)
