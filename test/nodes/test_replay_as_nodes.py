@@ -61,11 +61,11 @@ def assert_bits(expected: dict, bag: Path) -> None:
         assert np.array_equal(got[key][1].view(np.uint64), values.view(np.uint64)), key
 
 
-@pytest.mark.parametrize('mode', ['processes', 'in-process'])
-def test_the_nodes_re_run_against_the_drive_s_recording_reproduce_the_bag(recorded, tmp_path,
-                                                                          mode):
+def test_the_nodes_re_run_against_the_drive_s_recording_reproduce_the_bag(recorded, tmp_path):
+    # In-process; processes mode runs the same re-run (--config too) with another slideway
+    # friction below, and a user's controller against the recorded drive after that.
     out = tmp_path / 'again'
-    done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', mode,
+    done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', 'in-process',
                     '--config', str(DEFAULT), '--out', str(out), '--quiet')
     assert done.returncode == 0, done.stderr
     assert_bits(signals(recorded / 'bag'), out / 'bag')
@@ -78,8 +78,9 @@ def test_with_another_slideway_friction_the_nodes_give_the_pure_re_run_s_bits(re
     runs = {}
     for mode in ('processes', 'pure'):
         out = runs[mode] = tmp_path / mode
-        done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', mode, '--set',
-                        'load.slide.friction_coefficient=0.03', '--out', str(out), '--quiet')
+        done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', mode,
+                        '--config', str(DEFAULT), '--set', 'load.slide.friction_coefficient=0.03',
+                        '--out', str(out), '--quiet')
         assert done.returncode == 0, done.stderr
     assert_bits(signals(runs['pure'] / 'bag'), runs['processes'] / 'bag')
     torque = '/x_axis/load/torques:torque_slideway_friction'
