@@ -4,6 +4,7 @@
 recorded, the bag naming the signal; a node stopped by a signal exits 0 (the ROS 2 demos'
 convention) with a line naming it, quietly even while it is still importing."""
 
+import itertools
 import os
 import signal
 import subprocess
@@ -64,6 +65,10 @@ def test_runner_forwards_the_stop_and_exits_with_its_status(tmp_path, sig, code,
 
 NODE_EXECUTABLES = ('controller', 'drive', 'load', 'lockstep_clock', 'recorder', 'replay')
 STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+EACH_ONCE = list(zip(NODE_EXECUTABLES, itertools.cycle(STOPS)))
+"""Every node, and every signal more than once: the handlers are one tuple of signals
+(entry.STOP_SIGNALS) for every node; each node under each signal in its spin is the
+runner's test above (every node's log names the runner's signal)."""
 
 
 def installed(name: str) -> str:
@@ -89,8 +94,7 @@ def wait_until_up(p, name: str, side_node) -> None:
             executor.spin_once(timeout_sec=0.05)
 
 
-@pytest.mark.parametrize('sig', STOPS, ids=lambda s: s.name)
-@pytest.mark.parametrize('name', NODE_EXECUTABLES)
+@pytest.mark.parametrize('name, sig', EACH_ONCE, ids=lambda x: getattr(x, 'name', x))
 def test_a_stop_while_the_node_is_importing_is_quiet(tmp_path, name, sig):
     # -X importtime reports each import as it completes, on stderr: the signal goes once
     # rclpy's first modules are in, while hundreds more are still to come.
@@ -116,8 +120,7 @@ def test_a_stop_while_the_node_is_importing_is_quiet(tmp_path, name, sig):
     assert not (tmp_path / 'bag').exists() and not (tmp_path / 'bag.partial').exists()
 
 
-@pytest.mark.parametrize('sig', STOPS, ids=lambda s: s.name)
-@pytest.mark.parametrize('name', NODE_EXECUTABLES[:-1])
+@pytest.mark.parametrize('name, sig', EACH_ONCE[:-1], ids=lambda x: getattr(x, 'name', x))
 def test_a_running_node_stopped_by_a_signal_exits_0_and_says_so(tmp_path, side_node, name,
                                                                sig):
     # Alone, each node waits for peers that never come; stopped, it exits as the ROS 2
