@@ -660,13 +660,15 @@ class LoadModule(Module):
         self._screw_slope = self._screw_to_motor * self._screw_per_motor
         self._slide_slope = self._force_to_motor * self.metres_per_rad
         self.weight = slide.force_weight()
+        # The test is on the structure, not the weight's value: a batch stacks the weights.
+        self.vertical = slide.p.gravity != 'none'
         self._split_at_spring()
         if not self.second_inertia:   # the per-step path without the compliance's test
             self.update = self._update_rigid
 
     def stepping(self, fixed):
         # Rigid, horizontal, no cut in the run: the paper's load, 24 outputs from 3 inputs.
-        if self.second_inertia or self.weight or fixed.get('cutting_force') != 0.0:
+        if self.second_inertia or self.vertical or fixed.get('cutting_force') != 0.0:
             return super().stepping(fixed)
         return Stepping(functools.partial(self._rigid, 0, None, (0.0, 0.0, 0.0)), self.output,
                         self._rigid, 3, dict.fromkeys(self.output_names()[-len(_NOT_RIGID):], 0.0))
@@ -769,7 +771,7 @@ class LoadModule(Module):
     def update(self, k, x, u):
         if self.second_inertia:
             y = self._update_compliant(u)
-            return self._with_slide_forces(y, u[self._CUT]) if u[self._CUT] or self.weight \
+            return self._with_slide_forces(y, u[self._CUT]) if u[self._CUT] or self.vertical \
                 else y
         return self._update_rigid(k, x, u)
 
@@ -777,7 +779,7 @@ class LoadModule(Module):
         y = self._rigid(k, x, u[:3]) + _NOT_RIGID
         cutting = u[self._CUT]
         # Without a cut or a weight the arithmetic is as before they existed (no + 0.0).
-        return self._with_slide_forces(y, cutting) if cutting or self.weight else y
+        return self._with_slide_forces(y, cutting) if cutting or self.vertical else y
 
     def _rigid(self, k, x, u):
         """The rigid load's outputs but the last ``len(_NOT_RIGID)``, from the motor's motion."""
@@ -805,8 +807,9 @@ class LoadModule(Module):
         """
         beyond = self.second_inertia and 'slideway_friction' in self.compliance.second_side
         y = list(y)
-        for force, own in ((cutting, 'cutting'), (self.weight, 'weight')):
-            if not force:
+        for force, own, present in ((cutting, 'cutting', cutting),
+                                    (self.weight, 'weight', self.vertical)):
+            if not present:
                 continue
             torque = force * self._force_to_motor
             for name, extra in (('second_torque' if beyond else 'load_torque', torque),

@@ -160,3 +160,18 @@ def test_what_it_does_not_batch_is_refused_in_one_line(setting, says):
     with pytest.raises(BatchError, match=says) as err:
         BatchScheduler(machines([[setting]]))
     assert '\n' not in str(err.value)
+
+
+def test_a_vertical_axis_whose_weight_varies_batches_row_by_row():
+    # The weight (mass - counterweight) g is a number per row: one row carries none.
+    sets = [['load.slide.mass=200.0'], ['load.slide.mass=400.0'],
+            ['load.slide.mass=300.0', 'load.slide.counterweight_mass=300.0'],
+            ['load.slide.mass=250.0', 'load.slide.counterweight_mass=100.0']]
+    ms = machines(sets, ['load.slide.gravity=negative', 'run.duration=0.1'])
+    batched, _ = run_batch(ms)
+    for m, row in zip(ms, batched):
+        for name, values in signals(simulate(m)).items():
+            scale = np.max(np.abs(values))
+            np.testing.assert_allclose(row[name], values, rtol=1e-12, atol=1e-12 * scale,
+                                       err_msg=name)
+    assert np.ptp(batched[0]['torque_weight']) == 0 < batched[0]['torque_weight'][0]
