@@ -162,10 +162,11 @@ def test_a_collinear_junction_between_segments_that_reach_the_feed_is_at_the_fee
 
 
 def test_a_short_last_segment_is_braked_for_ahead_within_the_limits():
-    demand = Interpolator(parse('G1 X50 F3000\nX51'), EQUAL, 1e-3).sample()
+    # 0.2 mm: too short to stop in from the feed (0.94 mm at these limits).
+    demand = Interpolator(parse('G1 X50 F3000\nX50.2'), EQUAL, 1e-3).sample()
     p = demand.position[:, 0]
     assert np.abs(np.diff(p, 2)).max() / 1e-3 ** 2 <= EQUAL['x'].acceleration * (1 + 1e-6)
-    assert p[-1] == 51 * MM
+    assert p[-1] == 50.2 * MM
 
 
 @pytest.mark.parametrize('limits, message', [
