@@ -127,19 +127,18 @@ PUBLISHER = textwrap.dedent('''
 ''')
 
 
-@pytest.mark.parametrize('mode', ['processes', 'in-process'])
-def test_a_ros_run_applies_the_latest_published_force(tmp_path, mode):
+def test_a_ros_run_applies_the_latest_published_force(tmp_path):
     # Without a profile any node may publish the force; the load applies the latest
     # message at each step boundary (not deterministic: from whenever it first arrives)
-    # and records it.
+    # and records it.  In-process: the publisher is another process in every mode, the
+    # load node's code the same; processes mode carries a force in the two tests below.
     force = 800.0
     # Long enough for the publisher's discovery (in-process steps at ~2x real time).
     machine = Machine.default().with_overrides(['run.duration=6.0',
                                                 'controller.demand.cruise_time=5.95'])
     cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(force=force)])
-    run = runner.run_processes if mode == 'processes' else runner.run_in_process
     try:
-        run(machine, str(tmp_path))
+        runner.run_in_process(machine, str(tmp_path))
     finally:
         cutter.terminate()
         cutter.wait(timeout=10)
