@@ -17,11 +17,17 @@ def messages(path):
                       for _, c, m in make_reader(f).iter_messages())
 
 
-@pytest.mark.parametrize('rate', ['2', '0'])   # 0: as fast as possible, ahead of the reader
-def test_replayed_bag_recorded_again_is_the_same(tmp_path, rate):
-    run = tmp_path / 'run'
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    """A pure run's output directory (only read by the tests)."""
+    run = tmp_path_factory.mktemp('pure') / 'run'
     subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
                     '--duration', '0.3', '--quiet', '--out', str(run)], check=True, timeout=120)
+    return run
+
+
+@pytest.mark.parametrize('rate', ['2', '0'])   # 0: as fast as possible, ahead of the reader
+def test_replayed_bag_recorded_again_is_the_same(tmp_path, run, rate):
     again = tmp_path / 'again'
     recorder = subprocess.Popen(
         [sys.executable, '-m', 'axis_drive_ros.nodes.recorder', '--ros-args', '--params-file',
