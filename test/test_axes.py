@@ -155,3 +155,23 @@ def test_each_axis_nodes_get_their_axis_in_one_wildcard_section(tmp_path):
     clock = yaml.safe_load(Path(params).read_text())['/**/lockstep_clock']['ros__parameters']
     assert clock['participants'] == [module_name(a, m) for a in axes.names
                                      for m in ('controller', 'drive', 'load')]
+
+
+def test_one_axis_commands_refuse_a_machine_file_or_bag_in_one_line(tmp_path, capsys):
+    from axis_drive_ros.cli import main
+    bag = str(tmp_path / 'run')
+    assert main(['run', '--machine', XYZ, '--mode', 'pure', '--out', bag, '--quiet',
+                 '--set', *SHORT]) == 0
+    csv = tmp_path / 'measured.csv'
+    csv.write_text('time_s,position_m\n' + ''.join(f'{k / 1000},0.0\n' for k in range(20)))
+    capsys.readouterr()
+    for argv, says in (
+            (['compare', bag, str(csv), '--out', str(tmp_path / 'c')], 'several axes'),
+            (['identify', bag], 'a machine of several axes'),
+            (['replay', bag, '--as', 'drive', '--out', str(tmp_path / 'r')], 'several axes'),
+            (['run', '--config', XYZ, '--out', str(tmp_path / 'o')], '--machine'),
+            (['study', '--config', XYZ, '--vary', 'load.slide.mass=200:400:2',
+              '--out', str(tmp_path / 's')], '--machine')):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert says in err and err.count('\n') == 1, (argv, err)

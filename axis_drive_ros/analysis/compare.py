@@ -137,7 +137,11 @@ def read_csv(path: str) -> Series:
 
 def read_bag_series(path: str) -> Series:
     """A bag's (or run directory's) signals as a :class:`Series`; CompareError if unreadable."""
-    from .analyze import AnalysisError, read_bag
+    from .analyze import AnalysisError, bag_axes, read_bag
+    axes = bag_axes(path)
+    if axes:
+        raise CompareError(f'{path}: the bag of a machine of several axes ({", ".join(axes)})'
+                           "; compare takes one axis's run")
     try:
         run = read_bag(path)
     except AnalysisError as err:

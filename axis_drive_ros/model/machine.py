@@ -15,6 +15,7 @@ section per node) is still read.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -134,6 +135,8 @@ COMPONENT_SECTION = {comp: section for section, comps in SECTIONS.items()
 
 
 OTHER_NODES = (CLOCK, *OBSERVERS, *TOOLS)
+AXIS_KEY = re.compile(r'/[a-z][a-z0-9_]*/\*\*')
+"""A machine file's axis section (:data:`.axes.AXIS_SECTION`), refused in one axis's file."""
 """Nodes whose parameters a run's file may carry but the physics does not use."""
 
 
@@ -331,6 +334,10 @@ def parse_parameter_file(doc: Any, node_parameters=None) -> dict[str, dict[str, 
         section = section_of(key)
         if section is None and str(key).rsplit('/', 1)[-1] in OTHER_NODES:
             continue
+        if section is None and AXIS_KEY.fullmatch(str(key)):
+            raise ConfigError(f'{key}: an axis of a machine of several axes; this command '
+                              "takes one axis's file (config/axis.yaml's form): "
+                              '`axis-sim run --machine FILE` runs a machine')
         if section is None:
             known = [yaml_key(s) for s in SECTIONS]
             raise ConfigError(f'{key}: ' + unknown_key_hint(str(key), known)
