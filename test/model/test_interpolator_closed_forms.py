@@ -178,3 +178,14 @@ def test_a_move_of_a_missing_axis_is_refused_word_for_word(limits, message):
     with pytest.raises(GcodeError) as caught:
         Interpolator(parse('G1 X1 F100\nG1 Z1'), limits, 1e-3)
     assert str(caught.value) == message
+
+
+def test_a_junction_before_a_short_segment_is_the_speed_that_brakes_in_its_length():
+    # 1 mm ahead of a right angle: the junction speed v is the highest from which a
+    # jerk-limited braking to the corner's speed w takes exactly 1 mm (past a^2/j:
+    # (v + w) / 2 x ((v - w) / a + a / j)).
+    speeds = Interpolator(parse('G1 X100 F12000\nX101\nY10'), EQUAL, 1e-3).junction_speeds
+    v, w = speeds[1], speeds[2]
+    accel, jerk = KEEP * EQUAL['x'].acceleration, KEEP * EQUAL['x'].jerk
+    assert v - w >= accel ** 2 / jerk
+    assert (v + w) / 2 * ((v - w) / accel + accel / jerk) == pytest.approx(1 * MM, rel=1e-9)
