@@ -53,6 +53,10 @@ def add_circle(subparsers) -> None:
     way.add_argument('--ccw', action='store_true', help='counter-clockwise only (G3)')
     p.add_argument('--overrun', type=float, default=90.0, metavar='DEG',
                    help='lead-in and lead-out arcs (deg), (0, 180]; default 90')
+    p.add_argument('--mode', choices=('pure', 'in-process', 'processes'), default='pure',
+                   help="how each direction is run (default pure; the ROS modes, as run's, "
+                        'give the same numbers and keep each direction\'s bag in DIR/ccw, '
+                        'DIR/cw)')
     p.add_argument('--out', required=True, metavar='DIR', help='output directory')
     p.add_argument('--force', action='store_true', help=FORCE_HELP)
     p.add_argument('--quiet', action='store_true', help='do not print the metrics')
@@ -79,20 +83,24 @@ def directions(args) -> list[str]:
     return ['cw'] if args.cw else ['ccw'] if args.ccw else list(DIRECTIONS)
 
 
-def run_direction(axes, program: str, line: int, radius: float, feed: float) -> dict:
-    """One direction's run (pure scheduler): its metrics and measured points."""
+def run_direction(axes, program: str, line: int, radius: float, feed: float,
+                  mode: str = 'pure', workdir: str = '') -> dict:
+    """One direction's run in ``mode`` (in ``workdir``): its metrics and measured points."""
     from ..analysis.circle_test import (
         circle_metrics,
         measured_points,
         measured_window,
         position_gain,
     )
-    from ..model.axes import axis_trace, simulate_axes
+    from ..model.axes import axis_trace
+    from .axes import simulate_axes_in_mode
     from .gcode import program_axes
     axes = program_axes(axes, program)
     plan = axes[AXES_XY[0]].build('interpolator').plan
     axes = axes.with_overrides([f'run.duration={plan.duration + SETTLE_S!r}'])
-    trace = simulate_axes(axes)
+    if mode != 'pure':
+        os.makedirs(workdir)
+    trace = simulate_axes_in_mode(axes, mode, workdir, None, None)
     x, y = (axis_trace(trace, a)['load.slide_position'] for a in AXES_XY)
     points = measured_points(trace.time, x, y, measured_window(plan, line))
     kv = [position_gain(axes[a]) for a in AXES_XY]
@@ -115,7 +123,8 @@ def cmd_circle(args) -> int:
             program = os.path.join(output.path, f'circle_{way}.nc')
             with open(program, 'w', encoding='utf-8') as f:
                 f.write(text)
-            results[way] = run_direction(axes, program, line, radius, feed)
+            results[way] = run_direction(axes, program, line, radius, feed, args.mode,
+                                         os.path.join(output.path, way))
         magnification = plot_circle({way: r['points'] for way, r in results.items()},
                                     (0.0, 0.0), radius, os.path.join(output.path, 'circle.png'))
         metrics = {'radius_m': radius, 'feed_m_per_s': feed, 'overrun_deg': overrun,
