@@ -89,3 +89,11 @@ def test_the_readmes_bag_example_reads_the_signal_a_third_party_reader_reads(tmp
     msg = last.ros_msg
     assert scope['t_ns'] == last.log_time_ns > 0
     assert scope['slide_speed'] == msg.velocity[list(msg.name).index('slide_speed')]
+
+
+def test_every_input_file_the_readmes_commands_name_is_in_the_repository():
+    commands = [line.split('#')[0] for line in readme().splitlines()
+                if line.startswith('.venv/bin/axis-sim ')]
+    named = {word for line in commands for word in line.split()
+             if re.fullmatch(r'[\w./-]+\.(csv|nc|yaml|py)', word) and not word.startswith('runs/')}
+    assert named and not [f for f in sorted(named) if not (ROOT / f).is_file()]
