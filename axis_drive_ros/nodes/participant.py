@@ -42,6 +42,7 @@ Messages travel serialized (``raw=True``), packed and unpacked by
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import sys
 
@@ -152,6 +153,11 @@ class Participant:
             HeaderWire(node.get_name()), node.create_publisher(Header, DONE_TOPIC,
                                                                LOCKSTEP_QOS))
         self.wires = {t: wire_for(every_codec()[t]) for t in self.input_topics}
+        # u picked at once from the input topics' values joined in input_topics order.
+        starts = dict(zip(self.input_topics, itertools.accumulate(
+            (len(self.wires[t].codec.signals) for t in self.input_topics), initial=0)))
+        self.pick_inputs = picker([starts[t] + i for t, i in self.sources]) \
+            if self.sources else (lambda values: ())
         # Serialized messages in and out (raw): see wire.py.
         self.subs = [subscribe(node, message_class(message_type(topic)), topic,
                                functools.partial(self.on_input, topic), LOCKSTEP_QOS)
@@ -301,7 +307,10 @@ class Participant:
             else:
                 del self.inbox[self.k]
             self.applied[self.k % self.HISTORY] = (self.k, box)
-            u = [box[topic][i] for topic, i in self.sources]
+            values = ()
+            for topic in self.input_topics:
+                values += box[topic]
+            u = self.pick_inputs(values)
             self.x = self.law.update(self.k, self.x, u)
             self.k += 1
             self.watch.progress()
