@@ -480,7 +480,9 @@ def simulated_fit(machine, stribeck: Stribeck, kt: Estimate, estimates: dict) ->
             'residual_rms': math.sqrt(found.ss / found.dof),
             'equation_error_residual_rms': stribeck.fit.residual_rms,
             'relative_step': oe.STEP, 'solver': found.status,
-            'equation_error_estimates': dict(zip(ff.NAMES, stribeck.fit.x.tolist()))}
+            'equation_error_estimates': {   # in SI, as the parameters (the fit's are per Kt)
+                name: value * (1.0 if name == 'ws' else kt.value)
+                for name, value in zip(ff.NAMES, stribeck.fit.x.tolist())}}
 
 
 # Outputs -------------------------------------------------------------------------------

@@ -311,7 +311,7 @@ def test_a_speed_range_without_both_sides_of_the_hump_is_reported(amplitude, hz,
 @pytest.mark.parametrize('multisine_run', [CURRENT_NOISE_A], indirect=True,
                          ids=['noise0.05'])
 def test_simulated_candidates_remove_the_sampling_bias_of_j(multisine_run, tmp_path):
-    machine, run, _ = multisine_run
+    machine, run, equation_error = multisine_run
     assert cli.main(['identify', str(run), '--simulate', '--out', str(tmp_path)]) == 0
     result = json.loads((tmp_path / 'identify.json').read_text())
     simulated = result['stribeck']['simulated']
@@ -323,3 +323,6 @@ def test_simulated_candidates_remove_the_sampling_bias_of_j(multisine_run, tmp_p
         assert lo <= true[name] <= hi, (name, true[name], p)     # J's too: no bias left
     assert result['parameters']['J']['value'] == pytest.approx(true['J'], rel=2e-3)
     assert 'none from the sampling' in result['known_bias']['J']
+    for name in ('J', 'B', 'Tc', 'Ts', 'ws'):   # what it started from, in the same units
+        assert simulated['equation_error_estimates'][name] == pytest.approx(
+            equation_error['parameters'][name]['value'], rel=1e-12), name
