@@ -64,6 +64,7 @@ def test_an_optional_module_is_built_by_its_name():
     ('lod.slide.mass=1', "lod.slide.mass = '1': unknown section; did you mean 'load'?"),
     ('slide.mass.x=1', "slide.mass.x = '1': unknown section"),
     ('load.slid.mass=1', "load.slid.mass = '1': unknown component; did you mean 'slide'?"),
+    ('run.x.y=1', "run.x.y = '1': unknown component"),
 ])
 def test_a_bad_set_is_refused_word_for_word(machine, assignment, message):
     # The value is what follows the first '='; a value YAML cannot read is kept as text.
@@ -92,3 +93,10 @@ def test_run_is_no_node_section_of_its_own(tmp_path):
     with pytest.raises(ConfigError) as caught:
         Machine.load(str(config))
     assert str(caught.value).startswith(f'{config}: /**/run: unknown node section')
+
+
+def test_another_nodes_section_in_a_file_is_skipped(tmp_path):
+    config = tmp_path / 'with_clock.yaml'
+    config.write_text('/**/lockstep_clock:\n  ros__parameters:\n    participant_timeout: 5.0\n'
+                      '/**:\n  ros__parameters:\n    run:\n      duration: 2.0\n')
+    assert Machine.load(str(config)).run.duration == 2.0
