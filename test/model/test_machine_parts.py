@@ -100,3 +100,12 @@ def test_another_nodes_section_in_a_file_is_skipped(tmp_path):
     config.write_text('/**/lockstep_clock:\n  ros__parameters:\n    participant_timeout: 5.0\n'
                       '/**:\n  ros__parameters:\n    run:\n      duration: 2.0\n')
     assert Machine.load(str(config)).run.duration == 2.0
+
+
+def test_the_controller_follows_the_interpolator_exactly_when_the_run_has_one(machine,
+                                                                              tmp_path):
+    program = tmp_path / 'part.nc'
+    program.write_text('G1 X10 F600\n')
+    with_program = machine.with_overrides([f'interpolator.program.file={program}'])
+    assert with_program.build('controller').interpolated is True
+    assert machine.build('controller').interpolated is False
