@@ -148,7 +148,27 @@ def _identify_inputs(args):
         if beyond := module.beyond_the_paper():
             warn(f'{beyond}: the rotor balance assumes the paper\'s rigid axis (J is then not '
                  'one inertia)')
+    if args.simulate and where.config is not None:
+        _refuse_another_demand(run.trace, machine, where.bag)
     return recording_from_trace(run.trace, resistance), where, machine
+
+
+def _refuse_another_demand(trace, machine, bag: str) -> None:
+    """CliError unless the bag's demand is the one ``machine`` gives (``--simulate``).
+
+    The candidates are ``machine`` run on its own demand: a bag that recorded another (an
+    imported measurement records none: NaN) would be fitted to the wrong run.
+    """
+    import numpy as np
+
+    from ..model.scheduler import simulate
+    recorded = np.asarray(trace.outputs['controller']['demand_position'], dtype=float)
+    own = machine.with_overrides([f'run.duration={float(trace.steps[-1] * trace.dt)!r}'])
+    expected = simulate(own)['controller.demand_position'][trace.steps]
+    if not np.allclose(recorded, expected, rtol=1e-9, atol=1e-12):
+        raise CliError(f'--simulate: {bag} did not record the demand of its config.yaml\'s '
+                       'machine (an imported measurement records none): the candidates '
+                       'would be fitted to another run')
 
 
 def cmd_identify(args) -> int:

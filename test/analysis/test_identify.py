@@ -15,6 +15,7 @@ neither viscous nor Coulomb (docs/compare.md).
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -326,3 +327,14 @@ def test_simulated_candidates_remove_the_sampling_bias_of_j(multisine_run, tmp_p
     for name in ('J', 'B', 'Tc', 'Ts', 'ws'):   # what it started from, in the same units
         assert simulated['equation_error_estimates'][name] == pytest.approx(
             equation_error['parameters'][name]['value'], rel=1e-12), name
+
+
+def test_simulate_refuses_a_bag_that_did_not_record_its_machines_demand(tmp_path, capsys):
+    # An imported measurement has the default machine's config.yaml but no demand (NaN).
+    measured = Path(__file__).parents[2] / 'examples' / 'measured.csv'
+    assert cli.main(['import', str(measured), '--out', str(tmp_path / 'meas')]) == 0
+    capsys.readouterr()
+    assert cli.main(['identify', str(tmp_path / 'meas'), '--simulate']) == 2
+    err = capsys.readouterr().err
+    assert 'did not record the demand' in err and err.count('\n') == 1
+    assert not (tmp_path / 'meas' / 'identify.json').exists()
