@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .modules import Module, Stepping
-from .system import WIRING
+from .system import OPTIONAL_NODES, WIRING
 
 
 def resolve_wiring(modules: list[Module], wiring=WIRING,
@@ -22,7 +22,8 @@ def resolve_wiring(modules: list[Module], wiring=WIRING,
 
     Every input must be fed exactly once, from an existing output; an input with a
     default (``Module.DEFAULTS``) whose source module is not in the run gets
-    ``(None, default)``.
+    ``(None, default)``; a wire from an optional module not in the run to an input its
+    module does not declare is left out.
     """
     names = [m.NAME for m in modules] if names is None else list(names)
     index = {name: i for i, name in enumerate(names)}
@@ -33,8 +34,12 @@ def resolve_wiring(modules: list[Module], wiring=WIRING,
     for src, dst in wiring:
         sm, so = src.split('.')
         dm, di = dst.split('.')
-        if sm not in index and dm in index and di in modules[index[dm]].DEFAULTS:
-            continue
+        if sm not in index and dm in index and (
+                di in modules[index[dm]].DEFAULTS
+                or (sm.rpartition('/')[2] in OPTIONAL_NODES
+                    and di not in modules[index[dm]].input_names())):
+            continue  # an optional module not in the run, feeding what has a default or
+            # what a module in its input's place (a user's, say) does not take
         if sm not in index or so not in modules[index[sm]].output_names():
             raise ValueError(f'wiring: no output {src}')
         if so in modules[index[sm]].FROM_INPUTS:

@@ -5,6 +5,7 @@
 import pytest
 
 from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.modules import ControllerModule, Module
 from axis_drive_ros.model.scheduler import resolve_wiring
 from axis_drive_ros.model.system import WIRING
 
@@ -48,3 +49,18 @@ def test_an_output_of_a_modules_inputs_feeds_nothing():
     src = f'{module.NAME}.{module.FROM_INPUTS[0]}'
     assert refused(WIRING + ((src, FIRST_DST),)) == (
         f"wiring: {src} describes its module's inputs, it can feed nothing")
+
+
+def test_a_module_without_the_inputs_an_absent_optional_module_would_feed():
+    # A user's controller in the stock one's place takes no demand inputs: the
+    # interpolator's wires to them are left out when the interpolator is not in the run.
+    class OwnController(Module):
+        NAME = 'controller'
+        INPUTS = tuple(i for i in ControllerModule.INPUTS if i[0] not in ControllerModule.DEFAULTS)
+        OUTPUTS = ControllerModule.OUTPUTS
+    modules = [OwnController(), *Machine.default().build_modules()[1:]]
+    plan = resolve_wiring(modules)
+    assert len(plan[0]) == len(OwnController.INPUTS) == 3
+    # The same input wired from a module that is not optional stays refused.
+    with pytest.raises(ValueError, match='wiring: no output ghost.position'):
+        resolve_wiring(modules, WIRING + (('ghost.position', 'controller.no_such'),))
