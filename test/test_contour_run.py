@@ -95,3 +95,20 @@ def test_a_machine_following_a_program_records_the_same_bag_in_process(run, tmp_
                      '--out', str(tmp_path / mode)]) == 0
         bags.append(next((tmp_path / mode / 'bag').glob('*.mcap')).read_bytes())
     assert bags[0] == bags[1]
+
+
+def test_axes_planning_different_paths_are_refused(tmp_path, capsys):
+    # Each axis plans from its own copy of the interpolator's limits: an axis section's
+    # limit would give Y another plan than X's (a contour error on a straight line).
+    machine = tmp_path / 'xy.yaml'
+    machine.write_text("/x_axis/**:\n  ros__parameters: {}\n/y_axis/**:\n  ros__parameters:\n"
+                       "    y_limits: {acceleration: 0.2}\n",
+                       encoding='utf-8')
+    (tmp_path / 'line.nc').write_text('G21 G90\nG1 X5 Y5 F3000\n', encoding='utf-8')
+    out = tmp_path / 'run'
+    assert main(['run', '--mode', 'pure', '--machine', str(machine), '--program',
+                 str(tmp_path / 'line.nc'), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1
+    assert 'interpolator.y_limits.acceleration' in err and 'y_axis' in err
+    assert not out.exists()

@@ -100,11 +100,36 @@ def program_axes(axes, path: str):
     axes), following its own letter (``y_axis``: Y).
     """
     letters = program_letters(axes.names)
-    return axes.with_overrides(
+    axes = axes.with_overrides(
         [f'interpolator.program.file={json.dumps(os.path.abspath(path))}',
          f'interpolator.program.machine_axes={letters}',
          *(f'{name}.interpolator.program.axis={letter}'
            for name, letter in zip(axes.names, letters))])
+    check_one_plan(axes)
+    return axes
+
+
+PLAN_SECTIONS = ('program', 'x_limits', 'y_limits', 'z_limits')
+"""The interpolator's components every axis's copy plans the path from."""
+
+
+def check_one_plan(axes) -> None:
+    """CliError if two axes' interpolators would plan different paths.
+
+    Each axis hosts its own interpolator, planning from its own copy of the limits: an axis
+    section's ``interpolator`` override would give that axis alone another plan (a contour
+    error on a straight line).  Only ``program.axis`` (the letter it follows) may differ.
+    """
+    first, *others = axes.names
+    for section in PLAN_SECTIONS:
+        reference = vars(axes[first][f'interpolator.{section}'])
+        for name in others:
+            for key, value in vars(axes[name][f'interpolator.{section}']).items():
+                if key != 'axis' and value != reference[key]:
+                    raise CliError(
+                        f'interpolator.{section}.{key}: {name} has {value!r}, {first} '
+                        f'{reference[key]!r}: every axis must plan the one path (set it '
+                        'under /**, not in an axis section)')
 
 
 def cmd_gcode_check(args) -> int:
