@@ -13,10 +13,14 @@ the closed forms take is set here, through the potentiometer A = 2 pi K_tach Kv 
 import json
 import math
 
+import numpy as np
 import pytest
 
-from axis_drive_ros.analysis.contour import first_order_circle
 from axis_drive_ros.cli import main
+from axis_drive_ros.commands.circle import check_feed
+from axis_drive_ros.model.axes import Axes
+from axis_drive_ros.model.gcode import circle_test_program, parse
+from axis_drive_ros.model.interpolator import AxisLimits, Interpolator
 from axis_drive_ros.model.machine import Machine
 
 RADIUS, FEED = 0.005, 0.01
@@ -32,8 +36,25 @@ def pot_for(kv: float) -> float:
             / (pc.dac_gain * pc.dac_scaling * m['drive.encoder'].counts_per_rev))
 
 
-def circle(out, kv_x, kv_y, sets=FRICTION_OFF, radius=RADIUS, feed=FEED, overrun=180):
-    args = ['circle', '--radius', repr(radius), '--feed', repr(feed), '--ccw', '--overrun',
+def first_order_path(kv_x, kv_y, clockwise, samples=7200):
+    """The steady-state path of the two loops Kv / (s + Kv), evenly spaced in time."""
+    w, turn = FEED / RADIUS, -1.0 if clockwise else 1.0
+    t = np.arange(samples) * (2 * math.pi / w / samples)
+    gain = [1 / math.sqrt(1 + (w / kv) ** 2) for kv in (kv_x, kv_y)]
+    lag = [math.atan(w / kv) for kv in (kv_x, kv_y)]
+    return np.column_stack([RADIUS * gain[0] * np.cos(w * t - lag[0]),
+                            turn * RADIUS * gain[1] * np.sin(w * t - lag[1])])
+
+
+def major_axis_deg(path):
+    """The direction (deg, [0, 180)) of the largest second moment of a centred path."""
+    values, vectors = np.linalg.eigh(path.T @ path)
+    return math.degrees(math.atan2(vectors[1, -1], vectors[0, -1])) % 180.0
+
+
+def circle(out, kv_x, kv_y, sets=FRICTION_OFF, radius=RADIUS, feed=FEED, overrun=180,
+           way='ccw'):
+    args = ['circle', '--radius', repr(radius), '--feed', repr(feed), f'--{way}', '--overrun',
             repr(overrun), '--out', str(out), '--quiet',
             '--set', f'x_axis.controller.position_controller.pot_setting={pot_for(kv_x)!r}',
             '--set', f'y_axis.controller.position_controller.pot_setting={pot_for(kv_y)!r}']
@@ -41,14 +62,15 @@ def circle(out, kv_x, kv_y, sets=FRICTION_OFF, radius=RADIUS, feed=FEED, overrun
         args += ['--set', s]
     assert main(args) == 0
     with open(out / 'metrics.json', encoding='utf-8') as f:
-        return json.load(f)['directions']['ccw']
+        return json.load(f)['directions'][way]
 
 
 @pytest.fixture(scope='module')
 def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp('circle')
-    return root, {name: circle(root / name, *kv) for name, kv in
-                  (('equal', (4.0, 4.0)), ('y_lags', (4.0, 3.0)), ('x_lags', (3.0, 4.0)))}
+    return root, {name: circle(root / name, *kv, way=way) for name, kv, way in
+                  (('equal', (4.0, 4.0), 'ccw'), ('y_lags', (4.0, 3.0), 'ccw'),
+                   ('x_lags', (3.0, 4.0), 'ccw'), ('y_lags_cw', (4.0, 3.0), 'cw'))}
 
 
 def test_equal_loops_lose_the_first_order_radius(runs):
@@ -67,17 +89,27 @@ def test_equal_loops_lose_the_first_order_radius(runs):
 
 
 @pytest.mark.parametrize('case, kv_x, kv_y, quadrant', [
-    ('y_lags', 4.0, 3.0, (90.0, 180.0)), ('x_lags', 3.0, 4.0, (0.0, 90.0))])
+    ('y_lags', 4.0, 3.0, (90.0, 180.0)), ('x_lags', 3.0, 4.0, (0.0, 90.0)),
+    ('y_lags_cw', 4.0, 3.0, (0.0, 90.0))])
 def test_mismatched_gains_make_the_predicted_ellipse(runs, case, kv_x, kv_y, quadrant):
     m = runs[1][case]
-    predicted = first_order_circle(RADIUS, FEED, kv_x, kv_y)
+    predicted = m['predicted']
+    path = first_order_path(kv_x, kv_y, clockwise=case.endswith('_cw'))
     # The lagging axis tilts the major axis towards 135 deg (Y lags) or 45 deg (X lags);
     # at w/Kv = 0.5-0.67 the lags themselves turn it 15 deg further (ccw): 150 and 60 deg.
+    # Clockwise the path is mirrored in X: Y lagging, 180 - 150 = 30 deg.
     assert quadrant[0] < m['ellipse']['angle_deg'] < quadrant[1]
+    assert predicted['angle_deg'] == pytest.approx(major_axis_deg(path), abs=0.01)
     assert m['ellipse']['angle_deg'] == pytest.approx(predicted['angle_deg'], abs=1.0)
     size = m['ellipse']['major'] - m['ellipse']['minor']               # 620 um predicted
     assert size == pytest.approx(predicted['major'] - predicted['minor'], rel=0.02)
     assert m['ellipse']['minor'] == pytest.approx(predicted['minor'], rel=0.005)
+    # The radius loss predicted is the metric's statistic: R - mean |p| over time (687 um;
+    # the equal-area radius would say 703).  Measured, the velocity loop's lag shortens it
+    # by about 2 T Kv_x relative (1.3 %), as with equal loops: within 2.5 %.
+    mean_loss = RADIUS - np.linalg.norm(path, axis=1).mean()
+    assert predicted['radius_loss'] == pytest.approx(mean_loss, rel=1e-6)
+    assert m['radius_loss'] == pytest.approx(mean_loss, rel=0.025)
 
 
 def test_slideway_friction_makes_outward_spikes_at_the_quadrants(runs):
@@ -96,3 +128,23 @@ def test_an_earlier_output_is_not_replaced_without_force(runs, capsys):
                  str(root / 'equal')]) == 2
     assert (root / 'equal' / 'metrics.json').read_bytes() == before
     assert capsys.readouterr().err.count('\n') == 1
+
+
+def test_a_feed_beyond_the_axes_limits_is_refused(tmp_path, capsys):
+    # The speed the interpolator actually plans on the measured circle for a feed it cannot
+    # run (1 m/s): the cap, sqrt(0.9 a R / 2) = 67 mm/s with the default 2 m/s^2.
+    text, line = circle_test_program(RADIUS, 1.0, overrun_deg=180)
+    segments = parse(text)
+    plan = Interpolator(segments, {'x': AxisLimits(), 'y': AxisLimits()}, dt=1e-3)
+    measured = [seg.line for seg in segments].index(line)
+    profile = plan.profiles[measured]
+    speed = float(profile.evaluate(np.array([profile.duration / 2]))[1][0])
+    assert speed < 0.07
+    out = tmp_path / 'out'
+    assert main(['circle', '--radius', repr(RADIUS), '--feed', repr(speed * 1.001),
+                 '--out', str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and '--feed' in err and f'{speed:.6g} m/s' in err
+    assert not out.exists()
+    axes = Axes.from_nested({}, {'x_axis': {}, 'y_axis': {}})
+    check_feed(axes, RADIUS, speed * (1 - 1e-9))     # the planned speed itself runs

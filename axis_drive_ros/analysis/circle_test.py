@@ -45,7 +45,7 @@ def measured_points(time, x, y, window) -> np.ndarray:
 
 
 def circle_metrics(points, centre, radius: float, speed: float, kv_x: float,
-                   kv_y: float) -> dict:
+                   kv_y: float, clockwise: bool = False) -> dict:
     """One direction's metrics (m, deg) and the first-order prediction.
 
     ``circular_deviation`` (G), ``radial_deviation_max``/``_min`` (F_max, F_min),
@@ -53,7 +53,7 @@ def circle_metrics(points, centre, radius: float, speed: float, kv_x: float,
     ``reversal_spikes`` (deg -> m at 0, 90, 180, 270), ``ellipse`` (the fitted one:
     ``major``, ``minor``, ``angle_deg``) and ``predicted`` (``radius_loss``, ``major``,
     ``minor``, ``angle_deg`` of :func:`~.contour.first_order_circle` for ``kv_x``,
-    ``kv_y``), with ``kv_x``, ``kv_y`` (1/s).
+    ``kv_y`` and the direction), with ``kv_x``, ``kv_y`` (1/s).
     """
     metrics = circular_deviation(points, centre, radius)
     metrics['radius_loss'] = -metrics['mean_radial_deviation']
@@ -61,6 +61,6 @@ def circle_metrics(points, centre, radius: float, speed: float, kv_x: float,
                                   reversal_spikes(points, centre, radius).items()}
     ellipse = fit_ellipse(points)
     metrics['ellipse'] = {key: ellipse[key] for key in ('major', 'minor', 'angle_deg')}
-    metrics['predicted'] = first_order_circle(radius, speed, kv_x, kv_y)
+    metrics['predicted'] = first_order_circle(radius, speed, kv_x, kv_y, clockwise)
     metrics['kv_x'], metrics['kv_y'] = kv_x, kv_y
     return metrics

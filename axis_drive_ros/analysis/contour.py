@@ -232,18 +232,22 @@ def fit_ellipse(points, centre=None) -> dict[str, float]:
 
 
 def first_order_circle(radius: float, speed: float, kv_x: float,
-                       kv_y: float | None = None) -> dict[str, float]:
+                       kv_y: float | None = None, clockwise: bool = False,
+                       samples: int = 3600) -> dict[str, float]:
     """The steady-state path of two first-order position loops on a circle, predicted.
 
     Each axis i follows its sinusoid through Kv_i / (s + Kv_i): amplitude
     g_i = 1/sqrt(1 + (w/Kv_i)^2), lag atan(w/Kv_i), w = speed/radius.  So
     x = A cos(theta), y = B sin(theta - d), A, B = g_x R, g_y R, d the lags' difference:
     the unit circle's image under [[A, 0], [-B sin d, B cos d]], an ellipse whose squared
-    semi-axes are the eigenvalues of [[A^2, -A B sin d], [-A B sin d, B^2]].
+    semi-axes are the eigenvalues of [[A^2, -A B sin d], [-A B sin d, B^2]].  Clockwise,
+    the path is that ellipse mirrored in X (y -> -y): the major axis at 180 deg - angle.
 
-    Returns ``radius_loss`` (R - sqrt(A B cos d), the radius of equal area; with
-    Kv_x = Kv_y exactly R (1 - 1/sqrt(1 + (v/(R Kv))^2))), ``major``, ``minor`` (m) and
-    ``angle_deg`` (the major axis, in [0, 180); NaN for a circle).
+    Returns ``radius_loss`` (R minus the mean of |p(theta)| over ``samples`` points evenly
+    spaced in theta, i.e. in time: the statistic :func:`circular_deviation`'s
+    ``mean_radial_deviation`` measures; with Kv_x = Kv_y exactly
+    R (1 - 1/sqrt(1 + (v/(R Kv))^2))), ``major``, ``minor`` (m) and ``angle_deg`` (the
+    major axis, in [0, 180); NaN for a circle).
     """
     kv_y = kv_x if kv_y is None else kv_y
     w = speed / radius
@@ -252,6 +256,9 @@ def first_order_circle(radius: float, speed: float, kv_x: float,
     mean = (a * a + b * b) / 2.0
     half = math.hypot((a * a - b * b) / 2.0, a * b * math.sin(lag))
     angle = math.degrees(0.5 * math.atan2(-2.0 * a * b * math.sin(lag), a * a - b * b))
-    return {'radius_loss': radius - math.sqrt(a * b * math.cos(lag)),
+    theta = np.arange(samples) * (2.0 * math.pi / samples)
+    mean_radius = float(np.hypot(a * np.cos(theta), b * np.sin(theta - lag)).mean())
+    return {'radius_loss': radius - mean_radius,
             'major': math.sqrt(mean + half), 'minor': math.sqrt(mean - half),
-            'angle_deg': angle % 180.0 if half > 0.0 else math.nan}
+            'angle_deg': ((-angle if clockwise else angle) % 180.0 if half > 0.0
+                          else math.nan)}

@@ -47,7 +47,8 @@ def add_circle(subparsers) -> None:
     p.add_argument('--radius', type=float, required=True, metavar='M',
                    help='radius of the circle (m), (0, 1]')
     p.add_argument('--feed', type=float, required=True, metavar='M_PER_S',
-                   help='path speed around it (m/s), (0, 1]')
+                   help="path speed around it (m/s), (0, 1] and within the axes' limits "
+                        '(interpolator.x_limits, y_limits)')
     way = p.add_mutually_exclusive_group()
     way.add_argument('--cw', action='store_true', help='clockwise only (G2)')
     way.add_argument('--ccw', action='store_true', help='counter-clockwise only (G3)')
@@ -84,7 +85,7 @@ def directions(args) -> list[str]:
 
 
 def run_direction(axes, program: str, line: int, radius: float, feed: float,
-                  mode: str = 'pure', workdir: str = '') -> dict:
+                  clockwise: bool, mode: str = 'pure', workdir: str = '') -> dict:
     """One direction's run in ``mode`` (in ``workdir``): its metrics and measured points."""
     from ..analysis.circle_test import (
         circle_metrics,
@@ -105,7 +106,24 @@ def run_direction(axes, program: str, line: int, radius: float, feed: float,
     points = measured_points(trace.time, x, y, measured_window(plan, line))
     kv = [position_gain(axes[a]) for a in AXES_XY]
     return {'points': points,
-            'metrics': circle_metrics(points, (0.0, 0.0), radius, feed, *kv)}
+            'metrics': circle_metrics(points, (0.0, 0.0), radius, feed, *kv, clockwise)}
+
+
+def check_feed(axes, radius: float, feed: float) -> None:
+    """CliError if the interpolator would run the circle slower than ``feed``.
+
+    The path speed on an arc is capped by X's and Y's velocity, acceleration and jerk
+    limits (:func:`~..model.interpolator.arc_speed_limit`); the prediction and the metrics
+    take ``feed`` as the speed, so a feed above the cap is refused.
+    """
+    from ..model.interpolator import arc_speed_limit
+    machine = axes[AXES_XY[0]]
+    limit = arc_speed_limit(machine['interpolator.x_limits'], machine['interpolator.y_limits'],
+                            radius)
+    if feed > limit:
+        raise CliError(f'--feed {feed:g}: must be at most {limit:.6g} m/s, the largest path '
+                       f'speed the axes\' limits (interpolator.x_limits, y_limits) allow on '
+                       f'a circle of radius {radius:g} m')
 
 
 def cmd_circle(args) -> int:
@@ -115,6 +133,7 @@ def cmd_circle(args) -> int:
     feed = check_option('--feed', args.feed, 'm/s', 0.0, 1.0, lo_open=True)
     overrun = check_option('--overrun', args.overrun, 'deg', 0.0, 180.0, lo_open=True)
     axes = circle_machine(args)
+    check_feed(axes, radius, feed)
     with Output(args.out, args.force, 'circle') as output:
         results = {}
         for way in directions(args):
@@ -123,8 +142,8 @@ def cmd_circle(args) -> int:
             program = os.path.join(output.path, f'circle_{way}.nc')
             with open(program, 'w', encoding='utf-8') as f:
                 f.write(text)
-            results[way] = run_direction(axes, program, line, radius, feed, args.mode,
-                                         os.path.join(output.path, way))
+            results[way] = run_direction(axes, program, line, radius, feed, DIRECTIONS[way],
+                                         args.mode, os.path.join(output.path, way))
         magnification = plot_circle({way: r['points'] for way, r in results.items()},
                                     (0.0, 0.0), radius, os.path.join(output.path, 'circle.png'))
         metrics = {'radius_m': radius, 'feed_m_per_s': feed, 'overrun_deg': overrun,

@@ -132,6 +132,23 @@ class Profile:
         return (np.clip(s, 0.0, self.length), v0 + a0 * h + j * h ** 2 / 2.0, a0 + j * h)
 
 
+def scaled_limits(lim: AxisLimits) -> tuple[float, float, float]:
+    """(velocity, acceleration, jerk) of one axis left for the path's own profile."""
+    keep = 1.0 - CORNER_SHARE
+    return lim.velocity, keep * lim.acceleration, keep * lim.jerk
+
+
+def arc_speed_limit(x: AxisLimits, y: AxisLimits, radius: float) -> float:
+    """Largest path speed (m/s) on an XY arc of ``radius`` within X's and Y's limits.
+
+    min(v_lim, sqrt(a_lim r / 2), (j_lim r^2 / 3)^(1/3)) of the smaller of the two axes'
+    :func:`scaled_limits` (:meth:`Interpolator._arc_limits`); a short arc may be capped
+    lower still (:data:`MIN_SEGMENT_PERIODS`).
+    """
+    v_lim, a_lim, j_lim = (min(a, b) for a, b in zip(scaled_limits(x), scaled_limits(y)))
+    return min(v_lim, math.sqrt(a_lim * radius / 2.0), (j_lim * radius * radius / 3.0) ** (1 / 3))
+
+
 def ramp_time(dv: float, accel: float, jerk: float) -> float:
     """Time of a jerk-limited speed change by ``dv`` from and to zero acceleration (s).
 
@@ -291,9 +308,7 @@ class Interpolator:
                                      f"{', '.join(sorted(self.limits)) or 'none'})")
 
     def _scaled(self, axis: str) -> tuple[float, float, float]:
-        lim = self.limits[axis]
-        keep = 1.0 - CORNER_SHARE
-        return lim.velocity, keep * lim.acceleration, keep * lim.jerk
+        return scaled_limits(self.limits[axis])
 
     def _segment_limits(self, seg: Segment) -> tuple[float, float, float]:
         """(largest path speed, path acceleration, path jerk) of one segment."""
@@ -321,10 +336,9 @@ class Interpolator:
         at most a_t + v^2/r and j_t + v^3/r^2 + 3 v a_t / r (the tangent's and the
         normal's parts); each part is given its share of the limit.
         """
-        v_lim, a_lim, j_lim = (min(x, y) for x, y in zip(self._scaled('x'),
-                                                         self._scaled('y')))
+        _, a_lim, j_lim = (min(x, y) for x, y in zip(self._scaled('x'), self._scaled('y')))
         r = seg.radius
-        v = min(feed, v_lim, math.sqrt(a_lim * r / 2.0), (j_lim * r * r / 3.0) ** (1 / 3))
+        v = min(feed, arc_speed_limit(self.limits['x'], self.limits['y'], r))
         return v, min(a_lim / 2.0, j_lim * r / (9.0 * v)), j_lim / 3.0
 
     def _junction_speeds(self, caps) -> list[float]:

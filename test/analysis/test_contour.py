@@ -244,10 +244,10 @@ def test_the_predicted_first_order_circle_is_the_fitted_one(kv_x, kv_y):
     predicted = first_order_circle(R, speed, kv_x, kv_y)
     assert predicted['major'] == pytest.approx(got['major'], rel=1e-9)
     assert predicted['minor'] == pytest.approx(got['minor'], rel=1e-9)
-    # Equal area: pi R_eq^2 is the enclosed area (the shoelace sum over one period).
-    x, y = points[:31416].T                     # one period, 2 pi / (v/R) = pi s
-    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-    assert R - math.sqrt(area / math.pi) == pytest.approx(predicted['radius_loss'], rel=1e-3)
+    # The radius loss is the metric's: R - the mean |p| over one period evenly in time.
+    one_period = points[:31416]                 # 2 pi / (v/R) = pi s
+    mean_loss = R - np.linalg.norm(one_period, axis=1).mean()
+    assert mean_loss == pytest.approx(predicted['radius_loss'], rel=1e-3)
     if kv_x == kv_y:
         assert math.isnan(predicted['angle_deg'])
         loss = R * (1 - 1 / math.sqrt(1 + (speed / (R * kv_x)) ** 2))
