@@ -466,6 +466,13 @@ def simulated_fit(machine, stribeck: Stribeck, kt: Estimate, estimates: dict) ->
             '' if kt.identified else f' (Kt: {kt.reason})')}
     model = oe.SimulatedBalance(machine, kt.value, stribeck.fit.target, stribeck.used)
     found = oe.refine(model, oe.start_row(stribeck.fit.x, kt.value))
+    residual = math.sqrt(found.ss / found.dof)
+    if not residual <= stribeck.fit.residual_rms:   # the candidates fit worse: keep them out
+        return {'run': False, 'residual_rms': residual,
+                'equation_error_residual_rms': stribeck.fit.residual_rms,
+                'reason': f'its residual ({residual:.3g}) is worse than the equation-error '
+                          f'fit\'s ({stribeck.fit.residual_rms:.3g}): the equation-error '
+                          'estimates are kept'}
     std = np.sqrt(np.maximum(np.diag(found.covariance), 0.0))
     relative_kt = kt.std / kt.value
     for name, value, sd in zip(oe.NAMES, found.x, std):
@@ -477,7 +484,7 @@ def simulated_fit(machine, stribeck: Stribeck, kt: Estimate, estimates: dict) ->
                                    'lumped terms, simulated by the batch scheduler '
                                    '(model/batch.py), from the equation-error estimate',
             'evaluations': found.evaluations, 'machines_per_jacobian': 1 + len(oe.NAMES),
-            'residual_rms': math.sqrt(found.ss / found.dof),
+            'residual_rms': residual,
             'equation_error_residual_rms': stribeck.fit.residual_rms,
             'relative_step': oe.STEP, 'solver': found.status,
             'equation_error_estimates': {   # in SI, as the parameters (the fit's are per Kt)

@@ -222,7 +222,7 @@ def _print_identification(summary: dict, out: str) -> None:
         print(f'J, B, Tc, Ts, ws by output error: {simulated["evaluations"]} batches of '
               'candidate machines simulated')
     elif simulated:
-        print(f'--simulate not run: {simulated["reason"]}')
+        print(f'--simulate not used: {simulated["reason"]}')
     elif summary['stribeck']['reported']:
         print('J, B, Tc, T0 from the Stribeck fit (bounded nonlinear least squares)')
     print(f'written: {out}/{{identify.json,identify.png,identify.yaml}}')

@@ -338,3 +338,20 @@ def test_simulate_refuses_a_bag_that_did_not_record_its_machines_demand(tmp_path
     err = capsys.readouterr().err
     assert 'did not record the demand' in err and err.count('\n') == 1
     assert not (tmp_path / 'meas' / 'identify.json').exists()
+
+
+def test_an_output_error_fit_worse_than_the_equation_errors_is_not_used(
+        multisine_run, tmp_path, monkeypatch):
+    import dataclasses
+
+    from axis_drive_ros.analysis import output_error as oe
+    refine = oe.refine
+    # Its residual made a million times the one it found: the candidates fit the worse.
+    monkeypatch.setattr(oe, 'refine', lambda model, start: dataclasses.replace(
+        found := refine(model, start), ss=found.ss * 1e12))
+    _, run, equation_error = multisine_run
+    assert cli.main(['identify', str(run), '--simulate', '--out', str(tmp_path)]) == 0
+    result = json.loads((tmp_path / 'identify.json').read_text())
+    simulated = result['stribeck']['simulated']
+    assert not simulated['run'] and 'equation-error estimates are kept' in simulated['reason']
+    assert result['parameters'] == equation_error['parameters']
