@@ -66,7 +66,16 @@ def by_hand_distance(x, y) -> np.ndarray:
 def test_analyze_gives_the_contour_error_and_each_axis_following_error(run, capsys):
     out, bag = run
     assert main(['analyze', str(out), '--json']) == 0
-    contour = json.loads(capsys.readouterr().out)['contour']
+    result = json.loads(capsys.readouterr().out)
+    contour = result['contour']
+    with open(out / 'metrics.json', encoding='utf-8') as f:
+        at_run = json.load(f)
+    # The program ran, not the trapezoid generator: no rise or settling of its profile.
+    # (analyze reads the run's copy of the program, program.nc, what ran.)
+    for metrics, name in ((result['axes'], 'program.nc'), (at_run['axes'], 'corner.nc')):
+        for axis in ('x_axis', 'y_axis', 'z_axis'):
+            assert (metrics[axis]['profile'], metrics[axis]['program']) == ('program', name)
+            assert not {'rise_time_s', 'settling_time_s'} & set(metrics[axis])
     x = bag['/x_axis/load/torques:slide_position'][1]
     y = bag['/y_axis/load/torques:slide_position'][1]
     distance = by_hand_distance(x, y)

@@ -182,7 +182,8 @@ class RunDigest:
 
     def add(self, chunk) -> None:
         if self.metrics is None:
-            self.metrics = RunMetrics(self.machine['controller.demand'], chunk.dt)
+            self.metrics = RunMetrics(self.machine['controller.demand'], chunk.dt,
+                                      program_name(self.machine))
             self.split = EnergySplit(self.machine, chunk.dt) if self.energy else None
             self.view = PlotView(chunk.dt, self.rows)
         self.metrics.add(chunk)
@@ -197,6 +198,13 @@ class RunDigest:
             metrics['energy'] = {k: (v if math.isfinite(v) else None)
                                  for k, v in self.split.result().items()}
         return metrics
+
+
+def program_name(machine) -> str | None:
+    """The file name of the run's part program, None when no interpolator made the demand."""
+    if 'interpolator' not in machine.optional_modules():
+        return None
+    return os.path.basename(machine['interpolator.program'].file)
 
 
 class AxesDigest:

@@ -149,6 +149,11 @@ def _peaks(metrics, chunk):
     return x, v, error
 
 
+STEP_RESPONSE = ('rise_time_s', 'overshoot_pct', 'settling_time_s', 'cruise_following_error_m',
+                 'steady_state_error_m', 'steady_state_error_um')
+"""The metrics of the demand generator's profile (its rise, its end), not of a program."""
+
+
 class RunMetrics:
     """Every metric of ``metrics.json``, accumulated one chunk of the run at a time.
 
@@ -158,10 +163,14 @@ class RunMetrics:
         The run's demand (profile, peak speed, trapezoid instants).
     dt : float
         Exchange period (s).
+    program : str, optional
+        The part program's file name when the interpolator made the demand: reported as
+        ``program`` (``profile``: ``'program'``), without the step-response metrics
+        (:data:`STEP_RESPONSE`), which ``demand_params``' profile defines and did not run.
     """
 
-    def __init__(self, demand_params, dt: float):
-        self.p, self.dt = demand_params, dt
+    def __init__(self, demand_params, dt: float, program: str | None = None):
+        self.p, self.dt, self.program = demand_params, dt, program
         self.rows = 0
         self.last_step = -1
         self.peaks = dict.fromkeys(('error', 'speed', 'demand_speed', *PEAKS), 0.0)
@@ -226,6 +235,9 @@ class RunMetrics:
         out.update(self._trapezoid() if self.trapezoid else
                    dict.fromkeys(('rise_time_s', 'overshoot_pct', 'settling_time_s',
                                   'cruise_following_error_m'), math.nan))
+        if self.program is not None:
+            out = {key: val for key, val in out.items() if key not in STEP_RESPONSE}
+            out.update(profile='program', program=self.program)
         if wall_time is not None:
             out['wall_time_s'] = float(wall_time)
             out['real_time_factor'] = float(duration / wall_time) if wall_time > 0 else math.inf
