@@ -78,7 +78,9 @@ def test_analyze_gives_the_contour_error_and_each_axis_following_error(run, caps
             assert not {'rise_time_s', 'settling_time_s'} & set(metrics[axis])
     x = bag['/x_axis/load/torques:slide_position'][1]
     y = bag['/y_axis/load/torques:slide_position'][1]
-    distance = by_hand_distance(x, y)
+    z = bag['/z_axis/load/torques:slide_position'][1]   # the weight's sag: Z is not 0
+    assert np.abs(z).max() > 0.0
+    distance = np.hypot(by_hand_distance(x, y), z)      # the path lies in Z = 0: 3-D
     assert contour['contour_error_max_m'] == pytest.approx(distance.max(), rel=1e-9)
     assert contour['contour_error_rms_m'] == pytest.approx(np.sqrt(np.mean(distance ** 2)),
                                                            rel=1e-9)

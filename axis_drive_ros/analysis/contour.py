@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Contouring metrics: how far an actual XY path is from the programmed one.
+"""Contouring metrics: how far an actual path is from the programmed one.
 
 Per-axis following error says how late each axis is; a machined part sees the distance of
 the tool's path from the programmed path, normal to it (a late axis on a straight line at
@@ -26,18 +26,31 @@ def _xy(points) -> np.ndarray:
     return points[:, :2]
 
 
+def _xyz(points) -> np.ndarray:
+    """The points' X, Y and, when they have it, Z (n, 2 or 3)."""
+    points = np.asarray(points, dtype=float)
+    return points[:, :3]
+
+
 def segment_distance(points, seg: Segment) -> np.ndarray:
-    """Distance (m) of each XY point (n, 2+) from one segment's XY projection."""
-    p = _xy(points)
+    """Distance (m) of each point (n, 2: XY, or 3+: XYZ) from one segment."""
+    p = _xyz(points)
     return np.linalg.norm(p - segment_nearest(p, seg), axis=1)
 
 
 def segment_nearest(points, seg: Segment) -> np.ndarray:
-    """The point (n, 2) of one segment's XY projection nearest to each XY point (n, 2+)."""
-    p = _xy(points)
-    start, end = np.array(seg.start[:2]), np.array(seg.end[:2])
+    """The point of one segment nearest to each point, in the points' axes.
+
+    Points (n, 2) are taken in XY (the segment's XY projection), points (n, 3+) in XYZ:
+    a line in 3-D, an arc (in the XY plane: G17, helical arcs are refused by the parser)
+    at its Z.
+    """
+    p = _xyz(points)
+    dims = p.shape[1]
+    start, end = np.array(seg.start[:dims]), np.array(seg.end[:dims])
     if seg.kind == 'arc':
-        return _arc_nearest(p, seg, start, end)
+        xy = _arc_nearest(p[:, :2], seg, start[:2], end[:2])
+        return xy if dims == 2 else np.column_stack([xy, np.full(len(p), seg.start[2])])
     chord = end - start
     length2 = float(chord @ chord)
     along = np.zeros(len(p)) if length2 == 0.0 else np.clip((p - start) @ chord / length2,
@@ -62,14 +75,17 @@ def _arc_nearest(p, seg: Segment, start, end) -> np.ndarray:
     return np.where(on_arc[:, None], on_circle, nearer_end)
 
 
-def moves(segments: list[Segment]) -> list[Segment]:
-    """The segments that move in XY (dwells and pure Z moves leave no path there)."""
-    return [s for s in segments
-            if s.kind == 'arc' or (s.kind == 'line' and s.start[:2] != s.end[:2])]
+def moves(segments: list[Segment], in_xy: bool = False) -> list[Segment]:
+    """The segments that move (dwells leave no path); ``in_xy``: those that move in XY."""
+    moved = (lambda s: s.start[:2] != s.end[:2]) if in_xy else (lambda s: s.start != s.end)
+    return [s for s in segments if s.kind == 'arc' or (s.kind == 'line' and moved(s))]
 
 
 def path_distance(points, segments: list[Segment]) -> tuple[np.ndarray, np.ndarray]:
-    """Contour error: each XY point's normal distance (m) to the programmed path.
+    """Contour error: each point's normal distance (m) to the programmed path.
+
+    Points (n, 3) are XYZ positions (the distance in 3-D), points (n, 2) XY ones (the
+    distance to the path's XY projection).
 
     Returns the distances and the index (into :func:`moves`) of the segment each point is
     nearest to: the distance is taken segment by segment, the smallest kept.
@@ -79,11 +95,11 @@ def path_distance(points, segments: list[Segment]) -> tuple[np.ndarray, np.ndarr
 
 
 def path_nearest(points, segments: list[Segment]):
-    """:func:`path_distance` with the nearest point (n, 2) of the path to each point."""
+    """:func:`path_distance` with the nearest point of the path to each point."""
     path = moves(segments)
     if not path:
-        raise ValueError('the program does not move in XY: no path to measure against')
-    p = _xy(points)
+        raise ValueError('the program does not move: no path to measure against')
+    p = _xyz(points)
     foot = segment_nearest(p, path[0])
     best = np.linalg.norm(p - foot, axis=1)
     nearest = np.zeros(len(best), dtype=np.int64)
@@ -105,7 +121,7 @@ def corner_overshoot(points, segments: list[Segment], min_angle_deg: float = 1.0
     corner: ``line`` (of the following segment), ``corner`` (x, y) and ``overshoot``.
     """
     p = _xy(points)
-    path = moves(segments)
+    path = moves(segments, in_xy=True)
     corners = []
     for before, after in zip(path, path[1:]):
         u_in, u_out = tangent(before, 'end')[:2], tangent(after, 'start')[:2]

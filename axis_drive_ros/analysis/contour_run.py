@@ -80,7 +80,7 @@ def contour_metrics(segments, demand, actual, letters: str) -> dict:
 def programmed_xy(segments, points_per_arc: int = 361) -> list[np.ndarray]:
     """Each XY move of the program as a polyline (m)."""
     lines = []
-    for seg in moves(segments):
+    for seg in moves(segments, in_xy=True):
         if seg.kind == 'line':
             lines.append(np.array([seg.start[:2], seg.end[:2]]))
             continue
@@ -104,6 +104,7 @@ def plot_path(segments, actual, path: str, title: str) -> float:
     extent = float(max(np.ptp(corners[:, 0]), np.ptp(corners[:, 1]), 1e-9))
     largest = float(distance.max())   # below a nanometre: rounding, drawn unmagnified
     magnification = default_magnification(largest if largest > 1e-9 else 0.0, extent)
+    foot = foot[:, :2]
     drawn = foot + magnification * (np.asarray(actual)[:, :2] - foot)
     fig, ax = plt.subplots(figsize=(7, 6))
     for i, line in enumerate(polylines):

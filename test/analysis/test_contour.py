@@ -66,6 +66,24 @@ def test_the_normal_distance_of_an_offset_path_is_the_offset():
     assert list(nearest) == [0] * 50 + [1] * 50
 
 
+def test_the_normal_distance_is_three_dimensional_for_xyz_points():
+    # A plunge to Z -2, a line climbing in XZ to (3, 0, 4), then an arc in the XY plane at
+    # Z 4 mm about (3, 2), from -90 to 0 deg.  Distances by hand (mm):
+    segments = parse('G1 Z-2 F600\nG1 X3 Z4\nG3 X5 Y2 R2')
+    points = np.array([[-0.5, 0.0, -1.0],    # 0.5 beside the plunge
+                       [0.0, 0.0, 4.0],      # the climb: t = 36/45, foot (2.4, 0, 2.8)
+                       [5.0, 0.0, 4.3],      # at -45 deg, 2 sqrt 2 from the centre, 0.3 up
+                       [3.0 + 2 * math.cos(-0.5), 2 + 2 * math.sin(-0.5), 5.0]]) * MM
+    expected = np.array([0.5, math.hypot(2.4, 1.2), math.hypot(2 * math.sqrt(2) - 2, 0.3),
+                         1.0]) * MM
+    distance, _ = path_distance(points, segments)
+    assert distance == pytest.approx(expected, abs=1e-12)
+    # XY points measure against the path's XY projection: the climb and the height above
+    # the arc do not count there.
+    flat, _ = path_distance(points[:, :2], segments)
+    assert flat[1] == pytest.approx(0.0, abs=1e-15) and flat[3] == pytest.approx(0.0, abs=1e-12)
+
+
 @pytest.mark.parametrize('overshoot', [0.0, 0.02 * MM, 0.1 * MM])
 def test_corner_overshoot_is_the_excursion_beyond_the_corner(overshoot):
     # Along X to (10, 0), then up Y; the actual path bulges out past x = 10 by `overshoot`
