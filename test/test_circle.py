@@ -7,7 +7,8 @@ and low gains (Kv = 3-4 1/s), each axis follows its sinusoid through very nearly
 first-order loop Kv / (s + Kv): the velocity loop's lag T (about 1.6 ms) shortens the
 radius loss by about 2 T Kv relative (1.3 % at Kv = 4, 9 % at the default 28.8 1/s), so
 the first-order closed forms hold within 2 % only at such gains (docs/gcode.md).  The Kv
-the closed forms take is set here, through the potentiometer A = 2 pi K_tach Kv / (G2 G3 N).
+the closed forms take is set here, through the potentiometer A = 2 pi K_tach Kv / (G2 G3 N)
+(model.tuning.pot_setting_for; the radius loss of equal loops checks that formula).
 """
 
 import json
@@ -22,6 +23,7 @@ from axis_drive_ros.model.axes import Axes
 from axis_drive_ros.model.gcode import circle_test_program, parse
 from axis_drive_ros.model.interpolator import AxisLimits, Interpolator
 from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.tuning import pot_setting_for
 
 RADIUS, FEED = 0.005, 0.01
 FRICTION_OFF = ['load.slide.variable_friction=false', 'load.bearings.enabled=false',
@@ -29,11 +31,8 @@ FRICTION_OFF = ['load.slide.variable_friction=false', 'load.bearings.enabled=fal
 
 
 def pot_for(kv: float) -> float:
-    """The potentiometer setting A of a position gain ``kv`` (1/s), by hand from eq. 1."""
-    m = Machine.default()
-    pc = m['controller.position_controller']
-    return (2 * math.pi * m['drive.tachometer'].gain * kv
-            / (pc.dac_gain * pc.dac_scaling * m['drive.encoder'].counts_per_rev))
+    """The potentiometer setting A of a position gain ``kv`` (1/s) on the default axis."""
+    return pot_setting_for(Machine.default(), kv)
 
 
 def first_order_path(kv_x, kv_y, clockwise, samples=7200):

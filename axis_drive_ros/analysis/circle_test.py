@@ -12,22 +12,9 @@ the steady state two first-order position loops of gains Kv_x, Kv_y predict
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .contour import circular_deviation, first_order_circle, fit_ellipse, reversal_spikes
-
-
-def position_gain(machine) -> float:
-    """Kv (1/s) of an axis's position loop from its parameters (eq. 1 with the tacho loop).
-
-    ``Kv = G2 G3 A N / (2 pi K_tach)`` (N encoder counts per revolution): the slide speed
-    per metre of following error in steady state, as ``axis-sim tune`` sets A from Kv.
-    """
-    pc, encoder = machine['controller.position_controller'], machine['drive.encoder']
-    return (pc.dac_gain * pc.dac_scaling * pc.pot_setting * encoder.counts_per_rev
-            / (2.0 * math.pi * machine['drive.tachometer'].gain))
 
 
 def measured_window(plan, line: int) -> tuple[float, float]:

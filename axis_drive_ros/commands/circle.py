@@ -91,9 +91,9 @@ def run_direction(axes, program: str, line: int, radius: float, feed: float,
         circle_metrics,
         measured_points,
         measured_window,
-        position_gain,
     )
     from ..model.axes import axis_trace
+    from ..model.tuning import position_gain
     from .axes import simulate_axes_in_mode
     from .gcode import program_axes
     axes = program_axes(axes, program)

@@ -27,6 +27,27 @@ import numpy as np
 from .linalg import zoh
 
 
+def _gain_per_pot_setting(machine) -> float:
+    """``G2 G3 N / (2 pi K_tach)`` (1/s per unit of A): Kv = this times A (eq. 1)."""
+    pc = machine['controller.position_controller']
+    return (pc.dac_gain * pc.dac_scaling * machine['drive.encoder'].counts_per_rev
+            / (2.0 * math.pi * machine['drive.tachometer'].gain))
+
+
+def position_gain(machine) -> float:
+    """Kv (1/s) of an axis's position loop from its parameters (eq. 1 with the tacho loop).
+
+    ``Kv = G2 G3 A N / (2 pi K_tach)`` (N encoder counts per revolution): the slide speed
+    per metre of following error in steady state.  :func:`pot_setting_for` inverts it.
+    """
+    return machine['controller.position_controller'].pot_setting * _gain_per_pot_setting(
+        machine)
+
+
+def pot_setting_for(machine, kv: float) -> float:
+    """The potentiometer setting A giving ``machine`` the position gain ``kv`` (1/s)."""
+    return kv / _gain_per_pot_setting(machine)
+
 @dataclass(frozen=True)
 class TuningTargets:
     velocity_crossover_hz: float = 50.0   # MODEL.md: velocity loop 30-100 Hz
@@ -156,7 +177,4 @@ def tune(machine, targets: TuningTargets = TuningTargets()) -> TuningResult:
     if abs(s.imag) > 1e-9 * abs(s):
         raise ValueError(f'tuned position loop is under-damped (dominant pole {s:.4g} 1/s '
                          f'with a = {a:g})')
-    pc = m['controller.position_controller']
-    pot = kv * 2 * math.pi * drive.tacho.p.gain / (
-        pc.dac_gain * pc.dac_scaling * drive.encoder.p.counts_per_rev)
-    return TuningResult(gain, t1, t2, kv, pot, pm, rise(kv), complex(s))
+    return TuningResult(gain, t1, t2, kv, pot_setting_for(m, kv), pm, rise(kv), complex(s))
