@@ -129,7 +129,7 @@ def check_one_plan(axes) -> None:
                     raise CliError(
                         f'interpolator.{section}.{key}: {name} has {value!r}, {first} '
                         f'{reference[key]!r}: every axis must plan the one path (set it '
-                        'under /**, not in an axis section)')
+                        'for every axis: under /** or --set without AXIS.)')
 
 
 def cmd_gcode_check(args) -> int:
