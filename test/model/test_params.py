@@ -333,13 +333,21 @@ def test_load_bad_values_name_file_and_key(tmp_path, text, parts):
 # TypeError / AttributeError without the file name
 
 
-@pytest.mark.parametrize('key', ['foo', '/x_axis/**'])
+@pytest.mark.parametrize('key', ['foo', 'x_axis'])
 def test_load_unknown_top_level_key_lists_the_sections(tmp_path, key):
     path = _write(tmp_path, f'{key}:\n  ros__parameters: {{}}\n')
     with pytest.raises(ConfigError) as err:
         Machine.load(path)
     text = _one_line(err.value, path, key, 'unknown node section', '/**/load')
     assert "'...'" not in text
+
+
+def test_load_of_an_axis_section_points_to_machine_files(tmp_path):
+    path = _write(tmp_path, '/x_axis/**:\n  ros__parameters: {}\n')
+    with pytest.raises(ConfigError) as err:
+        Machine.load(path)
+    _one_line(err.value, path, '/x_axis/**', 'an axis of a machine of several axes',
+              'axis-sim run --machine FILE')
 
 
 @pytest.mark.parametrize('text', ['/**:\n  ros__parameters: 5\n',

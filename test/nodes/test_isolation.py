@@ -9,12 +9,17 @@ import sys
 
 from mcap.reader import make_reader
 
+from axis_drive_ros.bag.definitions import MACHINE_STATE_TOPICS
 from axis_drive_ros.bag.reader import read_run
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
 RUNS = {'a': ['load.slide.mass=250.0'], 'b': ['load.slide.mass=450.0']}
 
+
+MACHINE_WIDE = {'/clock', *(topic for topic, _, _ in MACHINE_STATE_TOPICS)}
+"""Topics outside the run's namespace: the sim clock and the machine's state (published,
+never taken by a node, so another run's cannot reach this one's bits)."""
 
 def start(out, overrides, namespace, domain):
     args = [sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration', '0.3', '--quiet',
@@ -47,7 +52,7 @@ def run_at_once(tmp_path, runs: dict, assert_bit_identical) -> None:
         bag = read_run(str(tmp_path / k))
         assert bag.complete
         assert_bit_identical(simulate(machine), bag.trace)
-        assert all(t.startswith(f'{namespace}/') or t == '/clock' for t, _, _ in payloads(
+        assert all(t.startswith(f'{namespace}/') or t in MACHINE_WIDE for t, _, _ in payloads(
             tmp_path / k))
 
 
