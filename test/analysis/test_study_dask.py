@@ -110,8 +110,11 @@ def test_an_interrupted_dask_study_closes_its_cluster_and_writes_nothing(tmp_pat
                                                                          workers_seen):
     # Interrupted as its first worker starts (the cluster half made), or once both run.
     out = tmp_path / 'out'
+    # Long runs: on the batch scheduler 40 short sets end within the moments between the
+    # workers' start and the signal (the study then exits 0, nothing interrupted).
     proc, temporary = start_study(tmp_path, 'study', '--vary', 'load.slide.mass=200:500:40',
-                                  '--workers', '2', '--out', str(out), '--quiet')
+                                  '--duration', '60', '--workers', '2', '--out', str(out),
+                                  '--quiet')
     with killed_if_left(proc):
         while proc.poll() is None and len(in_session(proc.pid) - {proc.pid}) < workers_seen:
             time.sleep(0.02)

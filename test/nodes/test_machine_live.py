@@ -29,8 +29,10 @@ def bag_messages(run_dir, topic):
 
 
 def test_a_processes_run_publishes_its_joint_states_and_urdf_live(tmp_path):
-    # Long enough (a few seconds of wall time) for the listener to be discovered under load.
-    machine = Machine.default().with_overrides(['run.duration=1.5'])
+    # Long enough (several seconds of wall time) for the listener to be discovered under
+    # load: the clock waits for the run's nodes only, not for this listener (in a loaded
+    # clean-clone suite 1.5 s of sim time passed before it matched: no message heard).
+    machine = Machine.default().with_overrides(['run.duration=3'])
     rclpy.init()
     try:
         node = rclpy.create_node('machine_listener')
@@ -56,7 +58,7 @@ def test_a_processes_run_publishes_its_joint_states_and_urdf_live(tmp_path):
     # Volatile and keep-last, as a sensor's: the messages before the listener matched are
     # not resent, and a slow listener loses the oldest; what comes, comes in step order,
     # each the bag's message of its step.
-    assert len(joint_states) > machine.run.steps // 2
+    assert len(joint_states) > machine.run.steps // 4
     steps = [stamp_nanoseconds(live) // 1_000_000 for live in joint_states]
     assert steps == sorted(set(steps))
     assert all(same_message(live, recorded[k]) for live, k in zip(joint_states, steps))
