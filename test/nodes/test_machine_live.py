@@ -9,6 +9,7 @@ test/nodes/test_recorder.py).
 
 import threading
 
+import pytest
 import rclpy
 from mcap.reader import make_reader
 from rclpy.executors import SingleThreadedExecutor
@@ -22,6 +23,11 @@ from axis_drive_ros.interface.urdf import machine_urdf
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.nodes.lockstep import qos_profile
 
+# The listener is not a participant: the clock does not wait for it to match, and in the
+# loaded parallel suite the 1.5 s run could end before it did (no message heard).  Run
+# with the tests that must not share the machine.
+pytestmark = pytest.mark.wall_clock
+
 
 def bag_messages(run_dir, topic):
     with open(run_dir / runner.BAG / 'bag_0.mcap', 'rb') as f:
@@ -29,10 +35,8 @@ def bag_messages(run_dir, topic):
 
 
 def test_a_processes_run_publishes_its_joint_states_and_urdf_live(tmp_path):
-    # Long enough (several seconds of wall time) for the listener to be discovered under
-    # load: the clock waits for the run's nodes only, not for this listener (in a loaded
-    # clean-clone suite 1.5 s of sim time passed before it matched: no message heard).
-    machine = Machine.default().with_overrides(['run.duration=3'])
+    # Long enough (a few seconds of wall time) for the listener to be discovered under load.
+    machine = Machine.default().with_overrides(['run.duration=1.5'])
     rclpy.init()
     try:
         node = rclpy.create_node('machine_listener')
@@ -58,7 +62,7 @@ def test_a_processes_run_publishes_its_joint_states_and_urdf_live(tmp_path):
     # Volatile and keep-last, as a sensor's: the messages before the listener matched are
     # not resent, and a slow listener loses the oldest; what comes, comes in step order,
     # each the bag's message of its step.
-    assert len(joint_states) > machine.run.steps // 4
+    assert len(joint_states) > machine.run.steps // 2
     steps = [stamp_nanoseconds(live) // 1_000_000 for live in joint_states]
     assert steps == sorted(set(steps))
     assert all(same_message(live, recorded[k]) for live, k in zip(joint_states, steps))
