@@ -68,10 +68,15 @@ def call(node, executor, srv_type, service: str, request, timeout: float = 30.0)
     while not client.service_is_ready():
         assert time.monotonic() < deadline, f'{service}: no service'
         executor.spin_once(timeout_sec=0.1)
-    future = client.call_async(request)
-    executor.spin_until_future_complete(future, timeout_sec=timeout)
-    assert future.done(), f'{service}: no answer'
-    return future.result()
+    # A request sent once the client sees the service may still be lost: the server may
+    # not have matched the client's reply reader yet (ROS 2 services, under load).  Ask
+    # again, up to three times.
+    for _ in range(3):
+        future = client.call_async(request)
+        executor.spin_until_future_complete(future, timeout_sec=timeout / 3)
+        if future.done():
+            return future.result()
+    raise AssertionError(f'{service}: no answer')
 
 
 def test_p_after_the_shipped_params_file_wins_for_every_node(side_node, tmp_path):
