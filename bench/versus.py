@@ -9,6 +9,10 @@ prints every figure the script prints (a real-time factor ``RTF 123.4x`` or a ra
 ``1234 steps/s``) as the median over the rounds for REV and for this tree, with their
 ratio.  Arguments after the script go to it, e.g.
 ``python bench/versus.py 97791b2 bench/lockstep.py --duration 3 --repeat 1``.
+A section or figure the script has since renamed is matched with ``--alias OLD NEW``
+(each occurrence of OLD in REV's labels reads NEW), e.g.
+``--alias 'lockstep_window=5' 'lockstep_window=5, 1 axis'``; figures found in one tree only
+are listed after the table, so a rename never hides them silently.
 Each copy imports its own package (its directory is the working directory and first on
 PYTHONPATH); both use this interpreter and its installed dependencies.
 """
@@ -58,6 +62,9 @@ def main():
     parser.add_argument('rev', help='the earlier commit')
     parser.add_argument('script', help='the benchmark, a path relative to the repository')
     parser.add_argument('--rounds', type=int, default=3)
+    parser.add_argument('--alias', action='append', default=[], nargs=2,
+                        metavar=('OLD', 'NEW'),
+                        help="read NEW for OLD in REV's labels (repeatable)")
     args, rest = parser.parse_known_args()
     repo = Path(__file__).resolve().parent.parent
     work = Path(tempfile.mkdtemp(prefix='axis-versus-'))
@@ -77,6 +84,7 @@ def main():
     finally:
         shutil.rmtree(work, ignore_errors=True)
     old, new = (results[n] for n in trees)
+    old = [aliased(r, args.alias) for r in old]
     print(f'{" ".join([args.script, *rest])}: median of {args.rounds} interleaved rounds')
     print(f'{"figure":<60} {args.rev[:12]:>12} {"this tree":>12} {"ratio":>7}')
     for label in old[0]:
@@ -85,6 +93,17 @@ def main():
             b = statistics.median(r[label] for r in new)
             ratio = f'{b / a:6.2f}x' if a else '      -'
             print(f'{label[:60]:<60} {a:12.4g} {b:12.4g} {ratio}')
+    for name, rounds, other in ((args.rev, old, new), ('this tree', new, old)):
+        alone = [label for label in rounds[0] if label not in other[0]]
+        if alone:
+            print(f'only in {name}: ' + '; '.join(alone))
+
+
+def aliased(found: dict[str, float], aliases: list[list[str]]) -> dict[str, float]:
+    """``found`` with each alias's OLD part of a label read as its NEW part."""
+    for before, after in aliases:
+        found = {label.replace(before, after): value for label, value in found.items()}
+    return found
 
 
 if __name__ == '__main__':
