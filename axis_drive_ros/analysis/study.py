@@ -413,8 +413,10 @@ class DaskEngine:
         with signals_deferred():      # a cluster interrupted half made cannot be closed
             return stack.enter_context(LocalCluster(
                 n_workers=self.workers, threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.CRITICAL,
-                local_directory=scratch))
+                # No dashboard; its HTTP server (started regardless) on a free local
+                # port: on None it takes 8787 and warns when another cluster holds it.
+                dashboard_address='127.0.0.1:0', scheduler_kwargs={'dashboard': False},
+                silence_logs=logging.CRITICAL, local_directory=scratch))
 
     def rows(self, base: Machine, sets: Sequence[dict[str, Any]]) -> Iterator[dict]:
         from distributed import Client

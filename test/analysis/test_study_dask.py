@@ -12,6 +12,7 @@ process starts no other).
 import contextlib
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -88,16 +89,27 @@ def ended_leaving_nothing(proc, temporary) -> None:
     assert os.listdir(temporary) == []           # no dask-scratch-space left behind
 
 
+@contextlib.contextmanager
+def dashboard_port_taken():
+    """Dask's dashboard port 8787 held while the study runs (or held already by another)."""
+    with socket.socket() as held:
+        with contextlib.suppress(OSError):
+            held.bind(('127.0.0.1', 8787))
+            held.listen()
+        yield
+
+
 def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_process(
         local, tmp_path):
     out = tmp_path / 'dask'
-    proc, temporary = start_study(tmp_path, *STUDY, '--workers', '2', '--out', str(out))
     seen: set[int] = set()
-    with killed_if_left(proc):
-        while proc.poll() is None:
-            seen |= in_session(proc.pid)
-            time.sleep(0.05)
-        stdout, stderr = proc.communicate(timeout=60)
+    with dashboard_port_taken():   # by another cluster: the study must not warn about it
+        proc, temporary = start_study(tmp_path, *STUDY, '--workers', '2', '--out', str(out))
+        with killed_if_left(proc):
+            while proc.poll() is None:
+                seen |= in_session(proc.pid)
+                time.sleep(0.05)
+            stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr.decode()
     assert stderr == b'' and stdout == b''
     same_table(local, out)
