@@ -123,3 +123,55 @@ def test_axes_planning_different_paths_are_refused(tmp_path, capsys):
     assert err.count('\n') == 1
     assert 'interpolator.y_limits.acceleration' in err and 'y_axis' in err
     assert not out.exists()
+
+
+def xy_machine(tmp_path, shared: str = '', y_own: str = '') -> Path:
+    """An X/Y machine file; ``shared``/``y_own``: lines under /** and /y_axis/**."""
+    machine = tmp_path / 'xy.yaml'
+    machine.write_text(f'/**:\n  ros__parameters:\n    run: {{exchange_period: 0.001}}\n{shared}'
+                       f'/x_axis/**:\n  ros__parameters: {{}}\n'
+                       f'/y_axis/**:\n  ros__parameters:\n    {y_own or "{}"}\n',
+                       encoding='utf-8')
+    return machine
+
+
+def test_a_program_the_machine_file_names_runs_as_with_program(tmp_path):
+    # Without --program the file's program ran with the defaults' letters: every axis
+    # followed X, and a program moving Y was refused ('the machine has no Y axis').  Its
+    # run lasts the program, as with --program (the file gives no run.duration).
+    program = tmp_path / 'corner.nc'
+    program.write_text(PROGRAM, encoding='utf-8')
+    named = xy_machine(tmp_path, f'    program: {{file: {json.dumps(str(program))}}}\n')
+    (tmp_path / 'plain').mkdir()
+    plain = xy_machine(tmp_path / 'plain')
+    assert main(['run', '--mode', 'pure', '--machine', str(named), '--quiet',
+                 '--out', str(tmp_path / 'named')]) == 0
+    assert main(['run', '--mode', 'pure', '--machine', str(plain), '--program', str(program),
+                 '--quiet', '--out', str(tmp_path / 'given')]) == 0
+    bags = [next((tmp_path / run / 'bag').glob('*.mcap')).read_bytes()
+            for run in ('named', 'given')]
+    assert bags[0] == bags[1]
+    _, y_demand = signals(str(tmp_path / 'named' / 'bag'))['/y_axis/demand:demand_position']
+    assert y_demand.max() > 0   # Y followed the program's Y
+
+
+@pytest.mark.parametrize('shared, y_own, text, named', [
+    ('    program: {file: PROGRAM}\n', '', 'G21 G90\nG1 X5 F3000\nG1 X6 Q5\n', 'line 3'),
+    ('', 'program: {file: PROGRAM}', 'G21 G90\nG1 X5 F3000\n',       # Y's alone
+     'interpolator.program.file'),
+    ('    program: {file: PROGRAM}\n', 'y_limits: {acceleration: 0.2}',  # Y plans another
+     'G21 G90\nG1 X5 Y5 F3000\n', 'interpolator.y_limits.acceleration')])
+def test_a_bad_program_the_machine_file_names_is_refused_before_the_run(
+        tmp_path, capsys, shared, y_own, text, named):
+    # As with --program: one line, nothing written.  The two plans' cases ran before.
+    program = tmp_path / 'bad.nc'
+    program.write_text(text, encoding='utf-8')
+    quoted = json.dumps(str(program))
+    machine = xy_machine(tmp_path, shared.replace('PROGRAM', quoted),
+                         y_own.replace('PROGRAM', quoted))
+    out = tmp_path / 'run'
+    assert main(['run', '--mode', 'pure', '--machine', str(machine), '--out', str(out),
+                 '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and named in err
+    assert not out.exists()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ..model.axes import Axes
 from .common import PROGRAM_SETTLE_S, CliError, RunError, Terminated, own_parameters
-from .gcode import check_program, program_axes
+from .gcode import check_program, machine_file_program, program_axes
 
 PER_AXIS = ('each axis has its namespace and parameters in the machine file; '
             '--set AXIS.SECTION.KEY=VALUE')
@@ -36,9 +36,34 @@ def load_axes(args) -> Axes:
     if getattr(args, 'program', None):
         axes = program_axes(axes, args.program)
         if getattr(args, 'duration', None) is None:
-            duration = axes[axes.names[0]].build('interpolator').duration + PROGRAM_SETTLE_S
-            axes = axes.with_overrides([f'run.duration={duration!r}'])
+            axes = lasting_the_program(axes)
+    else:
+        axes = follow_machine_file_program(axes, args)
     return axes
+
+
+def follow_machine_file_program(axes: Axes, args) -> Axes:
+    """``axes`` following the program its machine file names, checked as ``--program``'s.
+
+    Every axis follows its letter of the one plan; the run lasts the program (and the
+    settling) unless the file's ``run.duration`` or ``--duration`` says otherwise.
+    """
+    program = machine_file_program(axes)
+    if program is None:
+        return axes
+    option = f'{args.machine}: interpolator.program.file'
+    if getattr(args, 'profile', None):
+        raise CliError(f"--profile {args.profile}: the demand is the program's ({option})")
+    axes = program_axes(axes, program, option)
+    given = 'duration' in axes.shared.get('run', {}).get('', {})
+    return axes if given or getattr(args, 'duration', None) is not None else \
+        lasting_the_program(axes)
+
+
+def lasting_the_program(axes: Axes) -> Axes:
+    """``axes`` with ``run.duration`` the program's and :data:`PROGRAM_SETTLE_S`."""
+    duration = axes[axes.names[0]].build('interpolator').duration + PROGRAM_SETTLE_S
+    return axes.with_overrides([f'run.duration={duration!r}'])
 
 
 def simulate_axes_in_mode(axes: Axes, mode: str, workdir: str, progress, sink):

@@ -77,29 +77,30 @@ def check_program(args) -> None:
     program_segments(args.program)
 
 
-def program_letters(names) -> str:
+def program_letters(names, option: str = '--program') -> str:
     """The program axes (``'xy'``) of a machine's axes ``names`` (``x_axis``, ``y_axis``).
 
-    CliError for an axis that is not ``x_axis``, ``y_axis`` or ``z_axis``: no program
-    letter drives it.
+    CliError, naming ``option`` (where the program was given), for an axis that is not
+    ``x_axis``, ``y_axis`` or ``z_axis``: no program letter drives it.
     """
     letters = ''
     for name in names:
         letter = name.removesuffix('_axis')
         if letter not in ('x', 'y', 'z') or not name.endswith('_axis'):
-            raise CliError(f'--program: axis {name} is not x_axis, y_axis or z_axis: no '
+            raise CliError(f'{option}: axis {name} is not x_axis, y_axis or z_axis: no '
                            'program axis drives it')
         letters += letter
     return letters
 
 
-def program_axes(axes, path: str):
+def program_axes(axes, path: str, option: str = '--program'):
     """``axes`` (a machine of several axes) with every axis following the program ``path``.
 
     Each axis hosts an interpolator of the same plan (the limits of all the machine's
-    axes), following its own letter (``y_axis``: Y).
+    axes), following its own letter (``y_axis``: Y).  ``option``: where the program was
+    given, for a refusal.
     """
-    letters = program_letters(axes.names)
+    letters = program_letters(axes.names, option)
     axes = axes.with_overrides(
         [f'interpolator.program.file={json.dumps(os.path.abspath(path))}',
          f'interpolator.program.machine_axes={letters}',
@@ -107,6 +108,18 @@ def program_axes(axes, path: str):
            for name, letter in zip(axes.names, letters))])
     check_one_plan(axes)
     return axes
+
+
+def machine_file_program(axes) -> str | None:
+    """The program the machine file itself names (``interpolator.program.file``), or None.
+
+    CliError (:func:`check_one_plan`'s) if the axes do not all name the same one.
+    """
+    files = {axes[name]['interpolator.program'].file for name in axes.names}
+    if files == {''}:
+        return None
+    check_one_plan(axes)
+    return files.pop()
 
 
 PLAN_SECTIONS = ('program', 'x_limits', 'y_limits', 'z_limits')

@@ -62,6 +62,8 @@ from .system import WIRING
 AXIS_SECTION = re.compile(r'/([a-z][a-z0-9_]*)/\*\*')
 """An axis's section in the machine file: ``/<axis>/**``, the axis a ROS name token."""
 AXIS_NAME = re.compile(r'[a-z][a-z0-9_]*')
+PROGRAM_AXIS = re.compile(r'([xyz])_axis')
+"""An axis a part program drives: ``x_axis`` follows the program's X."""
 SEPARATOR = '/'
 
 
@@ -119,6 +121,26 @@ def _merge(shared: dict, own: dict) -> dict:
     return out
 
 
+def names_a_program(shared: dict, own: dict[str, dict]) -> bool:
+    """Whether the machine file names a part program (``interpolator.program.file``)."""
+    return any(values.get('interpolator', {}).get('program', {}).get('file')
+               for values in (shared, *own.values()))
+
+
+def program_letter_defaults(names) -> dict:
+    """``{section: {component: {name: value}}}`` each axis's interpolator follows by default.
+
+    Axes named ``x_axis``, ``y_axis``, ``z_axis``: the program's axes are the machine's
+    (``machine_axes: xy``), each axis follows its own letter; per axis.  Other names: none.
+    """
+    letters = [match.group(1) for match in map(PROGRAM_AXIS.fullmatch, names) if match]
+    if len(letters) < len(names):
+        return {name: {} for name in names}
+    return {name: {'interpolator': {'program': {'machine_axes': ''.join(letters),
+                                                'axis': letter}}}
+            for name, letter in zip(names, letters)}
+
+
 @dataclass(frozen=True)
 class Axes:
     """The axes of one machine, each validated as an axis, sharing one run.
@@ -137,12 +159,14 @@ class Axes:
             raise ConfigError('no axis section (/x_axis/**: ...): a machine file lists its '
                               'axes')
         machines = {}
+        defaults = program_letter_defaults(own) if names_a_program(shared, own) else {}
         for axis, values in own.items():
             if RUN in values:
                 raise ConfigError(f'/{axis}/**: run: the run settings are the machine\'s '
                                   '(one clock): put them under /**')
             try:
-                machines[axis] = Machine.from_nested(_merge(shared, values))
+                machines[axis] = Machine.from_nested(
+                    _merge(_merge(defaults.get(axis, {}), shared), values))
             except ParameterError as err:
                 raise err.prefixed(axis) from None
             except ConfigError as err:
