@@ -652,10 +652,15 @@ def _on_sigterm(signum, frame):
     raise Terminated(signum)
 
 
+STOP_HANDLERS = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: _on_sigterm}
+"""Every command's own: SIGINT is an interruption even when inherited ignored (a script's
+background job starts so), as it is for a ROS run's runner and nodes (rclpy's handler)."""
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous = {s: signal.signal(s, handler) for s, handler in STOP_HANDLERS.items()}
     try:
         refuse_empty_paths(args)
         return args.func(args)
@@ -677,7 +682,8 @@ def main(argv=None) -> int:
         print(f'axis-sim: terminated by {err}' + _kept_note(err), file=sys.stderr)
         return err.status
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
 
 
 if __name__ == '__main__':

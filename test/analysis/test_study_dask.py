@@ -70,6 +70,16 @@ def start_study(tmp_path, *argv):
 
 
 @contextlib.contextmanager
+def sigint_ignored():
+    """SIGINT ignored here, so in the processes started meanwhile (they inherit it)."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
 def killed_if_left(proc):
     """The command's session killed if the test fails while it runs."""
     try:
@@ -117,11 +127,6 @@ def test_a_local_cluster_of_two_workers_gives_the_local_table_and_leaves_no_proc
     ended_leaving_nothing(proc, temporary)
 
 
-# Alone (with the wall_clock tests): in the loaded parallel suite of 2026-12-16 the SIGINT
-# sent as the workers start was lost twice (the study ran on and exited 0); not explained yet.
-@pytest.mark.wall_clock
-@pytest.mark.xfail(strict=False, reason='open defect (2026-12-16): the SIGINT sent as the '
-                   'Dask workers start is lost in a clean-clone run; the study exits 0')
 @pytest.mark.parametrize('workers_seen', [1, 2])
 def test_an_interrupted_dask_study_closes_its_cluster_and_writes_nothing(tmp_path,
                                                                          workers_seen):
@@ -129,9 +134,12 @@ def test_an_interrupted_dask_study_closes_its_cluster_and_writes_nothing(tmp_pat
     out = tmp_path / 'out'
     # Long runs: on the batch scheduler 40 short sets end within the moments between the
     # workers' start and the signal (the study then exits 0, nothing interrupted).
-    proc, temporary = start_study(tmp_path, 'study', '--vary', 'load.slide.mass=200:500:40',
-                                  '--duration', '60', '--workers', '2', '--out', str(out),
-                                  '--quiet')
+    # Started with SIGINT ignored, as a shell starts a background job (a suite run in the
+    # background so lost the signal): the command takes SIGINT all the same, as `run` does.
+    with sigint_ignored():
+        proc, temporary = start_study(tmp_path, 'study', '--vary',
+                                      'load.slide.mass=200:500:40', '--duration', '60',
+                                      '--workers', '2', '--out', str(out), '--quiet')
     with killed_if_left(proc):
         while proc.poll() is None and len(in_session(proc.pid) - {proc.pid}) < workers_seen:
             time.sleep(0.02)
