@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernel
 from .linalg import zoh_stack
 from .modules import ControllerModule, DriveModule, Module
 from .params import Params
@@ -291,7 +292,7 @@ class BatchDrive:
             for d, j in zip(self.rows, self.inertia)])
         self.first_of_kind = np.unique(self.kind, return_index=True)[1]
         self.tables: dict = {}
-        self.one_piece = self.systems(np.arange(self.size), (0, 0), self.dt)
+        self.one_piece_system = self.systems(np.arange(self.size), (0, 0), self.dt)
 
     def systems(self, rows: np.ndarray, mode, h: float):
         """``DriveModule._discrete`` of every row in ``rows`` for ``mode`` and ``h``, stacked."""
@@ -313,24 +314,40 @@ class BatchDrive:
         return tuple(tuple(columns[8 * j:8 * j + 8]) for j in range(5)), list(columns[40:45]), \
             columns[45]
 
-    def update(self, k, x, u):
-        size = self.size
-        command, torque, slope, w_ref, load_inertia = (_full(v, size) for v in u[:5])
+    def one_piece(self, x, u):
+        """The step in one piece of every row (``DriveModule._update_rigid``'s first part).
+
+        Returns ``(state, whole, command, t_const, slope)``: ``whole`` is true for the
+        rows whose step stays linear, the others take the sub-steps (:meth:`finish`).
+        """
+        command, torque, slope, w_ref, load_inertia = u[:5]
         slope = np.where(slope < 0.0, 0.0, slope)
         t_const = torque - slope * w_ref
-        z = tuple(_full(v, size) for v in x[:5])
-        z1, w1 = DriveModule._advance(z, command, t_const, slope, self.one_piece)
+        z = x[:5]
+        z1, w1 = DriveModule._advance(z, command, t_const, slope, self.one_piece_system)
         whole = self.linear(self.stacked, *z[:3]) & self.linear(self.stacked, *z1[:3])
+        return (*z1, t_const + slope * w1, load_inertia), whole, command, t_const, slope
+
+    def update(self, k, x, u):
+        size = self.size
+        u = tuple(_full(v, size) for v in u[:5])
+        z = tuple(_full(v, size) for v in x[:5])
+        state, whole, command, t_const, slope = self.one_piece(z, u)
+        if not whole.all():
+            return self.finish(z, state, whole, command, t_const, slope)
+        return state
+
+    def finish(self, z, state, whole, command, t_const, slope):
+        """``state`` with the sub-stepped step of the rows not ``whole``, from ``z``."""
         if not whole.all():
             rows = np.flatnonzero(~whole)
             z_sub, w_sub = self._substeps(rows, [c[rows] for c in z], command[rows],
                                           t_const[rows], slope[rows])
-            z1 = [np.array(c) for c in z1]
-            w1 = np.array(w1)
-            for c, part in zip(z1, z_sub):
+            state = [np.array(c, dtype=float) for c in state]
+            for c, part in zip(state, z_sub):
                 c[rows] = part
-            w1[rows] = w_sub
-        return (*z1, t_const + slope * w1, load_inertia)
+            state[5][rows] = t_const[rows] + slope[rows] * w_sub
+        return tuple(state)
 
     def _substeps(self, rows, z, command, t_const, slope):
         """The sub-stepped step of the rows ``rows`` (DriveModule._substep, iterated).
@@ -418,6 +435,133 @@ class _BatchController(ControllerModule):
         return self._batch_demand.rows_at(k)
 
 
+# The compiled step ---------------------------------------------------------------------
+class _TracedDemand:
+    """The demand of the step being traced: three inputs of the trace."""
+
+    def __init__(self, demand):
+        self.demand = demand
+
+    def rows_at(self, k):
+        return self.demand
+
+
+class CompiledStep:
+    """One step of a :class:`BatchScheduler`'s rows, traced and compiled (:mod:`.kernel`).
+
+    The step's program reads the live components of the modules' states (those that
+    change from step to step: the others are traced as the numbers they keep) and the
+    demand, and writes the next state, the recorded outputs and, for the drive's rows
+    that leave the linear range, what :meth:`BatchDrive.finish` needs to sub-step them.
+    """
+
+    SIDE = 4
+    """The drive's ``whole``, ``command``, ``t_const``, ``slope``: after the states."""
+
+    def __init__(self, scheduler: BatchScheduler, wanted):
+        self.scheduler, self.size = scheduler, scheduler.size
+        with np.errstate(divide='ignore', invalid='ignore'):
+            self.initial = [m.initial_state() for m in scheduler.modules]
+        constant = [[False] * len(x) for x in self.initial]
+        for _ in range(len(self.initial) + 2):
+            trace = self._trace(constant, wanted)
+            found = [[c or (not isinstance(n, kernel.Tracer) and _same(n, x0, self.size))
+                      for c, n, x0 in zip(cs, nexts, x0s)]
+                     for cs, nexts, x0s in zip(constant, trace[2], self.initial)]
+            if found == constant:
+                break
+            constant = found
+        else:
+            raise kernel.TraceError('the constant state components do not settle')
+        graph, slots, nexts, side, recorded = trace
+        self._layout(graph, slots, nexts, side, recorded)
+
+    def _trace(self, constant, wanted):
+        sched = self.scheduler
+        graph = kernel.Graph(self.size)
+        slots, states = [], []
+        for i, (cs, x0) in enumerate(zip(constant, self.initial)):
+            x = []
+            for j, (c, v) in enumerate(zip(cs, x0)):
+                if c:
+                    x.append(v)
+                else:
+                    x.append(graph.input())
+                    slots.append((i, j, x[-1].index))
+            states.append(tuple(x))
+        demand = tuple(graph.input() for _ in range(3))
+        controller = sched.modules[sched.names.index('controller')]
+        own = controller._batch_demand
+        controller._batch_demand = _TracedDemand(demand)
+        try:
+            ys = [m.output(0, x) for m, x in zip(sched.modules, states)]
+            nexts, side = [], None
+            for i, (m, x, src) in enumerate(zip(sched.modules, states, sched.plan)):
+                u = gather(ys, src)
+                if i == sched.drive_index:
+                    state, *side = sched.drive.one_piece(x, u)
+                    nexts.append(state)
+                else:
+                    nexts.append(m.update(0, x, u))
+        finally:
+            controller._batch_demand = own
+        self.demand_slots = [d.index for d in demand]
+        recorded = [ys[i][j] for i, j, _ in wanted]
+        return graph, slots, nexts, side, recorded
+
+    def _layout(self, graph, slots, nexts, side, recorded):
+        """The live state components, the program's source, its arrays."""
+        operand = graph.operand
+        side = [operand(v) for v in side]
+        recorded = [operand(v) for v in recorded]
+        next_of = {index: operand(nexts[i][j]) for i, j, index in slots}
+        live = kernel.live_ops(graph, [*side, *recorded])
+        while True:   # a component is live if a live operation reads it: to a fixed point
+            more = kernel.live_ops(graph, [next_of[s] for s in next_of if s in live])
+            if more <= live:
+                break
+            live |= more
+        self.slots = [(i, j, index) for i, j, index in slots if index in live]
+        inputs = [index for _, _, index in self.slots] + self.demand_slots
+        outputs = [next_of[index] for _, _, index in self.slots] + side
+        self.text, self.numbers = kernel.source(graph, inputs, outputs, recorded)
+        self.arrays = (np.array(graph.arrays, dtype=float) if graph.arrays
+                       else np.empty((0, self.size)))
+        self.function = kernel.compiled(self.text)
+        self.constant = {(i, j) for i, x in enumerate(self.initial) for j in range(len(x))}
+        rows = {j: row for row, (i, j, _) in enumerate(self.slots)
+                if i == self.scheduler.drive_index}
+        if any(j not in rows for j in range(6)):
+            raise kernel.TraceError('the drive\'s state is not all live')
+        self.drive_rows = [rows[j] for j in range(6)]
+        self.constant -= {(i, j) for i, j, _ in slots}
+
+    def first_state(self) -> np.ndarray:
+        """The live components of the initial state, one row each, and the demand's rows."""
+        x = np.zeros((len(self.slots) + 3, self.size))
+        for row, (i, j, _) in enumerate(self.slots):
+            x[row] = self.initial[i][j]
+        return x
+
+    def states(self, x: np.ndarray) -> list[tuple]:
+        """The modules' states as the numpy step keeps them (a dead component is nan)."""
+        out = [[math.nan] * len(x0) for x0 in self.initial]
+        for i, j in self.constant:
+            out[i][j] = self.initial[i][j]
+        for row, (i, j, _) in enumerate(self.slots):
+            out[i][j] = x[row]
+        return [tuple(s) for s in out]
+
+
+def _same(value, initial, size: int) -> bool:
+    """Whether a traced next value is the initial value, for every row."""
+    try:
+        return bool(np.array_equal(np.broadcast_to(value, (size,)),
+                                   np.broadcast_to(initial, (size,))))
+    except (TypeError, ValueError):
+        return False
+
+
 # The scheduler -------------------------------------------------------------------------
 @dataclass
 class BatchTrace:
@@ -457,7 +601,12 @@ class BatchScheduler:
         Each machine's ``build_modules()``, if built already.
     """
 
-    def __init__(self, machines, built=None):
+    ENGINES = ('compiled', 'numpy')
+
+    def __init__(self, machines, built=None, engine: str = 'compiled'):
+        if engine not in self.ENGINES:
+            raise BatchError(f'engine {engine!r}: one of {", ".join(self.ENGINES)}')
+        self.engine = engine
         machines = list(machines)
         if not machines:
             raise BatchError('no parameter sets to run')
@@ -475,7 +624,7 @@ class BatchScheduler:
                                  f'not {why}')
         self.modules = [stack([r[i] for r in rows]) for i in range(len(rows[0]))]
         self.plan = resolve_wiring(list(rows[0]))
-        names = [m.NAME for m in self.modules]
+        self.names = names = [m.NAME for m in self.modules]
         controller = self.modules[names.index('controller')]
         controller.__class__ = _BatchController
         controller._batch_demand = _BatchDemand([r[names.index('controller')] for r in rows])
@@ -491,8 +640,54 @@ class BatchScheduler:
 
         ``record``: the ``module.output`` signals to keep (default every output).
         """
-        modules, size = self.modules, self.size
         wanted = self._recorded(record)
+        step = self.compiled_step(wanted)
+        if step is not None:
+            return self._run_compiled(step, sink, wanted, chunk)
+        return self._run_numpy(sink, wanted, chunk)
+
+    def compiled_step(self, wanted):
+        """The step traced and compiled (:class:`CompiledStep`), None if it cannot be."""
+        if self.engine != 'compiled' or not kernel.available():
+            return None
+        try:
+            return CompiledStep(self, wanted)
+        except kernel.TraceError:
+            return None
+
+    def _run_compiled(self, step: CompiledStep, sink, wanted, chunk: int) -> None:
+        size, live = self.size, len(step.slots)
+        x = np.empty((live + CompiledStep.SIDE, size))
+        x[:live + 3] = step.first_state()
+        x_next = np.empty_like(x)
+        drive = step.drive_rows
+        held = [row for row, (i, _, _) in enumerate(step.slots)
+                if not self.modules[i].FROM_INPUTS]
+        demand = self.modules[self.names.index('controller')]._batch_demand
+        function, numbers, arrays = step.function, step.numbers, step.arrays
+        first = 0
+        while first <= self.steps:
+            stop = min(first + chunk, self.steps + 1)
+            buffers = np.empty((len(wanted), stop - first, size))
+            for k in range(first, stop):
+                x[live:live + 3] = np.reshape(demand.rows_at(k), (3, -1))
+                function(k - first, x, numbers, arrays, x_next, buffers)
+                whole = x_next[live] != 0.0
+                if k == self.steps:   # the last step: its update of its inputs only
+                    x_next[held] = x[held]
+                elif not whole.all():
+                    z = [x[row] for row in drive[:5]]
+                    state = self.drive.finish(
+                        z, [x_next[row] for row in drive[:6]], whole,
+                        *(x_next[live + n] for n in range(1, 4)))
+                    x_next[drive[:6]] = state
+                x, x_next = x_next, x
+            sink(self._trace(list(buffers), wanted, first, stop, step.states(x)))
+            buffers = None   # freed before the next chunk's are made
+            first = stop
+
+    def _run_numpy(self, sink, wanted, chunk: int) -> None:
+        modules, size = self.modules, self.size
         updates = [m.update for m in modules]
         updates[self.drive_index] = self.drive.update
         outputs = [m.output for m in modules]

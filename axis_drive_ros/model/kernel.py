@@ -1,0 +1,214 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The batch scheduler's step as one compiled loop over the rows, generated from a trace.
+
+The batch scheduler's step (:mod:`.batch`) is the modules' own ``output`` and ``update``
+code run on the stacked rows, the components' methods as their array forms.  Here that
+very code runs once more on *tracers*: values that stand for a row's state and demand
+and record every elementwise operation applied to them (numpy's ufuncs and ``np.where``,
+through ``__array_ufunc__`` and ``__array_function__``; Python's operators as the ufuncs
+numpy applies for them).  What involves no tracer (the parameters, the set-up's
+arithmetic) is computed as it is, once: a number for all rows or an array of one per
+row.  The record is a straight-line program from the step's state and demand to the
+next state and the recorded outputs; operations no recorded output or later state needs
+are dropped.  The program is written out as the source of a plain function whose loop
+over the rows evaluates, per row, the same operations in the same order on scalars
+(``np.where(c, a, b)`` as ``a if c else b``, both evaluated first as numpy does), and
+compiled by numba (``njit``, ``error_model='numpy'``: no fast-math, no reassociation,
+no contraction into fused multiply-adds, the C library's ``exp``, ``tanh`` and ``pow``).
+So the compiled step is the components' code and nothing else: no physics is written
+here, and a row is the single run bit for bit (test/model/test_batch_kernel.py).
+
+A branch of the traced code on a row's value (Python ``if`` on a tracer) cannot be
+traced: :class:`TraceError`, and the batch scheduler steps with numpy as before.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+BINARY = {'add': '({} + {})', 'subtract': '({} - {})', 'multiply': '({} * {})',
+          'divide': '({} / {})', 'power': 'math.pow({}, {})', 'less': '({} < {})',
+          'greater': '({} > {})', 'less_equal': '({} <= {})', 'greater_equal': '({} >= {})',
+          'equal': '({} == {})', 'not_equal': '({} != {})',
+          'logical_and': '(bool({}) and bool({}))', 'logical_or': '(bool({}) or bool({}))',
+          'bitwise_and': '({} & {})', 'bitwise_or': '({} | {})'}
+UNARY = {'negative': '(-{})', 'absolute': 'abs({})', 'exp': 'math.exp({})',
+         'tanh': 'math.tanh({})', 'floor': 'np.floor({})', 'sqrt': 'math.sqrt({})',
+         'log': 'math.log({})', 'sin': 'math.sin({})', 'cos': 'math.cos({})',
+         'isfinite': 'np.isfinite({})', 'logical_not': '(not {})', 'invert': '(not {})'}
+"""numpy's ufuncs, by name, as the scalar expression numba compiles for one row."""
+
+
+class TraceError(ValueError):
+    """The step cannot be traced (a branch on a row's value, an operation not listed)."""
+
+
+class Tracer:
+    """One value of the step being traced, a row at a time (an input or an operation)."""
+
+    __slots__ = ('graph', 'index')
+    __array_priority__ = 1000
+
+    def __init__(self, graph: Graph, index: int):
+        self.graph, self.index = graph, index
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        if method != '__call__' or kwargs:
+            raise TraceError(f'np.{ufunc.__name__}.{method}: not traced')
+        return self.graph.op(ufunc.__name__, inputs)
+
+    def __array_function__(self, func, types, args, kwargs):
+        if func is np.where and len(args) == 3 and not kwargs:
+            return self.graph.op('where', args)
+        raise TraceError(f'np.{func.__name__}: not traced')
+
+    def __bool__(self):
+        raise TraceError('the step branches on a row\'s value')
+
+    def __abs__(self):
+        return self.graph.op('absolute', (self,))
+
+    def __neg__(self):
+        return self.graph.op('negative', (self,))
+
+    def __pos__(self):
+        return self
+
+    def __invert__(self):
+        return self.graph.op('invert', (self,))
+
+
+def _binary(name, reflected=False):
+    def method(self, other):
+        return self.graph.op(name, (other, self) if reflected else (self, other))
+    return method
+
+
+for _name, _ufunc in (('add', 'add'), ('sub', 'subtract'), ('mul', 'multiply'),
+                      ('truediv', 'divide'), ('pow', 'power'), ('and', 'bitwise_and'),
+                      ('or', 'bitwise_or')):
+    setattr(Tracer, f'__{_name}__', _binary(_ufunc))
+    setattr(Tracer, f'__r{_name}__', _binary(_ufunc, reflected=True))
+for _name, _ufunc in (('lt', 'less'), ('gt', 'greater'), ('le', 'less_equal'),
+                      ('ge', 'greater_equal'), ('eq', 'equal'), ('ne', 'not_equal')):
+    setattr(Tracer, f'__{_name}__', _binary(_ufunc))
+Tracer.__hash__ = None
+
+
+class Graph:
+    """The operations recorded: ``ops[i] = (name, operands)``, an operand a tracer's index
+    (int), ``('c', number)`` or ``('p', slot)`` (a per-row array, ``arrays[slot]``)."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self.ops: list[tuple[str, tuple]] = []
+        self.arrays: list[np.ndarray] = []
+        self._slots: dict[int, int] = {}
+
+    def input(self) -> Tracer:
+        self.ops.append(('input', ()))
+        return Tracer(self, len(self.ops) - 1)
+
+    def operand(self, value):
+        if isinstance(value, Tracer):
+            if value.graph is not self:
+                raise TraceError('a tracer of another trace')
+            return value.index
+        if isinstance(value, np.ndarray) and value.shape == (self.size,):
+            key = id(value)
+            if key not in self._slots:
+                self._slots[key] = len(self.arrays)
+                self.arrays.append(value)
+            return ('p', self._slots[key])
+        if isinstance(value, np.ndarray) and value.shape == ():
+            value = value[()]
+        if isinstance(value, (bool, np.bool_)):
+            return ('c', bool(value))
+        if isinstance(value, (int, float, np.integer, np.floating)):
+            return ('c', float(value))
+        raise TraceError(f'an operand of type {type(value).__name__} is not traced')
+
+    def op(self, name: str, operands) -> Tracer:
+        if name not in BINARY and name not in UNARY and name != 'where':
+            raise TraceError(f'np.{name} is not traced')
+        self.ops.append((name, tuple(self.operand(v) for v in operands)))
+        return Tracer(self, len(self.ops) - 1)
+
+
+def live_ops(graph: Graph, roots) -> set[int]:
+    """The operations the ``roots`` (operands) need, themselves included."""
+    live, stack = set(), [r for r in roots if isinstance(r, int)]
+    while stack:
+        i = stack.pop()
+        if i not in live:
+            live.add(i)
+            stack.extend(o for o in graph.ops[i][1] if isinstance(o, int))
+    return live
+
+
+def source(graph: Graph, inputs: list[int], states: list, recorded: list,
+           name: str = 'step') -> tuple[str, np.ndarray]:
+    """The plain function ``name(i, X, S, P, XN, R)`` that runs the traced program per row.
+
+    ``X[j, r]``: input ``inputs[j]`` of row ``r``; ``S[s]``: the program's ``s``-th number
+    (the same for every row); ``P[s, r]``: its per-row array ``s``.  It writes
+    ``states[j]`` of row ``r`` to ``XN[j, r]`` and ``recorded[j]`` to ``R[j, i, r]``
+    (``i``: the step's place in a buffer of steps).  Only the operations they need are
+    written.  Returns the source and ``S`` (numbers are arguments, not literals, so
+    batches of one structure share the compiled function).
+    """
+    live = live_ops(graph, [*states, *recorded])
+    slot = {index: j for j, index in enumerate(inputs)}
+    numbers: list[float] = []
+
+    def ref(operand) -> str:
+        if isinstance(operand, int):
+            return f't{operand}'
+        kind, value = operand
+        if kind == 'p':
+            return f'P[{value}, r]'
+        if isinstance(value, bool):
+            return repr(value)
+        numbers.append(value)
+        return f'S[{len(numbers) - 1}]'
+    body = []
+    for index, (op, operands) in enumerate(graph.ops):
+        if index not in live:
+            continue
+        if op == 'input':
+            if index not in slot:
+                raise TraceError('an input of the step is not given')
+            expression = f'X[{slot[index]}, r]'
+        elif op == 'where':
+            c, a, b = map(ref, operands)
+            expression = f'({a} if {c} else {b})'
+        else:
+            expression = (BINARY if op in BINARY else UNARY)[op].format(*map(ref, operands))
+        body.append(f't{index} = {expression}')
+    body += [f'XN[{j}, r] = {ref(out)}' for j, out in enumerate(states)]
+    body += [f'R[{j}, i, r] = {ref(out)}' for j, out in enumerate(recorded)]
+    lines = [f'def {name}(i, X, S, P, XN, R):', '    for r in range(X.shape[1]):',
+             *('        ' + line for line in body)]
+    return '\n'.join(lines) + '\n', np.array(numbers, dtype=float)
+
+
+@functools.cache
+def compiled(text: str, name: str = 'step'):
+    """The function of ``text`` (from :func:`source`), compiled by numba (once per text)."""
+    import numba
+    names = {'math': math, 'np': np}
+    exec(compile(text, f'<batch kernel {name}>', 'exec'), names)  # noqa: S102 - generated
+    return numba.njit(error_model='numpy', cache=False)(names[name])
+
+
+def available() -> bool:
+    """Whether numba can be imported (else the batch scheduler steps with numpy)."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
