@@ -526,7 +526,8 @@ class CompiledStep:
         outputs = [next_of[index] for _, _, index in self.slots] + side
         self.text, self.numbers = kernel.source(graph, inputs, outputs, recorded)
         self.arrays = (np.array(graph.arrays, dtype=float) if graph.arrays
-                       else np.empty((0, self.size)))
+                       else np.zeros((1, self.size)))
+        self.numbers = np.append(self.numbers, 0.0)   # never empty: a pointer to pass
         self.function = kernel.compiled(self.text)
         self.constant = {(i, j) for i, x in enumerate(self.initial) for j in range(len(x))}
         rows = {j: row for row, (i, j, _) in enumerate(self.slots)
@@ -648,7 +649,7 @@ class BatchScheduler:
 
     def compiled_step(self, wanted):
         """The step traced and compiled (:class:`CompiledStep`), None if it cannot be."""
-        if self.engine != 'compiled' or not kernel.available():
+        if self.engine != 'compiled' or kernel.compiler() is None:
             return None
         try:
             return CompiledStep(self, wanted)
@@ -664,14 +665,15 @@ class BatchScheduler:
         held = [row for row, (i, _, _) in enumerate(step.slots)
                 if not self.modules[i].FROM_INPUTS]
         demand = self.modules[self.names.index('controller')]._batch_demand
-        function, numbers, arrays = step.function, step.numbers, step.arrays
+        function, constants = step.function, (step.numbers.ctypes.data, step.arrays.ctypes.data)
         first = 0
         while first <= self.steps:
             stop = min(first + chunk, self.steps + 1)
             buffers = np.empty((len(wanted), stop - first, size))
             for k in range(first, stop):
                 x[live:live + 3] = np.reshape(demand.rows_at(k), (3, -1))
-                function(k - first, x, numbers, arrays, x_next, buffers)
+                function(size, k - first, stop - first, x.ctypes.data, *constants,
+                         x_next.ctypes.data, buffers.ctypes.data)
                 whole = x_next[live] != 0.0
                 if k == self.steps:   # the last step: its update of its inputs only
                     x_next[held] = x[held]

@@ -25,22 +25,29 @@ traced: :class:`TraceError`, and the batch scheduler steps with numpy as before.
 
 from __future__ import annotations
 
+import ctypes
 import functools
-import math
+import os
+import shutil
+import subprocess
+import tempfile
 
 import numpy as np
 
 BINARY = {'add': '({} + {})', 'subtract': '({} - {})', 'multiply': '({} * {})',
-          'divide': '({} / {})', 'power': 'math.pow({}, {})', 'less': '({} < {})',
+          'divide': '({} / {})', 'power': 'pow({}, {})', 'less': '({} < {})',
           'greater': '({} > {})', 'less_equal': '({} <= {})', 'greater_equal': '({} >= {})',
           'equal': '({} == {})', 'not_equal': '({} != {})',
-          'logical_and': '(bool({}) and bool({}))', 'logical_or': '(bool({}) or bool({}))',
+          'logical_and': '(({} != 0) && ({} != 0))', 'logical_or': '(({} != 0) || ({} != 0))',
           'bitwise_and': '({} & {})', 'bitwise_or': '({} | {})'}
-UNARY = {'negative': '(-{})', 'absolute': 'abs({})', 'exp': 'math.exp({})',
-         'tanh': 'math.tanh({})', 'floor': 'np.floor({})', 'sqrt': 'math.sqrt({})',
-         'log': 'math.log({})', 'sin': 'math.sin({})', 'cos': 'math.cos({})',
-         'isfinite': 'np.isfinite({})', 'logical_not': '(not {})', 'invert': '(not {})'}
-"""numpy's ufuncs, by name, as the scalar expression numba compiles for one row."""
+UNARY = {'negative': '(-{})', 'absolute': 'fabs({})', 'exp': 'exp({})',
+         'tanh': 'tanh({})', 'floor': 'floor({})', 'sqrt': 'sqrt({})',
+         'log': 'log({})', 'sin': 'sin({})', 'cos': 'cos({})',
+         'isfinite': '(isfinite({}) != 0)', 'logical_not': '(!{})', 'invert': '(!{})'}
+TRUTH = {'less', 'greater', 'less_equal', 'greater_equal', 'equal', 'not_equal',
+         'logical_and', 'logical_or', 'bitwise_and', 'bitwise_or', 'isfinite',
+         'logical_not', 'invert'}
+"""numpy's ufuncs, by name, as the C expression of one row (``TRUTH``: of a truth value)."""
 
 
 class TraceError(ValueError):
@@ -152,29 +159,33 @@ def live_ops(graph: Graph, roots) -> set[int]:
 
 def source(graph: Graph, inputs: list[int], states: list, recorded: list,
            name: str = 'step') -> tuple[str, np.ndarray]:
-    """The plain function ``name(i, X, S, P, XN, R)`` that runs the traced program per row.
+    """The C function ``name(n, i, steps, X, S, P, XN, R)``: the traced program per row.
 
-    ``X[j, r]``: input ``inputs[j]`` of row ``r``; ``S[s]``: the program's ``s``-th number
-    (the same for every row); ``P[s, r]``: its per-row array ``s``.  It writes
-    ``states[j]`` of row ``r`` to ``XN[j, r]`` and ``recorded[j]`` to ``R[j, i, r]``
-    (``i``: the step's place in a buffer of steps).  Only the operations they need are
-    written.  Returns the source and ``S`` (numbers are arguments, not literals, so
-    batches of one structure share the compiled function).
+    ``X[j n + r]``: input ``inputs[j]`` of row ``r`` (of ``n``); ``S[s]``: the program's
+    ``s``-th number (the same for every row); ``P[s n + r]``: its per-row array ``s``.
+    It writes ``states[j]`` of row ``r`` to ``XN[j n + r]`` and ``recorded[j]`` to
+    ``R[(j steps + i) n + r]`` (``i``: the step's place in a buffer of ``steps``).  Only
+    the operations they need are written.  Returns the source and ``S`` (numbers are
+    arguments, not literals, so batches of one structure share the compiled function).
     """
     live = live_ops(graph, [*states, *recorded])
     slot = {index: j for j, index in enumerate(inputs)}
     numbers: list[float] = []
+    truth: set[int] = set()
 
     def ref(operand) -> str:
         if isinstance(operand, int):
             return f't{operand}'
         kind, value = operand
         if kind == 'p':
-            return f'P[{value}, r]'
+            return f'P[{value} * n + r]'
         if isinstance(value, bool):
-            return repr(value)
+            return '1' if value else '0'
         numbers.append(value)
         return f'S[{len(numbers) - 1}]'
+
+    def is_truth(operand) -> bool:
+        return operand in truth or isinstance(operand, tuple) and isinstance(operand[1], bool)
     body = []
     for index, (op, operands) in enumerate(graph.ops):
         if index not in live:
@@ -182,33 +193,55 @@ def source(graph: Graph, inputs: list[int], states: list, recorded: list,
         if op == 'input':
             if index not in slot:
                 raise TraceError('an input of the step is not given')
-            expression = f'X[{slot[index]}, r]'
+            expression = f'X[{slot[index]} * n + r]'
         elif op == 'where':
             c, a, b = map(ref, operands)
-            expression = f'({a} if {c} else {b})'
+            expression = f'({c} ? {a} : {b})'
+            if is_truth(operands[1]) and is_truth(operands[2]):
+                truth.add(index)
         else:
             expression = (BINARY if op in BINARY else UNARY)[op].format(*map(ref, operands))
-        body.append(f't{index} = {expression}')
-    body += [f'XN[{j}, r] = {ref(out)}' for j, out in enumerate(states)]
-    body += [f'R[{j}, i, r] = {ref(out)}' for j, out in enumerate(recorded)]
-    lines = [f'def {name}(i, X, S, P, XN, R):', '    for r in range(X.shape[1]):',
-             *('        ' + line for line in body)]
+            if op in TRUTH:
+                truth.add(index)
+        kind = 'int' if index in truth else 'double'
+        body.append(f'const {kind} t{index} = {expression};')
+    body += [f'XN[{j} * n + r] = {ref(out)};' for j, out in enumerate(states)]
+    body += [f'R[({j} * steps + i) * n + r] = {ref(out)};' for j, out in enumerate(recorded)]
+    lines = ['#include <math.h>',
+             f'void {name}(long n, long i, long steps, const double *X, const double *S,',
+             '          const double *P, double *XN, double *R) {',
+             '    for (long r = 0; r < n; r++) {', *('        ' + line for line in body),
+             '    }', '}']
     return '\n'.join(lines) + '\n', np.array(numbers, dtype=float)
+
+
+COMPILE = ('-O2', '-fPIC', '-shared', '-fno-fast-math', '-ffp-contract=off')
+"""IEEE arithmetic as numpy's and Python's: no reassociation, no fused multiply-adds."""
+
+
+def compiler() -> str | None:
+    """The C compiler (``$CC``, else ``cc``) if there is one, else None."""
+    return shutil.which(os.environ.get('CC', 'cc'))
 
 
 @functools.cache
 def compiled(text: str, name: str = 'step'):
-    """The function of ``text`` (from :func:`source`), compiled by numba (once per text)."""
-    import numba
-    names = {'math': math, 'np': np}
-    exec(compile(text, f'<batch kernel {name}>', 'exec'), names)  # noqa: S102 - generated
-    return numba.njit(error_model='numpy', cache=False)(names[name])
+    """The function of ``text`` (from :func:`source`), compiled (once per text a process).
 
-
-def available() -> bool:
-    """Whether numba can be imported (else the batch scheduler steps with numpy)."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    Compiled in a temporary directory of its own, removed once the library is loaded.
+    """
+    cc = compiler()
+    if cc is None:
+        raise TraceError('no C compiler (cc, or $CC)')
+    with tempfile.TemporaryDirectory(prefix='axis-sim-kernel-') as work:
+        c_file, library = os.path.join(work, 'step.c'), os.path.join(work, 'step.so')
+        with open(c_file, 'w', encoding='utf-8') as f:
+            f.write(text)
+        done = subprocess.run([cc, *COMPILE, '-o', library, c_file, '-lm'],
+                              capture_output=True, text=True, check=False)
+        if done.returncode:
+            raise TraceError(f'{cc}: {done.stderr.strip().splitlines()[:1]}')
+        function = getattr(ctypes.CDLL(library), name)
+    function.restype = None
+    function.argtypes = [ctypes.c_long] * 3 + [ctypes.c_void_p] * 5
+    return function
