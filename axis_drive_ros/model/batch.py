@@ -27,6 +27,13 @@ here), which round some arguments to the neighbouring double (1 ulp).  The frict
 drag and bearing torques carry that ulp; the rows agree with the single runs to ~1e-15
 relative (test/model/test_batch.py asserts 1e-12).
 
+Two engines run that step: ``compiled`` (the default) traces the step once and runs it
+as one compiled loop over the rows (:class:`CompiledStep`, :mod:`.kernel`: the same
+operations in the same order, on the C library's functions: a row is its single run bit
+for bit), the sub-steps of the rows that leave the linear range still by
+:class:`BatchDrive`; ``numpy`` runs the stacked modules' code itself, a numpy call per
+operation over all rows (and is what ``compiled`` falls back to without a C compiler).
+
 Not batched (:class:`BatchError`): a compliant transmission, a cutting force, parameter
 changes during the run, sets whose structure differs (a boolean or a choice, the run's
 timing): :func:`structure_key` groups sets that can share a batch.

@@ -12,15 +12,16 @@ arithmetic) is computed as it is, once: a number for all rows or an array of one
 row.  The record is a straight-line program from the step's state and demand to the
 next state and the recorded outputs; operations no recorded output or later state needs
 are dropped.  The program is written out as the source of a plain function whose loop
-over the rows evaluates, per row, the same operations in the same order on scalars
-(``np.where(c, a, b)`` as ``a if c else b``, both evaluated first as numpy does), and
-compiled by numba (``njit``, ``error_model='numpy'``: no fast-math, no reassociation,
-no contraction into fused multiply-adds, the C library's ``exp``, ``tanh`` and ``pow``).
+over the rows evaluates, per row, the same operations in the same order on scalars: C
+(``np.where(c, a, b)`` as ``c ? a : b``, both evaluated first as numpy does), compiled by
+the system's C compiler (``cc``) without fast-math and without fused multiply-adds
+(:data:`COMPILE`), on the C library's ``exp``, ``tanh`` and ``pow``, as Python's ``math``.
 So the compiled step is the components' code and nothing else: no physics is written
-here, and a row is the single run bit for bit (test/model/test_batch_kernel.py).
+here, and a row is the single run bit for bit (test/model/test_batch.py).
 
 A branch of the traced code on a row's value (Python ``if`` on a tracer) cannot be
-traced: :class:`TraceError`, and the batch scheduler steps with numpy as before.
+traced: :class:`TraceError`, and the batch scheduler steps with numpy, as it does
+without a C compiler.
 """
 
 from __future__ import annotations
@@ -107,8 +108,11 @@ Tracer.__hash__ = None
 
 
 class Graph:
-    """The operations recorded: ``ops[i] = (name, operands)``, an operand a tracer's index
-    (int), ``('c', number)`` or ``('p', slot)`` (a per-row array, ``arrays[slot]``)."""
+    """The operations recorded, ``ops[i] = (name, operands)``.
+
+    An operand is a tracer's index (int), ``('c', number)`` or ``('p', slot)`` (a per-row
+    array, ``arrays[slot]``).
+    """
 
     def __init__(self, size: int):
         self.size = size

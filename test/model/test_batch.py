@@ -57,10 +57,10 @@ def machines(sets, extra=()):
     return [base.with_overrides(s) for s in sets]
 
 
-def run_batch(ms, chunk=97):
+def run_batch(ms, chunk=97, engine='compiled', record=None):
     """Every row's Trace of the whole run, from a batch run in (odd) chunks."""
     chunks = []
-    BatchScheduler(ms).run(chunks.append, chunk=chunk)
+    BatchScheduler(ms, engine=engine).run(chunks.append, record=record, chunk=chunk)
     return [{name: np.concatenate([c.outputs[m][name][r] for c in chunks])
              for m in chunks[0].outputs for name in chunks[0].outputs[m]}
             for r in range(len(ms))], chunks
@@ -105,15 +105,24 @@ def test_the_rows_saturate_and_stick_where_they_are_meant_to(rows):
             assert not saturated, r
 
 
-def test_with_the_c_librarys_exp_tanh_and_pow_the_rows_are_the_single_runs_bit_for_bit(
+def test_the_compiled_rows_are_the_single_runs_bit_for_bit(rows):
+    # The compiled step (model/kernel.py) is the components' operations in their order,
+    # on the C library's exp, tanh and pow: the scalar code's.
+    ms, singles, batched, _ = rows
+    for r, (single, row) in enumerate(zip(singles, batched)):
+        for name, values in signals(single).items():
+            np.testing.assert_array_equal(row[name], values, err_msg=f'set {r}: {name}')
+
+
+def test_with_the_c_librarys_exp_tanh_and_pow_the_numpy_rows_are_the_single_runs_bit_for_bit(
         rows, monkeypatch):
-    # The one difference: numpy's SIMD exp, tanh and power round some arguments to the
-    # neighbouring double.  With the C library's (math's) elementwise, nothing differs.
+    # The numpy engine's one difference: numpy's SIMD exp, tanh and power round some
+    # arguments to the neighbouring double.  With the C library's (math's), none.
     functions = batch.backend_names('numpy')['math']
     for name, scalar in (('exp', math.exp), ('tanh', math.tanh), ('pow', math.pow)):
         monkeypatch.setattr(functions, name, np.vectorize(scalar, otypes=[float]))
     ms, singles, _, _ = rows
-    batched, _ = run_batch(ms, chunk=1000)
+    batched, _ = run_batch(ms, chunk=1000, engine='numpy')
     for r, (single, row) in enumerate(zip(singles, batched)):
         for name, values in signals(single).items():
             np.testing.assert_array_equal(row[name], values, err_msg=f'set {r}: {name}')

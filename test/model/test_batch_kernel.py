@@ -1,0 +1,67 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The batch scheduler's compiled step (model/kernel.py): traced from the modules' code.
+
+Independent truth: the numpy engine (the modules' code run on the stacked rows) and the
+single runs (test_batch.py compares every row with its single run bit for bit).
+"""
+
+import numpy as np
+import pytest
+from test_batch import run_batch
+
+from axis_drive_ros.model import kernel
+from axis_drive_ros.model.batch import BatchScheduler, CompiledStep
+from axis_drive_ros.model.friction import stribeck
+from axis_drive_ros.model.machine import Machine
+
+RECORD = ['drive.current', 'drive.current_demand', 'load.torque_slideway_friction']
+
+
+@pytest.fixture(scope='module')
+def machines():
+    base = Machine.default().with_overrides(['run.duration=0.1'])
+    return [base.with_overrides([f'load.slide.mass={m}', 'drive.amplifier.current_limit=3.0'])
+            for m in (200.0, 350.0, 500.0)]
+
+
+def test_the_compiled_step_is_the_traced_operations_of_the_components(machines):
+    scheduler = BatchScheduler(machines)
+    step = scheduler.compiled_step(scheduler._recorded(RECORD))
+    assert isinstance(step, CompiledStep)
+    # The slideway's Stribeck curve, from friction.stribeck's source: its exp and tanh.
+    assert 'exp(' in step.text and 'tanh(' in step.text
+    # Only what the recorded outputs and the next state need: fewer operations.
+    everything = scheduler.compiled_step(scheduler._recorded(None))
+    assert step.text.count('const ') < everything.text.count('const ')
+
+
+def test_recording_some_outputs_gives_them_as_recording_all_does(machines):
+    some, _ = run_batch(machines, record=RECORD)
+    every, _ = run_batch(machines)
+    numpy_rows, _ = run_batch(machines, record=RECORD, engine='numpy')
+    for a, b, c in zip(some, every, numpy_rows):
+        for name in ('current', 'torque_slideway_friction'):
+            np.testing.assert_array_equal(a[name], b[name])
+            np.testing.assert_allclose(a[name], c[name], rtol=1e-12,
+                                       atol=1e-12 * np.max(np.abs(c[name])))
+    # The rows saturate (the demand clamped at K_cs i_max = 1.5 V): the drive's sub-steps
+    # (numpy) took over some of their steps.
+    assert all(np.max(np.abs(r['current_demand'])) == 1.5 for r in some)
+
+
+def test_a_branch_on_a_row_value_is_not_traced():
+    graph = kernel.Graph(3)
+    v = graph.input()
+    with pytest.raises(kernel.TraceError, match='branches'):
+        stribeck(v, 1.0, 1.0, 1.0, 1.0, 1.0) if v > 0 else None
+
+
+def test_without_a_c_compiler_the_numpy_engine_runs_the_rows(machines, monkeypatch):
+    monkeypatch.setenv('CC', 'no-such-compiler-axis-sim')
+    scheduler = BatchScheduler(machines)
+    assert scheduler.compiled_step(scheduler._recorded(RECORD)) is None
+    rows, _ = run_batch(machines, record=RECORD)
+    numpy_rows, _ = run_batch(machines, record=RECORD, engine='numpy')
+    for a, b in zip(rows, numpy_rows):
+        np.testing.assert_array_equal(a['current'], b['current'])
