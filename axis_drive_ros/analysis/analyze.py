@@ -302,15 +302,45 @@ def bag_axes(path: str) -> list[str]:
     Read from its channels, before the first message; [] too if it cannot be read
     (:func:`read_bag` says why).
     """
+    names = bag_namespaces(path)
+    return names if len(names) > 1 else []
+
+
+def bag_axis(path: str, axis: str | None) -> str | None:
+    """The axis ``--axis`` chooses in the bag at ``path``: None for one axis's bag.
+
+    A machine's bag needs one of its axes; one axis's bag takes no ``--axis`` but its own
+    (the last name of its namespace, ``x_axis``), or none.
+
+    Raises
+    ------
+    AnalysisError
+        A machine's bag without ``--axis``: one line naming its axes.
+    ParameterError
+        ``--axis`` naming no axis of the bag: one line naming the allowed ones.
+    """
+    from ..model.params import ParameterError
+    axes = bag_axes(path)
+    if axes and axis is None:
+        raise AnalysisError(f'{path}: the bag of a machine of several axes ({", ".join(axes)})'
+                            '; choose one: --axis NAME')
+    allowed = axes or bag_namespaces(path)
+    if axis is not None and axis not in allowed:
+        raise ParameterError('--axis', axis, f'not an axis of {path} (its axes: '
+                             f'{", ".join(allowed)})')
+    return axis if axes else None
+
+
+def bag_namespaces(path: str) -> list[str]:
+    """The last names of the axis namespaces of the bag at ``path`` ([] if unreadable)."""
     try:
         from ..bag.reader import BagError, channel_topics, topic_namespaces
     except ImportError:
         return []
     try:
-        namespaces = topic_namespaces(channel_topics(path))
+        return [ns.rsplit('/', 1)[-1] for ns in topic_namespaces(channel_topics(path))]
     except (BagError, OSError):
         return []
-    return [ns.rsplit('/', 1)[-1] for ns in namespaces] if len(namespaces) > 1 else []
 
 
 def bag_rows(path: str) -> int:

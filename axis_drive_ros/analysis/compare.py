@@ -135,18 +135,19 @@ def read_csv(path: str) -> Series:
                   {n: table[:, c] for c, n in enumerate(names) if n != 'time_s'}, path)
 
 
-def read_bag_series(path: str) -> Series:
-    """A bag's (or run directory's) signals as a :class:`Series`; CompareError if unreadable."""
-    from .analyze import AnalysisError, bag_axes, read_bag
-    axes = bag_axes(path)
-    if axes:
-        raise CompareError(f'{path}: the bag of a machine of several axes ({", ".join(axes)})'
-                           "; compare takes one axis's run")
+def read_bag_series(path: str, axis: str | None = None) -> Series:
+    """A bag's (or run directory's) signals as a :class:`Series`; CompareError if unreadable.
+
+    ``axis``: the axis of a machine's bag (:func:`~.analyze.bag_axis`; needed there).
+    """
+    from ..model.axes import axis_trace
+    from .analyze import AnalysisError, bag_axis, read_bag
     try:
+        axis = bag_axis(path, axis)
         run = read_bag(path)
     except AnalysisError as err:
         raise CompareError(str(err)) from None
-    trace = run.trace
+    trace = axis_trace(run.trace, axis) if axis else run.trace
     signals = {}
     for name, where in BAG_SIGNALS.items():
         module, output = where.split('.')
@@ -155,11 +156,14 @@ def read_bag_series(path: str) -> Series:
         run.problem or 'the bag is incomplete'))
 
 
-def read_series(path: str) -> Series:
-    """A ``.csv`` file as :func:`read_csv`, anything else as a bag (:func:`read_bag_series`)."""
+def read_series(path: str, axis: str | None = None) -> Series:
+    """A ``.csv`` file as :func:`read_csv`, anything else as a bag (:func:`read_bag_series`).
+
+    ``axis``: the axis of a machine's bag; a CSV is one axis's measurement, whatever it is.
+    """
     if path.lower().endswith('.csv'):
         return read_csv(path)
-    return read_bag_series(path)
+    return read_bag_series(path, axis)
 
 
 # Alignment -----------------------------------------------------------------------------

@@ -34,8 +34,24 @@ def add_compare(subparsers) -> None:
     p.add_argument('measured', metavar='MEASURED', help='a bag, run directory or .csv file')
     p.add_argument('--out', metavar='DIR',
                    help="where to write (default: the simulated run's directory)")
+    p.add_argument('--axis', metavar='NAME',
+                   help="the axis of a machine's bag (x_axis, ...; needed there): SIM's, "
+                        "and MEASURED's if it is a machine's bag too (a CSV or one axis's "
+                        'bag is taken as the measurement of that axis); writes '
+                        'compare_NAME.json and compare_NAME.png')
     p.add_argument('--json', action='store_true', help='print compare.json on stdout')
     p.set_defaults(func=cmd_compare)
+
+
+AXIS_HELP = ("the axis of a machine's bag (x_axis, ...; needed there, the axis's own "
+             'machine from its config.yaml); writes identify_NAME.json, .png and .yaml')
+
+
+def axis_files(names, axis: str | None) -> dict[str, str]:
+    """Output file name -> its kind (one of ``names``): ``compare_y_axis.json`` for an axis."""
+    if axis is None:
+        return {name: name for name in names}
+    return {'{0}_{2}{1}'.format(*os.path.splitext(name), axis): name for name in names}
 
 
 def _write_json(data: dict):
@@ -48,10 +64,12 @@ def _write_json(data: dict):
 
 def cmd_compare(args) -> int:
     from ..analysis import compare as cmp
+    from ..analysis.analyze import bag_axes
     from ..output import write_files
+    measured_axis = args.axis if bag_axes(args.measured) else None
     try:
-        sim = cmp.read_bag_series(args.sim)
-        measured = cmp.read_series(args.measured)
+        sim = cmp.read_bag_series(args.sim, args.axis)
+        measured = cmp.read_series(args.measured, measured_axis)
         result = cmp.compare(sim, measured)
     except cmp.CompareError as err:
         raise CliError(str(err)) from None
@@ -59,20 +77,25 @@ def cmd_compare(args) -> int:
         if series.problem:
             warn(f'{series.source}: {series.problem}; what was recovered is compared')
     summary = result.summary(sim.source, measured.source, cmp.resolution(sim))
+    axis = args.axis if measured_axis or bag_axes(args.sim) else None   # a machine's bag
+    if axis:
+        summary['axis'] = axis
     out = os.path.abspath(args.out or cmp.default_out(args.sim))
+    what = f' ({axis})' if axis else ''
     writers = {'compare.json': _write_json(summary),
                'compare.png': lambda path: cmp.plot_comparison(
-                   result, path, f'{sim.source} against {measured.source}')}
-    write_files(out, cmp.FILES, 'compare', lambda name, path: writers[name](path))
+                   result, path, f'{sim.source}{what} against {measured.source}')}
+    files = axis_files(cmp.FILES, axis)
+    write_files(out, list(files), 'compare', lambda name, path: writers[files[name]](path))
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
         print()
     else:
-        _print_comparison(summary, out)
+        _print_comparison(summary, out, files)
     return 0
 
 
-def _print_comparison(summary: dict, out: str) -> None:
+def _print_comparison(summary: dict, out: str, files) -> None:
     print(f'delay {summary["delay_s"] * 1e3:.4f} ms (measured behind simulated; resolution '
           f'{summary["delay_resolution_s"] * 1e3:.2g} ms), aligned on '
           f'{summary["aligned_on"]}, correlation {summary["correlation"]:.4f}, overlap '
@@ -83,7 +106,7 @@ def _print_comparison(summary: dict, out: str) -> None:
         rel = 'n/a' if e['relative_rms_error'] is None else f'{e["relative_rms_error"]:.3%}'
         print(f'{name:<22} {e["unit"]:<6} {e["rms_error"]:11.4g} {e["max_error"]:11.4g} '
               f'{e["rms_sim"]:11.4g} {rel:>8}')
-    print(f'written: {out}/{{compare.json,compare.png}}')
+    print(f'written: {out}/{{{",".join(files)}}}')
 
 
 def add_identify(subparsers) -> None:
@@ -115,15 +138,16 @@ def add_identify(subparsers) -> None:
                         "run's, with those terms changed) simulated on the batch scheduler "
                         'against the recorded current; removes the 1 ms sampling bias of J '
                         '(needs the machine the bag recorded: its config.yaml)')
+    p.add_argument('--axis', metavar='NAME', help=AXIS_HELP)
     p.add_argument('--json', action='store_true', help='print identify.json on stdout')
     p.set_defaults(func=cmd_identify)
 
 
 def _identify_inputs(args):
-    """(recording, source, machine file or None), every bad value one CliError line."""
-    from ..analysis.analyze import AnalysisError, locate, read_bag
+    """(recording, source, machine, axis or None), every bad value one CliError line."""
+    from ..analysis.analyze import AnalysisError, bag_axis, locate, read_bag
     from ..analysis.identify import recording_from_trace
-    from ..model.machine import Machine
+    from ..model.axes import axis_trace
     from ..model.params import check_option
     if args.kt is not None:
         check_option('--kt', args.kt, 'N*m/A', 0.0, 10.0, lo_open=True)
@@ -133,10 +157,12 @@ def _identify_inputs(args):
         check_option('--min-speed', args.min_speed, 'rad/s', 0.0, 1e6)
     try:
         where = locate(args.bag, args.out, args.config)
+        axis = bag_axis(where.bag, args.axis)
         run = read_bag(where.bag)
     except AnalysisError as err:
         raise CliError(str(err)) from None
-    machine = Machine.load(where.config) if where.config else Machine.default()
+    trace = axis_trace(run.trace, axis) if axis else run.trace
+    machine = recorded_machine(where.config, axis)
     resistance = args.resistance
     if resistance is None and args.kt is None:
         resistance = machine['drive.motor'].resistance
@@ -149,8 +175,24 @@ def _identify_inputs(args):
             warn(f'{beyond}: the rotor balance assumes the paper\'s rigid axis (J is then not '
                  'one inertia)')
     if args.simulate and where.config is not None:
-        _refuse_another_demand(run.trace, machine, where.bag)
-    return recording_from_trace(run.trace, resistance), where, machine
+        _refuse_another_demand(trace, machine, where.bag)
+    return recording_from_trace(trace, resistance), where, machine, axis
+
+
+def recorded_machine(config: str | None, axis: str | None):
+    """The machine of the run (``config``; None: the default); ``axis``'s of a machine file."""
+    from ..analysis.analyze import run_axes
+    from ..model.axes import is_machine_file
+    from ..model.machine import Machine
+    if config is None:
+        return Machine.default()
+    if axis is not None and is_machine_file(config):
+        axes = run_axes(config)
+        if axis not in axes.names:
+            raise CliError(f'--axis {axis}: not an axis of {config} (its axes: '
+                           f'{", ".join(axes.names)})')
+        return axes[axis]
+    return Machine.load(config)
 
 
 def _refuse_another_demand(trace, machine, bag: str) -> None:
@@ -175,7 +217,7 @@ def cmd_identify(args) -> int:
     from ..analysis import identify as ident
     from ..model.batch import BatchError
     from ..output import write_files
-    rec, where, machine = _identify_inputs(args)
+    rec, where, machine, axis = _identify_inputs(args)
     if args.simulate and where.config is None:
         raise CliError(f'--simulate: no config.yaml beside {where.bag} (give --config): the '
                        'candidates are the machine that recorded it')
@@ -187,26 +229,31 @@ def cmd_identify(args) -> int:
     except BatchError as err:
         raise CliError(f'--simulate: {err}') from None
     summary = result.summary(where.bag)
+    if axis:
+        summary['axis'] = axis
     fragment = ident.config_fragment(result, result.load_share(rec))
+    files = axis_files(ident.FILES, axis)
 
     def write(name, path):
-        if name == 'identify.json':
+        kind = files[name]
+        if kind == 'identify.json':
             _write_json(summary)(path)
-        elif name == 'identify.yaml':
+        elif kind == 'identify.yaml':
             with open(path, 'w', encoding='utf-8') as f:
                 f.write(fragment)
         else:
-            ident.plot_identification(rec, result, path, f'identification from {where.name}')
-    write_files(where.out, ident.FILES, 'identify', write)
+            ident.plot_identification(rec, result, path, f'identification from {where.name}'
+                                      + (f' ({axis})' if axis else ''))
+    write_files(where.out, list(files), 'identify', write)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
         print()
     else:
-        _print_identification(summary, where.out)
+        _print_identification(summary, where.out, files)
     return 0
 
 
-def _print_identification(summary: dict, out: str) -> None:
+def _print_identification(summary: dict, out: str, files) -> None:
     print(f'Kt from {summary["kt_from"]}; {summary["steps_used"]} steps faster than '
           f'{summary["min_speed_rad_per_s"]:.4g} rad/s')
     for name, p in summary['parameters'].items():
@@ -225,7 +272,7 @@ def _print_identification(summary: dict, out: str) -> None:
         print(f'--simulate not used: {simulated["reason"]}')
     elif summary['stribeck']['reported']:
         print('J, B, Tc, T0 from the Stribeck fit (bounded nonlinear least squares)')
-    print(f'written: {out}/{{identify.json,identify.png,identify.yaml}}')
+    print(f'written: {out}/{{{",".join(files)}}}')
 
 
 def add_import(subparsers) -> None:

@@ -1,0 +1,98 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""``identify --axis`` and ``compare --axis`` on the bag of a machine of two axes.
+
+One pure run of an X/Y machine whose axes differ (Y's slide lighter, its motor's viscous
+friction other): identify's estimates for the chosen axis against that axis's own
+parameters in closed form (``test_identify.truth``, the single-axis tests' tolerances),
+and each axis's signals compared with themselves.
+"""
+
+import json
+
+import pytest
+from test_identify import TOLERANCE, truth
+
+from axis_drive_ros import cli
+from axis_drive_ros.analysis import compare as cmp
+from axis_drive_ros.model.axes import Axes
+
+MACHINE = """\
+/**:
+  ros__parameters:
+    run: {duration: 1.0}
+    demand: {profile: sine, frequency: 2.0}
+    bearings: {enabled: false}
+/x_axis/**:
+  ros__parameters: {}
+/y_axis/**:
+  ros__parameters:
+    slide: {mass: 200.0}
+    motor: {viscous_friction: 0.01}
+"""
+AXES = ('x_axis', 'y_axis')
+
+
+@pytest.fixture(scope='module')
+def machine_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp('machine_bag')
+    (root / 'xy.yaml').write_text(MACHINE, encoding='utf-8')
+    run = root / 'run'
+    assert cli.main(['run', '--mode', 'pure', '--machine', str(root / 'xy.yaml'),
+                     '--out', str(run), '--quiet']) == 0
+    return Axes.load(str(root / 'xy.yaml')), run
+
+
+@pytest.mark.parametrize('axis', AXES)
+def test_identify_gives_back_the_chosen_axis_parameters(machine_run, axis, tmp_path):
+    axes, run = machine_run
+    assert cli.main(['identify', str(run), '--axis', axis, '--out', str(tmp_path)]) == 0
+    result = json.loads((tmp_path / f'identify_{axis}.json').read_text())
+    assert result['axis'] == axis
+    true = truth(axes[axis])
+    for name, tol in TOLERANCE.items():
+        p = result['parameters'][name]
+        assert p['identifiable'], (name, p)
+        assert p['value'] == pytest.approx(true[name], rel=tol), name
+    assert {p.name for p in tmp_path.iterdir() if not p.name.startswith('.')} == {
+        f'identify_{axis}.{ext}' for ext in ('json', 'png', 'yaml')}
+
+
+@pytest.mark.parametrize('axis', AXES)
+def test_an_axis_compared_with_itself_has_no_delay_and_no_error(machine_run, axis, tmp_path):
+    _, run = machine_run
+    assert cli.main(['compare', str(run), str(run / 'bag'), '--axis', axis,
+                     '--out', str(tmp_path), '--json']) == 0
+    result = json.loads((tmp_path / f'compare_{axis}.json').read_text())
+    assert result['axis'] == axis
+    assert abs(result['delay_s']) < 1e-12
+    assert set(result['signals']) == set(cmp.SIGNALS)
+    for name, e in result['signals'].items():      # test_compare's bounds for "none"
+        assert e['rms_error'] <= 1e-12 * e['rms_sim'] and e['max_error'] <= 1e-9, name
+
+
+def test_the_other_axis_is_not_compared_as_the_same(machine_run, tmp_path):
+    # The axes differ: X's run against Y's bag (a one-axis view of it) shows the error.
+    _, run = machine_run
+    assert cli.main(['compare', str(run), str(run), '--axis', 'x_axis',
+                     '--out', str(tmp_path), '--json']) == 0
+    same = json.loads((tmp_path / 'compare_x_axis.json').read_text())
+    x = cmp.read_bag_series(str(run), 'x_axis')
+    y = cmp.read_bag_series(str(run), 'y_axis')
+    other = cmp.compare(x, y)
+    assert other.summary('x', 'y', 1e-5)['signals']['current_a']['rms_error'] > 1e3 * max(
+        same['signals']['current_a']['rms_error'], 1e-15)
+
+
+@pytest.mark.parametrize('command', [['identify', 'RUN'], ['compare', 'RUN', 'RUN']])
+@pytest.mark.parametrize('axis, says', [(None, 'x_axis, y_axis'),
+                                        ('z_axis', "--axis = 'z_axis'")])
+def test_a_machine_bag_without_a_right_axis_is_one_line(machine_run, capsys, tmp_path,
+                                                        command, axis, says):
+    _, run = machine_run
+    argv = [str(run) if a == 'RUN' else a for a in command] + ['--out', str(tmp_path / 'o')]
+    assert cli.main(argv + (['--axis', axis] if axis else [])) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and says in err and 'x_axis, y_axis' in err, err
+    assert axis or '--axis NAME' in err
+    assert not (tmp_path / 'o').exists()
