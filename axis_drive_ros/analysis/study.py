@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import itertools
 import logging
 import math
@@ -45,11 +46,14 @@ from ..model.params import ParameterError, Spec, check_option
 from .metrics import SIGNALS, BatchMetrics, RunMetrics
 
 MAX_SETS = 100_000
+"""The most parameter sets one study runs (its table is held in memory)."""
 BATCH_SETS = 500
 """The most sets the batch scheduler runs at once (per Dask task: its batch's size)."""
+PARALLEL_SETS = 200
+"""The fewest sets the local engine splits over processes (below, a fork costs more than a
+second core gains: bench/batch.py)."""
 CHUNK_VALUES = 2_000_000
 """Recorded values (8 bytes each) a batch holds at a time: its chunk of steps is sized so."""
-"""The most parameter sets one study runs (its table is held in memory)."""
 METHODS = ('lhs', 'random')
 SET_COLUMN = 'set'
 
@@ -360,13 +364,32 @@ def run_batch(base: Machine, sets: Sequence[dict[str, Any]]) -> list[dict[str, A
 
 
 class LocalEngine:
-    """The sets in this process, :data:`BATCH_SETS` at a time (:func:`run_batch`)."""
+    """The sets on this machine's cores, :data:`BATCH_SETS` at a time (:func:`run_batch`).
+
+    Parameters
+    ----------
+    processes : int, optional
+        Batches run at once, each in a process of its own forked from this one
+        (``model.batch.in_processes``; default: one per core).  A study of fewer than
+        :data:`PARALLEL_SETS` sets runs in this process alone.  The rows are those of one
+        process: a row does not depend on the others in its batch.
+    """
 
     name = 'local'
 
+    def __init__(self, processes: int | None = None):
+        from ..model.batch import cores
+        self.processes = processes or cores()
+
     def rows(self, base: Machine, sets: Sequence[dict[str, Any]]) -> Iterator[dict]:
-        for batch in batches(sets, BATCH_SETS):
-            yield from run_batch(base, batch)
+        from ..model.batch import in_processes
+        processes = self.processes if len(sets) >= PARALLEL_SETS else 1
+        size = min(BATCH_SETS, math.ceil(len(sets) / processes))
+        groups = batches(sets, size)
+        for first in range(0, len(groups), processes):
+            for rows in in_processes(functools.partial(run_batch, base),
+                                     groups[first:first + processes]):
+                yield from rows
 
 
 def batches(sets: Sequence, size: int) -> list[Sequence]:

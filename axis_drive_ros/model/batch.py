@@ -45,6 +45,9 @@ import ast
 import functools
 import inspect
 import math
+import os
+import pickle
+import signal
 import textwrap
 import types
 from dataclasses import dataclass
@@ -744,6 +747,67 @@ class BatchScheduler:
                 buffer[-1] = after[i][j]
             outputs.setdefault(m.NAME, {})[m.output_names()[j]] = buffer.T
         return BatchTrace(self.dt, outputs, first_step=first)
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else \
+        os.cpu_count() or 1
+
+
+def in_processes(function, parts) -> list:
+    """``[function(part) for part in parts]``, each part but the first in a forked process.
+
+    The parts run at once, the first in this process; each other's result (or exception)
+    comes back pickled.  A row of a batch does not depend on the others in it, so the
+    results are those of one process.  An interrupted or failed call ends the processes
+    it started (by their pid) before it raises.
+    """
+    children = []
+    try:
+        for part in parts[1:]:
+            read, write = os.pipe()
+            pid = os.fork()
+            if pid == 0:   # the child: its part, its result into the pipe, no cleanup
+                os.close(read)
+                _child(function, part, write)
+            os.close(write)
+            children.append((pid, read))
+        results = [function(parts[0])]
+        while children:
+            pid, read = children[0]
+            with os.fdopen(read, 'rb') as pipe:
+                data = pipe.read()
+            children.pop(0)
+            os.waitpid(pid, 0)
+            done, value = pickle.loads(data) if data else (False, RuntimeError(
+                'a batch process ended without a result'))
+            if not done:
+                raise value
+            results.append(value)
+        return results
+    finally:
+        for pid, read in children:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            os.close(read)
+
+
+def _child(function, part, write: int):
+    code = 0
+    try:
+        payload = pickle.dumps((True, function(part)))
+    except BaseException as err:  # noqa: BLE001 - handed to the parent, which raises it
+        code = 1
+        try:
+            payload = pickle.dumps((False, err))
+        except Exception:  # noqa: BLE001 - an exception that does not pickle: its text
+            payload = pickle.dumps((False, RuntimeError(f'{type(err).__name__}: {err}')))
+    try:
+        with os.fdopen(write, 'wb') as pipe:
+            pipe.write(payload)
+    finally:
+        os._exit(code)
 
 
 def simulate_batch(machines, sink, record=None, chunk: int = 1000) -> None:
