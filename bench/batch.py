@@ -25,18 +25,21 @@ Prints, measured side by side in one run on the same machine sets (the default t
 """
 
 import math
+import os
+import resource
 import sys
 import time
 
 import numpy as np
 
 from axis_drive_ros.model import batch
-from axis_drive_ros.model.batch import BatchScheduler
+from axis_drive_ros.model.batch import BatchScheduler, in_processes
 from axis_drive_ros.model.friction import stribeck
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
 COUNTS = (1, 10, 100, 1000)
+ENGINES = ('numpy', 'compiled')
 SIGNALS = ('load.motor_angle_per_metre', 'drive.second_angle', 'drive.second_speed',
            'controller.demand_position', 'controller.demand_velocity', 'drive.current',
            'drive.motor_torque', 'drive.voltage', 'load.torque_slideway_friction')
@@ -61,33 +64,67 @@ def timed(fn, repeats=1):
     return best
 
 
-def whole_machine():
+def children_cpu():
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def batch_run(machines, engine, processes=1):
+    """Wall, CPU (this process and its children) and set-up wall (s) of one batch run."""
+    wall, cpu, children = time.perf_counter(), time.process_time(), children_cpu()
+    setup = []
+
+    def part(rows):
+        start = time.perf_counter()
+        scheduler = BatchScheduler(rows, engine=engine)
+        setup.append(time.perf_counter() - start)
+        scheduler.run(lambda chunk: None, record=SIGNALS)
+    size = math.ceil(len(machines) / processes)
+    parts = [machines[i:i + size] for i in range(0, len(machines), size)]
+    in_processes(part, parts)
+    return (time.perf_counter() - wall,
+            time.process_time() - cpu + children_cpu() - children, setup[0])
+
+
+def whole_machine(rounds=3):
     sets = machine_sets(max(COUNTS))
     simulated = sets[0].run.steps * sets[0].run.exchange_period
     singles = sets[:40]
+    start = time.process_time()
     single = timed(lambda: [simulate(m) for m in singles]) / len(singles)
+    single_cpu = (time.process_time() - start) / len(singles)
     print(f'1. whole machine: {sets[0].run.steps} steps ({simulated:g} s simulated) per set; '
-          f'one pure run {single * 1e3:.2f} ms = {simulated / single:.0f}x real time')
+          f'one pure run {single * 1e3:.2f} ms = {simulated / single:.0f}x real time '
+          f'(CPU {single_cpu * 1e3:.2f} ms)')
     start = time.perf_counter()
-    BatchScheduler(sets[:1]).run(lambda chunk: None, record=SIGNALS)
-    print(f'   the array forms, compiled once per process: {time.perf_counter() - start:.3f} s '
-          '(not in the times below)')
-    print(f'   {"N":>5} {"batch s":>9} {"set-up s":>9} {"per set ms":>10} '
-          f'{"aggregate RTF":>14} {"vs N single runs":>17}')
+    for engine in ENGINES:
+        for n in (1, 2):   # one set's step has numbers where more have arrays
+            BatchScheduler(sets[:n], engine=engine).run(lambda chunk: None, record=SIGNALS)
+    print(f'   the array forms and the traced step compiled, once per process: '
+          f'{time.perf_counter() - start:.3f} s (not in the times below)')
+    print(f'   best of {rounds} rounds, the engines alternated; CPU: this process and its '
+          'children, the ratio load does not change')
+    print(f'   {"N":>5} {"engine":18} {"batch s":>8} {"set-up s":>8} {"CPU s":>7} '
+          f'{"per set ms":>10} {"aggregate RTF":>13} {"vs N single runs":>16} '
+          f'{"CPU vs numpy":>12}')
     rtf = {}
     for n in COUNTS:
-        machines = sets[:n]
-        start = time.perf_counter()
-        scheduler = BatchScheduler(machines)
-        setup = time.perf_counter() - start
-        scheduler.run(lambda chunk: None, record=SIGNALS)
-        wall = time.perf_counter() - start
-        rtf[n] = n * simulated / wall
-        print(f'   {n:5d} {wall:9.3f} {setup:9.3f} {wall / n * 1e3:10.3f} {rtf[n]:13.0f}x '
-              f'{n * single / wall:16.2f}x')
+        configs = [(engine, 1) for engine in ENGINES] + ([('compiled', 2)] if n > 1 else [])
+        best = {c: (math.inf, math.inf, math.inf) for c in configs}
+        for r in range(rounds):
+            for config in (configs if r % 2 == 0 else configs[::-1]):
+                best[config] = tuple(map(min, best[config], batch_run(sets[:n], *config)))
+        for (engine, processes), (wall, cpu, setup) in best.items():
+            name = engine + (f', {processes} processes' if processes > 1 else '')
+            rtf[n, engine, processes] = n * simulated / wall
+            print(f'   {n:5d} {name:18} {wall:8.3f} {setup:8.3f} {cpu:7.3f} '
+                  f'{wall / n * 1e3:10.3f} {n * simulated / wall:12.0f}x '
+                  f'{n * single / wall:15.2f}x {best["numpy", 1][1] / cpu:11.2f}x')
     top = max(COUNTS)
-    print(f'   target: {top} sets >= 5000x real time aggregate: '
-          f'{"met" if rtf[top] >= 5000 else "NOT met"} ({rtf[top]:.0f}x)')
+    reached = rtf[top, 'compiled', 2]
+    print(f'   target: {top} sets >= 5000x real time aggregate on 2 cores: '
+          f'{"met" if reached >= 5000 else "NOT met"} ({reached:.0f}x; {os.getloadavg()[0]:.1f} '
+          'load average: on a busy machine the wall times are not the idle ones)')
 
 
 def friction_rows(n, seed=1):
@@ -166,9 +203,11 @@ def study_engines(dask=True):
     per_set = timed(lambda: [study.run_set(base, v) for v in sets[:40]]) / 40 * len(sets)
     print(f'   per-set path (run_set)       {per_set:8.2f} s  {simulated / per_set:7.0f}x real '
           'time (40 sets, scaled)')
-    local = timed(lambda: list(study.LocalEngine().rows(base, sets)))
-    print(f'   local engine (batches)       {local:8.2f} s  {simulated / local:7.0f}x real time '
-          f'({per_set / local:.1f}x the per-set path)')
+    for processes in (1, 2):
+        local = timed(lambda: list(study.LocalEngine(processes).rows(base, sets)), 3)
+        print(f'   local engine, {processes} process{"es" if processes > 1 else "  "}  '
+              f'{local:8.2f} s  {simulated / local:7.0f}x real time '
+              f'({per_set / local:.1f}x the per-set path)')
     if not dask:
         return
     try:
