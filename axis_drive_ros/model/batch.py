@@ -196,10 +196,12 @@ def stack(objects: list, memo: dict | None = None):
     class.  Booleans, strings and other structure must agree across the rows.
     """
     memo = {} if memo is None else memo
+    first = objects[0]
+    if len(objects) > 1 and all(o is first for o in objects):
+        objects = [first]   # one object for every row (built once): its values for all
     key = tuple(map(id, objects))
     if key in memo:
         return memo[key]
-    first = objects[0]
     if isinstance(first, (bool, str, type(None))) or not isinstance(first, (
             int, float, tuple, list, dict, types.MethodType)) and not _ours(type(first)):
         if any(o != first for o in objects[1:]) and not callable(first):
@@ -534,7 +536,7 @@ class CompiledStep:
         self.slots = [(i, j, index) for i, j, index in slots if index in live]
         inputs = [index for _, _, index in self.slots] + self.demand_slots
         outputs = [next_of[index] for _, _, index in self.slots] + side
-        self.text, self.numbers = kernel.source(graph, inputs, outputs, recorded)
+        self.text, self.numbers = kernel.source(graph, inputs, outputs, recorded, side[0])
         self.arrays = (np.array(graph.arrays, dtype=float) if graph.arrays
                        else np.zeros((1, self.size)))
         self.numbers = np.append(self.numbers, 0.0)   # never empty: a pointer to pass
@@ -676,21 +678,22 @@ class BatchScheduler:
                 if not self.modules[i].FROM_INPUTS]
         demand = self.modules[self.names.index('controller')]._batch_demand
         function, constants = step.function, (step.numbers.ctypes.data, step.arrays.ctypes.data)
+        address = {id(x): x.ctypes.data, id(x_next): x_next.ctypes.data}
         first = 0
         while first <= self.steps:
             stop = min(first + chunk, self.steps + 1)
             buffers = np.empty((len(wanted), stop - first, size))
+            demands = [np.reshape(demand.rows_at(k), (3, -1)) for k in range(first, stop)]
             for k in range(first, stop):
-                x[live:live + 3] = np.reshape(demand.rows_at(k), (3, -1))
-                function(size, k - first, stop - first, x.ctypes.data, *constants,
-                         x_next.ctypes.data, buffers.ctypes.data)
-                whole = x_next[live] != 0.0
+                x[live:live + 3] = demands[k - first]
+                outside = function(size, k - first, stop - first, address[id(x)], *constants,
+                                   address[id(x_next)], buffers.ctypes.data)
                 if k == self.steps:   # the last step: its update of its inputs only
                     x_next[held] = x[held]
-                elif not whole.all():
+                elif outside:
                     z = [x[row] for row in drive[:5]]
                     state = self.drive.finish(
-                        z, [x_next[row] for row in drive[:6]], whole,
+                        z, [x_next[row] for row in drive[:6]], x_next[live] != 0.0,
                         *(x_next[live + n] for n in range(1, 4)))
                     x_next[drive[:6]] = state
                 x, x_next = x_next, x

@@ -161,9 +161,11 @@ def live_ops(graph: Graph, roots) -> set[int]:
     return live
 
 
-def source(graph: Graph, inputs: list[int], states: list, recorded: list,
+def source(graph: Graph, inputs: list[int], states: list, recorded: list, count=None,
            name: str = 'step') -> tuple[str, np.ndarray]:
     """The C function ``name(n, i, steps, X, S, P, XN, R)``: the traced program per row.
+
+    It returns the number of rows whose ``count`` (an operand) is false (0 without it).
 
     ``X[j n + r]``: input ``inputs[j]`` of row ``r`` (of ``n``); ``S[s]``: the program's
     ``s``-th number (the same for every row); ``P[s n + r]``: its per-row array ``s``.
@@ -211,11 +213,13 @@ def source(graph: Graph, inputs: list[int], states: list, recorded: list,
         body.append(f'const {kind} t{index} = {expression};')
     body += [f'XN[{j} * n + r] = {ref(out)};' for j, out in enumerate(states)]
     body += [f'R[({j} * steps + i) * n + r] = {ref(out)};' for j, out in enumerate(recorded)]
+    if count is not None:
+        body.append(f'false_rows += !({ref(count)});')
     lines = ['#include <math.h>',
-             f'void {name}(long n, long i, long steps, const double *X, const double *S,',
-             '          const double *P, double *XN, double *R) {',
+             f'long {name}(long n, long i, long steps, const double *X, const double *S,',
+             '          const double *P, double *XN, double *R) {', '    long false_rows = 0;',
              '    for (long r = 0; r < n; r++) {', *('        ' + line for line in body),
-             '    }', '}']
+             '    }', '    return false_rows;', '}']
     return '\n'.join(lines) + '\n', np.array(numbers, dtype=float)
 
 
@@ -246,6 +250,6 @@ def compiled(text: str, name: str = 'step'):
         if done.returncode:
             raise TraceError(f'{cc}: {done.stderr.strip().splitlines()[:1]}')
         function = getattr(ctypes.CDLL(library), name)
-    function.restype = None
+    function.restype = ctypes.c_long
     function.argtypes = [ctypes.c_long] * 3 + [ctypes.c_void_p] * 5
     return function
