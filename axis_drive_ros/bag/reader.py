@@ -314,8 +314,8 @@ def topic_namespaces(topics: list[str]) -> list[str]:
     A namespace is an axis's if the controller's first topic is in it.
     """
     first = codecs(next(iter(MODULES)))[0].topic
-    return [name[:-len(first) - 1] for name in topics
-            if name != CLOCK_TOPIC and name.endswith('/' + first)]
+    return list(dict.fromkeys(name[:-len(first) - 1] for name in topics
+                              if name != CLOCK_TOPIC and name.endswith('/' + first)))
 
 
 def build_trace(topics: list[str], rows: list[list[bytes]], dt: float,
@@ -374,6 +374,7 @@ def read_outputs(path: str, module: str) -> tuple[BagRun, Iterator[dict[str, np.
     the module's topics or signals, or is not whole.
     """
     mcap = locate(path)[0]
+    check_one_axis(mcap, module)
     check_signals(mcap, module)
     run = read_run(path, lambda chunk: None, modules=(module,))
     if not run.complete:
@@ -389,9 +390,23 @@ def stream_outputs(path: str, module: str) -> tuple[float, int, Iterator[dict[st
     not read through first (:func:`read_outputs` does): damage is found where it is.
     """
     mcap = locate(path)[0]
+    check_one_axis(mcap, module)
     check_signals(mcap, module)
     info = info_record(mcap)
     return int(info['exchange_period_ns']) * 1e-9, int(info['final_step']), _outputs(mcap, module)
+
+
+def check_one_axis(mcap: str, module: str) -> None:
+    """BagError, one line, if the bag at ``mcap`` is a machine's (several axes).
+
+    A module is replayed into one axis's run: which axis's recording would play is not
+    chosen, and the others' would not be played at all.
+    """
+    namespaces = topic_namespaces(channel_topics(mcap))
+    if len(namespaces) > 1:
+        raise BagError(f'{mcap}: the bag of a machine of several axes '
+                       f'({", ".join(ns.rsplit("/", 1)[-1] for ns in namespaces)}): {module} '
+                       "is replayed from one axis's run only (docs/usage.md)")
 
 
 def check_signals(mcap: str, module: str) -> None:

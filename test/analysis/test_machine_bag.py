@@ -9,6 +9,8 @@ and each axis's signals compared with themselves.
 """
 
 import json
+import shutil
+from pathlib import Path
 
 import pytest
 from test_identify import TOLERANCE, truth
@@ -31,6 +33,7 @@ MACHINE = """\
     motor: {viscous_friction: 0.01}
 """
 AXES = ('x_axis', 'y_axis')
+ONE_AXIS = Path(__file__).resolve().parents[2] / 'config' / 'axis.yaml'
 
 
 @pytest.fixture(scope='module')
@@ -96,3 +99,20 @@ def test_a_machine_bag_without_a_right_axis_is_one_line(machine_run, capsys, tmp
     assert err.count('\n') == 1 and says in err and 'x_axis, y_axis' in err, err
     assert axis or '--axis NAME' in err
     assert not (tmp_path / 'o').exists()
+
+
+@pytest.mark.parametrize('where', ['bag alone', 'one axis config'])
+def test_replay_as_a_module_refuses_a_machine_bag_in_one_line(machine_run, capsys, tmp_path,
+                                                               where):
+    # A bag without its config.yaml (or given one axis's) went to the run and ended in a
+    # traceback (KeyError: 'drive'): the bag's outputs are named per axis.
+    _, run = machine_run
+    bag = tmp_path / 'bag'
+    shutil.copytree(run / 'bag', bag)
+    config = ['--config', str(ONE_AXIS)] if where == 'one axis config' else []
+    out = tmp_path / 'out'
+    assert cli.main(['replay', str(bag), '--as', 'drive', '--mode', 'pure', *config,
+                     '--out', str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'several axes (x_axis, y_axis)' in err, err
+    assert not out.exists()
