@@ -45,6 +45,7 @@ import ast
 import functools
 import inspect
 import math
+import operator
 import os
 import pickle
 import signal
@@ -204,12 +205,12 @@ def stack(objects: list, memo: dict | None = None):
         return memo[key]
     if isinstance(first, (bool, str, type(None))) or not isinstance(first, (
             int, float, tuple, list, dict, types.MethodType)) and not _ours(type(first)):
-        if any(o != first for o in objects[1:]) and not callable(first):
+        if not callable(first) and objects.count(first) != len(objects):
             raise BatchError(f'the sets differ in structure ({first!r} and others): '
                              'batch them separately')
         return first
     if isinstance(first, (int, float)):
-        if all(o == first and type(o) is type(first) for o in objects):
+        if objects.count(first) == len(objects) and set(map(type, objects)) == {type(first)}:
             return first
         return np.array(objects, dtype=float)
     if isinstance(first, (tuple, list)):
@@ -228,7 +229,7 @@ def stack(objects: list, memo: dict | None = None):
     memo[key] = stacked
     attributes = [vars(o) for o in objects]
     for name in attributes[0]:
-        stacked.__dict__[name] = stack([a[name] for a in attributes], memo)
+        stacked.__dict__[name] = stack(list(map(operator.itemgetter(name), attributes)), memo)
     return stacked
 
 
