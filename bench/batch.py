@@ -5,12 +5,16 @@
 Prints, measured side by side in one run on the same machine sets (the default trapezoid,
 0.6 s at 1 kHz, the slide mass, position gain and torque constant drawn per set):
 
-1. The whole machine: the batch scheduler (numpy rows) for N = 1, 10, 100, 1000 sets,
-   recording the signals the study's metrics read: aggregate real-time factor (simulated
-   time of all sets / wall time, set-up included: each set's modules, the stacking and
-   the discretisations; the array forms' one-time compilation is printed apart), the
-   cost per set, and the ratio to N single runs of the pure
-   scheduler (each measured: min(N, 40) runs, scaled to N).
+1. The whole machine: the batch scheduler for N = 1, 10, 100, 1000 sets, recording the
+   signals the study's metrics read, on its two engines (``numpy``: the stacked modules'
+   code, a numpy call per operation; ``compiled``: that code traced once and compiled to
+   one C loop over the rows, model/kernel.py) and on the compiled one over 2 processes
+   (model.batch.in_processes, the rows split in two): aggregate real-time factor
+   (simulated time of all sets / wall time, set-up included: each set's modules, the
+   stacking, the discretisations, the trace; the array forms' and the C code's one-time
+   compilation is printed apart), the cost per set, the ratio to N single runs of the
+   pure scheduler (min(N, 40) runs, scaled to N), and the CPU time (this process and its
+   children: the ratio load does not change).  Best of 3 rounds, the order alternated.
    Target (issue 15): 1000 sets at >= 5000x real time aggregate on 2 cores.
 2. The engines on one kernel, the slideway's Stribeck friction (friction.stribeck, the
    largest piece of a batch step): numpy's array form (what the batch scheduler runs),
@@ -19,9 +23,9 @@ Prints, measured side by side in one run on the same machine sets (the default t
    per-call time for N rows, and how far each is from the scalar function's values.
    numba and JAX are optional: a missing one is skipped with a line.
 3. The study's engines (analysis/study.py), metrics included, for 1000 sets: the local
-   engine (batches of the batch scheduler in this process), the per-set path it replaced
-   (run_set, measured on 40 sets, scaled) and a Dask LocalCluster of 2 workers (batches
-   as tasks; its start-up is printed apart).  ``--no-dask`` skips the cluster.
+   engine in 1 and in 2 processes, the per-set path it replaced (run_set, measured on 40
+   sets, scaled) and a Dask LocalCluster of 2 workers (batches as tasks; its start-up is
+   printed apart).  ``--no-dask`` skips the cluster.
 """
 
 import math
@@ -70,20 +74,22 @@ def children_cpu():
 
 
 def batch_run(machines, engine, processes=1):
-    """Wall, CPU (this process and its children) and set-up wall (s) of one batch run."""
+    """Wall, CPU (this process and its children), the busiest process's CPU and the
+    set-up's wall time (s) of one batch run."""
     wall, cpu, children = time.perf_counter(), time.process_time(), children_cpu()
     setup = []
 
     def part(rows):
-        start = time.perf_counter()
+        start, own = time.perf_counter(), time.process_time()
         scheduler = BatchScheduler(rows, engine=engine)
         setup.append(time.perf_counter() - start)
         scheduler.run(lambda chunk: None, record=SIGNALS)
+        return time.process_time() - own
     size = math.ceil(len(machines) / processes)
     parts = [machines[i:i + size] for i in range(0, len(machines), size)]
-    in_processes(part, parts)
+    busiest = max(in_processes(part, parts))
     return (time.perf_counter() - wall,
-            time.process_time() - cpu + children_cpu() - children, setup[0])
+            time.process_time() - cpu + children_cpu() - children, busiest, setup[0])
 
 
 def whole_machine(rounds=3):
@@ -102,29 +108,32 @@ def whole_machine(rounds=3):
             BatchScheduler(sets[:n], engine=engine).run(lambda chunk: None, record=SIGNALS)
     print(f'   the array forms and the traced step compiled, once per process: '
           f'{time.perf_counter() - start:.3f} s (not in the times below)')
-    print(f'   best of {rounds} rounds, the engines alternated; CPU: this process and its '
-          'children, the ratio load does not change')
-    print(f'   {"N":>5} {"engine":18} {"batch s":>8} {"set-up s":>8} {"CPU s":>7} '
-          f'{"per set ms":>10} {"aggregate RTF":>13} {"vs N single runs":>16} '
-          f'{"CPU vs numpy":>12}')
+    print(f'   best of {rounds} rounds, the engines alternated; CPU: of this process and its '
+          'children (the ratio load does not change); busiest: the CPU time of the process '
+          'with the most work, N x simulated / it: the RTF idle cores would give (est.)')
+    print(f'   {"N":>5} {"engine":21} {"batch s":>8} {"set-up s":>8} {"CPU s":>6} '
+          f'{"per set ms":>10} {"aggregate RTF":>13} {"vs N single":>11} '
+          f'{"CPU vs numpy":>12} {"busiest s":>9} {"RTF est.":>8}')
     rtf = {}
     for n in COUNTS:
         configs = [(engine, 1) for engine in ENGINES] + ([('compiled', 2)] if n > 1 else [])
-        best = {c: (math.inf, math.inf, math.inf) for c in configs}
+        best = {c: (math.inf,) * 4 for c in configs}
         for r in range(rounds):
             for config in (configs if r % 2 == 0 else configs[::-1]):
                 best[config] = tuple(map(min, best[config], batch_run(sets[:n], *config)))
-        for (engine, processes), (wall, cpu, setup) in best.items():
+        for (engine, processes), (wall, cpu, busiest, setup) in best.items():
             name = engine + (f', {processes} processes' if processes > 1 else '')
-            rtf[n, engine, processes] = n * simulated / wall
-            print(f'   {n:5d} {name:18} {wall:8.3f} {setup:8.3f} {cpu:7.3f} '
+            rtf[n, engine, processes] = n * simulated / wall, n * simulated / busiest
+            print(f'   {n:5d} {name:21} {wall:8.3f} {setup:8.3f} {cpu:6.3f} '
                   f'{wall / n * 1e3:10.3f} {n * simulated / wall:12.0f}x '
-                  f'{n * single / wall:15.2f}x {best["numpy", 1][1] / cpu:11.2f}x')
+                  f'{n * single / wall:10.2f}x {best["numpy", 1][1] / cpu:11.2f}x '
+                  f'{busiest:9.3f} {n * simulated / busiest:7.0f}x')
     top = max(COUNTS)
-    reached = rtf[top, 'compiled', 2]
+    reached, estimate = rtf[top, 'compiled', 2]
     print(f'   target: {top} sets >= 5000x real time aggregate on 2 cores: '
-          f'{"met" if reached >= 5000 else "NOT met"} ({reached:.0f}x; {os.getloadavg()[0]:.1f} '
-          'load average: on a busy machine the wall times are not the idle ones)')
+          f'{"met" if reached >= 5000 else "NOT met"} ({reached:.0f}x measured, {estimate:.0f}x '
+          f'from the busiest process\'s CPU; load average {os.getloadavg()[0]:.1f}: on a busy '
+          'machine the wall times are not the idle ones)')
 
 
 def friction_rows(n, seed=1):
