@@ -347,7 +347,8 @@ def run_batch(base: Machine, sets: Sequence[dict[str, Any]]) -> list[dict[str, A
     """
     from ..model.batch import refusal, structure_key
     machines = [checked_machine(base, values) for values in sets]
-    built = [m.build_modules() for m in machines]
+    made: dict = {}   # what the sets share with the base, built once
+    built = [m.build_modules(made) for m in machines]
     rows: list[dict[str, Any] | None] = [None] * len(sets)
     groups: dict[tuple, list[int]] = {}
     for i, machine in enumerate(machines):

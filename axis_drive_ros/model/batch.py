@@ -198,11 +198,6 @@ def stack(objects: list, memo: dict | None = None):
     """
     memo = {} if memo is None else memo
     first = objects[0]
-    if len(objects) > 1 and all(o is first for o in objects):
-        objects = [first]   # one object for every row (built once): its values for all
-    key = tuple(map(id, objects))
-    if key in memo:
-        return memo[key]
     if isinstance(first, (bool, str, type(None))) or not isinstance(first, (
             int, float, tuple, list, dict, types.MethodType)) and not _ours(type(first)):
         if not callable(first) and objects.count(first) != len(objects):
@@ -221,6 +216,11 @@ def stack(objects: list, memo: dict | None = None):
         return {}
     if isinstance(first, types.MethodType):
         return getattr(stack([o.__self__ for o in objects], memo), first.__func__.__name__)
+    if len(objects) > 1 and len(set(map(id, objects))) == 1:
+        objects = [first]   # one object for every row (built once): its values for all
+    key = tuple(map(id, objects))
+    if key in memo:
+        return memo[key]
     cls = type(first)
     if isinstance(first, (Module, Params)) or not hasattr(first, '__dict__'):
         stacked = object.__new__(cls)
@@ -630,7 +630,8 @@ class BatchScheduler:
         run = machines[0].run
         self.dt, self.steps, self.size = run.exchange_period, run.steps, len(machines)
         # Each set's modules, by the model (``built``: already built, one tuple a set).
-        rows = list(built) if built is not None else [m.build_modules() for m in machines]
+        made: dict = {}   # what the sets share, built once (Machine.build_modules)
+        rows = list(built) if built is not None else [m.build_modules(made) for m in machines]
         for m, modules in zip(machines, rows):
             why = refusal(m, modules)
             if why:

@@ -265,14 +265,18 @@ class Machine:
         return '\n'.join(lines) + '\n'
 
     # Building ------------------------------------------------------------------------
-    def build_modules(self) -> tuple[Module, ...]:
-        """The modules, in the system table's order (controller, drive, load)."""
-        return tuple(self.build(name) for name in SPECS)
+    def build_modules(self, made: dict | None = None) -> tuple[Module, ...]:
+        """The modules, in the system table's order (controller, drive, load).
 
-    def build(self, module: str) -> Module:
+        ``made``: shared by many machines' builds, a module or component of the same
+        parameter objects as one built before is that one (``ModuleSpec.build``).
+        """
+        return tuple(self.build(name, made) for name in SPECS)
+
+    def build(self, module: str, made: dict | None = None) -> Module:
         """Module ``module`` (an optional one too), built from its section's parameters."""
         spec = SPECS.get(module) or next(s for s in OPTIONAL if s.name == module)
-        return spec.build(self.values[module], self.run, self.optional_modules())
+        return spec.build(self.values[module], self.run, self.optional_modules(), made)
 
     def build_controller(self) -> ControllerModule:
         return self.build('controller')

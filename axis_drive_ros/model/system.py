@@ -77,12 +77,23 @@ class ModuleSpec:
         """Component name -> its parameter class."""
         return {name: p for name, (p, _) in self.components.items()}
 
-    def build(self, params: dict[str, Params], run, present=()) -> Module:
+    def build(self, params: dict[str, Params], run, present=(), made=None) -> Module:
         """The module, its components built from ``params`` (component -> parameters).
 
-        ``present``: the optional modules in the run.
+        ``present``: the optional modules in the run.  ``made``: a dict shared by the
+        builds of many machines (a batch): a module or component built from the very
+        parameter objects of one built before (machines made from one base share those
+        they do not change) is that one, not built again.
         """
-        parts = {name: params[name] if klass is None else klass(params[name])
+        if made is None:
+            return self._build(params, run, present, None)
+        key = (self.name, *map(id, params.values()), id(run), tuple(present))
+        if key not in made:   # the parameters kept in the value: their ids stay theirs
+            made[key] = self._build(params, run, present, made), params, run
+        return made[key][0]
+
+    def _build(self, params, run, present, made) -> Module:
+        parts = {name: params[name] if klass is None else _component(klass, params[name], made)
                  for name, (_, klass) in self.components.items()}
 
         def argument(a: str):
@@ -92,6 +103,16 @@ class ModuleSpec:
                 return a.removeprefix('present.') in present
             return parts[a]
         return self.module(*(argument(a) for a in self.arguments))
+
+
+def _component(klass, params: Params, made: dict | None):
+    """``klass(params)``, once per parameter object in ``made`` (if given)."""
+    if made is None:
+        return klass(params)
+    key = (klass, id(params))
+    if key not in made:
+        made[key] = klass(params), params
+    return made[key][0]
 
 
 MODULES: tuple[ModuleSpec, ...] = (
