@@ -11,8 +11,8 @@ A study is a base machine, a design and an engine:
   set's machine is built before anything runs (:func:`check_sets`), so a set the machine
   refuses (Nyquist, a coupling limit) stops the study before it starts;
 * an engine runs the sets and yields one row of metrics per set, in the sets' order:
-  ``engine.rows(base, sets) -> Iterator[dict]``.  :class:`LocalEngine` runs each set
-  through the pure scheduler here; :class:`DaskEngine` sends batches of sets as tasks to
+  ``engine.rows(base, sets) -> Iterator[dict]``.  :class:`LocalEngine` runs batches of
+  sets on this machine's cores; :class:`DaskEngine` sends batches of sets as tasks to
   a ``dask.distributed`` cluster.  Both run their sets through :func:`run_batch`: the
   sets of one structure together on the batch scheduler
   (:mod:`~axis_drive_ros.model.batch`), a set it does not run (a compliant transmission,
@@ -22,8 +22,9 @@ A row holds every metric of ``metrics.json`` of ``axis-sim run --mode pure`` for
 machine but the timing, computed as the run goes
 (:class:`~axis_drive_ros.analysis.metrics.RunMetrics` as the scheduler's sink, a chunk of
 steps at a time): no trace is kept, so the memory of a study is its table and a chunk,
-whatever each run's length.  A batched row equals the single run's to ~1e-15 relative
-(numpy's SIMD exp and tanh, docs/study.md), not bit for bit.
+whatever each run's length.  A batched row is the single run's bit for bit (the batch
+scheduler's compiled step); without a C compiler (numpy rows: numpy's SIMD exp and tanh,
+docs/study.md) to ~1e-15 relative.
 """
 
 from __future__ import annotations

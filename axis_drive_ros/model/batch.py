@@ -1,6 +1,6 @@
 # Copyright 2026 axis_drive_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Batch scheduler: N parameter sets of one machine advanced together, numpy rows.
+"""Batch scheduler: N parameter sets of one machine advanced together.
 
 Every set's modules are built by the model's own code (``Machine.build_modules``), then
 stacked: each attribute that differs between the sets becomes an array over the sets
@@ -20,8 +20,9 @@ advanced by ``DriveModule._advance``; rows in sub-steps are grouped by (mode, pi
 length), a loop over the few groups present, never over rows.
 
 Agreement with :func:`~.scheduler.simulate` of each set alone: every elementwise
-operation is the scalar code's, in its order, so a row is the single run bit for bit
-except where numpy's transcendental functions differ from the C library's: ``np.exp``,
+operation is the scalar code's, in its order, so on the ``numpy`` engine (below) a row is
+the single run bit for bit except where numpy's transcendental functions differ from the
+C library's: ``np.exp``,
 ``np.tanh`` and ``**`` with a fractional exponent use the CPU's SIMD routines (AVX-512
 here), which round some arguments to the neighbouring double (1 ulp).  The friction,
 drag and bearing torques carry that ulp; the rows agree with the single runs to ~1e-15
