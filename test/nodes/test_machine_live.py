@@ -9,10 +9,9 @@ test/nodes/test_recorder.py).
 
 import threading
 
-import pytest
-import rclpy
+from conftest import join_start_barrier, waiting_for_side_node
 from mcap.reader import make_reader
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -23,50 +22,59 @@ from axis_drive_ros.interface.urdf import machine_urdf
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.nodes.lockstep import qos_profile
 
-# The listener is not a participant: the clock does not wait for it to match, and in the
-# loaded parallel suite the 1.5 s run could end before it did (no message heard).  Run
-# with the tests that must not share the machine.
-pytestmark = [pytest.mark.wall_clock, pytest.mark.xfail(
-    strict=False, reason='open defect (2026-12-16): in a clean-clone run the listener hears '
-                         'no /joint_states (passes in a worktree); cause not found')]
-
 
 def bag_messages(run_dir, topic):
     with open(run_dir / runner.BAG / 'bag_0.mcap', 'rb') as f:
         return [bytes(m.data) for _, c, m in make_reader(f).iter_messages() if c.topic == topic]
 
 
-def test_a_processes_run_publishes_its_joint_states_and_urdf_live(tmp_path):
-    # Long enough (a few seconds of wall time) for the listener to be discovered under load.
-    machine = Machine.default().with_overrides(['run.duration=1.5'])
-    rclpy.init()
-    try:
-        node = rclpy.create_node('machine_listener')
-        joint_states, descriptions = [], []
+def listen(side_node, machine, joint_states, descriptions, stop):
+    """A listener the run's start barrier waits for, until the recorder has matched it.
+
+    The run does not wait for a listener that is no participant, and on a loaded machine
+    the recorder matched it up to seconds after the run started (a writer's match with a
+    reader that was there before it: 0.01-1.8 s measured; the run steps 1000-2000 steps a
+    second): most steps or all of a 1.5 s or 3 s run were published before it, unheard.
+    Seeing the recorder's /joint_states publisher is not enough either: the recorder's
+    side of the match comes later (steps 1-13 were still lost).  The latched
+    /robot_description, its other reader, arriving here is: the recorder matched both
+    readers by then, in the order they were made (one reliable discovery channel).  Its
+    history holds every step: the QoS the recorder offers (reliable, volatile) with a
+    depth of its own, as a reader may choose.
+    """
+    with side_node('machine_listener', clock=False) as (node, executor, _):
+        every_step = qos_profile(qos.MACHINE_STATE)
+        every_step.history, every_step.depth = HistoryPolicy.KEEP_LAST, machine.run.steps + 1
         node.create_subscription(JointState, '/joint_states', joint_states.append,
-                                 qos_profile(qos.MACHINE_STATE), raw=True)
+                                 every_step, raw=True)
         # Latched (transient local), as robot_state_publisher offers it: heard even when
         # the listener matches the recorder after step 0, when it is published.
         node.create_subscription(String, '/robot_description', descriptions.append,
                                  qos_profile(qos.ROBOT_DESCRIPTION), raw=True)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        spinning = threading.Thread(target=executor.spin, daemon=True)
-        spinning.start()
-        runner.run_processes(machine, str(tmp_path))
-        executor.shutdown()
-        spinning.join(timeout=10)
-        node.destroy_node()
+        join_start_barrier(node, executor, lambda: len(descriptions) > 0, machine, stop)
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.05)
+
+
+def test_a_processes_run_publishes_its_joint_states_and_urdf_live(tmp_path, side_node):
+    machine = Machine.default().with_overrides(['run.duration=0.6'])
+    joint_states, descriptions, stop = [], [], threading.Event()
+    thread = threading.Thread(target=listen, args=(side_node, machine, joint_states,
+                                                   descriptions, stop))
+    thread.start()
+    try:
+        runner.run_processes(machine, str(tmp_path), extra_params=waiting_for_side_node())
     finally:
-        rclpy.try_shutdown()
+        stop.set()
+        thread.join(timeout=30)
     recorded = bag_messages(tmp_path, '/joint_states')
     assert len(recorded) == machine.run.steps + 1
-    # Volatile and keep-last, as a sensor's: the messages before the listener matched are
-    # not resent, and a slow listener loses the oldest; what comes, comes in step order,
-    # each the bag's message of its step.
-    assert len(joint_states) > machine.run.steps // 2
+    # Step 1 comes after the match (step 0 may come before it: volatile, not resent), and
+    # from then on every step, in order, each the bag's message of its step.
     steps = [stamp_nanoseconds(live) // 1_000_000 for live in joint_states]
-    assert steps == sorted(set(steps))
+    assert steps in (list(range(machine.run.steps + 1)), list(range(1, machine.run.steps + 1)))
     assert all(same_message(live, recorded[k]) for live, k in zip(joint_states, steps))
     (description,) = bag_messages(tmp_path, '/robot_description')
     assert len(descriptions) == 1 and same_message(descriptions[0], description)
