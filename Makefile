@@ -24,11 +24,13 @@ run: venv
 
 # The suite in TEST_JOBS pytest-xdist workers, each test file on one worker (its module
 # fixtures made once; conftest gives each worker ROS domains of its own), then alone the
-# tests that bound a wall time (marked wall_clock).
+# tests that bound a wall time (marked wall_clock).  Files go out in collection order, the
+# longest first (conftest.LONGEST_FIRST), not by number of tests.
 TEST_JOBS ?= 2
 test: venv
 	$(PY) -m ruff check axis_drive_ros test bench
-	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile -m 'not wall_clock' test
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder \
+		-m 'not wall_clock' test
 	$(PY) -m pytest -q -m wall_clock test
 
 bench: venv

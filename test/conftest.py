@@ -84,6 +84,32 @@ def recorded_steps(parent, out: str = 'run') -> int:
 
 TEST_DIR = os.path.dirname(os.path.abspath(__file__))
 
+# The files that took longest in a clean-clone suite (pytest --durations=0, summed per
+# file), longest first.  make test hands files to its xdist workers in collection order
+# (--dist loadfile --no-loadscope-reorder): long files first, so that what a worker may
+# end up running alone at the end is short.  xdist's default order, by number of tests,
+# put the long files of one or two tests that start nodes last.  Only the order: a file
+# missing here runs after these, in its usual place.
+LONGEST_FIRST = (
+    'nodes/test_node_death.py', 'test_output.py', 'test_without_ros.py',
+    'test_contour_run.py', 'nodes/test_modes.py', 'nodes/test_participant.py',
+    'nodes/test_isolation.py', 'nodes/test_replay_as_nodes.py', 'analysis/test_identify.py',
+    'nodes/test_by_hand.py', 'nodes/test_signals.py', 'analysis/test_compliance.py',
+    'model/test_reference.py', 'nodes/test_parameters.py', 'test_ros_param.py',
+    'nodes/test_recorder.py', 'nodes/test_clash.py', 'test_replay_as.py',
+    'analysis/test_study_dask.py', 'analysis/test_study.py', 'nodes/test_axes_modes.py',
+    'nodes/test_liveness.py', 'test_cutting.py', 'nodes/test_bad_messages.py',
+    'nodes/test_shm.py', 'nodes/test_overrides.py', 'model/test_energy.py',
+    'test_cli_property.py', 'test_colcon.py', 'nodes/test_node_params.py',
+    'model/test_torque_and_emf_constants.py', 'nodes/test_diagnostics.py',
+)
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(  # stable: a file's tests keep their order
+        os.path.relpath(item.path, TEST_DIR), len(rank)))
+
 
 @pytest.fixture
 def faulty_nodes(monkeypatch):
