@@ -769,6 +769,8 @@ def in_processes(function, parts) -> list:
     results are those of one process.  An interrupted or failed call ends the processes
     it started (by their pid) before it raises.
     """
+    if not hasattr(os, 'fork'):   # no fork (Windows): one after the other, here
+        return [function(part) for part in parts]
     children = []
     try:
         for part in parts[1:]:
