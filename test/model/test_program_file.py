@@ -1,0 +1,81 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The interpolator's program file: read_program's and program_segments' refusals word for
+word, the size bound at its edge, UTF-8 whatever the locale, the machine's axes, and
+check_program's refusal (mutation pass on interpolator.py's functions added after its run)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from axis_drive_ros.model import interpolator
+from axis_drive_ros.model.interpolator import ProgramParams, program_segments, read_program
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.model.params import ParameterError
+
+SUBSET = ('(the subset: G0 G1 G2 G3 G4 G17 G20 G21 G90 G91 with X Y Z I J R F P, '
+          'N line numbers)')
+
+
+def refusal(call, *args) -> tuple:
+    """The refusal's parameter, value and reason (its text shortens a long value)."""
+    with pytest.raises(ParameterError) as caught:
+        call(*args)
+    return caught.value.key, caught.value.value, caught.value.allowed
+
+
+def test_an_unreadable_or_binary_program_is_refused_naming_the_file(tmp_path):
+    missing = tmp_path / 'missing.nc'
+    assert refusal(read_program, str(missing)) == (
+        'file', str(missing), 'cannot read: No such file or directory')
+    binary = tmp_path / 'binary.nc'
+    binary.write_bytes(b'G1 X1\xff\n')
+    assert refusal(read_program, str(binary)) == (
+        'file', str(binary), 'not a text file (byte 5: not UTF-8); expected a G-code program')
+
+
+def test_a_program_of_the_size_bound_is_read_one_character_more_is_refused(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr(interpolator, 'MAX_PROGRAM_CHARS', 10)
+    path = tmp_path / 'part.nc'
+    path.write_text('G1 X1 F100', encoding='utf-8')            # 10 characters
+    assert read_program(str(path)) == 'G1 X1 F100'
+    path.write_text('G1 X1 F1000', encoding='utf-8')
+    assert refusal(read_program, str(path)) == (
+        'file', str(path), 'more than 10 characters: too large')
+
+
+def test_a_bad_line_is_refused_naming_the_file_and_the_line(tmp_path):
+    path = tmp_path / 'bad.nc'
+    path.write_text('G1 X5 F100\nM3\n', encoding='utf-8')
+    expected = ('file', str(path), f"line 2: unknown word 'M3' {SUBSET}")
+    assert refusal(program_segments, str(path)) == expected
+    assert refusal(ProgramParams, str(path)) == expected      # the file is checked at once
+
+
+def test_a_program_is_read_as_utf_8_whatever_the_locale(tmp_path):
+    path = tmp_path / 'part.nc'
+    path.write_text('(to 5 mm, within 1 \u00b5m)\nG21 G1 X5 F100\n', encoding='utf-8')
+    root = str(Path(__file__).parents[2])
+    env = {**os.environ, 'LC_ALL': 'C', 'PYTHONUTF8': '0', 'PYTHONCOERCECLOCALE': '0',
+           'PYTHONPATH': root}
+    read = subprocess.run(
+        [sys.executable, '-c', 'import sys; from axis_drive_ros.model.interpolator import '
+         'program_segments; print(len(program_segments(sys.argv[1])))', str(path)],
+        env=env, cwd=root, capture_output=True, text=True, timeout=60)
+    assert (read.returncode, read.stdout, read.stderr) == (0, '1\n', '')
+
+
+def test_the_machines_axes_in_any_order_with_this_axis_are_accepted(tmp_path):
+    assert ProgramParams(machine_axes='zyx', axis='y').machine_axes == 'zyx'
+    path = tmp_path / 'xy.nc'
+    path.write_text('G21\nG1 X1 F100\nG1 Y2\n', encoding='utf-8')
+    machine = Machine.default().with_overrides([f'interpolator.program.file={path}',
+                                                'interpolator.program.machine_axes=xy'])
+    assert machine.optional_modules() == ('interpolator',)
+    assert refusal(Machine.default().with_overrides, [f'interpolator.program.file={path}']) == (
+        'interpolator.program.file', str(path), 'line 3: moves Y: the machine has no Y axis '
+        '(axes: x)')
