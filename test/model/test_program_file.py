@@ -79,3 +79,14 @@ def test_the_machines_axes_in_any_order_with_this_axis_are_accepted(tmp_path):
     assert refusal(Machine.default().with_overrides, [f'interpolator.program.file={path}']) == (
         'interpolator.program.file', str(path), 'line 3: moves Y: the machine has no Y axis '
         '(axes: x)')
+
+
+def test_a_program_run_starts_at_rest_with_no_command_and_no_error(tmp_path):
+    from axis_drive_ros.model.scheduler import simulate
+    path = tmp_path / 'part.nc'
+    path.write_text('G21 G1 X5 F600\n', encoding='utf-8')
+    trace = simulate(Machine.default().with_overrides([f'interpolator.program.file={path}']),
+                     steps=3)
+    assert trace['controller.command'][0] == 0.0
+    assert trace['controller.following_error'][0] == 0.0
+    assert trace['controller.demand_position'][0] == 0.0
