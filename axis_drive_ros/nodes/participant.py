@@ -156,6 +156,8 @@ class Participant:
         # u picked at once from the input topics' values joined in input_topics order.
         starts = dict(zip(self.input_topics, itertools.accumulate(
             (len(self.wires[t].codec.signals) for t in self.input_topics), initial=0)))
+        self.slices = {t: slice(starts[t], starts[t] + len(self.wires[t].codec.signals))
+                       for t in self.input_topics}
         self.pick_inputs = picker([starts[t] + i for t, i in self.sources]) \
             if self.sources else (lambda values: ())
         # Serialized messages in and out (raw): see wire.py.
@@ -166,7 +168,10 @@ class Participant:
         self.finished = Future()
         self.running = True   # until finished is done: the cheap test, every message
         self.inbox: dict[int, dict[str, tuple]] = {}
-        # A ring of the last HISTORY applied (step, {topic: values}).
+        # A ring of the last HISTORY applied (step, the inputs' values in input_topics
+        # order): a tuple of numbers, which the garbage collector stops tracking, where a
+        # dict per step would pile up as survivors and set off full collections (tens of
+        # ms each) during the run.
         self.applied: list[tuple | None] = [None] * self.HISTORY
         self.error: str | None = None
         self.k = 0
@@ -264,7 +269,8 @@ class Participant:
         if step < self.k:
             # A valid repeat of a recently applied step is ignored; anything else is not.
             applied = self.applied[step % self.HISTORY]
-            if applied is not None and applied[0] == step and applied[1].get(topic) == values:
+            if applied is not None and applied[0] == step \
+                    and applied[1][self.slices[topic]] == values:
                 return
             return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
                                f'repeat what was applied (probably {another_run(self.node)})')
@@ -306,10 +312,10 @@ class Participant:
                 return
             else:
                 del self.inbox[self.k]
-            self.applied[self.k % self.HISTORY] = (self.k, box)
             values = ()
             for topic in self.input_topics:
                 values += box[topic]
+            self.applied[self.k % self.HISTORY] = (self.k, values)
             u = self.pick_inputs(values)
             self.x = self.law.update(self.k, self.x, u)
             self.k += 1
