@@ -57,6 +57,9 @@ class JointStateWire:
         slots = [constants[1] + 1 + FIELDS.index(f) * (n + 1) + i
                  for i, f in enumerate(codec.fields)]
         self.expected = tuple(chunks)
+        # The same message with the values skipped: the stamp and the constant chunks alone.
+        self.frame = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
+            f'{len(c)}s{8 * n}x' for c in chunks[1:-1]) + f'{len(chunks[-1])}s')
         self.constants_of = picker(constants)
         self.values_of = picker(slots)
         # encode() gathers them from [sec, nanosec, *values, *chunks, NaN] in one call; the
@@ -72,7 +75,15 @@ class JointStateWire:
         return self.struct.pack(*self.gather([sec, nanosec, *values, *self.fixed]))
 
     def stamp(self, data: bytes) -> tuple[int, int]:
-        """(sec, nanosec) alone; ValueError if it is not this topic's message."""
+        """(sec, nanosec) alone; ValueError if it is not this topic's message.
+
+        What :meth:`decode` accepts, without making the values (the clock reads a stamp
+        from every host's last topic at every step).
+        """
+        if len(data) == self.frame.size:
+            head, sec, nanosec, *rest = self.frame.unpack(data)
+            if head == self.expected[0] and tuple(rest) == self.expected[1:]:
+                return sec, nanosec
         return self.decode(data)[:2]
 
     def decode(self, data: bytes) -> tuple[int, int, tuple[float, ...]]:

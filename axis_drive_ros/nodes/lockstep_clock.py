@@ -145,7 +145,8 @@ class LockstepClock(Node):
             step = step_of(sec, nanosec, self.dt_ns)
         except ValueError:
             return
-        if self.latest.get(participant, step) >= step:
+        previous = self.latest.get(participant, step)
+        if previous >= step:
             return
         if step > self.k + self.window and participant in self.hosts \
                 and not self.finished.done():
@@ -154,6 +155,8 @@ class LockstepClock(Node):
             return self.give_up(f'{participant!r} reports step {step} while the clock is at '
                                 f'step {self.k}: {another_run(self)}')
         self.latest[participant] = step
+        if previous >= self.k:
+            return   # it was not holding the next step back: ready() is still False
         while not self.finished.done() and self.ready():
             self.watch.progress()
             if self.k >= self.final_step:
