@@ -221,7 +221,9 @@ class Recorder(Node):
             del self.inbox[self.k]
             joint_states, tf, description = self.machine.step(self.k, box)
             self.bag.write_step(self.k, [*box, joint_states, tf, description])
-            self.joint_states.publish(joint_states)
+            # Volatile: a reader matched later would not get it anyway (~20 us a step saved).
+            if self.joint_states.get_subscription_count():
+                self.joint_states.publish(joint_states)
             if description is not None:
                 self.description.publish(description)
             self.watch.progress()
