@@ -118,23 +118,29 @@ def test_a_declaration_that_does_not_fit_the_topic_table_is_refused():
     assert [codec.topic for codec, _ in plan] == ['setpoint', 'demand']
 
 
-@pytest.mark.parametrize('watched', [['velocity/speed'], []])
-def test_a_participant_of_a_new_name_is_waited_for_at_every_step(tmp_path, watched):
-    # test/data/watcher.py publishes no topic: the clock hears it on lockstep/done.  Without
-    # inputs it steps on the clock's grants alone.
-    out, seen = tmp_path / 'w', tmp_path / 'seen.npz'
+def test_participants_of_new_names_are_waited_for_at_every_step(tmp_path):
+    # test/data/watcher.py publishes no topic: the clock hears it on lockstep/done.  One
+    # watcher reads the drive's speed; the other, without inputs, steps on the clock's
+    # grants alone.  Both in one run (each was a run of its own: the same checks).
+    out = tmp_path / 'w'
     watcher = ROOT / 'test' / 'data' / 'watcher.py'
-    done = axis_sim('--participant', f'watch={sys.executable} {watcher} watch {seen} '
-                    + ' '.join(watched), '--out', str(out), '--quiet')
+    watched = {'watch': ['velocity/speed'], 'idle': []}
+    seen = {name: tmp_path / f'{name}.npz' for name in watched}
+    participants = [a for name, inputs in watched.items() for a in (
+        '--participant', f'{name}={sys.executable} {watcher} {name} {seen[name]} '
+        + ' '.join(inputs))]
+    done = axis_sim(*participants, '--out', str(out), '--quiet')
     assert done.returncode == 0, done.stderr
-    assert 'participants: [controller, drive, load, watch]' in (out / 'params.yaml').read_text()
+    assert 'participants: [controller, drive, load, watch, idle]' in (
+        out / 'params.yaml').read_text()
     machine = Machine.default()
     pure = simulate(machine)
-    steps, inputs = np.load(seen)['k'], np.load(seen)['u']
-    assert np.array_equal(steps, np.arange(machine.run.steps))   # every step, in order
-    if watched:   # the speed of each step it computed, bit for bit
-        assert np.array_equal(inputs[:, 0].view(np.uint64),
-                              pure['drive.speed'][:-1].view(np.uint64))
+    for name, inputs in watched.items():
+        steps, values = np.load(seen[name])['k'], np.load(seen[name])['u']
+        assert np.array_equal(steps, np.arange(machine.run.steps)), name  # every step, in order
+        if inputs:   # the speed of each step it computed, bit for bit
+            assert np.array_equal(values[:, 0].view(np.uint64),
+                                  pure['drive.speed'][:-1].view(np.uint64))
     recorded = signals(out / 'bag')
     for key, (_, values) in recorded.items():
         topic, signal = key.split(':')
