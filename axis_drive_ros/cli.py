@@ -471,7 +471,7 @@ def cmd_params(args) -> int:
 REPLAY_AS_ONLY = {'out': '--out', 'mode': '--mode', 'set': '--set', 'config': '--config',
                   'participant': '--participant', 'ros_param': '--ros-param',
                   'namespace': '--namespace', 'force': '--force', 'progress': '--progress',
-                  'quiet': '--quiet'}
+                  'quiet': '--quiet', 'axis': '--axis'}
 """``replay`` options that belong to a re-run (``--as``)."""
 PLAYBACK_ONLY = {'rate': '--rate', 'topics': '--topics', 'wait_subscribers': '--wait-subscribers'}
 """``replay`` options that belong to a playback (without ``--as``)."""
@@ -619,6 +619,9 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--as', dest='as_module', metavar='MODULE',
                         help="re-run: MODULE's recorded outputs (controller, drive or load) "
                              'replace it, the other modules run against them')
+    replay.add_argument('--axis', metavar='NAME',
+                        help="with --as: the axis of a machine's bag re-run (x_axis, ...; "
+                             'needed there): that axis alone, in its namespace')
     replay.add_argument('--config', metavar='PATH',
                         help="with --as: the machine's parameters file (default: the recorded "
                              "run's config.yaml beside the bag, else the default machine)")

@@ -366,52 +366,61 @@ def _axis_outputs(topics, rows, modules, namespace) -> dict:
     return outputs
 
 
-def read_outputs(path: str, module: str) -> tuple[BagRun, Iterator[dict[str, np.ndarray]]]:
+def read_outputs(path: str, module: str, axis: str | None = None
+                 ) -> tuple[BagRun, Iterator[dict[str, np.ndarray]]]:
     """The outputs of ``module`` recorded at ``path``, by name: what a replay plays back.
 
-    Returns the bag's :class:`BagRun` (read through once, keeping nothing) and the
+    ``axis``: the axis of a machine's bag (needed there; one axis's bag takes its own or
+    none).  Returns the bag's :class:`BagRun` (read through once, keeping nothing) and the
     iterator of :func:`stream_outputs`.  BagError, one line, for a bag that lacks one of
-    the module's topics or signals, or is not whole.
+    the module's topics or signals, or is not whole, or no axis chosen of a machine's.
     """
     mcap = locate(path)[0]
-    check_one_axis(mcap, module)
-    check_signals(mcap, module)
+    namespace = axis_namespace(mcap, axis)
+    check_signals(mcap, module, namespace)
     run = read_run(path, lambda chunk: None, modules=(module,))
     if not run.complete:
         raise BagError(f'{run.path}: {run.problem}')
-    return run, _outputs(mcap, module)
+    return run, _outputs(mcap, module, namespace)
 
 
-def stream_outputs(path: str, module: str) -> tuple[float, int, Iterator[dict[str, np.ndarray]]]:
+def stream_outputs(path: str, module: str, axis: str | None = None
+                   ) -> tuple[float, int, Iterator[dict[str, np.ndarray]]]:
     """The exchange period and final step of the bag at ``path``, and ``module``'s outputs.
 
     The outputs come chunk after chunk (``{name: values}``, ``READ_CHUNK_STEPS`` rows
     each), read as the iterator goes: bounded memory for a bag of any length.  The bag is
     not read through first (:func:`read_outputs` does): damage is found where it is.
+    ``axis`` as for :func:`read_outputs`.
     """
     mcap = locate(path)[0]
-    check_one_axis(mcap, module)
-    check_signals(mcap, module)
+    namespace = axis_namespace(mcap, axis)
+    check_signals(mcap, module, namespace)
     info = info_record(mcap)
-    return int(info['exchange_period_ns']) * 1e-9, int(info['final_step']), _outputs(mcap, module)
+    return (int(info['exchange_period_ns']) * 1e-9, int(info['final_step']),
+            _outputs(mcap, module, namespace))
 
 
-def check_one_axis(mcap: str, module: str) -> None:
-    """BagError, one line, if the bag at ``mcap`` is a machine's (several axes).
+def axis_namespace(mcap: str, axis: str | None) -> str | None:
+    """The namespace of ``axis`` in a machine's bag at ``mcap``; None for one axis's bag.
 
-    A module is replayed into one axis's run: which axis's recording would play is not
-    chosen, and the others' would not be played at all.
+    BagError, one line naming the bag's axes, for a machine's bag without ``axis``, or an
+    ``axis`` the bag does not hold (one axis's bag: its namespace's last name).
     """
     namespaces = topic_namespaces(channel_topics(mcap))
-    if len(namespaces) > 1:
-        raise BagError(f'{mcap}: the bag of a machine of several axes '
-                       f'({", ".join(ns.rsplit("/", 1)[-1] for ns in namespaces)}): {module} '
-                       "is replayed from one axis's run only (docs/usage.md)")
+    names = [ns.rsplit('/', 1)[-1] for ns in namespaces]
+    if len(names) > 1 and axis is None:
+        raise BagError(f'{mcap}: the bag of a machine of several axes ({", ".join(names)}); '
+                       'choose one: --axis NAME')
+    if axis is not None and names and axis not in names:
+        raise BagError(f'{mcap}: no axis {axis!r} in the bag (its axes: {", ".join(names)})')
+    return namespaces[names.index(axis)] if len(names) > 1 else None
 
 
-def check_signals(mcap: str, module: str) -> None:
+def check_signals(mcap: str, module: str, namespace: str | None = None) -> None:
     """BagError naming the first output of ``module`` that its topics' first messages lack.
 
+    ``namespace``: the axis's of a machine's bag (None: one axis's, any namespace).
     Reads only until each of its topics has had a message.
     """
     needed = {c.topic: c.signals for c in codecs(module)}
@@ -420,7 +429,9 @@ def check_signals(mcap: str, module: str) -> None:
         for record in records:
             if isinstance(record, Channel):
                 channels[record.id] = next((t for t in needed if record.topic != CLOCK_TOPIC
-                                            and record.topic.endswith('/' + t)), '')
+                                            and (record.topic == f'{namespace}/{t}'
+                                                 if namespace else
+                                                 record.topic.endswith('/' + t))), '')
             elif isinstance(record, Message) and channels.get(record.channel_id) in needed:
                 topic = channels[record.channel_id]
                 try:
@@ -435,9 +446,11 @@ def check_signals(mcap: str, module: str) -> None:
                     return
 
 
-def _outputs(mcap: str, module: str, chunk_steps: int = READ_CHUNK_STEPS):
+def _outputs(mcap: str, module: str, namespace: str | None = None,
+             chunk_steps: int = READ_CHUNK_STEPS):
     ready: list[dict[str, np.ndarray]] = []
-    steps = _Steps(lambda chunk: ready.append(chunk.outputs[module]), chunk_steps, (module,))
+    key = module_name(namespace.rsplit('/', 1)[-1], module) if namespace else module
+    steps = _Steps(lambda chunk: ready.append(chunk.outputs[key]), chunk_steps, (module,))
     for _ in scanning(mcap, _Scan(), steps.message):
         yield from ready
         ready.clear()

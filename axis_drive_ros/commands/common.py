@@ -88,6 +88,24 @@ def load_machine(args, ros_sets: list[str] = ()) -> Machine:
     return machine
 
 
+def config_machine(config: str | None, axis: str | None = None) -> Machine:
+    """The machine of a run's ``config`` (None: the default); ``axis``'s of a machine file.
+
+    CliError, one line, if the machine file has no such axis.
+    """
+    from ..model.axes import is_machine_file
+    if config is None:
+        return Machine.default()
+    if axis is None or not is_machine_file(config):
+        return Machine.load(config, own_parameters)
+    from ..analysis.analyze import run_axes
+    axes = run_axes(config)
+    if axis not in axes.names:
+        raise CliError(f'--axis {axis}: not an axis of {config} (its axes: '
+                       f'{", ".join(axes.names)})')
+    return axes[axis]
+
+
 PROGRAM_SETTLE_S = 0.2
 """A run of a program (``--program``, no ``--duration``) lasts this long past its end: the
 position loop's following error settles (about 6 time constants at Kv = 30 1/s)."""

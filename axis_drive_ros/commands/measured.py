@@ -18,7 +18,7 @@ import json
 import os
 import sys
 
-from .common import CliError, load_machine, machine_options, warn
+from .common import CliError, config_machine, load_machine, machine_options, warn
 
 
 def add_compare(subparsers) -> None:
@@ -162,7 +162,7 @@ def _identify_inputs(args):
     except AnalysisError as err:
         raise CliError(str(err)) from None
     trace = axis_trace(run.trace, axis) if axis else run.trace
-    machine = recorded_machine(where.config, axis)
+    machine = config_machine(where.config, axis)
     resistance = args.resistance
     if resistance is None and args.kt is None:
         resistance = machine['drive.motor'].resistance
@@ -177,22 +177,6 @@ def _identify_inputs(args):
     if args.simulate and where.config is not None:
         _refuse_another_demand(trace, machine, where.bag)
     return recording_from_trace(trace, resistance), where, machine, axis
-
-
-def recorded_machine(config: str | None, axis: str | None):
-    """The machine of the run (``config``; None: the default); ``axis``'s of a machine file."""
-    from ..analysis.analyze import run_axes
-    from ..model.axes import is_machine_file
-    from ..model.machine import Machine
-    if config is None:
-        return Machine.default()
-    if axis is not None and is_machine_file(config):
-        axes = run_axes(config)
-        if axis not in axes.names:
-            raise CliError(f'--axis {axis}: not an axis of {config} (its axes: '
-                           f'{", ".join(axes.names)})')
-        return axes[axis]
-    return Machine.load(config)
 
 
 def _refuse_another_demand(trace, machine, bag: str) -> None:

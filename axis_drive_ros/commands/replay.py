@@ -22,7 +22,7 @@ from ..interface.stamps import step_nanoseconds
 from ..model.machine import Machine
 from ..model.modules import Module
 from ..model.system import SPECS
-from .common import CliError, own_parameters
+from .common import CliError, config_machine
 
 FROM_THE_BAG = ('run.exchange_period', 'run.duration')
 """Run settings a replay takes from the bag (a ``--set`` of them is refused)."""
@@ -35,19 +35,22 @@ class Replayed:
     name: str
     bag: str
     law: Module
+    axis: str | None = None   # the axis of a machine's bag whose recording plays
 
     def command(self) -> list[str]:
         """The process that plays it as a lockstep participant (processes mode)."""
         from .. import runner
-        return [*runner.node_command('replay'), self.bag, '--as', self.name]
+        return [*runner.node_command('replay'), self.bag, '--as', self.name,
+                *(('--axis', self.axis) if self.axis else ())]
 
     def host(self):
         """The node that plays it (in-process mode)."""
         from ..nodes.recorded import RecordedHost
-        return RecordedHost(self.name, self.bag)
+        return RecordedHost(self.name, self.bag, self.axis)
 
     def describe(self) -> dict:
-        return {'module': self.name, 'bag': self.bag}
+        return {'module': self.name, 'bag': self.bag,
+                **({'axis': self.axis} if self.axis else {})}
 
 
 def prepare(args, ros_sets: list[str]) -> tuple[Machine, Replayed]:
@@ -64,16 +67,32 @@ def prepare(args, ros_sets: list[str]) -> tuple[Machine, Replayed]:
                                      *(('--ros-param', t) for t in ros_sets)],
                             args.participant or [])
     try:
-        recorded, chunks = read_outputs(args.bag, module)
+        recorded, chunks = read_outputs(args.bag, module, args.axis)
     except BagError as err:
         raise CliError(f'--as {module}: {err}') from None
     refuse_output_over(recorded.path, args.out)
     beside = os.path.join(os.path.dirname(recorded.path), 'config.yaml')
     if args.config is None and os.path.isfile(beside):
         args.config = beside   # the recorded run's machine and node parameters (the bag's)
-    machine = recorded_machine(args, recorded, ros_sets)
+    axis = machine_axis(args, recorded)
+    machine = recorded_machine(args, recorded, ros_sets, axis)
     law = recorded_module(SPECS[module].module, chunks)
-    return machine, Replayed(module, recorded.path, law)
+    return machine, Replayed(module, recorded.path, law, axis)
+
+
+def machine_axis(args, recorded) -> str | None:
+    """The axis replayed of a machine's bag (``--axis``), None for one axis's bag.
+
+    The re-run is that axis's run alone (each axis of a machine runs as it would alone,
+    docs/axes.md), in the axis's namespace unless ``--namespace`` says otherwise.
+    """
+    from ..bag.reader import topic_namespaces
+    namespaces = topic_namespaces(recorded.topics or [])
+    if len(namespaces) < 2:
+        return None
+    if args.namespace is None:
+        args.namespace = next(ns for ns in namespaces if ns.rsplit('/', 1)[-1] == args.axis)
+    return args.axis
 
 
 def refuse_replayed_changes(module: str, overrides, participants: list[str]) -> None:
@@ -105,9 +124,12 @@ def refuse_output_over(bag_dir: str, out: str) -> None:
                        'to a new directory')
 
 
-def recorded_machine(args, recorded, ros_sets: list[str]) -> Machine:
-    """``--config`` (or the default machine), on the bag's time grid."""
-    machine = Machine.load(args.config, own_parameters) if args.config else Machine.default()
+def recorded_machine(args, recorded, ros_sets: list[str], axis: str | None = None) -> Machine:
+    """``--config`` (or the default machine), on the bag's time grid.
+
+    ``axis``: of a machine's bag; its machine is that axis's of a machine file.
+    """
+    machine = config_machine(args.config, axis)
     overrides = [*(args.set or []), *ros_sets]
     dt_ns = step_nanoseconds(recorded.dt)
     if step_nanoseconds(machine.run.exchange_period) != dt_ns:
@@ -117,3 +139,4 @@ def recorded_machine(args, recorded, ros_sets: list[str]) -> Machine:
         period = machine.run.exchange_period
         machine = machine.with_overrides([f'run.duration={recorded.final_step * period!r}'])
     return machine
+

@@ -23,17 +23,18 @@ from .host import lockstep_ports
 from .participant import Participant, main, run_settings
 
 
-def recorded_law(module: str, bag: str, run):
+def recorded_law(module: str, bag: str, run, axis: str | None = None):
     """The recording of ``module`` in ``bag`` as a law; ValueError, one line, if unusable.
 
-    ``run``: the run's settings, whose time grid the bag's must be.  The bag is not read
+    ``run``: the run's settings, whose time grid the bag's must be; ``axis``: the axis of a
+    machine's bag whose recording plays.  The bag is not read
     through first (``axis-sim replay --as`` has done that): a long bag would keep the node
     from the start barrier.
     """
     if module not in MODULES:
         raise ValueError(f'--as {module}: not a module (one of {", ".join(MODULES)})')
     try:
-        dt, final_step, chunks = stream_outputs(bag, module)
+        dt, final_step, chunks = stream_outputs(bag, module, axis)
     except BagError as err:
         raise ValueError(str(err)) from None
     dt_ns = step_nanoseconds(run.exchange_period)
@@ -43,9 +44,9 @@ def recorded_law(module: str, bag: str, run):
     return recorded_module(MODULES[module], chunks)
 
 
-def join(node: Node, module: str, bag: str) -> Participant:
-    """``node``'s participant playing ``module``'s outputs recorded in ``bag``."""
-    law = recorded_law(module, bag, run_settings(node))
+def join(node: Node, module: str, bag: str, axis: str | None = None) -> Participant:
+    """``node``'s participant playing ``module``'s outputs recorded in ``bag`` (``axis``'s)."""
+    law = recorded_law(module, bag, run_settings(node), axis)
     inputs, outputs, of_inputs = lockstep_ports(module)
     return Participant(node, law, inputs, outputs, of_inputs=of_inputs)
 
@@ -53,9 +54,9 @@ def join(node: Node, module: str, bag: str) -> Participant:
 class RecordedHost(Node):
     """The node named ``module`` playing that module's outputs recorded in ``bag``."""
 
-    def __init__(self, module: str, bag: str, **kwargs):
+    def __init__(self, module: str, bag: str, axis: str | None = None, **kwargs):
         super().__init__(module, **kwargs)
-        self.lockstep = join(self, module, bag)
+        self.lockstep = join(self, module, bag, axis)
         self.finished = self.lockstep.finished
 
     @property
@@ -66,6 +67,6 @@ class RecordedHost(Node):
         return self.lockstep.awaited_readers()
 
 
-def play(module: str, bag: str, args=None) -> int:
+def play(module: str, bag: str, args=None, axis: str | None = None) -> int:
     """Run the node to the end of the run (see :func:`.participant.main`): its status."""
-    return main(module, lambda node: join(node, module, bag), args)
+    return main(module, lambda node: join(node, module, bag, axis), args)

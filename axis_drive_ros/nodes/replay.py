@@ -281,10 +281,12 @@ def main(args=None, exit_guarded: bool = True) -> int:
     parser.add_argument('--as', dest='as_module', metavar='MODULE',
                         help="a lockstep participant playing MODULE's recorded outputs, in its "
                              'place (nodes/recorded.py); the other options do not apply')
+    parser.add_argument('--axis', metavar='NAME',
+                        help="with --as: the axis of a machine's bag whose recording plays")
     opts = parser.parse_args(argv[1:])
     if opts.as_module:
         from .recorded import play
-        return play(opts.as_module, opts.bag, args)
+        return play(opts.as_module, opts.bag, args, opts.axis)
     try:
         check_pacing(opts.rate, opts.wait_subscribers)
         bag = survey(opts.bag, opts.topics)

@@ -10,8 +10,10 @@ and each axis's signals compared with themselves.
 
 import json
 import shutil
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from test_identify import TOLERANCE, truth
 
@@ -33,7 +35,10 @@ MACHINE = """\
     motor: {viscous_friction: 0.01}
 """
 AXES = ('x_axis', 'y_axis')
-ONE_AXIS = Path(__file__).resolve().parents[2] / 'config' / 'axis.yaml'
+ROOT = Path(__file__).resolve().parents[2]
+ONE_AXIS = ROOT / 'config' / 'axis.yaml'
+sys.path.insert(0, str(ROOT / 'test' / 'data'))
+from signals_of import signals  # noqa: E402
 
 
 @pytest.fixture(scope='module')
@@ -101,18 +106,44 @@ def test_a_machine_bag_without_a_right_axis_is_one_line(machine_run, capsys, tmp
     assert not (tmp_path / 'o').exists()
 
 
-@pytest.mark.parametrize('where', ['bag alone', 'one axis config'])
-def test_replay_as_a_module_refuses_a_machine_bag_in_one_line(machine_run, capsys, tmp_path,
-                                                               where):
+@pytest.mark.parametrize('where, axis, says', [
+    ('bag alone', None, 'several axes (x_axis, y_axis); choose one: --axis NAME'),
+    ('one axis config', None, 'several axes (x_axis, y_axis); choose one: --axis NAME'),
+    ('run', 'z_axis', "no axis 'z_axis' in the bag (its axes: x_axis, y_axis)")])
+def test_replay_as_a_module_of_a_machine_bag_needs_one_of_its_axes(machine_run, capsys,
+                                                                    tmp_path, where, axis,
+                                                                    says):
     # A bag without its config.yaml (or given one axis's) went to the run and ended in a
     # traceback (KeyError: 'drive'): the bag's outputs are named per axis.
     _, run = machine_run
-    bag = tmp_path / 'bag'
-    shutil.copytree(run / 'bag', bag)
+    bag = run
+    if where != 'run':
+        bag = tmp_path / 'bag'
+        shutil.copytree(run / 'bag', bag)
     config = ['--config', str(ONE_AXIS)] if where == 'one axis config' else []
     out = tmp_path / 'out'
     assert cli.main(['replay', str(bag), '--as', 'drive', '--mode', 'pure', *config,
-                     '--out', str(out)]) == 2
+                     *(['--axis', axis] if axis else []), '--out', str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.count('\n') == 1 and 'several axes (x_axis, y_axis)' in err, err
+    assert err.count('\n') == 1 and says in err, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize('module', ['drive', 'load'])
+def test_one_axis_re_run_against_its_recording_gives_its_signals_bit_for_bit(
+        machine_run, tmp_path, module):
+    # Y alone, in its namespace, its machine the run's config.yaml's Y (its lighter slide):
+    # every Y signal of the machine's bag, read with rosbags, bit for bit.
+    _, run = machine_run
+    out = tmp_path / 'again'
+    assert cli.main(['replay', str(run), '--as', module, '--axis', 'y_axis', '--mode', 'pure',
+                     '--out', str(out), '--quiet']) == 0
+    recorded = {k: v for k, v in signals(str(run / 'bag')).items()
+                if k.startswith('/y_axis/')}
+    again = signals(str(out / 'bag'))
+    assert sorted(again) == sorted(recorded)
+    for key, (stamps, values) in recorded.items():
+        assert np.array_equal(again[key][0], stamps), key
+        assert np.array_equal(again[key][1].view(np.uint64), values.view(np.uint64)), key
+    replayed = json.loads((out / 'metrics.json').read_text())['replayed']
+    assert replayed == {'module': module, 'bag': str(run / 'bag'), 'axis': 'y_axis'}

@@ -124,3 +124,18 @@ def test_the_replay_executable_refuses_a_bad_re_run_in_one_line(recorded, args, 
                           timeout=60, cwd=ROOT)
     assert done.returncode == 2
     assert done.stderr == line.format(bag=recorded) + '\n'
+
+
+def test_one_axis_of_a_machine_bag_re_runs_in_its_namespace_in_processes_mode(tmp_path):
+    # The replay process plays Y's recorded drive (--axis y_axis on its command line) in
+    # /y_axis; Y's other nodes, with Y's machine (a lighter slide), give its bits again.
+    run = tmp_path / 'machine'
+    done = axis_sim('run', '--mode', 'pure', '--machine', str(ROOT / 'config' / 'xyz.yaml'),
+                    '--duration', '0.2', '--out', str(run), '--quiet')
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / 'y'
+    done = axis_sim('replay', str(run), '--as', 'drive', '--axis', 'y_axis',
+                    '--mode', 'processes', '--out', str(out), '--quiet')
+    assert done.returncode == 0, done.stderr
+    assert_bits({k: v for k, v in signals(run / 'bag').items() if k.startswith('/y_axis/')},
+                out / 'bag')
