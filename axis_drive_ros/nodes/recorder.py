@@ -149,6 +149,7 @@ class Recorder(Node):
             c.topic for m in machine.optional_modules() for c in codecs(m))] if not axes else [
             spec.name for spec in self.specs]
         self.done = DoneReporter(self, self.dt_ns, self.final_step)
+        self.history = LOCKSTEP_QOS.depth   # read once: a QoS attribute costs a C call
         self.subs = [subscribe(
             self, message_class(spec.type), spec.name, lambda data, i=i: self.on_message(i, data),
             _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS))
@@ -184,7 +185,7 @@ class Recorder(Node):
             return  # off the step grid, or a duplicate of a step already written
         if i == 0:
             self.latest_clock = max(self.latest_clock, k)
-        elif k >= self.k + LOCKSTEP_QOS.depth and self.inbox.get(self.k, [None] * (i + 1))[i] \
+        elif k >= self.k + self.history and self.inbox.get(self.k, [None] * (i + 1))[i] \
                 is None:
             return self.lost(i, k)
         box = self.inbox.get(k)
@@ -192,7 +193,10 @@ class Recorder(Node):
             box = self.inbox[k] = [None] * len(self.specs)
         if box[i] is None:   # a repeat of a message already held is not recorded twice
             box[i] = data
-            self.drain()
+            # Only a message of the step awaited can complete it, or a later /clock (which
+            # lets it be filled in: see drain); the steps after it are written with it.
+            if k == self.k or i == 0:
+                self.drain()
 
     def lost(self, i: int, k: int) -> None:
         """Fail: step ``k`` of topic ``i`` came before step ``self.k``, which will never come.
