@@ -431,6 +431,12 @@ class _BatchDemand:
         self.sources = [controllers[list(self.which).index(i)] for i in range(len(distinct))]
         self.chunk, self.table = -1, None
 
+    def distinct(self, first: int, stop: int) -> np.ndarray:
+        """The distinct demands of steps ``first .. stop - 1``: ``[k - first, q, demand]``."""
+        return np.ascontiguousarray(np.array(
+            [[c.demand_at(k) for k in range(first, stop)] for c in self.sources],
+            dtype=float).transpose(1, 2, 0))
+
     def rows_at(self, k: int):
         chunk, i = divmod(k, ControllerModule.CHUNK)
         if chunk != self.chunk:
@@ -536,9 +542,10 @@ class CompiledStep:
                 break
             live |= more
         self.slots = [(i, j, index) for i, j, index in slots if index in live]
-        inputs = [index for _, _, index in self.slots] + self.demand_slots
+        inputs = [index for _, _, index in self.slots]
         outputs = [next_of[index] for _, _, index in self.slots] + side
-        self.text, self.numbers = kernel.source(graph, inputs, outputs, recorded, side[0])
+        self.text, self.numbers = kernel.source(graph, inputs, self.demand_slots, outputs,
+                                                recorded, side[0])
         self.arrays = (np.array(graph.arrays, dtype=float) if graph.arrays
                        else np.zeros((1, self.size)))
         self.numbers = np.append(self.numbers, 0.0)   # never empty: a pointer to pass
@@ -552,8 +559,8 @@ class CompiledStep:
         self.constant -= {(i, j) for i, j, _ in slots}
 
     def first_state(self) -> np.ndarray:
-        """The live components of the initial state, one row each, and the demand's rows."""
-        x = np.zeros((len(self.slots) + 3, self.size))
+        """The live components of the initial state, one row each."""
+        x = np.zeros((len(self.slots), self.size))
         for row, (i, j, _) in enumerate(self.slots):
             x[row] = self.initial[i][j]
         return x
@@ -673,35 +680,43 @@ class BatchScheduler:
 
     def _run_compiled(self, step: CompiledStep, sink, wanted, chunk: int) -> None:
         size, live = self.size, len(step.slots)
-        x = np.empty((live + CompiledStep.SIDE, size))
-        x[:live + 3] = step.first_state()
-        x_next = np.empty_like(x)
+        # The state of step k in buffers[k % 2]; the C loop writes the next into the other.
+        buffers = [np.zeros((live + CompiledStep.SIDE, size)) for _ in range(2)]
+        buffers[0][:live] = step.first_state()
         drive = step.drive_rows
         held = [row for row, (i, _, _) in enumerate(step.slots)
                 if not self.modules[i].FROM_INPUTS]
         demand = self.modules[self.names.index('controller')]._batch_demand
-        function, constants = step.function, (step.numbers.ctypes.data, step.arrays.ctypes.data)
-        address = {id(x): x.ctypes.data, id(x_next): x_next.ctypes.data}
+        which = demand.which.astype(np.int_)
+        arguments = (buffers[0].ctypes.data, buffers[1].ctypes.data, step.numbers.ctypes.data,
+                     step.arrays.ctypes.data)
         first = 0
         while first <= self.steps:
             stop = min(first + chunk, self.steps + 1)
-            buffers = np.empty((len(wanted), stop - first, size))
-            demands = [np.reshape(demand.rows_at(k), (3, -1)) for k in range(first, stop)]
-            for k in range(first, stop):
-                x[live:live + 3] = demands[k - first]
-                outside = function(size, k - first, stop - first, address[id(x)], *constants,
-                                   address[id(x_next)], buffers.ctypes.data)
+            recorded = np.empty((len(wanted), stop - first, size))
+            table = demand.distinct(first, stop)
+
+            def steps(k0, k1):
+                return step.function(size, k0, k1, first, stop - first, *arguments,
+                                     recorded.ctypes.data, table.ctypes.data,
+                                     which.ctypes.data, table.shape[2])
+            k = first
+            while k < stop:
                 if k == self.steps:   # the last step: its update of its inputs only
-                    x_next[held] = x[held]
-                elif outside:
-                    z = [x[row] for row in drive[:5]]
-                    state = self.drive.finish(
-                        z, [x_next[row] for row in drive[:6]], x_next[live] != 0.0,
-                        *(x_next[live + n] for n in range(1, 4)))
-                    x_next[drive[:6]] = state
-                x, x_next = x_next, x
-            sink(self._trace(list(buffers), wanted, first, stop, step.states(x)))
-            buffers = None   # freed before the next chunk's are made
+                    steps(k, k + 1)
+                    buffers[(k + 1) % 2][held] = buffers[k % 2][held]
+                    k += 1
+                    continue
+                k = steps(k, min(stop, self.steps))
+                if k < min(stop, self.steps):   # step k's rows outside the linear range
+                    x, x_next = buffers[k % 2], buffers[(k + 1) % 2]
+                    x_next[drive[:6]] = self.drive.finish(
+                        [x[row] for row in drive[:5]], [x_next[row] for row in drive[:6]],
+                        x_next[live] != 0.0, *(x_next[live + n] for n in range(1, 4)))
+                    k += 1
+            sink(self._trace(list(recorded), wanted, first, stop,
+                             step.states(buffers[stop % 2])))
+            recorded = None   # freed before the next chunk's are made
             first = stop
 
     def _run_numpy(self, sink, wanted, chunk: int) -> None:

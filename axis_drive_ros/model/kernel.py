@@ -161,21 +161,24 @@ def live_ops(graph: Graph, roots) -> set[int]:
     return live
 
 
-def source(graph: Graph, inputs: list[int], states: list, recorded: list, count=None,
-           name: str = 'step') -> tuple[str, np.ndarray]:
-    """The C function ``name(n, i, steps, X, S, P, XN, R)``: the traced program per row.
+def source(graph: Graph, inputs: list[int], demand: list[int], states: list, recorded: list,
+           count=None, name: str = 'steps') -> tuple[str, np.ndarray]:
+    """The C function that runs the traced program for steps ``k0 .. k1 - 1`` of every row.
 
-    It returns the number of rows whose ``count`` (an operand) is false (0 without it).
-
-    ``X[j n + r]``: input ``inputs[j]`` of row ``r`` (of ``n``); ``S[s]``: the program's
-    ``s``-th number (the same for every row); ``P[s n + r]``: its per-row array ``s``.
-    It writes ``states[j]`` of row ``r`` to ``XN[j n + r]`` and ``recorded[j]`` to
-    ``R[(j steps + i) n + r]`` (``i``: the step's place in a buffer of ``steps``).  Only
-    the operations they need are written.  Returns the source and ``S`` (numbers are
+    ``name(n, k0, k1, first, steps, A, B, S, P, R, D, W, m)``: the state of step ``k`` is
+    ``X = A`` for even ``k``, ``B`` for odd, the next state goes to the other;
+    ``X[j n + r]`` is input ``inputs[j]`` of row ``r`` (of ``n``), ``D[((k - first) 3 + q)
+    m + W[r]]`` its ``demand[q]`` (``m`` distinct demands, ``W[r]`` the row's), ``S[s]``
+    the program's ``s``-th number (the same for every row), ``P[s n + r]`` its per-row
+    array ``s``.  A step writes ``states[j]`` of row ``r`` to ``XN[j n + r]`` and
+    ``recorded[j]`` to ``R[(j steps + k - first) n + r]``.  It returns the first step
+    after which some row's ``count`` (an operand) is false, else ``k1``.  Only the
+    operations the outputs need are written.  Returns the source and ``S`` (numbers are
     arguments, not literals, so batches of one structure share the compiled function).
     """
     live = live_ops(graph, [*states, *recorded])
-    slot = {index: j for j, index in enumerate(inputs)}
+    slot = {index: f'X[{j} * n + r]' for j, index in enumerate(inputs)}
+    slot.update({index: f'D[(i * 3 + {q}) * m + w]' for q, index in enumerate(demand)})
     numbers: list[float] = []
     truth: set[int] = set()
 
@@ -192,14 +195,14 @@ def source(graph: Graph, inputs: list[int], states: list, recorded: list, count=
 
     def is_truth(operand) -> bool:
         return operand in truth or isinstance(operand, tuple) and isinstance(operand[1], bool)
-    body = []
+    body = ['const long w = W[r];']
     for index, (op, operands) in enumerate(graph.ops):
         if index not in live:
             continue
         if op == 'input':
             if index not in slot:
                 raise TraceError('an input of the step is not given')
-            expression = f'X[{slot[index]} * n + r]'
+            expression = slot[index]
         elif op == 'where':
             c, a, b = map(ref, operands)
             expression = f'({c} ? {a} : {b})'
@@ -216,10 +219,16 @@ def source(graph: Graph, inputs: list[int], states: list, recorded: list, count=
     if count is not None:
         body.append(f'false_rows += !({ref(count)});')
     lines = ['#include <math.h>',
-             f'long {name}(long n, long i, long steps, const double *X, const double *S,',
-             '          const double *P, double *XN, double *R) {', '    long false_rows = 0;',
-             '    for (long r = 0; r < n; r++) {', *('        ' + line for line in body),
-             '    }', '    return false_rows;', '}']
+             f'long {name}(long n, long k0, long k1, long first, long steps, double *A,',
+             '           double *B, const double *S, const double *P, double *R,',
+             '           const double *D, const long *W, long m) {',
+             '    for (long k = k0; k < k1; k++) {',
+             '        const double *X = (k & 1) ? B : A;',
+             '        double *XN = (k & 1) ? A : B;',
+             '        const long i = k - first;',
+             '        long false_rows = 0;',
+             '        for (long r = 0; r < n; r++) {', *('            ' + line for line in body),
+             '        }', '        if (false_rows) return k;', '    }', '    return k1;', '}']
     return '\n'.join(lines) + '\n', np.array(numbers, dtype=float)
 
 
@@ -233,7 +242,7 @@ def compiler() -> str | None:
 
 
 @functools.cache
-def compiled(text: str, name: str = 'step'):
+def compiled(text: str, name: str = 'steps'):
     """The function of ``text`` (from :func:`source`), compiled (once per text a process).
 
     Compiled in a temporary directory of its own, removed once the library is loaded.
@@ -251,5 +260,5 @@ def compiled(text: str, name: str = 'step'):
             raise TraceError(f'{cc}: {done.stderr.strip().splitlines()[:1]}')
         function = getattr(ctypes.CDLL(library), name)
     function.restype = ctypes.c_long
-    function.argtypes = [ctypes.c_long] * 3 + [ctypes.c_void_p] * 5
+    function.argtypes = [ctypes.c_long] * 5 + [ctypes.c_void_p] * 7 + [ctypes.c_long]
     return function
