@@ -10,6 +10,7 @@ import os
 import pytest
 
 from axis_drive_ros.analysis import study
+from axis_drive_ros.model import kernel
 from axis_drive_ros.model.batch import in_processes
 from axis_drive_ros.model.machine import Machine
 
@@ -26,7 +27,8 @@ def test_two_processes_give_the_rows_of_one(monkeypatch):
     assert len(forks) == 1   # the 6 sets: 3 here, 3 in the child
     one = list(study.LocalEngine(processes=1).rows(base, sets))
     assert two == one
-    assert two[4] == study.run_set(base, sets[4])
+    if kernel.compiler() is not None:   # the compiled rows: the single run's, bit for bit
+        assert two[4] == study.run_set(base, sets[4])
 
 
 def _fails_in_a_child(part):

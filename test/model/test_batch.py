@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from axis_drive_ros.model import batch
+from axis_drive_ros.model import batch, kernel
 from axis_drive_ros.model.batch import BatchError, BatchScheduler, structure_key
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
@@ -105,6 +105,7 @@ def test_the_rows_saturate_and_stick_where_they_are_meant_to(rows):
             assert not saturated, r
 
 
+@pytest.mark.skipif(kernel.compiler() is None, reason='no C compiler: the numpy engine runs')
 def test_the_compiled_rows_are_the_single_runs_bit_for_bit(rows):
     # The compiled step (model/kernel.py) is the components' operations in their order,
     # on the C library's exp, tanh and pow: the scalar code's.

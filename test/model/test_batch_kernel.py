@@ -15,6 +15,8 @@ from axis_drive_ros.model.batch import BatchScheduler, CompiledStep
 from axis_drive_ros.model.friction import stribeck
 from axis_drive_ros.model.machine import Machine
 
+COMPILER = pytest.mark.skipif(kernel.compiler() is None,
+                              reason='no C compiler: the numpy engine runs')
 RECORD = ['drive.current', 'drive.current_demand', 'load.torque_slideway_friction']
 
 
@@ -25,6 +27,7 @@ def machines():
             for m in (200.0, 350.0, 500.0)]
 
 
+@COMPILER
 def test_the_compiled_step_is_the_traced_operations_of_the_components(machines):
     scheduler = BatchScheduler(machines)
     step = scheduler.compiled_step(scheduler._recorded(RECORD))
@@ -36,6 +39,7 @@ def test_the_compiled_step_is_the_traced_operations_of_the_components(machines):
     assert step.text.count('const ') < everything.text.count('const ')
 
 
+@COMPILER
 def test_recording_some_outputs_gives_them_as_recording_all_does(machines):
     some, _ = run_batch(machines, record=RECORD)
     every, _ = run_batch(machines)
