@@ -14,6 +14,11 @@ pattern (grants, done reports, the recorder on every topic), serialized the same
 (``run.batch_scheduling``) is measured for the floor and the processes mode alike: the
 floor's processes run under the policy the nodes use.
 
+``--cpu`` adds each process's CPU time per step (user + system, every thread, from
+/proc) over the middle of the stepping phase (from 10 % to 90 % of the steps), for the
+floor and the processes mode role by role: unlike steps/s, it hardly changes with the
+machine's load, and it says which process pays for the difference.
+
 Targets (issue 3): processes >= 1x real time (1000 steps/s) and within 1.25x of the
 floor; in-process >= 3x real time.  Issue 14: a 3-axis machine at >= 1x real time
 in-process and within 1.25x of the floor (11 processes) in processes mode.
@@ -168,7 +173,80 @@ def step_of(data: bytes) -> int:
     return (sec * 10 ** 9 + nanosec) // 1_000_000
 
 
-def floor(steps: int, window: int, batch: bool, axes: int = 1) -> float:
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process ``pid`` (all its threads) so far; 0 once gone."""
+    try:
+        with open(f'/proc/{pid}/stat', encoding='ascii') as f:
+            fields = f.read().rpartition(')')[2].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def role_of(pid: int) -> str | None:
+    """'clock', 'recorder' or 'AXIS/module' for a floor or node process; None otherwise."""
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as f:
+            args = f.read().decode().split('\0')
+    except OSError:
+        return None
+    if '--floor-role' in args:
+        role, ns = args[args.index('--floor-role') + 1], args[args.index('--namespace') + 1]
+    elif 'axis_drive_ros.nodes.entry' in args:
+        role = args[args.index('axis_drive_ros.nodes.entry') + 1]
+        ns = next((a[len('__ns:='):] for a in args if a.startswith('__ns:=')), '')
+    else:
+        return None
+    role = {'lockstep_clock': 'clock'}.get(role, role)
+    axis = ns.rpartition('/')[2]
+    return role if role in ('clock', 'recorder') or axis not in AXIS_NAMES else f'{axis}/{role}'
+
+
+class CpuMeter:
+    """CPU seconds per role of this process's children (and this one as ``own``) at two steps."""
+
+    def __init__(self, steps: int, axes: int, own: str | None = None):
+        self.steps, self.axes = steps, axes
+        self.first, self.last = steps // 10, steps - steps // 10
+        self.own = own
+        self.marks: list[tuple[int, dict[str, float]]] = []
+
+    def sample(self) -> dict[str, float]:
+        me = os.getpid()
+        out = {self.own: cpu_seconds(me)} if self.own else {}
+        for entry in os.listdir('/proc'):
+            if entry.isdigit() and parent_of(int(entry)) == me:
+                role = role_of(int(entry))
+                if role and self.axes == 1:   # the floor's one axis is in /bench
+                    role = role.rpartition('/')[2]
+                if role:
+                    out[role] = out.get(role, 0.0) + cpu_seconds(int(entry))
+        return out
+
+    def at(self, k: int) -> None:
+        """Step ``k`` is done: sample at the first step past each mark."""
+        marks = (self.first, self.last)
+        if len(self.marks) < 2 and marks[len(self.marks)] <= k < self.steps:
+            self.marks.append((k, self.sample()))
+
+    def per_step(self) -> dict[str, float]:
+        """Role -> CPU seconds per step between the two marks (empty if not both taken)."""
+        if len(self.marks) < 2:
+            return {}
+        (k0, c0), (k1, c1) = self.marks
+        return {r: (c1[r] - c0.get(r, 0.0)) / (k1 - k0) for r in c1 if k1 > k0}
+
+
+def parent_of(pid: int) -> int | None:
+    try:
+        with open(f'/proc/{pid}/stat', encoding='ascii') as f:
+            return int(f.read().rpartition(')')[2].split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def floor(steps: int, window: int, batch: bool, axes: int = 1,
+          meter: CpuMeter | None = None) -> float:
     """Steps/s of the bare ping-pong of ``axes`` axes; this process plays the recorder."""
     import rclpy
     from rclpy.experimental import EventsExecutor
@@ -208,6 +286,8 @@ def floor(steps: int, window: int, batch: bool, axes: int = 1) -> float:
             del state['inbox'][state['k']]
             if state['k'] % OBSERVER_REPORT_EVERY == 0 or state['k'] == steps:
                 done.publish(report.encode(*stamp(state['k'])))
+            if meter is not None:
+                meter.at(state['k'])
             if state['k'] == 1:   # the recorder's rule: from the first step after the barrier
                 state['t0'] = time.perf_counter()
             if state['k'] == steps:
@@ -240,10 +320,12 @@ def floor(steps: int, window: int, batch: bool, axes: int = 1) -> float:
 MODES = ('floor', 'processes', 'in-process', 'pure')
 
 
-def measure(mode: str, duration: float, window: int, batch: bool, axes: int = 1) -> float:
+def measure(mode: str, duration: float, window: int, batch: bool, axes: int = 1,
+            meter: CpuMeter | None = None) -> float:
     """Steps/s of one run of ``mode`` (``batch``: the node processes' scheduling).
 
     ``axes``: 1, the default machine; more, a machine of that many default axes.
+    ``meter``: samples the processes' CPU time (floor and processes modes).
     """
     from axis_drive_ros import runner
     from axis_drive_ros.model.axes import Axes, simulate_axes
@@ -251,14 +333,15 @@ def measure(mode: str, duration: float, window: int, batch: bool, axes: int = 1)
     machine = Axes.from_nested({'run': {'': run_settings}}, dict.fromkeys(AXIS_NAMES[:axes], {}))
     steps = machine.run.steps
     if mode == 'floor':
-        return floor(steps, window, batch, axes)
+        return floor(steps, window, batch, axes, meter)
     if mode == 'pure':
         start = time.perf_counter()
         simulate_axes(machine)
         return steps / (time.perf_counter() - start)
     run = runner.run_axes_processes if mode == 'processes' else runner.run_axes_in_process
+    progress = meter.at if meter is not None and mode == 'processes' else None
     with tempfile.TemporaryDirectory() as d:
-        return steps / run(machine, d).stepping_wall_time
+        return steps / run(machine, d, progress).stepping_wall_time
 
 
 POLICIES = {'batch': True, 'default': False}
@@ -278,6 +361,8 @@ def main():
     parser.add_argument('--axes', type=int, nargs='+', default=[1], choices=(1, 2, 3),
                         help='machines of this many axes (each a row set; 1: the default '
                              'machine)')
+    parser.add_argument('--cpu', action='store_true',
+                        help="each process's CPU time per step, floor and processes mode")
     parser.add_argument('--floor-role')
     parser.add_argument('--namespace', default=BENCH)
     parser.add_argument('--steps', type=int)
@@ -296,10 +381,16 @@ def main():
     runs += [(None, m) for m in args.modes if m not in POLICY_MODES]
     for window, axes in ((w, n) for w in args.windows for n in args.axes):
         rates: dict[tuple, list[float]] = {r: [] for r in runs}
+        cpu: dict[tuple, list[dict]] = {r: [] for r in runs}
         for _ in range(args.repeat):
             for policy, mode in runs:
                 batch = POLICIES[policy] if policy else True
-                rates[policy, mode].append(measure(mode, args.duration, window, batch, axes))
+                meter = CpuMeter(steps, axes, 'recorder' if mode == 'floor' else None) \
+                    if args.cpu and mode in POLICY_MODES else None
+                rates[policy, mode].append(measure(mode, args.duration, window, batch, axes,
+                                                   meter))
+                if meter is not None:
+                    cpu[policy, mode].append(meter.per_step())
         median = {r: statistics.median(v) for r, v in rates.items()}
         print(f'lockstep_window={window}, {axes} ax{"es" if axes > 1 else "is"}:')
         for (policy, mode), rate in median.items():
@@ -313,6 +404,25 @@ def main():
                      if mode == 'processes' and floor_rate else '')
             print(f'  {label:<46} {rate:8.0f} steps/s {spread:>13}  {rate / 1000:6.2f}x RT  '
                   f'{ratio}')
+        for policy in (p for p in args.policies if args.cpu):
+            print_cpu(cpu[policy, 'floor'], cpu[policy, 'processes'], policy)
+
+
+def print_cpu(floor_runs: list[dict], process_runs: list[dict], policy: str) -> None:
+    """Median CPU time per step of each role, floor against processes mode."""
+    def median(runs, role):
+        values = [r[role] for r in runs if role in r]
+        return statistics.median(values) * 1e6 if values else float('nan')
+    roles = sorted({r for run in floor_runs + process_runs for r in run},
+                   key=lambda r: (r not in ('clock', 'recorder'), r))
+    print(f'  CPU time per step [us], {policy} policy: floor, processes, processes/floor')
+    total = [0.0, 0.0]
+    for role in roles:
+        f, p = median(floor_runs, role), median(process_runs, role)
+        total = [total[0] + f, total[1] + p]
+        print(f'    {role:<22} {f:8.0f} {p:8.0f}   {p / f:5.2f}')
+    print(f'    {"all processes":<22} {total[0]:8.0f} {total[1]:8.0f}   '
+          f'{total[1] / total[0]:5.2f}')
 
 
 if __name__ == '__main__':
