@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from axis_drive_ros.model.machine import ConfigError, Machine, RunParams
+from axis_drive_ros.model.machine import ConfigError, Machine, RunParams, yaml_scalar
 from axis_drive_ros.model.params import ParameterError
 
 
@@ -87,3 +87,12 @@ def test_a_run_shorter_than_one_exchange_period_is_refused():
         RunParams(duration=1e-12)
     assert str(caught.value) == ('duration = 1e-12: fewer than one step of '
                                  'exchange_period = 0.001 s')
+
+
+@pytest.mark.parametrize('value, text', [
+    # the words rcl's parameters file parser reads as booleans, in any case: quoted
+    ('y', "'y'"), ('Y', "'Y'"), ('no', "'no'"), ('On', "'On'"), ('OFF', "'OFF'"),
+    ('x', 'x'), ('xy', 'xy'), ('', "''"), (True, 'true'), (3, '3'),
+    (1.0, '1.0'), (1e-6, '1.0e-06')])
+def test_a_scalar_is_written_as_rcl_reads_it_back(value, text):
+    assert yaml_scalar(value) == text
