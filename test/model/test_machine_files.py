@@ -34,12 +34,15 @@ def refusal(path, data: bytes, **load) -> str:
     (b'a: ' + b'7' * 5000 + b'\n',
      'malformed YAML: Exceeds the limit (4300 digits) for integer string conversion'),
     (b'- a\n', 'top level must be a mapping of node names'),
+    (b'/x_axis/**:\n  ros__parameters: {}\n',
+     "/x_axis/**: an axis of a machine of several axes; this command takes one axis's file "
+     "(config/axis.yaml's form): `axis-sim run --machine FILE` runs a machine"),
     (b'/**/nothing:\n  ros__parameters: {}\n',
      "/**/nothing: unknown node section; did you mean '/**/cutting_force'? (one of /**, "
      "/**/controller, /**/drive, /**/load, /**/cutting_force, /**/interpolator, "
      "or a node's full name)"),
 ], ids=['too-large', 'not-utf-8', 'marked', 'unmarked', 'long-integer', 'list',
-        'unknown-section'])
+        'axis-section', 'unknown-section'])
 def test_a_bad_file_is_refused_in_one_line_naming_it(tmp_path, data, message):
     path = tmp_path / 'bad.yaml'
     assert refusal(path, data) == f'{path}: {message}'

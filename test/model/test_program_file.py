@@ -4,6 +4,7 @@
 word, the size bound at its edge, UTF-8 whatever the locale, the machine's axes, and
 check_program's refusal (mutation pass on interpolator.py's functions added after its run)."""
 
+import io
 import os
 import subprocess
 import sys
@@ -48,6 +49,24 @@ def test_a_program_of_the_size_bound_is_read_one_character_more_is_refused(
         'file', str(path), 'more than 10 characters: too large')
 
 
+class Endless(io.StringIO):
+    """/dev/zero as a text file: any bounded read is answered in full, an unbounded one
+    would never end (and fill the memory)."""
+
+    def read(self, size=-1):
+        assert size is not None and size >= 0, 'an unbounded read of an endless file'
+        return '\0' * size
+
+
+def test_an_endless_program_file_is_refused_reading_one_character_past_the_bound(
+        monkeypatch):
+    monkeypatch.setattr(interpolator, 'MAX_PROGRAM_CHARS', 10)
+    monkeypatch.setattr(interpolator, 'open', lambda *args, **kwargs: Endless(),
+                        raising=False)
+    assert refusal(read_program, '/dev/zero') == (
+        'file', '/dev/zero', 'more than 10 characters: too large')
+
+
 def test_a_bad_line_is_refused_naming_the_file_and_the_line(tmp_path):
     path = tmp_path / 'bad.nc'
     path.write_text('G1 X5 F100\nM3\n', encoding='utf-8')
@@ -70,6 +89,8 @@ def test_a_program_is_read_as_utf_8_whatever_the_locale(tmp_path):
 
 
 def test_the_machines_axes_in_any_order_with_this_axis_are_accepted(tmp_path):
+    assert refusal(ProgramParams, '', 0.01, 'x', 'xq') == (
+        'machine_axes', 'xq', "must list x, y, z each at most once, with this axis's 'x'")
     assert ProgramParams(machine_axes='zyx', axis='y').machine_axes == 'zyx'
     path = tmp_path / 'xy.nc'
     path.write_text('G21\nG1 X1 F100\nG1 Y2\n', encoding='utf-8')
@@ -90,3 +111,27 @@ def test_a_program_run_starts_at_rest_with_no_command_and_no_error(tmp_path):
     assert trace['controller.command'][0] == 0.0
     assert trace['controller.following_error'][0] == 0.0
     assert trace['controller.demand_position'][0] == 0.0
+
+
+def test_past_the_first_chunk_the_demand_is_the_plans_and_a_rapid_moves_at_its_speed(tmp_path):
+    # 1.3 s at 1 ms: the interpolator's and controller's 1024-step tables are refilled.
+    # G0 at program.rapid = 10 mm/s (far below the axis's limits): it cruises at 10 mm/s.
+    from axis_drive_ros.model.gcode import parse
+    from axis_drive_ros.model.interpolator import AxisLimits, Interpolator
+    from axis_drive_ros.model.scheduler import simulate
+    path = tmp_path / 'part.nc'
+    text = 'G21 G90\nG0 X20\n'
+    path.write_text(text, encoding='utf-8')
+    machine = Machine.default().with_overrides([
+        f'interpolator.program.file={path}', 'interpolator.program.rapid=0.01',
+        'run.duration=1.3'])
+    trace = simulate(machine)
+    steps = trace.steps
+    assert steps[-1] > 1024
+    velocity = trace['interpolator.velocity']
+    assert max(velocity) == pytest.approx(0.01, rel=1e-12)
+    assert trace['controller.demand_velocity'][1100] == pytest.approx(0.01, rel=1e-12)
+    plan = Interpolator(parse(text), {'x': AxisLimits()}, 1e-3, 0.01)
+    demand = plan.sample(steps + 1)
+    for name in ('position', 'velocity', 'acceleration'):
+        assert list(trace[f'interpolator.{name}']) == list(getattr(demand, name)[:, 0]), name
