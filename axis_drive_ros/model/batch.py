@@ -14,8 +14,10 @@ The physics is written once, in the components and modules.
 The drive's step is the one piece with data-dependent control flow (one exact step while
 the amplifier is linear, else sub-steps halved at each saturation mode change):
 :class:`BatchDrive` runs it per row with masks, each row's discretisations computed by
-that row's own ``DriveModule.linear_system`` (once per distinct drive and mode met,
-discretised for all rows at once by ``linalg.zoh_stack``, the same bits as ``zoh``) and
+``DriveModule.linear_system`` (once per distinct drive and mode met, for all of them at
+once: :func:`rows_linear_system` runs that code with the rows' axis last, each row's
+matrices the bits of its own call; discretised by ``linalg.zoh_stack``, the same bits as
+``zoh``) and
 advanced by ``DriveModule._advance``; rows in sub-steps are grouped by (mode, piece
 length), a loop over the few groups present, never over rows.
 
@@ -187,7 +189,72 @@ def array_class(cls, backend: str = 'numpy'):
                 methods[name] = array_function(value, backend)
             elif isinstance(value, staticmethod):
                 methods[name] = staticmethod(array_function(value.__func__, backend))
+    return type(cls.__name__, (cls,), {**methods, 'SCALAR_CLASS': cls})
+
+
+# A system's assembly for many rows at once ---------------------------------------------
+class _RowsLast:
+    """The numpy calls a system's assembly makes, each array with the rows' axis last.
+
+    ``zeros(shape)`` is ``(*shape, size)``, ``array(nested)`` stacks each entry over the
+    rows, ``outer`` is the rows' outer products: every element is made by the same
+    operation as in the scalar call, so each row's matrices are that row's bits.
+    """
+
+    def __init__(self, size: int):
+        self.size = size
+
+    def zeros(self, shape):
+        return np.zeros((*np.atleast_1d(shape), self.size))
+
+    def array(self, nested):
+        if isinstance(nested, (list, tuple)):
+            return np.stack([self.array(entry) for entry in nested])
+        return np.broadcast_to(np.asarray(nested, dtype=float), (self.size,))
+
+    def outer(self, x, y):
+        size = self.size
+        return x.reshape(-1, size)[:, None, :] * y.reshape(-1, size)[None, :, :]
+
+
+@functools.cache
+def _rows_last_class(cls, size: int):
+    """``cls`` with its (and its bases') methods running on :class:`_RowsLast` as ``np``."""
+    cls = getattr(cls, 'SCALAR_CLASS', cls)
+    xp = _RowsLast(size)
+    methods = {}
+    for base in reversed(cls.__mro__):
+        if not _ours(base):
+            continue
+        for name, value in vars(base).items():
+            func = value.__func__ if isinstance(value, staticmethod) else value
+            if isinstance(func, types.FunctionType) and name != '__init__':
+                rebound = types.FunctionType(func.__code__, {**func.__globals__, 'np': xp},
+                                             func.__name__, func.__defaults__, func.__closure__)
+                methods[name] = staticmethod(rebound) if func is not value else rebound
     return type(cls.__name__, (cls,), methods)
+
+
+def _rows_last(obj, size: int, memo: dict):
+    """``obj`` (a stacked object) and the components it holds on :class:`_RowsLast`."""
+    if not _ours(type(obj)) or not hasattr(obj, '__dict__') or isinstance(obj, Params):
+        return obj
+    if id(obj) not in memo:
+        out = memo[id(obj)] = object.__new__(_rows_last_class(type(obj), size))
+        out.__dict__.update({n: _rows_last(v, size, memo) for n, v in vars(obj).items()})
+    return memo[id(obj)]
+
+
+def rows_linear_system(drive: DriveModule, inertia: np.ndarray, mode):
+    """``DriveModule.linear_system`` of every row of a stacked ``drive`` at once.
+
+    ``inertia``: each row's load inertia.  Returns ``(a, b)`` stacked ``(rows, 5, n)``:
+    the very code of ``linear_system`` and the components' ``state_space`` on
+    :class:`_RowsLast`, each row's matrices the bits of its own call.
+    """
+    size = len(inertia)
+    a, b = _rows_last(drive, size, {}).linear_system(np.asarray(inertia, dtype=float), mode)
+    return np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)
 
 
 # Stacking: many rows' objects as one ----------------------------------------------------
@@ -295,7 +362,8 @@ class BatchDrive:
     """
 
     def __init__(self, stacked: DriveModule, rows, inertia):
-        self.stacked, self.rows, self.inertia = stacked, list(rows), list(inertia)
+        self.stacked, self.rows = stacked, list(rows)
+        self.inertia = np.array(inertia, dtype=float)
         self.size = len(self.rows)
         self.dt, self.substeps = stacked.dt, stacked.substeps
         self.linear = array_function(DriveModule._linear)
@@ -315,10 +383,10 @@ class BatchDrive:
         kinds = np.unique(self.kind[rows[~done[rows]]])
         if kinds.size:
             # Once per distinct drive and mode: DriveModule._discrete's, for all at once.
-            first = [self.first_of_kind[k] for k in kinds]
-            systems = [self.rows[r].linear_system(self.inertia[r], mode) for r in first]
-            phi, gamma = zoh_stack(np.array([a for a, _ in systems]),
-                                   np.array([b for _, b in systems]), h)
+            first = self.first_of_kind[kinds]
+            a, b = rows_linear_system(restrict(self.stacked, first, self.size),
+                                      self.inertia[first], mode)
+            phi, gamma = zoh_stack(a, b, h)
             values = np.concatenate([np.concatenate([phi, gamma], axis=2).reshape(
                 len(first), -1), gamma[:, :, 1], gamma[:, 3:4, 1]], axis=1)
             members = np.flatnonzero(np.isin(self.kind, kinds))

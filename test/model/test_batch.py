@@ -129,6 +129,22 @@ def test_with_the_c_librarys_exp_tanh_and_pow_the_numpy_rows_are_the_single_runs
             np.testing.assert_array_equal(row[name], values, err_msg=f'set {r}: {name}')
 
 
+def test_the_rows_linear_systems_at_once_are_each_rows_own_bit_for_bit(rows):
+    ms = rows[0]
+    drive = BatchScheduler(ms).drive
+    for mode in [(i, v) for i in (-1, 0, 1) for v in (-1, 0, 1)]:
+        a, b = batch.rows_linear_system(drive.stacked, drive.inertia, mode)
+        for r, (own, inertia) in enumerate(zip(drive.rows, drive.inertia)):
+            a_own, b_own = own.linear_system(float(inertia), mode)
+            assert np.array_equal(a[r], a_own) and np.array_equal(b[r], b_own), (mode, r)
+    some = np.array([3, 7, 20])   # a few rows of the batch: those rows' systems
+    a, _ = batch.rows_linear_system(batch.restrict(drive.stacked, some, len(ms)),
+                                    drive.inertia[some], (1, 0))
+    assert all(np.array_equal(a[n], drive.rows[r].linear_system(float(drive.inertia[r]),
+                                                                (1, 0))[0])
+               for n, r in enumerate(some))
+
+
 def test_a_row_does_not_depend_on_the_others_in_its_batch(rows):
     ms, _, batched, _ = rows
     alone, _ = run_batch([ms[3]])
