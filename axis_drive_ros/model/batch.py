@@ -2,9 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Batch scheduler: N parameter sets of one machine advanced together.
 
-Every set's modules are built by the model's own code (``Machine.build_modules``), then
-stacked: each attribute that differs between the sets becomes an array over the sets
-(shape ``(N,)``), one that does not stays the scalar it is.  The stacked modules run the
+The sets' modules are built by the model's own code (``Machine.build_modules``) once,
+from the sets' parameters stacked (:func:`build_stacked`; where a constructor does not
+take arrays, each set's, then stacked): each value that differs between the sets is an
+array over the sets (shape ``(N,)``), one that does not the scalar it is.  The stacked
+modules run the
 modules' own ``output`` and ``update`` code on those arrays, and the components' methods
 run as their *array forms*: the same source, compiled again with ``a if c else b`` as
 ``np.where(c, a, b)``, chained comparisons and ``and`` elementwise, an early ``return``
@@ -60,6 +62,7 @@ import numpy as np
 
 from . import kernel
 from .linalg import zoh_stack
+from .machine import Machine
 from .modules import ControllerModule, DriveModule, Module
 from .params import Params
 from .scheduler import Trace, gather, resolve_wiring
@@ -355,23 +358,22 @@ class BatchDrive:
     ----------
     stacked : DriveModule
         The rows' drives, stacked.
-    rows : sequence of DriveModule
-        Each row's own drive: its discretisations (``DriveModule._discrete``).
+    keys : sequence
+        Each row's drive as what its discretisations depend on (its components'
+        parameters and its load inertia): rows of one key share them.
     inertia : sequence of float
         Each row's reflected load inertia (the load's constant ``reflected_inertia``).
     """
 
-    def __init__(self, stacked: DriveModule, rows, inertia):
-        self.stacked, self.rows = stacked, list(rows)
+    def __init__(self, stacked: DriveModule, keys, inertia):
+        self.stacked = stacked
         self.inertia = np.array(inertia, dtype=float)
-        self.size = len(self.rows)
+        self.size = len(self.inertia)
         self.dt, self.substeps = stacked.dt, stacked.substeps
         self.linear = array_function(DriveModule._linear)
         self.mode = array_function(DriveModule.mode)
         distinct: dict = {}   # rows of the same drive and load inertia share their systems
-        self.kind = np.array([distinct.setdefault(
-            (d.preamp.p, d.amp.p, d.motor.p, d.tacho.p, j), len(distinct))
-            for d, j in zip(self.rows, self.inertia)])
+        self.kind = np.array([distinct.setdefault(key, len(distinct)) for key in keys])
         self.first_of_kind = np.unique(self.kind, return_index=True)[1]
         self.tables: dict = {}
         self.one_piece_system = self.systems(np.arange(self.size), (0, 0), self.dt)
@@ -492,11 +494,12 @@ def _full(value, size: int) -> np.ndarray:
 class _BatchDemand:
     """Each row's demand at step ``k``, from the distinct demands' own tables."""
 
-    def __init__(self, controllers):
+    def __init__(self, machines):
         distinct: dict = {}
-        self.which = np.array([distinct.setdefault(c.demand.p, len(distinct))
-                               for c in controllers])
-        self.sources = [controllers[list(self.which).index(i)] for i in range(len(distinct))]
+        self.which = np.array([distinct.setdefault(m['controller.demand'], len(distinct))
+                               for m in machines])
+        self.sources = [machines[list(self.which).index(i)].build('controller')
+                        for i in range(len(distinct))]
         self.chunk, self.table = -1, None
 
     def distinct(self, first: int, stop: int) -> np.ndarray:
@@ -652,6 +655,29 @@ def _same(value, initial, size: int) -> bool:
         return False
 
 
+def build_stacked(machines) -> list | None:
+    """The machines' modules built once, by the model, from their parameters stacked.
+
+    Every component's parameters become one :class:`Params` whose differing values are
+    arrays over the sets (:func:`stack`), and ``Machine.build`` builds each module from
+    them: each derived value is the constructors' own operation on the rows' values, the
+    bits of each set's own build.  None where a constructor does not take arrays (a
+    branch on a value that differs, a ``math`` call) or a set is refused: then each set's
+    modules are built.
+    """
+    first = machines[0]
+    values = {section: {comp: stack([m.values[section][comp] for m in machines])
+                        for comp in comps} for section, comps in first.values.items()}
+    try:
+        with np.errstate(all='raise'):
+            modules = Machine(values).build_modules()
+    except (TypeError, ValueError, ArithmeticError):
+        return None
+    if refusal(first, modules):
+        return None   # each set's, to name the refusal
+    return [stack([m]) for m in modules]
+
+
 # The scheduler -------------------------------------------------------------------------
 @dataclass
 class BatchTrace:
@@ -705,7 +731,24 @@ class BatchScheduler:
                              'separately (structure_key)')
         run = machines[0].run
         self.dt, self.steps, self.size = run.exchange_period, run.steps, len(machines)
-        # Each set's modules, by the model (``built``: already built, one tuple a set).
+        self.modules = (build_stacked(machines) if built is None else None) or \
+            self._stacked_rows(machines, built)
+        self.plan = resolve_wiring(self.modules)
+        self.names = names = [m.NAME for m in self.modules]
+        controller = self.modules[names.index('controller')]
+        controller.__class__ = _BatchController
+        controller._batch_demand = _BatchDemand(machines)
+        controller._chunk = -1
+        self.drive_index = names.index('drive')
+        inertia = self.modules[names.index('load')].reflected_inertia
+        self.drive = BatchDrive(self.modules[self.drive_index], [
+            (m['drive.preamplifier'], m['drive.amplifier'], m['drive.motor'],
+             m['drive.tachometer'], j) for m, j in zip(machines, _full(inertia, self.size))],
+            _full(inertia, self.size))
+
+    @staticmethod
+    def _stacked_rows(machines, built):
+        """Each set's modules, by the model (``built``: already built, one tuple a set), stacked."""
         made: dict = {}   # what the sets share, built once (Machine.build_modules)
         rows = list(built) if built is not None else [m.build_modules(made) for m in machines]
         for m, modules in zip(machines, rows):
@@ -713,18 +756,7 @@ class BatchScheduler:
             if why:
                 raise BatchError(f'the batch scheduler runs the rigid axis without a cut, '
                                  f'not {why}')
-        self.modules = [stack([r[i] for r in rows]) for i in range(len(rows[0]))]
-        self.plan = resolve_wiring(list(rows[0]))
-        self.names = names = [m.NAME for m in self.modules]
-        controller = self.modules[names.index('controller')]
-        controller.__class__ = _BatchController
-        controller._batch_demand = _BatchDemand([r[names.index('controller')] for r in rows])
-        controller._chunk = -1
-        load_rows = [r[names.index('load')] for r in rows]
-        self.drive_index = names.index('drive')
-        self.drive = BatchDrive(self.modules[self.drive_index],
-                                [r[self.drive_index] for r in rows],
-                                [load.reflected_inertia for load in load_rows])
+        return [stack([r[i] for r in rows]) for i in range(len(rows[0]))]
 
     def run(self, sink, record=None, chunk: int = 1000) -> None:
         """Run steps 0..steps of every row; ``sink(BatchTrace)`` gets them a chunk at a time.

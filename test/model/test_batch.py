@@ -9,6 +9,7 @@ depth) and some stick in the slideway friction; the run of each row is checked t
 """
 
 import math
+import types
 
 import numpy as np
 import pytest
@@ -132,17 +133,49 @@ def test_with_the_c_librarys_exp_tanh_and_pow_the_numpy_rows_are_the_single_runs
 def test_the_rows_linear_systems_at_once_are_each_rows_own_bit_for_bit(rows):
     ms = rows[0]
     drive = BatchScheduler(ms).drive
+    own_drives = [m.build_drive() for m in ms]
     for mode in [(i, v) for i in (-1, 0, 1) for v in (-1, 0, 1)]:
         a, b = batch.rows_linear_system(drive.stacked, drive.inertia, mode)
-        for r, (own, inertia) in enumerate(zip(drive.rows, drive.inertia)):
+        for r, (own, inertia) in enumerate(zip(own_drives, drive.inertia)):
             a_own, b_own = own.linear_system(float(inertia), mode)
             assert np.array_equal(a[r], a_own) and np.array_equal(b[r], b_own), (mode, r)
     some = np.array([3, 7, 20])   # a few rows of the batch: those rows' systems
     a, _ = batch.rows_linear_system(batch.restrict(drive.stacked, some, len(ms)),
                                     drive.inertia[some], (1, 0))
-    assert all(np.array_equal(a[n], drive.rows[r].linear_system(float(drive.inertia[r]),
+    assert all(np.array_equal(a[n], own_drives[r].linear_system(float(drive.inertia[r]),
                                                                 (1, 0))[0])
                for n, r in enumerate(some))
+
+
+def same_stacked(a, b, size, seen=None):
+    """Whether two stacked objects hold the same values for every row, attribute by attribute."""
+    seen = set() if seen is None else seen
+    if (id(a), id(b)) in seen:
+        return True
+    seen.add((id(a), id(b)))
+    if isinstance(a, types.MethodType):
+        return a.__func__ is b.__func__ and same_stacked(a.__self__, b.__self__, size, seen)
+    if isinstance(a, (np.ndarray, float, int)) and not isinstance(a, bool):
+        return np.array_equal(np.broadcast_to(a, (size,)), np.broadcast_to(b, (size,)))
+    if isinstance(a, (tuple, list)):
+        return len(a) == len(b) and all(same_stacked(x, y, size, seen) for x, y in zip(a, b))
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(same_stacked(a[k], b[k], size, seen) for k in a)
+    if hasattr(a, '__dict__') and type(a).__module__.startswith('axis_drive_ros'):
+        return type(a) is type(b) and vars(a).keys() == vars(b).keys() and all(
+            same_stacked(v, vars(b)[n], size, seen) for n, v in vars(a).items())
+    return type(a) is type(b) and (callable(a) or a == b)
+
+
+def test_the_modules_built_once_from_stacked_parameters_are_each_sets_build(rows):
+    ms = rows[0]
+    at_once = batch.build_stacked(ms)
+    assert at_once is not None   # the fixture's batch ran on them
+    each = [batch.stack([m.build_modules()[i] for m in ms]) for i in range(len(at_once))]
+    assert all(same_stacked(a, b, len(ms)) for a, b in zip(at_once, each))
+    mutant = [m.with_overrides(['load.slide.mass=321.0']) for m in ms[:1]] + list(ms[1:])
+    each = [batch.stack([m.build_modules()[i] for m in mutant]) for i in range(len(at_once))]
+    assert not all(same_stacked(a, b, len(ms)) for a, b in zip(at_once, each))
 
 
 def test_a_row_does_not_depend_on_the_others_in_its_batch(rows):
