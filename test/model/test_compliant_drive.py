@@ -44,5 +44,8 @@ def test_a_compliant_axis_at_the_current_limit_follows_the_reference(kind):
     # measured 7.6e-10 (axial), 5.9e-10 (torsional) of the peak speed
     assert np.max(np.abs(trace['load.slide_speed'] - ref['load.slide_speed'])) < 1e-6 * peak
     for name, bound in (('drive.speed', 1e-5), ('drive.second_speed', 1e-5),
-                        ('drive.current', 1e-4)):        # measured 3e-8, 6e-8, 3e-7
+                        ('drive.current', 1e-4),          # measured 3e-8, 6e-8, 3e-7
+                        # rad/s^2 of ~1400, N*m of 0.56: measured 3e-5, 7e-5, 3e-8
+                        ('drive.acceleration', 1e-2), ('drive.second_acceleration', 1e-2),
+                        ('drive.load_torque_applied', 1e-5)):
         assert np.max(np.abs(trace[name] - ref[name])) < bound, name
