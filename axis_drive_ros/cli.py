@@ -199,7 +199,6 @@ def cmd_run(args) -> int:
     try:
         from .analysis.analyze import RunDigest
         from .analysis.metrics import following_warning
-        from .analysis.plots import plot_response
         steps = machine.run.steps
         long_run = steps >= 20000 or args.mode != 'pure' and steps >= 2000
         show = args.progress or (args.progress is None and long_run and sys.stderr.isatty())
@@ -223,8 +222,10 @@ def cmd_run(args) -> int:
             metrics['replayed'] = replayed.describe()
         write_run_files(staging, metrics, config)
         copy_program(machine, staging)
-        plot_response(digest.view, os.path.join(staging, 'response.png'),
-                      f'{demand_title(machine)}, {args.mode} mode')
+        if getattr(args, 'plots', True):   # replay --as has no --no-plots
+            from .analysis.plots import plot_response  # matplotlib: ~0.5 s to import
+            plot_response(digest.view, os.path.join(staging, 'response.png'),
+                          f'{demand_title(machine)}, {args.mode} mode')
         output.publish()
     except BaseException as err:
         end_failed_run(err, bag, output, config)
@@ -265,7 +266,6 @@ def cmd_run_machine(args) -> int:
     from . import runner
     from .analysis.analyze import AxesDigest
     from .analysis.metrics import following_warning
-    from .analysis.plots import plot_response
     from .bag.messages import TraceBag
     from .commands.axes import load_axes, simulate_axes_in_mode
     axes = load_axes(args)
@@ -294,9 +294,11 @@ def cmd_run_machine(args) -> int:
                    'mode': args.mode}
         write_run_files(staging, metrics, config)
         copy_program(axes[axes.names[0]], staging)
-        for axis, view in digest.views().items():
-            plot_response(view, os.path.join(staging, f'response_{axis}.png'),
-                          f'{axis}: {demand_title(axes[axis])}, {args.mode} mode')
+        if args.plots:
+            from .analysis.plots import plot_response
+            for axis, view in digest.views().items():
+                plot_response(view, os.path.join(staging, f'response_{axis}.png'),
+                              f'{axis}: {demand_title(axes[axis])}, {args.mode} mode')
         output.publish()
     except BaseException as err:
         end_failed_run(err, bag, output, config)
@@ -561,6 +563,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
                      help='progress bar (default: on for long runs on a terminal)')
     run.add_argument('--quiet', action='store_true', help='do not print the metrics')
+    run.add_argument('--no-plots', dest='plots', action='store_false',
+                     help='write no response*.png (~1 s less for a short run; analyze '
+                          'draws them later from the bag)')
     run.set_defaults(func=cmd_run)
 
     params = sub.add_parser('params', help='list every parameter with unit, value, range, source')

@@ -31,6 +31,41 @@ def test_run_pure_writes_metrics_and_plot(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if 'partial' in p.name]
 
 
+def untimed(metrics):
+    """The metrics but the wall times and real-time factors, at every depth."""
+    if not isinstance(metrics, dict):
+        return metrics
+    return {k: untimed(v) for k, v in metrics.items() if 'wall' not in k and 'real_time' not in k}
+
+
+def test_no_plots_writes_the_same_run_without_its_png(tmp_path):
+    # The same bag bytes and metrics (but the wall times), no response*.png, and
+    # matplotlib not even imported (the second the plot costs a short run).
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    machine = os.path.join(root, 'config', 'xyz.yaml')
+    for args, png in ((['--duration', '0.05'], 'response.png'),
+                      (['--duration', '0.01', '--machine', machine], 'response_x_axis.png')):
+        outs = {plots: tmp_path / f'{png}{plots}' for plots in ('', '--no-plots')}
+        for plots, out in outs.items():
+            assert main(['run', '--mode', 'pure', '--quiet', '--out', str(out), *args,
+                         *filter(None, [plots])]) == 0
+        assert (outs[''] / png).is_file() and not list(outs['--no-plots'].glob('*.png'))
+        assert sorted(os.listdir(outs[''])) == sorted(os.listdir(outs['--no-plots']) + [
+            p.name for p in outs[''].glob('response*.png')])
+        bags = [(out / 'bag' / 'bag_0.mcap').read_bytes() for out in outs.values()]
+        assert bags[0] == bags[1]
+        metrics = [untimed(json.loads((out / 'metrics.json').read_text()))
+                   for out in outs.values()]
+        assert metrics[0] == metrics[1]
+    ask = ('import sys; from axis_drive_ros.cli import main; '
+           f'main(["run", "--mode", "pure", "--quiet", "--no-plots", "--duration", "0.01", '
+           f'"--out", {str(tmp_path / "imports")!r}]); print("matplotlib" in sys.modules)')
+    done = subprocess.run([sys.executable, '-c', ask], capture_output=True, text=True,
+                          timeout=120, cwd=root)
+    assert done.stdout.strip() == 'False', done.stderr
+
+
 def test_existing_output_refused_without_force(tmp_path):
     out = tmp_path / 'run'
     out.mkdir()
