@@ -35,9 +35,11 @@ def axis_sim(*args, cwd=None, env=None, umask=None, timeout=180):
                           preexec_fn=None if umask is None else lambda: os.umask(umask))
 
 
-def pure_run(out, *args, **kwargs):
+def pure_run(out, *args, plots=False, **kwargs):
+    # Without response.png unless asked (a second of each run's CPU): what these tests
+    # check is which files a run may replace, the same with or without it.
     return axis_sim('run', '--mode', 'pure', '--duration', '0.05', '--quiet', '--out',
-                    str(out), *args, **kwargs)
+                    str(out), *args, *([] if plots else ['--no-plots']), **kwargs)
 
 
 def snapshot(root: Path) -> dict:
@@ -50,7 +52,7 @@ def snapshot(root: Path) -> dict:
 def first_output(tmp_path_factory) -> Path:
     """A real output of ``axis-sim run``, made once."""
     out = tmp_path_factory.mktemp('first') / 'out'
-    r = pure_run(out)
+    r = pure_run(out, plots=True)   # with its plot, as a user's output has it
     assert r.returncode == 0, r.stderr
     return out
 

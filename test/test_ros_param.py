@@ -23,8 +23,8 @@ def axis_sim(*args, timeout=180):
 
 def run(tmp_path, name, mode, *extra):
     out = tmp_path / name
-    p = axis_sim('run', '--mode', mode, '--duration', '0.05', '--quiet', '--out', str(out),
-                 *extra)
+    p = axis_sim('run', '--mode', mode, '--duration', '0.05', '--quiet', '--no-plots',
+                 '--out', str(out), *extra)
     assert p.returncode == 0, p.stderr
     return out
 

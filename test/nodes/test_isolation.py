@@ -23,7 +23,7 @@ never taken by a node, so another run's cannot reach this one's bits)."""
 
 def start(out, overrides, namespace, domain):
     args = [sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration', '0.3', '--quiet',
-            '--out', str(out), '--namespace', namespace]
+            '--no-plots', '--out', str(out), '--namespace', namespace]
     for o in overrides:
         args += ['--set', o]
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
