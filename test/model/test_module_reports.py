@@ -72,3 +72,13 @@ def test_a_component_that_is_not_tunable_cannot_change_during_a_run(modules, whi
     with pytest.raises(ValueError) as caught:
         module.retune(component, None)
     assert str(caught.value) == f'{module.NAME}.{component} cannot change during a run'
+
+
+def test_the_drives_preamplifier_retunes_and_its_outputs_report_the_new_gains():
+    from axis_drive_ros.model.preamplifier import PreamplifierParams
+    drive = Machine.default().build_drive()
+    new = PreamplifierParams(gain=2.0, t1=3e-3, t2=40.0, t3=500.0)
+    drive.retune('preamplifier', new)
+    y = drive.output(0, drive.initial_state())
+    assert [y[drive.output_index(n)] for n in ('preamp_gain', 'preamp_t1', 'preamp_t2',
+                                               'preamp_t3')] == [2.0, 3e-3, 40.0, 500.0]
