@@ -666,9 +666,9 @@ def build_stacked(machines) -> list | None:
     modules are built.
     """
     first = machines[0]
-    values = {section: {comp: stack([m.values[section][comp] for m in machines])
-                        for comp in comps} for section, comps in first.values.items()}
-    try:
+    try:   # sets of other structures too: the per-set path names what differs
+        values = {section: {comp: stack([m.values[section][comp] for m in machines])
+                            for comp in comps} for section, comps in first.values.items()}
         with np.errstate(all='raise'):
             modules = Machine(values).build_modules()
     except (TypeError, ValueError, ArithmeticError):
@@ -714,7 +714,8 @@ class BatchScheduler:
         The sets, each a whole machine; they must share :func:`structure_key` and be
         rigid and without a cutting force (else :class:`BatchError`).
     built : sequence of tuple of Module, optional
-        Each machine's ``build_modules()``, if built already.
+        Each machine's ``build_modules()``, if built already: stacked where the
+        machines' stacked parameters do not build (:func:`build_stacked`).
     """
 
     ENGINES = ('compiled', 'numpy')
@@ -731,8 +732,9 @@ class BatchScheduler:
                              'separately (structure_key)')
         run = machines[0].run
         self.dt, self.steps, self.size = run.exchange_period, run.steps, len(machines)
-        self.modules = (build_stacked(machines) if built is None else None) or \
-            self._stacked_rows(machines, built)
+        # ``built`` (each set's modules, the same by contract): only where the sets' stacked
+        # parameters do not build.
+        self.modules = build_stacked(machines) or self._stacked_rows(machines, built)
         self.plan = resolve_wiring(self.modules)
         self.names = names = [m.NAME for m in self.modules]
         controller = self.modules[names.index('controller')]
