@@ -131,6 +131,11 @@ def test_past_the_first_chunk_the_demand_is_the_plans_and_a_rapid_moves_at_its_s
     velocity = trace['interpolator.velocity']
     assert max(velocity) == pytest.approx(0.01, rel=1e-12)
     assert trace['controller.demand_velocity'][1100] == pytest.approx(0.01, rel=1e-12)
+    # the following error, in metres: the velocity lag v / K_v (0.35 mm at 10 mm/s), the
+    # demand less the slide's position to within the screw's and encoder's 1 um
+    lag = trace['controller.demand_position'][1100] - trace['load.slide_position'][1100]
+    assert 3e-4 < trace['controller.following_error'][1100] < 4e-4
+    assert trace['controller.following_error'][1100] == pytest.approx(lag, abs=1e-6)
     plan = Interpolator(parse(text), {'x': AxisLimits()}, 1e-3, 0.01)
     demand = plan.sample(steps + 1)
     for name in ('position', 'velocity', 'acceleration'):
