@@ -66,6 +66,7 @@ from .machine import Machine
 from .modules import ControllerModule, DriveModule, Module
 from .params import Params
 from .scheduler import Trace, gather, resolve_wiring
+from .system import SPECS
 
 
 class BatchError(ValueError):
@@ -306,18 +307,23 @@ def stack(objects: list, memo: dict | None = None):
 
 def restrict(stacked, rows: np.ndarray, size: int, memo: dict | None = None):
     """``stacked`` for the rows ``rows`` only: every per-row array (length ``size``) indexed."""
+    return map_arrays(stacked, lambda a: a[rows] if a.shape == (size,) else a, memo)
+
+
+def map_arrays(stacked, function, memo: dict | None = None):
+    """``stacked`` with each of its arrays (attributes, tuples, bound methods) ``function``'s."""
     memo = {} if memo is None else memo
     if isinstance(stacked, np.ndarray):
-        return stacked[rows] if stacked.shape == (size,) else stacked
+        return function(stacked)
     if isinstance(stacked, (tuple, list)):
-        return type(stacked)(restrict(v, rows, size, memo) for v in stacked)
+        return type(stacked)(map_arrays(v, function, memo) for v in stacked)
     if isinstance(stacked, types.MethodType):
-        return getattr(restrict(stacked.__self__, rows, size, memo), stacked.__func__.__name__)
+        return getattr(map_arrays(stacked.__self__, function, memo), stacked.__func__.__name__)
     if not _ours(type(stacked)) or not hasattr(stacked, '__dict__'):
         return stacked
     if id(stacked) not in memo:
         out = memo[id(stacked)] = object.__new__(type(stacked))
-        out.__dict__.update({n: restrict(v, rows, size, memo) for n, v in vars(stacked).items()})
+        out.__dict__.update({n: map_arrays(v, function, memo) for n, v in vars(stacked).items()})
     return memo[id(stacked)]
 
 
@@ -655,27 +661,72 @@ def _same(value, initial, size: int) -> bool:
         return False
 
 
-def build_stacked(machines) -> list | None:
-    """The machines' modules built once, by the model, from their parameters stacked.
+class _CorrectlyRounded(np.ndarray):
+    """A parameter's values over the sets, refusing an operation numpy rounds otherwise.
+
+    numpy's ``+ - * /``, ``sqrt``, comparisons and selection are correctly rounded, the
+    bits of the scalar code's; its ``power``, ``exp``, ``log``, ``tanh``, ``sin`` ... are
+    SIMD routines that round some arguments to the neighbouring double, not C's (a
+    constructor's ``d ** 3``).  Those raise TypeError: that module is built per set.
+    """
+
+    EXACT = frozenset({np.add, np.subtract, np.multiply, np.true_divide, np.sqrt,
+                       np.negative, np.positive, np.absolute, np.less, np.less_equal,
+                       np.greater, np.greater_equal, np.equal, np.not_equal,
+                       np.logical_and, np.logical_or, np.logical_not})
+    FUNCTIONS = frozenset({np.where, np.broadcast_to, np.shape, np.ndim})
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        if ufunc not in self.EXACT or method != '__call__' or kwargs:
+            raise TypeError(f'{ufunc.__name__}.{method} on a parameter over the sets')
+        return _guarded(ufunc(*map(_unguarded, inputs)))
+
+    def __array_function__(self, func, types, args, kwargs):
+        if func not in self.FUNCTIONS:
+            raise TypeError(f'{func.__name__} on a parameter over the sets')
+        return _guarded(func(*map(_unguarded, args), **kwargs))
+
+
+def _guarded(value):
+    return value.view(_CorrectlyRounded) if isinstance(value, np.ndarray) else value
+
+
+def _unguarded(value):
+    return value.view(np.ndarray) if isinstance(value, np.ndarray) else value
+
+
+def build_stacked(machines, built=None) -> list | None:
+    """The machines' modules built by the model, each once from the parameters stacked.
 
     Every component's parameters become one :class:`Params` whose differing values are
     arrays over the sets (:func:`stack`), and ``Machine.build`` builds each module from
     them: each derived value is the constructors' own operation on the rows' values, the
-    bits of each set's own build.  None where a constructor does not take arrays (a
-    branch on a value that differs, a ``math`` call) or a set is refused: then each set's
-    modules are built.
+    bits of each set's own build, as long as it is correctly rounded
+    (:class:`_CorrectlyRounded`).  A module whose constructors do not take arrays (a
+    branch on a value that differs, a ``math`` call, a power) is each set's build
+    (``built``'s if given), stacked.  None if a set is refused: then each set's modules
+    are built.
     """
     first = machines[0]
     try:   # sets of other structures too: the per-set path names what differs
-        values = {section: {comp: stack([m.values[section][comp] for m in machines])
+        values = {section: {comp: map_arrays(stack([m.values[section][comp]
+                                                    for m in machines]), _guarded)
                             for comp in comps} for section, comps in first.values.items()}
-        with np.errstate(all='raise'):
-            modules = Machine(values).build_modules()
-    except (TypeError, ValueError, ArithmeticError):
+        at_once, made = Machine(values), {}
+    except ValueError:
         return None
+    modules = []
+    for index, name in enumerate(SPECS):
+        try:
+            with np.errstate(all='raise'):
+                module = stack([map_arrays(at_once.build(name), _unguarded)])
+        except (TypeError, ValueError, ArithmeticError):
+            module = stack([own[index] for own in built] if built is not None else
+                           [m.build(name, made) for m in machines])
+        modules.append(module)
     if refusal(first, modules):
         return None   # each set's, to name the refusal
-    return [stack([m]) for m in modules]
+    return modules
 
 
 # The scheduler -------------------------------------------------------------------------
@@ -734,7 +785,7 @@ class BatchScheduler:
         self.dt, self.steps, self.size = run.exchange_period, run.steps, len(machines)
         # ``built`` (each set's modules, the same by contract): only where the sets' stacked
         # parameters do not build.
-        self.modules = build_stacked(machines) or self._stacked_rows(machines, built)
+        self.modules = build_stacked(machines, built) or self._stacked_rows(machines, built)
         self.plan = resolve_wiring(self.modules)
         self.names = names = [m.NAME for m in self.modules]
         controller = self.modules[names.index('controller')]

@@ -234,3 +234,25 @@ def test_a_vertical_axis_whose_weight_varies_batches_row_by_row():
             np.testing.assert_allclose(row[name], values, rtol=1e-12, atol=1e-12 * scale,
                                        err_msg=name)
     assert np.ptp(batched[0]['torque_weight']) == 0 < batched[0]['torque_weight'][0]
+
+
+@pytest.mark.skipif(kernel.compiler() is None, reason='no C compiler: the numpy engine runs')
+def test_a_parameter_a_constructor_raises_to_a_power_gives_each_rows_own_bits():
+    # numpy's power (and exp, log, tanh) on the sets' values is not C's pow: the bearings'
+    # ``pitch_diameter ** 3`` on them gave some rows a neighbouring double (ed224be).
+    rng = np.random.default_rng(11)
+    sets = [[f'load.bearings.pitch_diameter={rng.uniform(20, 80)!r}',
+             f'load.ballscrew.lead={rng.uniform(0.005, 0.02)!r}',
+             f'drive.encoder.counts_per_rev={rng.integers(1000, 8000)}',
+             f'controller.demand.peak_velocity={rng.uniform(0.05, 0.25)!r}'] for _ in range(16)]
+    ms = machines(sets, ['run.duration=0.1'])
+    modules = batch.build_stacked(ms)
+    own = np.array([m.build('load').bearings.m0_coeff for m in ms])
+    assert np.array_equal(modules[2].bearings.m0_coeff, own)
+    kinds = set()
+    batch.map_arrays(modules, lambda a: kinds.add(type(a)) or a)
+    assert kinds == {np.ndarray}   # the guard does not stay in the modules run
+    batched, _ = run_batch(ms)
+    for r, m in enumerate(ms):
+        for name, values in signals(simulate(m)).items():
+            np.testing.assert_array_equal(batched[r][name], values, err_msg=f'set {r}: {name}')
