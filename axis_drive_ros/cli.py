@@ -235,9 +235,8 @@ def cmd_run(args) -> int:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)
     if not args.quiet:
         print_metrics((key, metrics.get(key)) for key in SUMMARY + RUN_TIMING)
-        program = ',program.nc' if machine['interpolator.program'].file else ''
-        print(f'written: {os.path.abspath(args.out)}/'
-              f'{{metrics.json,response.png,config.yaml{program},bag/}}')
+        print_written(args.out, getattr(args, 'plots', True) and 'response.png',
+                      bool(machine['interpolator.program'].file))
     return 0
 
 
@@ -311,10 +310,15 @@ def cmd_run_machine(args) -> int:
         timing = next(iter(metrics['axes'].values()))   # one clock: the same for every axis
         print_metrics([*((f'{axis}.{key}', m.get(key)) for axis, m in metrics['axes'].items()
                          for key in SUMMARY), *((key, timing.get(key)) for key in RUN_TIMING)])
-        program = ',program.nc' if args.program else ''
-        print(f'written: {os.path.abspath(args.out)}/'
-              f'{{metrics.json,response_<axis>.png,config.yaml{program},bag/}}')
+        print_written(args.out, args.plots and 'response_<axis>.png', bool(args.program))
     return 0
+
+
+def print_written(out: str, plot: str | bool, program: bool) -> None:
+    """The ``written:`` line of a run: its files, the plot (``plot``, a name) if it wrote one."""
+    names = ['metrics.json', *([plot] if plot else []), 'config.yaml',
+             *(['program.nc'] if program else []), 'bag/']
+    print(f'written: {os.path.abspath(out)}/{{{",".join(names)}}}')
 
 
 def timed_run(run, steps: int, dt: float, show: bool, bag, sink) -> tuple[float | None, float]:

@@ -66,6 +66,23 @@ def test_no_plots_writes_the_same_run_without_its_png(tmp_path):
     assert done.stdout.strip() == 'False', done.stderr
 
 
+def test_written_line_lists_what_was_written(tmp_path, capsys):
+    # "written: DIR/{...}" names the run's files as they are on disk: no plot with
+    # --no-plots (one axis and a machine).
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    machine = os.path.join(root, 'config', 'xyz.yaml')
+    for name, args in (('one', []), ('machine', ['--machine', machine])):
+        out = tmp_path / name
+        assert main(['run', '--mode', 'pure', '--no-plots', '--duration', '0.01',
+                     '--out', str(out), *args]) == 0
+        line = capsys.readouterr().out.strip().splitlines()[-1]
+        assert line.startswith(f'written: {out}/{{') and line.endswith('}')
+        listed = line[len(f'written: {out}/{{'):-1].split(',')
+        assert sorted(listed) == sorted(p.name + '/' * p.is_dir() for p in out.iterdir()
+                                        if not p.name.startswith('.'))
+
+
 def test_existing_output_refused_without_force(tmp_path):
     out = tmp_path / 'run'
     out.mkdir()
