@@ -315,7 +315,8 @@ def bag_axis(path: str, axis: str | None) -> str | None:
     Raises
     ------
     AnalysisError
-        A machine's bag without ``--axis``: one line naming its axes.
+        A machine's bag without ``--axis``: one line naming its axes; with ``--axis``, an
+        unreadable bag: why, as :func:`read_bag` says it.
     ParameterError
         ``--axis`` naming no axis of the bag: one line naming the allowed ones.
     """
@@ -325,6 +326,8 @@ def bag_axis(path: str, axis: str | None) -> str | None:
         raise AnalysisError(f'{path}: the bag of a machine of several axes ({", ".join(axes)})'
                             '; choose one: --axis NAME')
     allowed = axes or bag_namespaces(path)
+    if axis is not None and not allowed:
+        read_bag(path)   # an unreadable bag: its own error, not the --axis value's
     if axis is not None and axis not in allowed:
         raise ParameterError('--axis', axis, f'not an axis of {path} (its axes: '
                              f'{", ".join(allowed)})')
