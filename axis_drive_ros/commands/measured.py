@@ -62,13 +62,26 @@ def _write_json(data: dict):
     return write
 
 
+def compared_axes(args) -> tuple[str | None, str | None]:
+    """``--axis`` for SIM and for MEASURED: for each that is a machine's bag.
+
+    The other, one axis's bag or a CSV, is taken as that axis's (its own axis is not
+    checked).  If neither is a machine's, SIM's bag checks the name (its own axis only).
+    """
+    from ..analysis.analyze import bag_axes
+    machines = [bool(args.axis) and bool(bag_axes(path)) for path in (args.sim, args.measured)]
+    if not any(machines):
+        return args.axis, None
+    return tuple(args.axis if machine else None for machine in machines)
+
+
 def cmd_compare(args) -> int:
     from ..analysis import compare as cmp
     from ..analysis.analyze import bag_axes
     from ..output import write_files
-    measured_axis = args.axis if bag_axes(args.measured) else None
+    sim_axis, measured_axis = compared_axes(args)
     try:
-        sim = cmp.read_bag_series(args.sim, args.axis)
+        sim = cmp.read_bag_series(args.sim, sim_axis)
         measured = cmp.read_series(args.measured, measured_axis)
         result = cmp.compare(sim, measured)
     except cmp.CompareError as err:

@@ -92,6 +92,55 @@ def test_the_other_axis_is_not_compared_as_the_same(machine_run, tmp_path):
         same['signals']['current_a']['rms_error'], 1e-15)
 
 
+@pytest.fixture(scope='module')
+def y_alone(machine_run, tmp_path_factory):
+    """A one-axis run of the machine's Y (its config.yaml's Y machine, alone)."""
+    axes, _ = machine_run
+    root = tmp_path_factory.mktemp('y_alone')
+    (root / 'y.yaml').write_text(axes['y_axis'].to_yaml(), encoding='utf-8')
+    assert cli.main(['run', '--mode', 'pure', '--config', str(root / 'y.yaml'),
+                     '--no-plots', '--out', str(root / 'run'), '--quiet']) == 0
+    return root / 'run'
+
+
+@pytest.mark.parametrize('order', ['one axis first', 'machine first'])
+def test_one_axis_run_compared_with_its_axis_of_a_machine_bag(machine_run, y_alone, order,
+                                                               tmp_path):
+    # --axis applies to whichever is a machine's bag; the one axis's run is that axis's.
+    # Y alone is Y of the machine (zero error); against X it is not.
+    _, run = machine_run
+    pair = [str(y_alone), str(run)] if order == 'one axis first' else [str(run), str(y_alone)]
+    errors = {}
+    for axis in AXES:
+        out = tmp_path / axis
+        assert cli.main(['compare', *pair, '--axis', axis, '--out', str(out), '--json']) == 0
+        result = json.loads((out / f'compare_{axis}.json').read_text())
+        assert result['axis'] == axis
+        errors[axis] = result['signals']['current_a']
+    assert errors['y_axis']['rms_error'] <= 1e-12 * errors['y_axis']['rms_sim']
+    assert errors['x_axis']['rms_error'] > 1e-3 * errors['x_axis']['rms_sim']
+
+
+@pytest.mark.parametrize('command', [['identify', 'BAD', '--axis', 'x_axis'],
+                                     ['compare', 'BAD', 'RUN', '--axis', 'x_axis'],
+                                     ['compare', 'RUN', 'BAD', '--axis', 'x_axis']])
+@pytest.mark.parametrize('bad, says', [
+    ('missing', ('no such bag or run directory', 'no bag here (no bag_0.mcap)')),
+    ('garbage.mcap', ('not an MCAP file',))])
+def test_an_unreadable_bag_with_axis_says_why_not_the_axis(machine_run, capsys, tmp_path,
+                                                            command, bad, says):
+    # It blamed --axis ("not an axis of BAD (its axes: )"); the reading's error is the one.
+    _, run = machine_run
+    path = tmp_path / bad
+    if bad.endswith('.mcap'):
+        path.write_bytes(b'not an mcap file')
+    argv = [{'BAD': str(path), 'RUN': str(run)}.get(a, a) for a in command]
+    assert cli.main(argv + ['--out', str(tmp_path / 'o')]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and any(s in err for s in says) and '--axis' not in err, err
+    assert not (tmp_path / 'o').exists()
+
+
 @pytest.mark.parametrize('command', [['identify', 'RUN'], ['compare', 'RUN', 'RUN']])
 @pytest.mark.parametrize('axis, says', [(None, 'x_axis, y_axis'),
                                         ('z_axis', "--axis = 'z_axis'")])
