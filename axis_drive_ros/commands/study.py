@@ -130,9 +130,13 @@ def run_study(engine, base, sets, table, bar) -> float:
 
 
 def engine_rows(engine, base, sets, table, bar) -> float:
-    """:func:`run_study`; a Dask cluster's failure is a RunError (one line, exit 1)."""
+    """:func:`run_study`; a Dask cluster's failure, a local process's end, a RunError (one line)."""
     if engine.name == 'local':
-        return run_study(engine, base, sets, table, bar)
+        from ..model.batch import ProcessEnded
+        try:
+            return run_study(engine, base, sets, table, bar)
+        except ProcessEnded as err:
+            raise RunError(f'{engine.name}: {err}') from None
     try:
         return run_study(engine, base, sets, table, bar)
     except (KeyboardInterrupt, SystemExit):

@@ -55,6 +55,7 @@ import os
 import pickle
 import signal
 import textwrap
+import time
 import types
 from dataclasses import dataclass
 
@@ -929,6 +930,15 @@ def cores() -> int:
         os.cpu_count() or 1
 
 
+class ProcessEnded(RuntimeError):
+    """A forked process of :func:`in_processes` ended without its result (killed)."""
+
+    def __init__(self, pid: int, status: int):
+        how = (f'killed by signal {os.WTERMSIG(status)}' if os.WIFSIGNALED(status)
+               else f'exit status {os.waitstatus_to_exitcode(status)}')
+        super().__init__(f'a batch process (pid {pid}) ended without a result ({how})')
+
+
 def in_processes(function, parts) -> list:
     """``[function(part) for part in parts]``, each part but the first in a forked process.
 
@@ -945,31 +955,54 @@ def in_processes(function, parts) -> list:
             read, write = os.pipe()
             pid = os.fork()
             if pid == 0:   # the child: its part, its result into the pipe, no cleanup
-                os.close(read)
-                _child(function, part, write)
+                try:
+                    os.close(read)
+                    _child(function, part, write)
+                finally:
+                    os._exit(1)   # never the parent's code below, whatever happened
             os.close(write)
-            children.append((pid, read))
+            children.append((pid, os.fdopen(read, 'rb')))
         results = [function(parts[0])]
         while children:
-            pid, read = children[0]
-            with os.fdopen(read, 'rb') as pipe:
+            pid, pipe = children[0]
+            with pipe:
                 data = pipe.read()
             children.pop(0)
-            os.waitpid(pid, 0)
-            done, value = pickle.loads(data) if data else (False, RuntimeError(
-                'a batch process ended without a result'))
+            status = os.waitpid(pid, 0)[1]
+            done, value = pickle.loads(data) if data else (False, ProcessEnded(pid, status))
             if not done:
                 raise value
             results.append(value)
         return results
     finally:
-        for pid, read in children:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            os.close(read)
+        for pid, _ in children:   # asked to end first: their own cleanup runs (a kernel's)
+            os.kill(pid, signal.SIGTERM)
+        deadline = time.monotonic() + ENDING_S
+        for pid, pipe in children:   # the pipe's close is idempotent: read or not
+            _ended(pid, deadline)
+            pipe.close()
+
+
+ENDING_S = 5.0
+"""How long a process :func:`in_processes` ends has to clean up before it is killed."""
+
+
+def _ended(pid: int, deadline: float) -> None:
+    """Wait for process ``pid`` until ``deadline`` (``time.monotonic``), then kill it."""
+    while time.monotonic() < deadline:
+        if os.waitpid(pid, os.WNOHANG)[0]:
+            return
+        time.sleep(0.01)
+    os.kill(pid, signal.SIGKILL)
+    os.waitpid(pid, 0)
+
+
+def _terminated(*_):
+    raise SystemExit(128 + signal.SIGTERM)
 
 
 def _child(function, part, write: int):
+    signal.signal(signal.SIGTERM, _terminated)   # unwinds: temporary directories removed
     code = 0
     try:
         payload = pickle.dumps((True, function(part)))

@@ -5,13 +5,21 @@
 Independent truth: the same study in one process; each set's row from the pure scheduler.
 """
 
+import contextlib
+import functools
 import os
+import signal
+import subprocess
+import tempfile
+import time
 
 import pytest
 
 from axis_drive_ros.analysis import study
+from axis_drive_ros.commands.common import RunError
+from axis_drive_ros.commands.study import engine_rows
 from axis_drive_ros.model import kernel
-from axis_drive_ros.model.batch import in_processes
+from axis_drive_ros.model.batch import ProcessEnded, in_processes
 from axis_drive_ros.model.machine import Machine
 
 
@@ -45,3 +53,88 @@ def test_a_child_process_s_failure_is_raised_and_the_child_ended():
     assert child != os.getpid()
     with pytest.raises(ChildProcessError):
         os.waitpid(child, os.WNOHANG)   # reaped: not left a zombie
+
+
+def _running(child: int) -> bool:
+    try:
+        return os.waitpid(child, os.WNOHANG) == (0, 0)
+    except ChildProcessError:   # ended and reaped
+        return False
+
+
+class _Interrupted(BaseException):
+    """What the test's alarm raises in the parent, as Ctrl-C's KeyboardInterrupt does."""
+
+
+@contextlib.contextmanager
+def interrupted_after(seconds: float):
+    """``_Interrupted`` raised here after ``seconds`` (as Ctrl-C raises KeyboardInterrupt)."""
+    def interrupt(*_):
+        raise _Interrupted
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        with pytest.raises(_Interrupted):
+            yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.fixture
+def forked(monkeypatch):
+    """The pids of the processes forked; any still running at the end killed."""
+    pids = []
+    fork = os.fork
+
+    def recorded_fork():
+        pid = fork()
+        if pid:
+            pids.append(pid)
+        return pid
+    monkeypatch.setattr(os, 'fork', recorded_fork)
+    yield pids
+    for pid in filter(_running, pids):
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+
+
+def test_an_interruption_while_waiting_for_a_child_ends_every_child_and_is_raised(forked):
+    with interrupted_after(0.5):   # here: 0.05 s, then waiting on the children
+        in_processes(time.sleep, [0.05, 30, 30])
+    assert len(forked) == 2 and not any(map(_running, forked))
+
+
+def _compiles_in(directory, part):
+    """As kernel.compiled: a temporary directory, a compiler (here ``sleep``) run in it."""
+    with tempfile.TemporaryDirectory(prefix='axis-sim-kernel-', dir=directory):
+        subprocess.run(['sleep', str(part)], check=False)
+
+
+def test_an_interruption_while_the_children_compile_leaves_no_temporary_files(tmp_path, forked):
+    with interrupted_after(1.0):
+        in_processes(functools.partial(_compiles_in, tmp_path), [0.1, 30, 30])
+    assert len(forked) == 2 and not any(map(_running, forked))
+    assert list(tmp_path.iterdir()) == []
+
+
+def _killed_in_a_child(part):
+    if part == 'child':
+        os.kill(os.getpid(), signal.SIGKILL)
+    return part
+
+
+def test_a_killed_child_is_one_line_of_the_study_command(forked):
+    with pytest.raises(ProcessEnded, match=r'\(pid \d+\) ended without a result '
+                                           r'\(killed by signal 9\)') as err:
+        in_processes(_killed_in_a_child, ['here', 'child'])
+    assert not any(map(_running, forked))
+
+    class Killed:
+        name = 'local'
+
+        def rows(self, base, sets):
+            raise err.value
+    with pytest.raises(RunError) as one:
+        engine_rows(Killed(), None, [], None, None)
+    assert str(one.value) == f'local: {err.value}' and '\n' not in str(one.value)
