@@ -82,3 +82,9 @@ def test_the_drives_preamplifier_retunes_and_its_outputs_report_the_new_gains():
     y = drive.output(0, drive.initial_state())
     assert [y[drive.output_index(n)] for n in ('preamp_gain', 'preamp_t1', 'preamp_t2',
                                                'preamp_t3')] == [2.0, 3e-3, 40.0, 500.0]
+    # and its dynamics are those of a drive built with them
+    built = Machine.default().with_overrides([
+        'drive.preamplifier.gain=2.0', 'drive.preamplifier.t1=3e-3',
+        'drive.preamplifier.t2=40.0', 'drive.preamplifier.t3=500.0']).build_drive()
+    for got, expected in zip(drive.linear_system(1e-3), built.linear_system(1e-3)):
+        assert got.tolist() == expected.tolist()
