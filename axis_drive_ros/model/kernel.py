@@ -29,6 +29,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -236,9 +237,18 @@ COMPILE = ('-O2', '-fPIC', '-shared', '-fno-fast-math', '-ffp-contract=off')
 """IEEE arithmetic as numpy's and Python's: no reassociation, no fused multiply-adds."""
 
 
-def compiler() -> str | None:
-    """The C compiler (``$CC``, else ``cc``) if there is one, else None."""
-    return shutil.which(os.environ.get('CC', 'cc'))
+def compiler() -> list[str] | None:
+    """The C compiler's command (``$CC`` split as a shell does, else ``cc``), None without one.
+
+    ``CC='ccache gcc'`` or ``CC='gcc -O0'``: the program found on the path, its arguments
+    kept (the kernel's own flags follow them); an empty ``CC`` is ``cc``.
+    """
+    try:
+        words = shlex.split(os.environ.get('CC') or 'cc')
+    except ValueError:   # an unclosed quote: no command
+        return None
+    program = shutil.which(words[0]) if words else None
+    return [program, *words[1:]] if program else None
 
 
 @functools.cache
@@ -246,19 +256,24 @@ def compiled(text: str, name: str = 'steps'):
     """The function of ``text`` (from :func:`source`), compiled (once per text a process).
 
     Compiled in a temporary directory of its own, removed once the library is loaded.
+    TraceError (the numpy engine runs) if it does not compile or load: a compiler that
+    writes no library (``CC=/bin/true``), a temporary directory mounted ``noexec``.
     """
     cc = compiler()
     if cc is None:
         raise TraceError('no C compiler (cc, or $CC)')
-    with tempfile.TemporaryDirectory(prefix='axis-sim-kernel-') as work:
-        c_file, library = os.path.join(work, 'step.c'), os.path.join(work, 'step.so')
-        with open(c_file, 'w', encoding='utf-8') as f:
-            f.write(text)
-        done = subprocess.run([cc, *COMPILE, '-o', library, c_file, '-lm'],
-                              capture_output=True, text=True, check=False)
-        if done.returncode:
-            raise TraceError(f'{cc}: {done.stderr.strip().splitlines()[:1]}')
-        function = getattr(ctypes.CDLL(library), name)
+    try:
+        with tempfile.TemporaryDirectory(prefix='axis-sim-kernel-') as work:
+            c_file, library = os.path.join(work, 'step.c'), os.path.join(work, 'step.so')
+            with open(c_file, 'w', encoding='utf-8') as f:
+                f.write(text)
+            done = subprocess.run([*cc, *COMPILE, '-o', library, c_file, '-lm'],
+                                  capture_output=True, text=True, check=False)
+            if done.returncode:
+                raise TraceError(f'{cc[0]}: {done.stderr.strip().splitlines()[:1]}')
+            function = getattr(ctypes.CDLL(library), name)
+    except OSError as err:
+        raise TraceError(f'{cc[0]}: the kernel does not load: {err}') from None
     function.restype = ctypes.c_long
     function.argtypes = [ctypes.c_long] * 5 + [ctypes.c_void_p] * 7 + [ctypes.c_long]
     return function

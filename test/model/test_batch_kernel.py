@@ -69,3 +69,37 @@ def test_without_a_c_compiler_the_numpy_engine_runs_the_rows(machines, monkeypat
     numpy_rows, _ = run_batch(machines, record=RECORD, engine='numpy')
     for a, b in zip(rows, numpy_rows):
         np.testing.assert_array_equal(a['current'], b['current'])
+
+
+@pytest.fixture
+def fresh_kernels():
+    kernel.compiled.cache_clear()   # each $CC below compiles its own
+    yield
+    kernel.compiled.cache_clear()
+
+
+@COMPILER
+def test_cc_with_arguments_compiles_and_a_cc_that_writes_no_library_runs_numpy(
+        machines, monkeypatch, fresh_kernels):
+    cc = kernel.compiler()[0]
+    for value, command in (('', [cc]), (f'{cc} -O0', [cc, '-O0']),
+                           (f'"{cc}" -O1 -g0', [cc, '-O1', '-g0'])):
+        monkeypatch.setenv('CC', value)
+        assert kernel.compiler() == command
+        kernel.compiled.cache_clear()
+        scheduler = BatchScheduler(machines)
+        assert scheduler.compiled_step(scheduler._recorded(RECORD)) is not None, value
+    monkeypatch.setenv('CC', '/bin/true')   # exits 0, no step.so: ctypes cannot load it
+    kernel.compiled.cache_clear()
+    scheduler = BatchScheduler(machines)
+    assert scheduler.compiled_step(scheduler._recorded(RECORD)) is None
+    numpy_rows, _ = run_batch(machines, record=RECORD)
+    monkeypatch.setenv('CC', "'unclosed")
+    assert kernel.compiler() is None
+    monkeypatch.delenv('CC')
+    kernel.compiled.cache_clear()
+    compiled_rows, _ = run_batch(machines, record=RECORD)
+    for numpy_row, compiled_row in zip(numpy_rows, compiled_rows):
+        assert numpy_row.keys() == compiled_row.keys()
+        for name, values in compiled_row.items():
+            np.testing.assert_allclose(numpy_row[name], values, rtol=1e-12, atol=1e-12)
