@@ -147,6 +147,18 @@ def engine_rows(engine, base, sets, table, bar) -> float:
                        f'{reason[0] if reason else "failed"}') from None
 
 
+def step_engine(engine) -> str | None:
+    """The batch step's engine on this machine; None on a Dask cluster (its workers').
+
+    ``compiled``: rows bit for bit with their single runs; ``numpy`` (no usable C
+    compiler): rows to ~1e-15.
+    """
+    if engine.name != 'local':
+        return None
+    from ..model import kernel
+    return kernel.engine()
+
+
 def write_plots(table, keys, staging: str, title: str) -> list[str]:
     from ..analysis.study_plots import plot_against, plot_tuning_map
     names = []
@@ -191,6 +203,7 @@ def cmd_study(args) -> int:
                    'sets_file': os.path.abspath(args.sets) if args.sets else None,
                    'config': os.path.abspath(args.config) if args.config else None,
                    'set': list(args.set or []), 'engine': engine.name,
+                   'step_engine': step_engine(engine),
                    'sets_run_alone': len(alone),
                    'wall_time_s': wall, 'simulated_time_s': simulated,
                    'aggregate_real_time_factor': simulated / wall if wall > 0 else None}

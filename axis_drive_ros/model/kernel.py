@@ -277,3 +277,18 @@ def compiled(text: str, name: str = 'steps'):
     function.restype = ctypes.c_long
     function.argtypes = [ctypes.c_long] * 5 + [ctypes.c_void_p] * 7 + [ctypes.c_long]
     return function
+
+
+PROBE = 'long steps(long a, long b, long c, long d, long e, void *p0, void *p1, void *p2, ' \
+    'void *p3, void *p4, void *p5, void *p6, long f) { return a; }\n'
+"""The smallest function of the step's signature: whether a step compiles and loads here."""
+
+
+def engine() -> str:
+    """``'compiled'`` if a step compiles and loads here (:data:`PROBE`), else ``'numpy'``."""
+    if compiler() is None:   # as BatchScheduler.compiled_step: before the cache
+        return 'numpy'
+    try:
+        return 'compiled' if compiled(PROBE)(7, *[0] * 4, *[None] * 7, 0) == 7 else 'numpy'
+    except TraceError:
+        return 'numpy'

@@ -22,6 +22,7 @@ import pytest
 from axis_drive_ros import cli
 from axis_drive_ros.analysis import study
 from axis_drive_ros.analysis.metrics import SIGNALS, BatchMetrics
+from axis_drive_ros.model import kernel
 from axis_drive_ros.model.machine import Machine
 
 TIMING = ('wall_time_s', 'real_time_factor', 'total_wall_time_s', 'mode')
@@ -157,6 +158,8 @@ def test_the_sample_command_writes_its_sets_and_seed(tmp_path):
     assert table.column('load.slide.mass').to_pylist() == [s['load.slide.mass'] for s in expected]
     summary = json.loads((out / 'study.json').read_text())
     assert summary['design'] == 'lhs' and summary['seed'] == 3 and summary['sets'] == 6
+    assert summary['engine'] == 'local'   # the step engine: bit for bit with a C compiler
+    assert summary['step_engine'] == ('numpy' if kernel.compiler() is None else 'compiled')
     assert (out / 'tuning_map.png').read_bytes()[:8] == PNG
     assert (out / 'vs_load.slide.mass.png').read_bytes()[:8] == PNG
     marker = json.loads((out / '.axis-sim-output').read_text())

@@ -65,6 +65,7 @@ def test_without_a_c_compiler_the_numpy_engine_runs_the_rows(machines, monkeypat
     monkeypatch.setenv('CC', 'no-such-compiler-axis-sim')
     scheduler = BatchScheduler(machines)
     assert scheduler.compiled_step(scheduler._recorded(RECORD)) is None
+    assert kernel.engine() == 'numpy'   # study.json's step_engine
     rows, _ = run_batch(machines, record=RECORD)
     numpy_rows, _ = run_batch(machines, record=RECORD, engine='numpy')
     for a, b in zip(rows, numpy_rows):
@@ -93,12 +94,14 @@ def test_cc_with_arguments_compiles_and_a_cc_that_writes_no_library_runs_numpy(
     kernel.compiled.cache_clear()
     scheduler = BatchScheduler(machines)
     assert scheduler.compiled_step(scheduler._recorded(RECORD)) is None
+    assert kernel.engine() == 'numpy'   # study.json's step_engine
     numpy_rows, _ = run_batch(machines, record=RECORD)
     monkeypatch.setenv('CC', "'unclosed")
     assert kernel.compiler() is None
     monkeypatch.delenv('CC')
     kernel.compiled.cache_clear()
     compiled_rows, _ = run_batch(machines, record=RECORD)
+    assert kernel.engine() == 'compiled'
     for numpy_row, compiled_row in zip(numpy_rows, compiled_rows):
         assert numpy_row.keys() == compiled_row.keys()
         for name, values in compiled_row.items():
