@@ -9,7 +9,10 @@ import itertools
 import json
 import os
 import random
+import subprocess
+import sys
 import uuid
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -69,6 +72,17 @@ def processes_in_domain(domain: int) -> list[int]:
         if needle in env and marker in env and not zombie:
             found.append(int(pid))
     return found
+
+
+def python_under_c_locale(code: str, *argv: str) -> tuple[int, str, str]:
+    """``python -c CODE ARGV`` of this source tree under the C locale (no UTF-8 mode nor
+    coercion, so open() without an encoding would decode ASCII): (status, stdout, stderr)."""
+    root = str(Path(__file__).parents[1])
+    env = {**os.environ, 'LC_ALL': 'C', 'PYTHONUTF8': '0', 'PYTHONCOERCECLOCALE': '0',
+           'PYTHONPATH': root}
+    done = subprocess.run([sys.executable, '-c', code, *argv], env=env, cwd=root,
+                          capture_output=True, text=True, timeout=60)
+    return done.returncode, done.stdout, done.stderr
 
 
 def recorded_steps(parent, out: str = 'run') -> int:

@@ -4,12 +4,9 @@
 run's step checks (mutation pass on machine.py: what test_bad_config's subprocess runs and
 test_machine_parts leave open)."""
 
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
+from conftest import python_under_c_locale
 
 from axis_drive_ros.model.machine import ConfigError, Machine, RunParams, yaml_scalar
 from axis_drive_ros.model.params import ParameterError
@@ -54,14 +51,9 @@ def test_a_file_is_read_as_utf_8_whatever_the_locale(tmp_path):
     path = tmp_path / 'config.yaml'
     path.write_text('# mass in kg (1 \u00b5m = 1e-6 m)\n'
                     '/**/load:\n  ros__parameters:\n    slide: {mass: 50.0}\n', encoding='utf-8')
-    root = str(Path(__file__).parents[2])
-    env = {**os.environ, 'LC_ALL': 'C', 'PYTHONUTF8': '0', 'PYTHONCOERCECLOCALE': '0',
-           'PYTHONPATH': root}
-    read = subprocess.run(
-        [sys.executable, '-c', 'import sys; from axis_drive_ros.model.machine import Machine; '
-         'print(Machine.load(sys.argv[1])["load.slide"].mass)', str(path)],
-        env=env, cwd=root, capture_output=True, text=True, timeout=60)
-    assert (read.returncode, read.stdout, read.stderr) == (0, '50.0\n', '')
+    assert python_under_c_locale(
+        'import sys; from axis_drive_ros.model.machine import Machine; '
+        'print(Machine.load(sys.argv[1])["load.slide"].mass)', str(path)) == (0, '50.0\n', '')
 
 
 def test_a_nodes_own_parameter_in_its_section_is_skipped_only_where_it_is_declared(tmp_path):

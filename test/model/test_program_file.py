@@ -5,12 +5,9 @@ word, the size bound at its edge, UTF-8 whatever the locale, the machine's axes,
 check_program's refusal (mutation pass on interpolator.py's functions added after its run)."""
 
 import io
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
+from conftest import python_under_c_locale
 
 from axis_drive_ros.model import interpolator
 from axis_drive_ros.model.interpolator import ProgramParams, program_segments, read_program
@@ -78,14 +75,9 @@ def test_a_bad_line_is_refused_naming_the_file_and_the_line(tmp_path):
 def test_a_program_is_read_as_utf_8_whatever_the_locale(tmp_path):
     path = tmp_path / 'part.nc'
     path.write_text('(to 5 mm, within 1 \u00b5m)\nG21 G1 X5 F100\n', encoding='utf-8')
-    root = str(Path(__file__).parents[2])
-    env = {**os.environ, 'LC_ALL': 'C', 'PYTHONUTF8': '0', 'PYTHONCOERCECLOCALE': '0',
-           'PYTHONPATH': root}
-    read = subprocess.run(
-        [sys.executable, '-c', 'import sys; from axis_drive_ros.model.interpolator import '
-         'program_segments; print(len(program_segments(sys.argv[1])))', str(path)],
-        env=env, cwd=root, capture_output=True, text=True, timeout=60)
-    assert (read.returncode, read.stdout, read.stderr) == (0, '1\n', '')
+    assert python_under_c_locale(
+        'import sys; from axis_drive_ros.model.interpolator import program_segments; '
+        'print(len(program_segments(sys.argv[1])))', str(path)) == (0, '1\n', '')
 
 
 def test_the_machines_axes_in_any_order_with_this_axis_are_accepted(tmp_path):
