@@ -11,6 +11,7 @@ import os
 import random
 import subprocess
 import sys
+import threading
 import uuid
 from pathlib import Path
 
@@ -146,6 +147,21 @@ SIDE_OBSERVER = 'side_node'
 def waiting_for_side_node() -> dict:
     """Node parameters for a run whose start barrier also waits for a side node."""
     return {'lockstep_clock': {'observers': ['recorder', SIDE_OBSERVER]}}
+
+
+def run_beside(machine, out: str, target, *args, join_timeout: float = 30):
+    """``runner.run_processes(machine, out)``, its start barrier waiting for a side node,
+    with ``target(*args, stop)`` in a thread beside it: ``stop`` is set and the thread
+    joined when the run ends, however it ends.  The run's trace."""
+    from axis_drive_ros import runner
+    stop = threading.Event()
+    thread = threading.Thread(target=target, args=(*args, stop))
+    thread.start()
+    try:
+        return runner.run_processes(machine, out, extra_params=waiting_for_side_node())
+    finally:
+        stop.set()
+        thread.join(timeout=join_timeout)
 
 
 def join_start_barrier(node, executor, ready, machine, stop) -> bool:

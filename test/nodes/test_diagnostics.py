@@ -2,12 +2,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """/diagnostics: every node reports; the following-error limit raises an ERROR."""
 
-import threading
 
-from conftest import join_start_barrier, waiting_for_side_node
+from conftest import join_start_barrier, run_beside
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
-from axis_drive_ros import runner
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.nodes.diagnostics import DIAGNOSTICS_QOS
 
@@ -29,14 +27,8 @@ def test_following_error_over_its_limit_is_an_error(tmp_path, side_node):
     machine = Machine.default().with_overrides(
         ['run.duration=1.5', 'controller.demand.start_time=0.5',
          'controller.position_controller.following_error_limit=0.001'])
-    statuses, stop = [], threading.Event()
-    thread = threading.Thread(target=listen, args=(side_node, machine, statuses, stop))
-    thread.start()
-    try:
-        runner.run_processes(machine, str(tmp_path), extra_params=waiting_for_side_node())
-    finally:
-        stop.set()
-        thread.join(timeout=30)
+    statuses = []
+    run_beside(machine, str(tmp_path), listen, side_node, machine, statuses)
     by_name = {}
     for s in statuses:
         by_name.setdefault(s.name, set()).add(s.level)

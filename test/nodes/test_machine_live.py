@@ -7,9 +7,8 @@ messages are the bag's, byte for byte (the bag's own are the pure run's:
 test/nodes/test_recorder.py).
 """
 
-import threading
 
-from conftest import join_start_barrier, waiting_for_side_node
+from conftest import join_start_barrier, run_beside
 from mcap.reader import make_reader
 from rclpy.qos import HistoryPolicy
 from sensor_msgs.msg import JointState
@@ -60,15 +59,8 @@ def listen(side_node, machine, joint_states, descriptions, stop):
 
 def test_a_processes_run_publishes_its_joint_states_and_urdf_live(tmp_path, side_node):
     machine = Machine.default().with_overrides(['run.duration=0.6'])
-    joint_states, descriptions, stop = [], [], threading.Event()
-    thread = threading.Thread(target=listen, args=(side_node, machine, joint_states,
-                                                   descriptions, stop))
-    thread.start()
-    try:
-        runner.run_processes(machine, str(tmp_path), extra_params=waiting_for_side_node())
-    finally:
-        stop.set()
-        thread.join(timeout=30)
+    joint_states, descriptions = [], []
+    run_beside(machine, str(tmp_path), listen, side_node, machine, joint_states, descriptions)
     recorded = bag_messages(tmp_path, '/joint_states')
     assert len(recorded) == machine.run.steps + 1
     # Step 1 comes after the match (step 0 may come before it: volatile, not resent), and

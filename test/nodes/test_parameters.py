@@ -6,14 +6,12 @@ mid-run gain changes applied at a step boundary, bit-identical with the pure sch
 import re
 import subprocess
 import sys
-import threading
 
 import numpy as np
-from conftest import join_start_barrier, waiting_for_side_node
+from conftest import join_start_barrier, run_beside
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 
-from axis_drive_ros import runner
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
 
@@ -61,17 +59,9 @@ def test_gain_change_mid_run_matches_pure_run_with_the_change_at_that_step(
         tmp_path, side_node, assert_bit_identical):
     machine = Machine.default().with_overrides(['run.duration=2.0'])
     gain = machine['drive.preamplifier'].gain * 0.7
-    results, stop = {}, threading.Event()
-    tuner = threading.Thread(target=set_gain_during_run,
-                             args=(side_node, machine, results, 300, 'preamplifier.gain', gain,
-                                   stop))
-    tuner.start()
-    try:
-        trace = runner.run_processes(machine, str(tmp_path),
-                                     extra_params=waiting_for_side_node())
-    finally:
-        stop.set()
-        tuner.join(timeout=60)
+    results = {}
+    trace = run_beside(machine, str(tmp_path), set_gain_during_run, side_node, machine,
+                       results, 300, 'preamplifier.gain', gain, join_timeout=60)
     assert 'result' in results, 'the run ended before the tuner could set the gain'
     assert results['result'].successful
     assert not results['read_only'].successful and 'read-only' in results['read_only'].reason
