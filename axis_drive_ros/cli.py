@@ -310,7 +310,8 @@ def cmd_run_machine(args) -> int:
         timing = next(iter(metrics['axes'].values()))   # one clock: the same for every axis
         print_metrics([*((f'{axis}.{key}', m.get(key)) for axis, m in metrics['axes'].items()
                          for key in SUMMARY), *((key, timing.get(key)) for key in RUN_TIMING)])
-        print_written(args.out, args.plots and 'response_<axis>.png', bool(args.program))
+        print_written(args.out, args.plots and 'response_<axis>.png',
+                      bool(axes[axes.names[0]]['interpolator.program'].file))
     return 0
 
 

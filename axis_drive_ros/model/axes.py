@@ -141,6 +141,18 @@ def program_letter_defaults(names) -> dict:
             for name, letter in zip(names, letters)}
 
 
+def sets_a_program(assignments: list[str]) -> bool:
+    """Whether ``--set`` names a part program (``[AXIS.]interpolator.program.file=...``)."""
+    return any(text.partition('=')[0].strip().split('.')[-3:] ==
+               ['interpolator', 'program', 'file'] for text in assignments)
+
+
+def letter_assignments(defaults: dict) -> list[str]:
+    """:func:`program_letter_defaults`' values of one axis as ``--set`` assignments."""
+    program = defaults.get('interpolator', {}).get('program', {})
+    return [f'interpolator.program.{name}={value}' for name, value in program.items()]
+
+
 @dataclass(frozen=True)
 class Axes:
     """The axes of one machine, each validated as an axis, sharing one run.
@@ -234,9 +246,11 @@ class Axes:
                 raise ParameterError(text.partition('=')[0], text.partition('=')[2],
                                      unknown_key_hint(first, (*self.names, *SECTIONS)).replace(
                                          'parameter', f'axis or section {first!r}'))
+        letters = program_letter_defaults(self.names) if sets_a_program(assignments) else {}
         machines = {}
         for axis, machine in self.machines.items():
-            machine = machine.with_overrides(every) if every else machine
+            first = [*letter_assignments(letters.get(axis, {})), *every]
+            machine = machine.with_overrides(first) if first else machine
             try:
                 machines[axis] = machine.with_overrides(own[axis]) if own[axis] else machine
             except ParameterError as err:
