@@ -41,7 +41,7 @@ setup(
     scripts=sorted(glob('scripts/*')),
     entry_points={
         'console_scripts': [
-            'axis-sim = axis_drive_ros.cli:main',
+            'axis-sim = axis_drive_ros.console:main',
         ],
     },
 )
