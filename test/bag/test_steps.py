@@ -3,6 +3,7 @@
 """StepWriter writes the very bytes mcap's own Writer writes for the same calls."""
 
 import io
+import struct
 
 import pytest
 from mcap.reader import make_reader
@@ -65,15 +66,28 @@ def test_same_bytes_as_the_mcap_writer(compression, steps, flush_every):
         for i, (name, _) in enumerate(TOPICS)]
 
 
-def test_a_step_is_one_message_per_channel_written_whole():
-    writer = StepWriter(io.BytesIO(), '')
+def one_channel(stream, bad_steps=False) -> StepWriter:
+    """A writer of one channel, with (``bad_steps``) the refused steps tried first."""
+    writer = StepWriter(stream, '')
     writer.start('ros2', 'test')
     writer.register_schema('s', 'ros2msg', b'')
     writer.register_channel('/a', 'cdr', 1, {})
-    before = bytes(writer.chunk)   # the schema and the channel
-    with pytest.raises(ValueError, match='2 messages for a step of 1 channels'):
-        writer.add_step(0, [b'one', b'two'])
-    assert (bytes(writer.chunk), writer.chunk_index, writer.chunk_times) == (before, {}, [])
+    if bad_steps:
+        with pytest.raises(ValueError, match='2 messages for a step of 1 channels'):
+            writer.add_step(0, [b'one', b'two'])
+        with pytest.raises((TypeError, struct.error)):
+            writer.add_step(0, ['not bytes'])
+    return writer
+
+
+def test_a_step_is_one_message_per_channel_written_whole():
+    expected, got = io.BytesIO(), io.BytesIO()
+    for stream, bad in ((expected, False), (got, True)):
+        writer = one_channel(stream, bad)
+        writer.add_step(0, [b'one'])
+        writer.finish()
+    assert got.getvalue() == expected.getvalue()   # nothing of the refused steps written
+    writer = one_channel(io.BytesIO())
     writer.add_step(0, [b'one'])
     with pytest.raises(ValueError, match='a channel registered after the first step'):
         writer.register_channel('/b', 'cdr', 1, {})
@@ -92,6 +106,28 @@ def test_a_channel_written_at_the_first_step_alone(steps, flush_every):
     statistics = make_reader(got).get_summary().statistics
     assert statistics.channel_message_counts == {1: steps, 2: steps, 3: 1}
     assert statistics.message_count == 2 * steps + 1
+
+
+def test_steps_of_changing_channels_and_sizes():
+    """Channels missing at some steps (channel 1's first message after 2's and 3's: the
+    indexes list the channels as they first come), payloads of changing sizes."""
+    def messages(k):
+        return [(payload(k, i) + bytes(k % 4)) if (k + i) % 3 else None
+                for i in range(len(TOPICS))]
+
+    def add(writer, t, _):
+        adder = mcap_add if isinstance(writer, Writer) else StepWriter.add_step
+        adder(writer, t, messages(t // 1_000_000))
+    expected, got = io.BytesIO(), io.BytesIO()
+    script(Writer(expected, chunk_size=2 ** 30, compression=CompressionType.ZSTD), 14, 5, add)
+    script(StepWriter(got), 14, 5, add)
+    assert got.getvalue() == expected.getvalue()
+    got.seek(0)
+    reader = make_reader(got)
+    assert [list(c.message_index_offsets) for c in reader.get_summary().chunk_indexes] == [
+        [2, 3, 1], [1, 3, 2], [1, 2, 3]]
+    assert [m.data for _, _, m in reader.iter_messages()] == [
+        data for k in range(14) for data in messages(k) if data is not None]
 
 
 def test_chunks_are_zstd_by_default():
