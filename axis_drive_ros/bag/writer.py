@@ -18,14 +18,15 @@ time: two recordings of one run are byte-identical.
 from __future__ import annotations
 
 import os
+import struct
 
 import yaml
 from mcap.writer import LIBRARY_IDENTIFIER
 
 from .. import __version__
-from ..interface.cdr import canonical
+from ..interface.cdr import LAYOUTS, canonical, structure
 from .definitions import TopicSpec, message_definition
-from .steps import StepWriter
+from .steps import MAX_FORMS, StepWriter, picker, step_sizes
 
 MCAP_FILE = 'bag_0.mcap'
 METADATA_FILE = 'metadata.yaml'
@@ -81,6 +82,46 @@ def bag_metadata(topics: list[TopicSpec], counts: list[int], dt_ns: int, steps: 
     }
 
 
+class CanonicalStep:
+    """Tells at once whether a step's messages, of given sizes, are all canonical.
+
+    Built from a step in canonical form: one struct reads the bytes :func:`structure`
+    names of every message from the messages joined, and they must be that step's.  The
+    step is canonical message by message then, as :func:`canonical` decides it.
+    """
+
+    def __init__(self, types, payloads):
+        present = [i for i, data in enumerate(payloads) if data is not None]
+        self.present = picker(present)
+        self.bytes = sum(len(payloads[i]) for i in present)
+        joined = b''.join(self.present(payloads))
+        ranges, at = [], 0
+        for i in present:
+            data = payloads[i]
+            found = structure(types[i], data) if types[i] in LAYOUTS else []
+            if found is None:   # not a form canonical() knows at a glance: never take it so
+                self.struct, self.expected = None, None
+                return
+            for a, b in found:
+                if ranges and ranges[-1][1] == at + a:
+                    ranges[-1] = (ranges[-1][0], at + b)   # contiguous: one field
+                else:
+                    ranges.append((at + a, at + b))
+            at += len(data)
+        fmt, at = ['<'], 0
+        for a, b in ranges:
+            fmt.append(f'{a - at}x{b - a}s' if a > at else f'{b - a}s')
+            at = b
+        fmt.append(f'{len(joined) - at}x' if len(joined) > at else '')
+        self.struct = struct.Struct(''.join(fmt))
+        self.expected = tuple(joined[a:b] for a, b in ranges)
+
+    def holds(self, payloads) -> bool:
+        """``payloads`` (of this form's sizes) are canonical as they are."""
+        return self.struct is not None and \
+            self.struct.unpack(b''.join(self.present(payloads))) == self.expected
+
+
 def dump(data) -> str:
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=False, allow_unicode=True)
 
@@ -102,6 +143,8 @@ class BagWriter:
                 raise BagExists(f'{p}: already exists')
         os.makedirs(self.partial)
         self.topics = list(topics)
+        self.types = [t.type for t in self.topics]
+        self.forms: dict[tuple[int, ...], CanonicalStep] = {}
         self.dt_ns = dt_ns
         self.final_step = final_step
         self.chunk_steps = chunk_steps
@@ -128,10 +171,17 @@ class BagWriter:
         """
         if k != self.steps:
             raise ValueError(f'step {k} written after step {self.steps - 1}')
-        payloads = [data if data is None else canonical(topic.type, data)
-                    for topic, data in zip(self.topics, payloads)]
-        self._mcap.add_step(k * self.dt_ns, payloads)
-        self.bytes += sum(len(data) for data in payloads if data is not None)
+        sizes = step_sizes(payloads)
+        form = self.forms.get(sizes)
+        if form is None or not form.holds(payloads):
+            payloads = [data if data is None else canonical(topic.type, data)
+                        for topic, data in zip(self.topics, payloads)]
+            if form is None:
+                form = CanonicalStep(self.types, payloads)
+                if len(self.forms) < MAX_FORMS:
+                    self.forms[sizes] = form
+        self._mcap.add_step(k * self.dt_ns, payloads, sizes)
+        self.bytes += form.bytes
         self.steps = k + 1
         if self.steps % self.chunk_steps == 0:
             self._mcap.flush()

@@ -165,8 +165,7 @@ def canonical(type_name: str, data) -> bytes:
     forms = _CANONICAL_FORMS.setdefault((type_name, size), [])
     if len(forms) < 16:
         # One struct call reads the structure bytes and skips the stamp and the values.
-        edges = [0] + [x for r in sorted(values + [(4, 12)]) for x in r] + [size]
-        kept = [(a, b) for a, b in zip(edges[::2], edges[1::2]) if b > a]
+        kept = _structure(size, values)
         fmt, at = '<', 0
         for a, b in kept:
             fmt += f'{a - at}x{b - a}s' if a > at else f'{b - a}s'
@@ -174,6 +173,24 @@ def canonical(type_name: str, data) -> bytes:
         fmt += f'{size - at}x' if size > at else ''
         forms.append((struct.Struct(fmt), tuple(out[a:b] for a, b in kept)))
     return out
+
+
+def _structure(size: int, values) -> list[tuple[int, int]]:
+    """The byte ranges of a ``size``-byte message but bytes 4..12 and the ``values`` ranges."""
+    edges = [0] + [x for r in sorted(values + [(4, 12)]) for x in r] + [size]
+    return [(a, b) for a, b in zip(edges[::2], edges[1::2]) if b > a]
+
+
+def structure(type_name: str, data: bytes) -> list[tuple[int, int]] | None:
+    """The byte ranges :func:`canonical` checks to know a message canonical as it is.
+
+    Everything but the stamp (bytes 4..12) and the float64 values: the encapsulation,
+    lengths, counts, strings and the padding.  A message of ``type_name`` with the bytes of
+    a canonical message there is canonical too.  None if the type has no layout here
+    (:func:`canonical` returns its messages as they are) or its layout does not fit ``data``.
+    """
+    found = layout(type_name, data)
+    return None if found is None else _structure(len(data), found[1])
 
 
 def serialize(type_name: str, fields) -> bytes:
