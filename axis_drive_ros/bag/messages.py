@@ -10,8 +10,11 @@ publish.
 
 from __future__ import annotations
 
+import struct
+
+from ..interface.cdr import JOINT_STATE, layout, structure
 from ..interface.stamps import stamp_of, step_nanoseconds
-from ..interface.topics import MODULES, OPTIONAL_MODULES, codec_by_topic, codecs
+from ..interface.topics import FIELDS, MODULES, OPTIONAL_MODULES, TopicCodec, codec_by_topic, codecs
 from ..interface.urdf import SLIDE_SIGNALS, SLIDE_TOPIC, MachineState, machine_urdf
 from ..interface.wire import JointStateWire, clock_bytes, picker, string_bytes, wire_for
 from ..model.axes import split_name, trace_axes
@@ -70,6 +73,48 @@ class TraceMessages:
                                                  for wire, rows in self.encoders]
 
 
+class SlideReader:
+    """The stamp and :data:`SLIDE_SIGNALS` of an axis's ``load/torques`` message.
+
+    A message in the form the hosts publish is read with one struct call that skips every
+    other value; any other form through the general decoder, with the same result.
+    """
+
+    def __init__(self, codec: TopicCodec):
+        wire = JointStateWire(codec)
+        self.decode = wire.decode
+        wanted = [codec.signals.index(s) for s in SLIDE_SIGNALS]
+        self.slide = picker(wanted)
+        template = wire.encode(0, 0, [0.0] * len(codec.signals))
+        _, arrays = layout(JOINT_STATE, template)   # position, velocity, effort
+        # (offset, format, what) of each field read: the structure bytes, stamp, values.
+        fields = [(a, f'{b - a}s', 'constant') for a, b in structure(JOINT_STATE, template)]
+        fields.append((4, 'iI', 'stamp'))
+        fields += [(arrays[FIELDS.index(codec.fields[i])][0] + 8 * i, 'd', 'value')
+                   for i in wanted]
+        fmt, at, kinds = ['<'], 0, []
+        for offset, code, kind in sorted(fields):
+            fmt.append(f'{offset - at}x{code}' if offset > at else code)
+            at = offset + struct.calcsize('<' + code)
+            kinds += ['sec', 'nanosec'] if kind == 'stamp' else [kind]
+        fmt.append(f'{len(template) - at}x' if len(template) > at else '')
+        self.struct = struct.Struct(''.join(fmt))
+        self.constants = picker([i for i, kind in enumerate(kinds) if kind == 'constant'])
+        self.expected = self.constants(self.struct.unpack(template))
+        self.stamp_and_values = picker([kinds.index('sec'), kinds.index('nanosec')] + [
+            i for i, kind in enumerate(kinds) if kind == 'value'])
+
+    def read(self, data: bytes) -> tuple[int, int, tuple[float, ...]]:
+        """(sec, nanosec, the slide's values); ValueError if it is not this topic's message."""
+        if len(data) == self.struct.size:
+            fields = self.struct.unpack(data)
+            if self.constants(fields) == self.expected:
+                sec, nanosec, *values = self.stamp_and_values(fields)
+                return sec, nanosec, tuple(values)
+        sec, nanosec, values = self.decode(data)
+        return sec, nanosec, self.slide(values)
+
+
 class MachineMessages:
     """The machine's messages of a step (:data:`~.definitions.MACHINE_STATE_TOPICS`).
 
@@ -83,10 +128,8 @@ class MachineMessages:
 
     def __init__(self, topics, namespaces, description: str):
         names = list(topics)
-        codec = codec_by_topic()[SLIDE_TOPIC]
         self.sources = [names.index(full_name(ns, SLIDE_TOPIC)) for ns in namespaces]
-        self.decode = JointStateWire(codec).decode
-        self.slide = picker([codec.signals.index(s) for s in SLIDE_SIGNALS])
+        self.read = SlideReader(codec_by_topic()[SLIDE_TOPIC]).read
         self.state = MachineState(namespaces)
         self.description = string_bytes(description)
 
@@ -94,8 +137,8 @@ class MachineMessages:
         """/joint_states, /tf and (step 0 only, else None) /robot_description of step ``k``."""
         slides = []
         for i in self.sources:
-            sec, nanosec, values = self.decode(payloads[i])
-            slides.append(self.slide(values))
+            sec, nanosec, slide = self.read(payloads[i])
+            slides.append(slide)
         return [*self.state.messages(sec, nanosec, slides), None if k else self.description]
 
 

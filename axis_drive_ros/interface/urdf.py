@@ -183,6 +183,7 @@ class MachineState:
         self.geometry = axis_geometries(self.joints)
         self.joint_states = JointStatesWire(self.joints)
         self.transforms = TransformsWire([(g.parent, g.link) for g in self.geometry])
+        self.moves = [(*g.origin, *g.direction) for g in self.geometry]   # origin + p * direction
 
     def messages(self, sec: int, nanosec: int, slides) -> tuple[bytes, bytes]:
         """(JointState, TFMessage) stamped (sec, nanosec).
@@ -190,7 +191,7 @@ class MachineState:
         ``slides``: per joint, the values of :data:`SLIDE_SIGNALS`.
         """
         positions, speeds, forces = zip(*slides)
-        translations = [tuple(o + p * d for o, d in zip(g.origin, g.direction))
-                        for g, p in zip(self.geometry, positions)]
+        translations = [(ox + p * dx, oy + p * dy, oz + p * dz)
+                        for (ox, oy, oz, dx, dy, dz), p in zip(self.moves, positions)]
         return (self.joint_states.encode(sec, nanosec, positions, speeds, forces),
                 self.transforms.encode(sec, nanosec, translations))
