@@ -29,6 +29,7 @@ step completed, marked as ended early, and the recorder exits with status 1.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import signal
@@ -141,6 +142,7 @@ class Recorder(Node):
         self.latest_clock = -1
         self.clocks_filled = 0
         self.inbox: dict[int, list] = {}
+        self.missing = len(self.specs)   # messages step k lacks (inbox[k]'s None)
         self.stepping_started: list[float] = []   # when steps 0 and 1 were written
         self.stepping_wall_time: float | None = None
         self.finished = Future()
@@ -151,7 +153,7 @@ class Recorder(Node):
         self.done = DoneReporter(self, self.dt_ns, self.final_step)
         self.history = LOCKSTEP_QOS.depth   # read once: a QoS attribute costs a C call
         self.subs = [subscribe(
-            self, message_class(spec.type), spec.name, lambda data, i=i: self.on_message(i, data),
+            self, message_class(spec.type), spec.name, functools.partial(self.on_message, i),
             _deep(CLOCK_QOS if spec.type == CLOCK else LOCKSTEP_QOS))
             for i, spec in enumerate(self.specs)]
         self.watch = ProgressWatch(0.5)
@@ -191,12 +193,17 @@ class Recorder(Node):
         box = self.inbox.get(k)
         if box is None:
             box = self.inbox[k] = [None] * len(self.specs)
-        if box[i] is None:   # a repeat of a message already held is not recorded twice
-            box[i] = data
-            # Only a message of the step awaited can complete it, or a later /clock (which
-            # lets it be filled in: see drain); the steps after it are written with it.
-            if k == self.k or i == 0:
+        if box[i] is not None:
+            return   # a repeat of a message already held is not recorded twice
+        box[i] = data
+        # Only a message of the step awaited can complete it, or a later /clock (which lets
+        # it be filled in: see drain); the steps after it are written with it.
+        if k == self.k:
+            self.missing -= 1
+            if self.missing <= 1:
                 self.drain()
+        elif i == 0 and self.missing == 1:
+            self.drain()
 
     def lost(self, i: int, k: int) -> None:
         """Fail: step ``k`` of topic ``i`` came before step ``self.k``, which will never come.
@@ -217,14 +224,16 @@ class Recorder(Node):
             box = self.inbox.get(self.k)
             if box is None:
                 return
-            if box[0] is None and self.latest_clock > self.k and None not in box[1:]:
+            if self.missing == 1 and box[0] is None and self.latest_clock > self.k:
                 box[0] = clock_message(self.k, self.dt_ns)  # superseded on /clock
                 self.clocks_filled += 1
-            if None in box:
+                self.missing = 0
+            if self.missing:
                 return
             del self.inbox[self.k]
-            joint_states, tf, description = self.machine.step(self.k, box)
-            self.bag.write_step(self.k, [*box, joint_states, tf, description])
+            box += self.machine.step(self.k, box)   # /joint_states, /tf, /robot_description
+            self.bag.write_step(self.k, box)
+            joint_states, description = box[-3], box[-1]
             # Volatile: a reader matched later would not get it anyway (~20 us a step saved).
             if self.joint_states.get_subscription_count():
                 self.joint_states.publish(joint_states)
@@ -243,6 +252,8 @@ class Recorder(Node):
                 return
             self.done.report(self.k)
             self.k += 1
+            box = self.inbox.get(self.k)
+            self.missing = len(self.specs) if box is None else box.count(None)
 
     def stepping_time(self, now: float) -> float:
         """Wall time of the stepping phase, ``now`` being when the last step was written.
