@@ -23,6 +23,7 @@ whatever ``participants`` says.
 
 from __future__ import annotations
 
+import functools
 import sys
 
 from rclpy.node import Node
@@ -31,7 +32,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
 
-from ..interface.stamps import step_nanoseconds, step_of
+from ..interface.stamps import step_nanoseconds
 from ..interface.topics import (
     CLOCK_TOPIC,
     DONE_TOPIC,
@@ -79,7 +80,7 @@ class LockstepClock(Node):
         self.final_step = machine.run.steps
         self.participants = list(dict.fromkeys([*self.get_parameter('participants').value,
                                                 *machine.optional_modules()]))
-        self.observers = [o for o in self.get_parameter('observers').value if o]
+        self.observers = list(dict.fromkeys(o for o in self.get_parameter('observers').value if o))
         self.latest = {p: -1 for p in self.participants + self.observers}
         self.timeout = float(self.get_parameter('participant_timeout').value)
         self.startup_timeout = float(self.get_parameter('startup_timeout').value)
@@ -100,9 +101,8 @@ class LockstepClock(Node):
         # A host of a machine's axis (y_axis/drive) reports on its axis's topic.
         self.hosts = {p: host_last_topic(p) for p in self.participants if host_last_topic(p)}
         self.done_subs = [subscribe(
-            self, JointState, topic,
-            lambda data, p=p, w=wires[LAST_TOPIC[p.rpartition('/')[2]]]:
-            self.on_last_topic(p, w, data), LOCKSTEP_QOS)
+            self, JointState, topic, functools.partial(
+                self.on_last_topic, p, wires[LAST_TOPIC[p.rpartition('/')[2]]]), LOCKSTEP_QOS)
             for p, topic in self.hosts.items()]
         # Any other participant of a machine's axis (y_axis/cutting_force) reports on its
         # axis's lockstep/done, naming itself without the axis.
@@ -114,6 +114,8 @@ class LockstepClock(Node):
         self.finished = Future()
         self.error: str | None = None
         self.k = 0
+        self.participant_set, self.observer_set = set(self.participants), set(self.observers)
+        self.count_behind()
         self.watch = ProgressWatch(0.05)
         self.watchdog = self.create_timer(0.05, self.check_timeout)
         self.publish_step()
@@ -141,10 +143,9 @@ class LockstepClock(Node):
         self.on_step(participant, sec, nanosec)
 
     def on_step(self, participant: str, sec: int, nanosec: int) -> None:
-        try:
-            step = step_of(sec, nanosec, self.dt_ns)
-        except ValueError:
-            return
+        step, rest = divmod(sec * 1_000_000_000 + nanosec, self.dt_ns)
+        if rest:
+            return   # off the step grid (step_of's ValueError)
         previous = self.latest.get(participant, step)
         if previous >= step:
             return
@@ -155,28 +156,32 @@ class LockstepClock(Node):
             return self.give_up(f'{participant!r} reports step {step} while the clock is at '
                                 f'step {self.k}: {another_run(self)}')
         self.latest[participant] = step
-        if previous >= self.k:
-            return   # it was not holding the next step back: ready() is still False
-        while not self.finished.done() and self.ready():
+        if participant in self.participant_set and previous < self.k <= step:
+            self.behind -= 1
+        if participant in self.observer_set and previous < self.k - self.lag <= step:
+            self.behind -= 1
+        while not self.behind and not self.finished.done():
             self.watch.progress()
             if self.k >= self.final_step:
                 self.finished.set_result(True)
                 return
             self.k += 1
             self.publish_step()
+            self.count_behind()
 
-    def ready(self) -> bool:
-        """Nobody holds back the next step (the cheap form of :meth:`waiting_for`)."""
-        latest = self.latest
-        lag = 0 if self.k == 0 or self.k >= self.final_step else RECORDER_LAG
-        return (all(latest[p] >= self.k for p in self.participants)
-                and all(latest[o] >= self.k - lag for o in self.observers))
+    def count_behind(self) -> None:
+        """``behind``: how many nodes hold back the next step (:meth:`waiting_for`).
+
+        Counted as the clock reaches a step; each report that brings its node to what it
+        owes that step lowers it by one, and the clock moves on when none is left.
+        """
+        self.lag = 0 if self.k == 0 or self.k >= self.final_step else RECORDER_LAG
+        self.behind = len(self.waiting_for())
 
     def waiting_for(self) -> list[str]:
         """Participants holding back the next step (at start and end observers too)."""
-        lag = 0 if self.k == 0 or self.k >= self.final_step else RECORDER_LAG
         return ([p for p in self.participants if self.latest[p] < self.k]
-                + [o for o in self.observers if self.latest[o] < self.k - lag])
+                + [o for o in self.observers if self.latest[o] < self.k - self.lag])
 
     def check_timeout(self) -> None:
         if self.finished.done():
