@@ -50,7 +50,11 @@ MESSAGE_FIELDS = MESSAGE.size - 9   # of the record's length: all but the opcode
 MESSAGE_START = struct.Struct('<BQHI')   # a Message record up to its times
 INDEX_ENTRY = struct.Struct('<QQ')   # a MessageIndex's entry: log time, offset in the chunk
 MESSAGE_INDEX = struct.Struct('<BQHI')   # opcode, length, channel id, length of the entries
-COMPRESS = {'': lambda data: data, 'lz4': lz4.frame.compress, 'zstd': zstandard.compress}
+COMPRESS = {'': lambda: lambda data: data, 'lz4': lambda: lz4.frame.compress,
+            'zstd': lambda: zstandard.ZstdCompressor().compress}
+"""Compression -> a compressing function's maker.  A writer keeps its zstd compressor (its
+context, megabytes to set up, is reset between chunks); zstandard.compress, which mcap's
+Writer calls, makes one a chunk: the same bytes."""
 NO_MESSAGE = itertools.repeat(-1)
 """The size :func:`operator.length_hint` gives None: no message on that channel."""
 MAX_FORMS = 64
@@ -104,6 +108,7 @@ class StepWriter:
                              f'{", ".join(c or "none" for c in COMPRESS)}')
         self.stream = stream
         self.compression = compression
+        self.compress = COMPRESS[compression]()
         self.records = RecordBuilder()   # records written outside chunks
         self.schemas: list[Schema] = []
         self.channels: list[Channel] = []
@@ -250,7 +255,7 @@ class StepWriter:
             return   # schemas and channels wait for the first chunk with a message
         data = b''.join(self.chunk)
         times = [log_time for log_time, _, _ in self.chunk_steps]
-        chunk = Chunk(compression=self.compression, data=COMPRESS[self.compression](data),
+        chunk = Chunk(compression=self.compression, data=self.compress(data),
                       message_start_time=min(times), message_end_time=max(times),
                       uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data))
         self.start_time = (chunk.message_start_time if not self.chunk_count

@@ -49,9 +49,12 @@ LAYOUTS = {
 }
 
 
+_STAMPS = (struct.Struct('>iI'), struct.Struct('<iI'))   # by the encapsulation's byte order
+
+
 def stamp_nanoseconds(data: bytes) -> int:
     """The stamp (header.stamp or clock) of a serialized JointState or Clock, in ns."""
-    sec, nanosec = struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
+    sec, nanosec = _STAMPS[data[1] == 1].unpack_from(data, 4)
     return sec * 1_000_000_000 + nanosec
 
 
