@@ -25,13 +25,16 @@ run: venv
 # The suite in TEST_JOBS pytest-xdist workers, each test file on one worker (its module
 # fixtures made once; conftest gives each worker ROS domains of its own), then alone the
 # tests that bound a wall time (marked wall_clock).  Files go out in collection order, the
-# longest first (conftest.LONGEST_FIRST), not by number of tests.
+# longest first (conftest.LONGEST_FIRST), not by number of tests.  The wall_clock pass
+# collects only the files that name the marker: collecting the whole suite again cost
+# ~17 CPU s (the test modules' imports), a dozen seconds of wall time alone.
 TEST_JOBS ?= 2
+WALL_CLOCK_FILES = $(shell grep -rl --include='test_*.py' wall_clock test)
 test: venv
 	$(PY) -m ruff check axis_drive_ros test bench
 	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder \
 		-m 'not wall_clock' test
-	$(PY) -m pytest -q -m wall_clock test
+	$(PY) -m pytest -q -m wall_clock $(WALL_CLOCK_FILES)
 
 bench: venv
 	$(PY) bench/core.py
