@@ -12,23 +12,6 @@ from axis_drive_ros.model.scheduler import simulate
 from axis_drive_ros.nodes.lockstep import ros_session
 
 
-@pytest.fixture(scope='module')
-def default_pure():
-    machine = Machine.default()
-    return machine, simulate(machine)
-
-
-def test_processes_and_in_process_match_pure_bit_for_bit(tmp_path, default_pure,
-                                                         assert_bit_identical):
-    machine, pure = default_pure
-    procs = runner.run_processes(machine, str(tmp_path))
-    assert_bit_identical(pure, procs)
-    (tmp_path / 'ip').mkdir()
-    inproc = runner.run_in_process(machine, str(tmp_path / 'ip'))
-    assert_bit_identical(pure, inproc)
-    assert procs.stepping_wall_time > 0
-
-
 @pytest.mark.parametrize('window', [1, 3, 8])
 def test_delayed_and_reordered_deliveries_give_the_same_bits(tmp_path, window,
                                                              assert_bit_identical,

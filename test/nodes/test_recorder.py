@@ -46,7 +46,10 @@ def files(bag):
 
 
 def test_processes_in_process_and_pure_bags_are_byte_identical(tmp_path):
-    machine, pure = short(0.3)
+    # The default machine's whole run: every signal of both ROS modes the pure scheduler's,
+    # bit for bit, and the three bags the same bytes.
+    machine = Machine.default()
+    pure = simulate(machine)
     seen = []
     (tmp_path / 'p').mkdir()
     procs = runner.run_processes(machine, str(tmp_path / 'p'), progress=seen.append)
