@@ -30,6 +30,10 @@ run: venv
 # ~17 CPU s (the test modules' imports), a dozen seconds of wall time alone.
 TEST_JOBS ?= 2
 WALL_CLOCK_FILES = $(shell grep -rl --include='test_*.py' wall_clock test)
+# Bytecode caches written even where the environment says not to (PYTHONDONTWRITEBYTECODE):
+# the suite's hundred-odd axis-sim subprocesses import this source tree, and each compiled
+# it afresh (~0.15 CPU s a process; __pycache__/ is ignored by git).
+test: export PYTHONDONTWRITEBYTECODE =
 test: venv
 	$(PY) -m ruff check axis_drive_ros test bench
 	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder \
