@@ -28,7 +28,6 @@ from .commands.common import (
     simulate_in_mode,
 )
 from .commands.gcode import check_program
-from .console import EXIT_INTERRUPTED, INTERRUPTED
 from .model.demand import DemandParams
 from .model.machine import OTHER_NODES, ConfigError, Machine
 from .model.params import ParameterError, check_option
@@ -672,11 +671,8 @@ background job starts so), as it is for a ROS run's runner and nodes (rclpy's ha
 
 
 def main(argv=None) -> int:
-    try:
-        args = build_parser().parse_args(argv)
-    except KeyboardInterrupt:   # a Ctrl-C while the commands' modules load
-        print(INTERRUPTED, file=sys.stderr)
-        return EXIT_INTERRUPTED
+    parser = build_parser()
+    args = parser.parse_args(argv)
     previous = {s: signal.signal(s, handler) for s, handler in STOP_HANDLERS.items()}
     try:
         refuse_empty_paths(args)
@@ -693,8 +689,8 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 1
     except KeyboardInterrupt as err:
-        print(INTERRUPTED + _kept_note(err), file=sys.stderr)
-        return EXIT_INTERRUPTED
+        print('axis-sim: interrupted' + _kept_note(err), file=sys.stderr)
+        return 130
     except Terminated as err:
         print(f'axis-sim: terminated by {err}' + _kept_note(err), file=sys.stderr)
         return err.status

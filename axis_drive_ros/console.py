@@ -3,7 +3,8 @@
 """The ``axis-sim`` executable.
 
 A Ctrl-C while Python is still loading the program (numpy, the commands) is an interruption
-like one during a run: one line, exit status 130, not a KeyboardInterrupt traceback.
+like one during a run (``cli.main``'s): one line, exit status 130, not a KeyboardInterrupt
+traceback.
 """
 
 import sys
@@ -15,7 +16,7 @@ EXIT_INTERRUPTED = 130
 def main() -> int:
     try:
         from .cli import main as run
-    except KeyboardInterrupt:
+        return run()
+    except KeyboardInterrupt:   # one that cli.main's own handling did not take
         print(INTERRUPTED, file=sys.stderr)
         return EXIT_INTERRUPTED
-    return run()

@@ -36,7 +36,8 @@ def test_a_ctrl_c_while_the_parser_is_built_is_one_line_and_status_130(monkeypat
     def interrupted():
         raise KeyboardInterrupt
     monkeypatch.setattr(cli, 'build_parser', interrupted)
-    assert cli.main(['params']) == 130
+    monkeypatch.setattr(sys, 'argv', ['axis-sim', 'params'])
+    assert console.main() == 130
     assert capsys.readouterr().err == 'axis-sim: interrupted\n'
 
 

@@ -24,7 +24,7 @@ LAYERS = {
     'analysis': ('analysis',),
     'nodes': ('nodes',),
     'runner': ('runner', 'shm'),
-    'cli': ('cli', 'commands'),
+    'cli': ('cli', 'commands', 'console'),
     'support': ('', 'output'),   # the package's __version__; output directories (stdlib)
 }
 """Layer -> the top-level names in axis_drive_ros/ that make it up ('' the package itself)."""
