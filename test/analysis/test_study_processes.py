@@ -18,7 +18,7 @@ import pytest
 from axis_drive_ros.analysis import study
 from axis_drive_ros.commands.common import RunError
 from axis_drive_ros.commands.study import engine_rows
-from axis_drive_ros.model import kernel
+from axis_drive_ros.model import batch, kernel
 from axis_drive_ros.model.batch import ProcessEnded, in_processes
 from axis_drive_ros.model.machine import Machine
 
@@ -138,3 +138,48 @@ def test_a_killed_child_is_one_line_of_the_study_command(forked):
     with pytest.raises(RunError) as one:
         engine_rows(Killed(), None, [], None, None)
     assert str(one.value) == f'local: {err.value}' and '\n' not in str(one.value)
+
+
+def test_without_fork_the_parts_run_here_one_after_the_other(monkeypatch):
+    monkeypatch.delattr(os, 'fork')
+    assert in_processes(lambda part: (os.getpid(), part), ['a', 'b', 'c']) == [
+        (os.getpid(), 'a'), (os.getpid(), 'b'), (os.getpid(), 'c')]
+
+
+def _stays_after_sigterm(flag, part):
+    """Here: wait until the child ignores SIGTERM, then fail; the child: sleep on."""
+    if part == 'child':
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        flag.touch()
+        time.sleep(60)
+    deadline = time.monotonic() + 60
+    while not flag.exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    raise ValueError('here')
+
+
+def test_a_child_that_ignores_sigterm_is_killed_after_ending_s(tmp_path, forked, monkeypatch):
+    monkeypatch.setattr(batch, 'ENDING_S', 0.5)
+    with pytest.raises(ValueError, match='here'):
+        in_processes(functools.partial(_stays_after_sigterm, tmp_path / 'flag'),
+                     ['here', 'child'])
+    assert len(forked) == 1
+    with pytest.raises(ChildProcessError):
+        os.waitpid(forked[0], os.WNOHANG)   # killed and reaped
+
+
+def _fails_after_the_child_ended(forked, part):
+    if part == 'child':
+        return part
+    os.waitid(os.P_PID, forked[0], os.WEXITED | os.WNOWAIT)   # ended, left to reap
+    raise ValueError('here')
+
+
+def test_a_child_that_ended_with_status_0_is_reaped_at_once(forked, monkeypatch):
+    monkeypatch.setattr(batch, 'ENDING_S', 30.0)
+    start = time.monotonic()
+    with pytest.raises(ValueError, match='here'):
+        in_processes(functools.partial(_fails_after_the_child_ended, forked), ['here', 'child'])
+    assert time.monotonic() - start < 15.0   # not ENDING_S's wait for a running child
+    with pytest.raises(ChildProcessError):
+        os.waitpid(forked[0], os.WNOHANG)

@@ -106,3 +106,38 @@ def test_cc_with_arguments_compiles_and_a_cc_that_writes_no_library_runs_numpy(
         assert numpy_row.keys() == compiled_row.keys()
         for name, values in compiled_row.items():
             np.testing.assert_allclose(numpy_row[name], values, rtol=1e-12, atol=1e-12)
+
+
+def run_traced(x, expressions):
+    """``expressions(v)`` of the rows ``x`` traced, written out as C, compiled and run."""
+    graph = kernel.Graph(len(x))
+    v = graph.input()
+    outputs = [graph.operand(e) for e in expressions(v)]
+    text, numbers = kernel.source(graph, [v.index], [], [], outputs)
+    function = kernel.compiled(text)
+    numbers = np.append(numbers, 0.0)
+    arrays = np.array(graph.arrays, dtype=float) if graph.arrays else np.zeros((1, len(x)))
+    a, b = np.array(x, dtype=float), np.zeros(len(x))
+    recorded = np.zeros((len(outputs), len(x)))
+    demand, which = np.zeros(3), np.zeros(len(x), dtype=np.int_)
+    assert function(len(x), 0, 1, 0, 1, a.ctypes.data, b.ctypes.data, numbers.ctypes.data,
+                    arrays.ctypes.data, recorded.ctypes.data, demand.ctypes.data,
+                    which.ctypes.data, 1) == 1
+    return recorded
+
+
+@COMPILER
+def test_pythons_operators_on_a_tracer_compile_to_numpys_values():
+    # The traced code's abs(), -, ~, & and | and the reflected operators, against numpy
+    # applying the same operators to the rows.
+    x = np.array([-2.5, -0.0, 0.0, 0.75, 3.0])
+    per_row = np.array([1.0, 2.0, -1.0, 0.5, 4.0])
+
+    def expressions(v):
+        return [abs(v), -v, +v, ~(v > 0.0), (v > -1.0) & (v < 1.0), (v < -1.0) | (v > 1.0),
+                2.0 - v, 3.0 / (v + 4.0), 2.0 ** v, v ** 2.0, per_row * v, v >= 0.75,
+                v <= 0.0, v == 0.0, v != 0.0]
+    expected = [np.asarray(e, dtype=float) for e in expressions(x)]
+    got = run_traced(x, expressions)
+    for n, (g, e) in enumerate(zip(got, expected)):
+        assert np.array_equal(g, e) and np.array_equal(np.signbit(g), np.signbit(e)), n
