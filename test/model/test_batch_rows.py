@@ -181,3 +181,32 @@ def test_numpy_rows_past_the_first_1024_steps_of_demand_are_the_single_runs_bit_
             for name in ('controller.demand_position', 'drive.current', 'load.slide_position'):
                 module, signal = name.split('.')
                 assert np.array_equal(row[module, signal], single[name]), (len(rows), r, name)
+
+
+def built_per_set(machines, monkeypatch):
+    """build_stacked's modules and, per module, the sets' own builds it made of them."""
+    calls = []
+    build = Machine.build
+    monkeypatch.setattr(Machine, 'build', lambda self, name, made=None: calls.append(
+        (any(self is m for m in machines), name)) or build(self, name, made))
+    modules = batch.build_stacked(machines)
+    return modules, {name: sum(own and n == name for own, n in calls)
+                     for name in ('controller', 'drive', 'load')}
+
+
+def test_the_modules_are_built_once_from_the_stacked_parameters(monkeypatch):
+    # The constructors' arithmetic on the sets' masses and gains is +, -, *, /: correctly
+    # rounded, so each module is built once for all sets; the bearings' pitch_diameter ** 3
+    # is numpy's power, not C's: the load is each set's build.
+    base = Machine.default()
+    plain = [base.with_overrides([f'load.slide.mass={m}',
+                                  f'controller.position_controller.pot_setting={p}'])
+             for m, p in ((200.0, 4.0), (300.0, 5.0), (450.0, 7.5))]
+    modules, per_set = built_per_set(plain, monkeypatch)
+    assert per_set == {'controller': 0, 'drive': 0, 'load': 0}
+    assert np.array_equal(modules[2].reflected_inertia,
+                          [m.build('load').reflected_inertia for m in plain])
+    powered = [m.with_overrides([f'load.bearings.pitch_diameter={d}'])
+               for m, d in zip(plain, (30.0, 40.0, 55.0))]
+    _, per_set = built_per_set(powered, monkeypatch)
+    assert per_set == {'controller': 0, 'drive': 0, 'load': 3}
