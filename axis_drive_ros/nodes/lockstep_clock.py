@@ -187,8 +187,11 @@ class LockstepClock(Node):
         if self.finished.done():
             return
         # Step 1 is the first that needs every host to have discovered the others: it gets
-        # the start-up allowance too (discovery can take seconds on a loaded machine).
-        limit = self.startup_timeout if self.k <= 1 else self.timeout
+        # the start-up allowance too (discovery can take seconds on a loaded machine); so
+        # does the last, which the recorder reports once the bag is closed (its last chunk,
+        # summary and metadata written: seconds too on a loaded machine or a slow disk).
+        limit = self.startup_timeout if self.k <= 1 or self.k >= self.final_step \
+            else self.timeout
         if not self.watch.expired(limit):
             return
         missing = self.waiting_for()

@@ -60,3 +60,45 @@ def test_the_clock_moves_exactly_as_the_rule_says(tmp_path, seed, observers):
             assert (clock.k, clock.finished.done()) == (expected, complete), (name, latest)
         assert clock.finished.result()
         clock.destroy_node()
+
+
+class Elapsed:
+    """A progress watch that says ``seconds`` of wall time have passed without progress."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+
+    def expired(self, limit: float) -> bool:
+        return self.seconds > limit
+
+    def progress(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize('last', [False, True])
+def test_the_last_step_has_the_start_up_allowance_for_the_bag_to_close(tmp_path, last):
+    # Under load the recorder's closing of the bag (it reports the last step after) took
+    # more than participant_timeout (2 s), and a complete run failed naming the recorder.
+    from axis_drive_ros.nodes.lockstep_clock import LockstepClock
+    machine = Machine.default().with_overrides(['run.duration=0.06', 'run.lockstep_window=5'])
+    final = machine.run.steps
+    params = runner.write_params(machine, str(tmp_path / 'params.yaml'), {})
+    with ros_session(runner.ros_args(params, f'/last{int(last)}'), signal_handlers=False):
+        clock = LockstepClock()
+        assert (clock.timeout, clock.startup_timeout) == (2.0, 30.0)
+        held = final if last else 20
+        recorded = held - 1 if last else held - RECORDER_LAG - 1
+        for step in range(held + 1):
+            for name in PARTICIPANTS:
+                clock.on_step(name, *stamp_of(step, clock.dt_ns))
+            clock.on_step('recorder', *stamp_of(min(step, recorded), clock.dt_ns))
+        assert (clock.k, clock.waiting_for()) == (held, ['recorder'])
+        clock.watch = Elapsed(5.0)
+        clock.check_timeout()
+        assert clock.finished.done() != last
+        clock.watch = Elapsed(31.0)
+        clock.check_timeout()
+        assert clock.finished.done()
+        step = held if last else held - RECORDER_LAG
+        assert clock.error == (f"participant 'recorder' did not complete step {step} within "
+                               f"{30 if last else 2} s of wall time")
