@@ -35,3 +35,17 @@ def test_every_rows_metrics_are_its_runmetrics_bit_for_bit(profile, chunk):
     if profile == 'trapezoid':   # rows that rise, settle and cross in different chunks
         assert len({r['rise_time_s'] for r in results}) >= 4
         assert any(r['settling_time_s'] is None for r in results)
+
+
+def test_a_batch_of_one_row_is_that_rows_runmetrics():
+    # The one row's exchange period and peaks are its own (there is no second row).
+    machine = Machine.default().with_overrides(['run.duration=0.2'])
+    batch = BatchMetrics([RunMetrics(machine['controller.demand'], machine.run.exchange_period)])
+    alone = RunMetrics(machine['controller.demand'], machine.run.exchange_period)
+
+    def both(trace):
+        batch.add(trace)
+        alone.add(trace.row(0))
+    BatchScheduler([machine]).run(both, record=SIGNALS, chunk=64)
+    assert batch.results() == [alone.result()]
+    assert alone.result()['rise_time_s'] is not None

@@ -3,6 +3,8 @@
 """Machine's small parts: get, the build_* shortcuts, --set texts that hold a second '='
 or name no section (mutation pass on machine.py: what test_params leaves open)."""
 
+import dataclasses
+
 import pytest
 
 from axis_drive_ros.model.machine import ConfigError, Machine
@@ -109,3 +111,29 @@ def test_the_controller_follows_the_interpolator_exactly_when_the_run_has_one(ma
     with_program = machine.with_overrides([f'interpolator.program.file={program}'])
     assert with_program.build('controller').interpolated is True
     assert machine.build('controller').interpolated is False
+
+
+def test_a_batch_s_machines_share_the_modules_and_components_of_the_same_parameters():
+    # ModuleSpec.build's made: what two machines build from the very same parameter
+    # objects is built once and shared; another parameter object gets its own.
+    base = Machine.default()
+    values = {section: dict(comps) for section, comps in base.values.items()}
+    values['drive']['motor'] = dataclasses.replace(base['drive.motor'], torque_constant=0.5)
+    other = Machine(values)
+    made = {}
+    controller, drive, load = base.build_modules(made)
+    controller_2, drive_2, load_2 = other.build_modules(made)
+    assert controller_2 is controller and load_2 is load
+    assert drive_2 is not drive
+    assert drive_2.amp is drive.amp and drive_2.tacho is drive.tacho
+    assert drive_2.motor is not drive.motor and drive_2.motor.p.torque_constant == 0.5
+    assert drive.motor.p.torque_constant == base['drive.motor'].torque_constant
+    alone = base.build_modules()   # without made, every build is a new one
+    assert not any(a is b for a, b in zip(alone, (controller, drive, load)))
+    assert base.build('drive', made) is drive
+    half = base.run.exchange_period / 2
+    values['run'] = {'': dataclasses.replace(base.run, exchange_period=half)}
+    values['drive'] = base.values['drive']
+    finer = Machine(values).build_modules(made)   # the same components, another step
+    assert not any(a is b for a, b in zip(finer, (controller, drive, load)))
+    assert finer[1].dt == half and finer[1].motor is drive.motor

@@ -5,6 +5,7 @@ machine that had the new value from the start (but for y[0], published before it
 last step there is no update left for it to affect."""
 
 import numpy as np
+import pytest
 
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.scheduler import simulate
@@ -63,3 +64,18 @@ def test_the_steps_asked_for_and_progress_told_the_step_reached():
     trace = simulate(machine(), steps=25, progress=seen.append)
     assert len(trace) == 26 and trace.steps[-1] == 25
     assert seen[-1] == 25 and all(isinstance(k, int) for k in seen)
+
+
+@pytest.mark.parametrize('kind', ['rigid', 'axial'])
+def test_a_run_is_the_first_rows_of_a_longer_one(kind):
+    # The last row's outputs of its inputs (the load's forces) come from its own update:
+    # a run of n steps is, row for row and bit for bit, the first n + 1 rows of n + 1 steps.
+    m = machine().with_overrides([f'load.compliance.kind={kind}'])
+    for n in (15, 150):
+        short, longer = simulate(m, steps=n), simulate(m, steps=n + 1)
+        assert len(short) == n + 1 and len(longer) == n + 2
+        for module, outputs in short.outputs.items():
+            for name, values in outputs.items():
+                assert values.tobytes() == longer.outputs[module][name][:n + 1].tobytes(), (
+                    f'{module}.{name}', n)
+    assert np.diff(longer['load.slide_force'][10:20]).any()   # the forces change there

@@ -15,6 +15,7 @@ from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.model.tuning import (
     TuningTargets,
     linear_slide_speed,
+    position_gain,
     rise_horizon,
     rise_time,
     tune,
@@ -75,3 +76,23 @@ def test_the_potentiometer_setting_gives_the_tuned_gain_with_any_dac_scaling():
     m = Machine.default().with_overrides(['controller.position_controller.dac_scaling=4.0'])
     r = tune(m)
     np.testing.assert_allclose(_kv_from_pot(m, r.pot_setting), r.position_gain, rtol=1e-12)
+
+
+def test_the_position_gain_of_an_axis_is_eq_1_of_its_parameters():
+    # circle's loop gains: Kv of the set pot setting, not of a tuning, with every factor moved.
+    m = Machine.default().with_overrides([
+        'controller.position_controller.pot_setting=0.3',
+        'controller.position_controller.dac_scaling=2.5',
+        'drive.encoder.counts_per_rev=1000',
+        'drive.tachometer.gain=0.05'])
+    np.testing.assert_allclose(position_gain(m), _kv_from_pot(m, 0.3), rtol=1e-12)
+
+
+def test_a_compliant_transmission_is_refused_naming_it_word_for_word():
+    # In-process (test_tuning's CLI test runs the installed copy).
+    with pytest.raises(ValueError) as err:
+        tune(Machine.default().with_overrides(['load.compliance.kind=axial']))
+    assert str(err.value) == (
+        "the tuning model is the paper's rigid axis, without load.compliance.kind = 'axial' "
+        '(a spring between the motor and the slide): tune without it, then check it with '
+        'axis-sim sweep')

@@ -64,3 +64,17 @@ def test_a_module_without_the_inputs_an_absent_optional_module_would_feed():
     # The same input wired from a module that is not optional stays refused.
     with pytest.raises(ValueError, match='wiring: no output ghost.position'):
         resolve_wiring(modules, WIRING + (('ghost.position', 'controller.no_such'),))
+
+
+def test_the_same_for_the_modules_of_an_axis_of_several():
+    # Modules and wires named per axis ('x/controller', 'x/interpolator.…'): the optional
+    # module is known by its name after the axis.
+    class OwnController(Module):
+        NAME = 'controller'
+        INPUTS = tuple(i for i in ControllerModule.INPUTS if i[0] not in ControllerModule.DEFAULTS)
+        OUTPUTS = ControllerModule.OUTPUTS
+    modules = [OwnController(), *Machine.default().build_modules()[1:]]
+    names = [f'x/{m.NAME}' for m in modules]
+    wiring = tuple((f'x/{src}', f'x/{dst}') for src, dst in WIRING)
+    assert any(src.startswith('x/interpolator.') for src, _ in wiring)
+    assert resolve_wiring(modules, wiring, names) == resolve_wiring(modules)
