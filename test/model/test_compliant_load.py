@@ -96,6 +96,34 @@ def check_outputs(load, kind, u, stuck):
     for name, want in (('load_torque', near), ('load_torque_slope', near_slope),
                        ('second_torque', far), ('second_torque_slope', far_slope)):
         assert y[name] == pytest.approx(want, rel=1e-12, abs=1e-15), name
+    check_totals(load, kind, y, theta2, w2, alpha2)
+
+
+def check_totals(load, kind, y, theta2, w2, alpha2):
+    """The sums, the slide's motion and forces, the spring's ports of one output."""
+    cp, bs = load.coupling, load.ballscrew
+    metres_per_rad = cp.speed_b(bs.metres_per_rad)
+    force_per_torque = 1.0 / cp.torque_at_a(bs.torque_for_force(1.0))
+    terms = ('driving_pulley', 'driven_pulley', 'ballscrew_inertia', 'ballscrew_drag',
+             'slide_inertia', 'slideway_friction', 'bearings')
+    inertias = {n: inertial(load, n, 1.0) for n in terms if n not in NON_INERTIAL}
+    want = {'reflected_inertia': sum(j for n, j in inertias.items() if n not in BEYOND[kind]),
+            'second_inertia': sum(j for n, j in inertias.items() if n in BEYOND[kind]),
+            'stiffness': load.compliance.stiffness, 'damping': load.compliance.damping,
+            'motor_angle_per_metre': 1.0 / metres_per_rad,
+            'reaction_torque': sum(y['torque_' + n] for n in terms),
+            'slide_position': theta2 * metres_per_rad, 'slide_speed': w2 * metres_per_rad,
+            'slide_acceleration': alpha2 * metres_per_rad,
+            'slide_force': (y['torque_slide_inertia'] + y['torque_slideway_friction'])
+            * force_per_torque,
+            'torque_cutting': 0.0, 'force_cutting': 0.0, 'torque_weight': 0.0,
+            'force_weight': 0.0}
+    want.update({'force_' + n: y['torque_' + n] * force_per_torque for n in terms})
+    for name, value in want.items():
+        assert y[name] == pytest.approx(value, rel=1e-12, abs=1e-15), name
+    assert set(want) | {'torque_' + n for n in terms} | {
+        'load_torque', 'load_torque_slope', 'reference_speed', 'second_torque',
+        'second_torque_slope', 'second_reference_speed'} == set(y)     # every output
 
 
 @pytest.mark.parametrize('kind', ['axial', 'torsional'])
@@ -137,3 +165,45 @@ def test_a_rigid_loads_update_through_the_class_is_its_per_step_update():
     u = (0.4, 35.0, 900.0, 0.0, 0.0, 0.0, 120.0)
     assert LoadModule.update(load, 5, None, u) == load.update(5, None, u)
     assert load.update(5, None, u) != load.update(5, None, u[:6] + (0.0,))  # the cut counts
+
+
+def slide_forces(load, cut):
+    """The outputs a cut of ``cut`` N and the slide's weight add (docstring of
+    ``LoadModule._with_slide_forces``): beyond either spring, as the slide is."""
+    cp, bs = load.coupling, load.ballscrew
+    weight = load.slide.force_weight()
+    torque = cp.torque_at_a(bs.torque_for_force(cut + weight))
+    return {'second_torque': torque, 'reaction_torque': torque, 'slide_force': cut + weight,
+            'torque_cutting': cp.torque_at_a(bs.torque_for_force(cut)), 'force_cutting': cut,
+            'torque_weight': cp.torque_at_a(bs.torque_for_force(weight)),
+            'force_weight': weight}
+
+
+U = (0.5, 30.0, 400.0, 0.49, 29.0, 350.0)
+
+
+@pytest.mark.parametrize('kind', ['axial', 'torsional'])
+def test_a_cut_loads_the_far_side(kind):
+    load = compliant_load(kind)
+    y = dict(zip(load.output_names(), load.update(3, None, U + (120.0,))))
+    base = dict(zip(load.output_names(), load.update(3, None, U + (0.0,))))
+    extra = slide_forces(load, 120.0)
+    for name, value in y.items():
+        assert value == pytest.approx(base[name] + extra.get(name, 0.0), rel=1e-12,
+                                      abs=1e-12), name
+
+
+@pytest.mark.parametrize('kind', ['axial', 'torsional'])
+@pytest.mark.parametrize('gravity, cut', [('negative', 0.0), ('positive', -75.0)])
+def test_the_weight_of_a_vertical_slide_loads_the_far_side(kind, gravity, cut):
+    load = Machine.default().with_overrides([f'load.compliance.kind={kind}',
+                                             f'load.slide.gravity={gravity}']).build_load()
+    assert load.slide.force_weight() != 0.0
+    y = dict(zip(load.output_names(), load.update(3, None, U + (cut,))))
+    extra = slide_forces(load, cut)
+    for name in ('torque_cutting', 'force_cutting', 'torque_weight', 'force_weight'):
+        assert y[name] == pytest.approx(extra[name], rel=1e-12, abs=1e-15), name
+    # the far side's torque is its friction and bearings' (side()) plus both forces
+    w2_ref = U[4] + 2.0 * EXCHANGE_PERIOD * U[5]
+    assert y['second_torque'] == pytest.approx(
+        side(load, kind, True, w2_ref)[0] + extra['second_torque'], rel=1e-12)

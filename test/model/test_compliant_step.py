@@ -145,3 +145,20 @@ def test_a_rigid_drives_update_with_every_input_is_its_rigid_step():
     assert rigid.inputs == len(u)
     assert drive.update(7, x, every) == rigid.update(7, x, u)
     assert drive.update(7, x, every) != rigid.update(7, x, (0.5, *u[1:]))   # it is read
+
+
+def test_the_saturation_mode_is_the_amplifiers_at_every_limit():
+    """``mode`` against the amplifier's equations (eq. 3): the current limit where the
+    demand is beyond it either way, the voltage limit where the bridge voltage of the
+    clamped demand is; a grid through all nine modes."""
+    drive = Machine.default().build_drive()
+    pre = drive.preamp.p
+    seen = set()
+    for demand in (-30.0, -10.0, 0.0, 10.0, 30.0):
+        for current in (-60.0, -30.0, -20.0, 0.0, 20.0, 30.0, 60.0):
+            p2 = 1e-3
+            z = (demand / pre.gain - pre.t1 * p2, p2, current)
+            want = amplifier_mode(drive, z)
+            assert drive.mode(*z) == want, (demand, current)
+            seen.add(want)
+    assert len(seen) == 9
