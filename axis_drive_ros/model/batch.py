@@ -933,9 +933,10 @@ def cores() -> int:
 class ProcessEnded(RuntimeError):
     """A forked process of :func:`in_processes` ended without its result (killed)."""
 
-    def __init__(self, pid: int, status: int):
-        how = (f'killed by signal {os.WTERMSIG(status)}' if os.WIFSIGNALED(status)
-               else f'exit status {os.waitstatus_to_exitcode(status)}')
+    def __init__(self, pid: int, status: int, stopped: bool = False):
+        how = ('stopped by SIGTERM' if stopped else
+               f'killed by signal {os.WTERMSIG(status)}' if os.WIFSIGNALED(status) else
+               f'exit status {os.waitstatus_to_exitcode(status)}')
         super().__init__(f'a batch process (pid {pid}) ended without a result ({how})')
 
 
@@ -970,6 +971,8 @@ def in_processes(function, parts) -> list:
             children.pop(0)
             status = os.waitpid(pid, 0)[1]
             done, value = pickle.loads(data) if data else (False, ProcessEnded(pid, status))
+            if isinstance(value, SystemExit):   # a SIGTERM from outside (_terminated)
+                value = ProcessEnded(pid, status, stopped=True)
             if not done:
                 raise value
             results.append(value)

@@ -140,6 +140,22 @@ def test_a_killed_child_is_one_line_of_the_study_command(forked):
     assert str(one.value) == f'local: {err.value}' and '\n' not in str(one.value)
 
 
+def _terminated_in_a_child(part):
+    if part == 'child':
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(60)
+    return part
+
+
+def test_a_child_terminated_from_outside_is_one_line_not_a_silent_exit(forked):
+    # The child's SIGTERM handler unwinds it with SystemExit(143); raised here as it came,
+    # axis-sim study exited 143 with no word.
+    with pytest.raises(ProcessEnded, match=r'\(pid \d+\) ended without a result '
+                                           r'\(stopped by SIGTERM\)'):
+        in_processes(_terminated_in_a_child, ['here', 'child'])
+    assert not any(map(_running, forked))
+
+
 def test_without_fork_the_parts_run_here_one_after_the_other(monkeypatch):
     monkeypatch.delattr(os, 'fork')
     assert in_processes(lambda part: (os.getpid(), part), ['a', 'b', 'c']) == [
@@ -160,9 +176,11 @@ def _stays_after_sigterm(flag, part):
 
 def test_a_child_that_ignores_sigterm_is_killed_after_ending_s(tmp_path, forked, monkeypatch):
     monkeypatch.setattr(batch, 'ENDING_S', 0.5)
+    start = time.monotonic()
     with pytest.raises(ValueError, match='here'):
         in_processes(functools.partial(_stays_after_sigterm, tmp_path / 'flag'),
                      ['here', 'child'])
+    assert time.monotonic() - start < 30.0   # killed, not waited for (it sleeps 60 s)
     assert len(forked) == 1
     with pytest.raises(ChildProcessError):
         os.waitpid(forked[0], os.WNOHANG)   # killed and reaped

@@ -9,7 +9,9 @@ two share their demand, so that the demand table has fewer demands than rows.
 """
 
 import math
+import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -126,8 +128,15 @@ def test_simulate_batch_is_the_schedulers_run(sets):
 
 
 def test_the_cores_are_those_this_process_may_run_on():
+    # nproc obeys OMP_NUM_THREADS and OMP_THREAD_LIMIT, cores() the affinity alone.
+    env = {k: v for k, v in os.environ.items() if k not in ('OMP_NUM_THREADS',
+                                                            'OMP_THREAD_LIMIT')}
     assert batch.cores() == int(subprocess.run(['nproc'], capture_output=True, text=True,
-                                               check=True).stdout)
+                                               check=True, env=env).stdout)
+    pinned = subprocess.run(['taskset', '-c', '0', sys.executable, '-c',
+                             'from axis_drive_ros.model.batch import cores; print(cores())'],
+                            capture_output=True, text=True, check=True, env=env)
+    assert pinned.stdout == '1\n'
 
 
 @COMPILER
