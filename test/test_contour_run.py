@@ -155,7 +155,6 @@ def test_a_program_the_machine_file_names_runs_as_with_program(tmp_path):
     assert y_demand.max() > 0   # Y followed the program's Y
 
 
-
 def test_a_program_given_with_set_on_a_machine_runs_as_with_program(tmp_path, capsys):
     # --set interpolator.program.file=... was validated with the defaults' letters ('x'):
     # a program moving Y was refused ('the machine has no Y axis').  As the file's program,
@@ -173,6 +172,7 @@ def test_a_program_given_with_set_on_a_machine_runs_as_with_program(tmp_path, ca
     assert bags[0] == bags[1]
     _, y_demand = signals(str(tmp_path / 'set' / 'bag'))['/y_axis/demand:demand_position']
     assert y_demand.max() > 0
+
 
 @pytest.mark.parametrize('shared, y_own, text, named', [
     ('    program: {file: PROGRAM}\n', '', 'G21 G90\nG1 X5 F3000\nG1 X6 Q5\n', 'line 3'),

@@ -72,7 +72,7 @@ CLOCK_PARAMETERS = (
                   'wall time a participant may take for one step [s]'),
     NodeParameter('startup_timeout', 30.0,
                   'wall time allowed for every participant to start and take step 1, and '
-                  'for the last step (the recorder closes the bag) [s]'))
+                  'for the observers the last step (the recorder closes the bag) [s]'))
 """The clock's own parameters besides the run settings."""
 RECORDER_PARAMETERS = (
     NodeParameter('output', '', 'bag directory to write (default: axis_bag_<date-time>)'),

@@ -188,13 +188,13 @@ class LockstepClock(Node):
             return
         # Step 1 is the first that needs every host to have discovered the others: it gets
         # the start-up allowance too (discovery can take seconds on a loaded machine); so
-        # does the last, which the recorder reports once the bag is closed (its last chunk,
-        # summary and metadata written: seconds too on a loaded machine or a slow disk).
-        limit = self.startup_timeout if self.k <= 1 or self.k >= self.final_step \
-            else self.timeout
+        # do the observers at the last, which the recorder reports once the bag is closed
+        # (its last chunk, summary and metadata written: seconds too under load).
+        missing = self.waiting_for()
+        closing = self.k >= self.final_step and self.participant_set.isdisjoint(missing)
+        limit = self.startup_timeout if self.k <= 1 or closing else self.timeout
         if not self.watch.expired(limit):
             return
-        missing = self.waiting_for()
         what = ('did not start' if self.k == 0 else
                 f'did not complete step {min(self.latest[m] for m in missing) + 1}')
         self.give_up(f"participant {', '.join(repr(m) for m in missing)} {what} "

@@ -75,30 +75,32 @@ class Elapsed:
         pass
 
 
-@pytest.mark.parametrize('last', [False, True])
-def test_the_last_step_has_the_start_up_allowance_for_the_bag_to_close(tmp_path, last):
+@pytest.mark.parametrize('last, late', [(False, 'recorder'), (True, 'recorder'),
+                                        (True, 'load')])
+def test_the_last_step_has_the_start_up_allowance_for_the_bag_to_close(tmp_path, last, late):
     # Under load the recorder's closing of the bag (it reports the last step after) took
     # more than participant_timeout (2 s), and a complete run failed naming the recorder.
+    # A host late at the last step is late after 2 s, as at any other.
     from axis_drive_ros.nodes.lockstep_clock import LockstepClock
     machine = Machine.default().with_overrides(['run.duration=0.06', 'run.lockstep_window=5'])
     final = machine.run.steps
     params = runner.write_params(machine, str(tmp_path / 'params.yaml'), {})
-    with ros_session(runner.ros_args(params, f'/last{int(last)}'), signal_handlers=False):
+    with ros_session(runner.ros_args(params, f'/last{int(last)}{late}'), signal_handlers=False):
         clock = LockstepClock()
         assert (clock.timeout, clock.startup_timeout) == (2.0, 30.0)
         held = final if last else 20
-        recorded = held - 1 if last else held - RECORDER_LAG - 1
+        reached = {name: held for name in PARTICIPANTS + ['recorder']}
+        reached[late] = held - 1 if last else held - RECORDER_LAG - 1
         for step in range(held + 1):
-            for name in PARTICIPANTS:
-                clock.on_step(name, *stamp_of(step, clock.dt_ns))
-            clock.on_step('recorder', *stamp_of(min(step, recorded), clock.dt_ns))
-        assert (clock.k, clock.waiting_for()) == (held, ['recorder'])
+            for name, end in reached.items():
+                clock.on_step(name, *stamp_of(min(step, end), clock.dt_ns))
+        assert (clock.k, clock.waiting_for()) == (held, [late])
+        allowance = 30 if (last, late) == (True, 'recorder') else 2
         clock.watch = Elapsed(5.0)
         clock.check_timeout()
-        assert clock.finished.done() != last
+        assert clock.finished.done() == (allowance == 2)
         clock.watch = Elapsed(31.0)
         clock.check_timeout()
         assert clock.finished.done()
-        step = held if last else held - RECORDER_LAG
-        assert clock.error == (f"participant 'recorder' did not complete step {step} within "
-                               f"{30 if last else 2} s of wall time")
+        assert clock.error == (f"participant {late!r} did not complete step "
+                               f'{reached[late] + 1} within {allowance} s of wall time')
