@@ -222,7 +222,7 @@ def cmd_run(args) -> int:
             metrics['replayed'] = replayed.describe()
         write_run_files(staging, metrics, config)
         copy_program(machine, staging)
-        if getattr(args, 'plots', True):   # replay --as has no --no-plots
+        if args.plots:
             from .analysis.plots import plot_response  # matplotlib: ~0.5 s to import
             plot_response(digest.view, os.path.join(staging, 'response.png'),
                           f'{demand_title(machine)}, {args.mode} mode')
@@ -235,7 +235,7 @@ def cmd_run(args) -> int:
         print(f'axis-sim: warning: {warning}', file=sys.stderr)
     if not args.quiet:
         print_metrics((key, metrics.get(key)) for key in SUMMARY + RUN_TIMING)
-        print_written(args.out, getattr(args, 'plots', True) and 'response.png',
+        print_written(args.out, args.plots and 'response.png',
                       bool(machine['interpolator.program'].file))
     return 0
 
@@ -478,7 +478,7 @@ def cmd_params(args) -> int:
 REPLAY_AS_ONLY = {'out': '--out', 'mode': '--mode', 'set': '--set', 'config': '--config',
                   'participant': '--participant', 'ros_param': '--ros-param',
                   'namespace': '--namespace', 'force': '--force', 'progress': '--progress',
-                  'quiet': '--quiet', 'axis': '--axis'}
+                  'quiet': '--quiet', 'axis': '--axis', 'plots': '--no-plots'}
 """``replay`` options that belong to a re-run (``--as``)."""
 PLAYBACK_ONLY = {'rate': '--rate', 'topics': '--topics', 'wait_subscribers': '--wait-subscribers'}
 """``replay`` options that belong to a playback (without ``--as``)."""
@@ -495,6 +495,7 @@ def cmd_replay(args) -> int:
         if args.out is None:
             raise CliError('replay --as: --out DIR is needed (the re-run\'s output)')
         args.mode = args.mode or 'processes'
+        args.plots = args.plots is None
         return cmd_run(args)
     require_ros('replay')
     from .nodes.replay import main as replay_main
@@ -652,6 +653,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='with --as: progress bar')
     replay.add_argument('--quiet', action='store_true', default=None,
                         help='with --as: do not print the metrics')
+    replay.add_argument('--no-plots', dest='plots', action='store_false', default=None,
+                        help='with --as: write no response.png, as run --no-plots')
     replay.set_defaults(func=cmd_replay, profile=None, duration=None)
     return parser
 

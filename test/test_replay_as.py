@@ -29,13 +29,15 @@ G = 9.80665
 def recorded(tmp_path_factory):
     """A default pure run: its run directory."""
     run = tmp_path_factory.mktemp('recorded') / 'run'
-    assert main(['run', '--mode', 'pure', '--out', str(run), '--quiet']) == 0
+    assert main(['run', '--mode', 'pure', '--out', str(run), '--quiet', '--no-plots']) == 0
     return run
 
 
-def replay(recorded, out, module, *options):
+def replay(recorded, out, module, *options, plots=False):
+    # Without response.png unless asked (a second of a re-run's CPU): what these tests
+    # check is the bag.
     return main(['replay', str(recorded), '--as', module, '--mode', 'pure', '--out', str(out),
-                 '--quiet', *options])
+                 '--quiet', *([] if plots else ['--no-plots']), *options])
 
 
 def re_run(recorded, out, module, change):
@@ -53,7 +55,8 @@ def assert_same(a, b, keys):
 @pytest.mark.parametrize('module', ['drive', 'controller', 'load'])
 def test_a_re_run_against_a_module_s_recording_reproduces_every_signal_bit_for_bit(
         recorded, tmp_path, module):
-    assert replay(recorded, tmp_path / 'again', module) == 0
+    assert replay(recorded, tmp_path / 'again', module, plots=module == 'drive') == 0
+    assert (tmp_path / 'again' / 'response.png').exists() == (module == 'drive')
     before, after = signals(recorded / 'bag'), signals(tmp_path / 'again' / 'bag')
     assert sorted(before) == sorted(after)
     assert_same(before, after, before)
@@ -139,6 +142,12 @@ def test_a_bad_re_run_is_refused_in_one_line_and_writes_nothing(recorded, tmp_pa
     assert list(tmp_path.iterdir()) == []
 
 
+def test_no_plots_is_an_option_of_a_re_run_alone(recorded, tmp_path, capsys):
+    assert main(['replay', str(recorded), '--no-plots']) == 2
+    assert capsys.readouterr().err == 'axis-sim: error: replay --no-plots: only with --as MODULE\n'
+    assert list(tmp_path.iterdir()) == []
+
+
 def rewritten(bag: Path, out: Path, change) -> Path:
     """A copy of ``bag`` (as mcap writes it) with ``change(topic, data)`` for each message:
     its new data, or None to leave it out; a topic whose every message is left out goes."""
@@ -218,7 +227,7 @@ def test_a_bag_without_the_module_s_topics_is_refused_naming_the_topic(recorded,
     assert not out.exists()
     # The controller's topics are there: its re-run needs no more, and the drive re-runs.
     assert main(['replay', str(partial), '--as', 'controller', '--mode', 'pure', '--quiet',
-                 '--out', str(out)]) == 0
+                 '--no-plots', '--out', str(out)]) == 0
     before = signals(recorded / 'bag')
     assert_same(before, signals(out / 'bag'), before)
 
@@ -255,7 +264,7 @@ def test_a_recording_plays_the_same_in_chunks_of_any_size(module, size):
 def test_a_bag_of_several_chunks_re_runs_the_same(tmp_path):
     run = tmp_path / 'long'
     assert main(['run', '--mode', 'pure', '--duration', '2.5', '--out', str(run),
-                 '--quiet']) == 0
+                 '--quiet', '--no-plots']) == 0
     before = signals(run / 'bag')
     assert len(before['/x_axis/velocity:speed'][1]) == 2501   # 3 chunks of the reader
     assert replay(run, tmp_path / 'again', 'load') == 0

@@ -40,7 +40,7 @@ def replayed(tmp_path_factory):
     assert cli.main(['import', str(csv), '--out', str(where / 'imported'), '--config',
                      str(run / 'config.yaml')]) == 0
     assert cli.main(['replay', str(where / 'imported'), '--as', 'drive', '--mode', 'pure',
-                     '--out', str(where / 'replayed'), '--quiet']) == 0
+                     '--out', str(where / 'replayed'), '--quiet', '--no-plots']) == 0
     return run, where / 'imported', where / 'replayed', csv
 
 

@@ -47,7 +47,7 @@ def machine_run(tmp_path_factory):
     (root / 'xy.yaml').write_text(MACHINE, encoding='utf-8')
     run = root / 'run'
     assert cli.main(['run', '--mode', 'pure', '--machine', str(root / 'xy.yaml'),
-                     '--out', str(run), '--quiet']) == 0
+                     '--out', str(run), '--quiet', '--no-plots']) == 0
     return Axes.load(str(root / 'xy.yaml')), run
 
 
@@ -186,7 +186,7 @@ def test_one_axis_re_run_against_its_recording_gives_its_signals_bit_for_bit(
     _, run = machine_run
     out = tmp_path / 'again'
     assert cli.main(['replay', str(run), '--as', module, '--axis', 'y_axis', '--mode', 'pure',
-                     '--out', str(out), '--quiet']) == 0
+                     '--out', str(out), '--quiet', '--no-plots']) == 0
     recorded = {k: v for k, v in signals(str(run / 'bag')).items()
                 if k.startswith('/y_axis/')}
     again = signals(str(out / 'bag'))

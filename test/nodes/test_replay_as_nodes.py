@@ -47,7 +47,8 @@ file (``--config``) reproduces the bag only if its drive is the recording."""
 @pytest.fixture(scope='module')
 def recorded(tmp_path_factory):
     run = tmp_path_factory.mktemp('recorded') / 'run'
-    done = axis_sim('run', '--mode', 'pure', '--set', OTHER_DRIVE, '--out', str(run), '--quiet')
+    done = axis_sim('run', '--mode', 'pure', '--set', OTHER_DRIVE, '--out', str(run), '--quiet',
+                    '--no-plots')
     assert done.returncode == 0, done.stderr
     return run
 
@@ -66,7 +67,7 @@ def test_the_nodes_re_run_against_the_drive_s_recording_reproduce_the_bag(record
     # friction below, and a user's controller against the recorded drive after that.
     out = tmp_path / 'again'
     done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', 'in-process',
-                    '--config', str(DEFAULT), '--out', str(out), '--quiet')
+                    '--config', str(DEFAULT), '--out', str(out), '--quiet', '--no-plots')
     assert done.returncode == 0, done.stderr
     assert_bits(signals(recorded / 'bag'), out / 'bag')
     metrics = json.loads((out / 'metrics.json').read_text())
@@ -80,7 +81,7 @@ def test_with_another_slideway_friction_the_nodes_give_the_pure_re_run_s_bits(re
         out = runs[mode] = tmp_path / mode
         done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', mode,
                         '--config', str(DEFAULT), '--set', 'load.slide.friction_coefficient=0.03',
-                        '--out', str(out), '--quiet')
+                        '--out', str(out), '--quiet', '--no-plots')
         assert done.returncode == 0, done.stderr
     assert_bits(signals(runs['pure'] / 'bag'), runs['processes'] / 'bag')
     torque = '/x_axis/load/torques:torque_slideway_friction'
@@ -92,7 +93,7 @@ def test_a_user_s_controller_runs_against_the_recorded_drive(recorded, tmp_path)
     out = tmp_path / 'p'
     done = axis_sim('replay', str(recorded), '--as', 'drive', '--mode', 'processes',
                     '--participant', f'controller={sys.executable} {EXAMPLE}',
-                    '--out', str(out), '--quiet')
+                    '--out', str(out), '--quiet', '--no-plots')
     assert done.returncode == 0, done.stderr
     spec = importlib.util.spec_from_file_location('p_controller', EXAMPLE)
     example = importlib.util.module_from_spec(spec)
@@ -131,11 +132,11 @@ def test_one_axis_of_a_machine_bag_re_runs_in_its_namespace_in_processes_mode(tm
     # /y_axis; Y's other nodes, with Y's machine (a lighter slide), give its bits again.
     run = tmp_path / 'machine'
     done = axis_sim('run', '--mode', 'pure', '--machine', str(ROOT / 'config' / 'xyz.yaml'),
-                    '--duration', '0.2', '--out', str(run), '--quiet')
+                    '--duration', '0.2', '--out', str(run), '--quiet', '--no-plots')
     assert done.returncode == 0, done.stderr
     out = tmp_path / 'y'
     done = axis_sim('replay', str(run), '--as', 'drive', '--axis', 'y_axis',
-                    '--mode', 'processes', '--out', str(out), '--quiet')
+                    '--mode', 'processes', '--out', str(out), '--quiet', '--no-plots')
     assert done.returncode == 0, done.stderr
     assert_bits({k: v for k, v in signals(run / 'bag').items() if k.startswith('/y_axis/')},
                 out / 'bag')
