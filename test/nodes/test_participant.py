@@ -37,7 +37,9 @@ def example():
 def axis_sim(*args, timeout=180):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         p for p in (str(ROOT), os.environ.get('PYTHONPATH')) if p))
-    return subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', *args],
+    # Without response.png: no test here looks at it (a second of a run's CPU).
+    return subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--no-plots',
+                           *args],
                           capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)
 
 
