@@ -62,7 +62,7 @@ def runners_bag(tmp_path_factory):
     modes' (test_recorder), without a ROS run."""
     out = tmp_path_factory.mktemp('pure') / 'run'
     subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
-                    '--out', str(out), '--quiet'], check=True, timeout=180)
+                    '--out', str(out), '--quiet', '--no-plots'], check=True, timeout=180)
     return messages(out / 'bag')
 
 
@@ -120,7 +120,7 @@ def test_a_cut_by_hand_is_played_as_axis_sim_plays_it(tmp_path):
                        'load'], commands, extra)
     out = tmp_path / 'run'
     subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
-                    '--out', str(out), '--quiet',
+                    '--out', str(out), '--quiet', '--no-plots',
                     *[a for name, value in profile.items()
                       for a in ('--set', f'cutting_force.cutting.{name}={value}')]],
                    check=True, timeout=180)
