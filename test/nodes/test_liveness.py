@@ -44,7 +44,7 @@ def alive(pid: int) -> bool:
 
 def start_run(out, duration: float) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration',
-                             str(duration), '--out', str(out), '--quiet'],
+                             str(duration), '--out', str(out), '--quiet', '--no-plots'],
                             stderr=subprocess.PIPE, text=True)
 
 
@@ -85,7 +85,7 @@ def test_no_node_outlives_a_sigkilled_runner(tmp_path, isolated_dds):
     assert not left, f'still running 2 s after the runner was killed: {left}'
     # The next run in the same domain is not disturbed by anything the first one left.
     again = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--duration',
-                            '0.3', '--out', str(tmp_path / 'again'), '--quiet'],
+                            '0.3', '--out', str(tmp_path / 'again'), '--quiet', '--no-plots'],
                            capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr
 
