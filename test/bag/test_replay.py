@@ -22,7 +22,8 @@ def run(tmp_path_factory):
     """A pure run's output directory (only read by the tests)."""
     run = tmp_path_factory.mktemp('pure') / 'run'
     subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
-                    '--duration', '0.3', '--quiet', '--out', str(run)], check=True, timeout=120)
+                    '--duration', '0.3', '--quiet', '--no-plots', '--out', str(run)], check=True,
+                   timeout=120)
     return run
 
 
