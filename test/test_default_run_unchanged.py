@@ -23,7 +23,8 @@ travels with the terms it sums."""
 
 def test_every_signal_of_the_default_run_is_unchanged_bit_for_bit(tmp_path):
     subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
-                    '--out', str(tmp_path / 'run'), '--quiet'], check=True, timeout=120)
+                    '--out', str(tmp_path / 'run'), '--quiet', '--no-plots'], check=True,
+                   timeout=120)
     now = summary(tmp_path / 'run' / 'bag')
     expected = {key: REFERENCE[key] for key in REFERENCE.keys() - set(RESTAMPED.values())}
     missing = sorted((set(expected) | set(RESTAMPED)) - set(now))
