@@ -77,7 +77,7 @@ def literal_stamp(k):
 def long_run(tmp_path_factory):
     out = tmp_path_factory.mktemp('long') / 'run'
     assert cli.main(['run', '--mode', 'pure', '--duration', '3', '--out', str(out),
-                     '--quiet']) == 0
+                     '--quiet', '--no-plots']) == 0
     return out
 
 
