@@ -78,7 +78,7 @@ def test_tune_target_no_gain_meets(capsys, option, value, reason):
 @pytest.fixture(scope='module')
 def recorded_run(tmp_path_factory):
     run = tmp_path_factory.mktemp('replay') / 'run'
-    assert main(['run', '--mode', 'pure', '--duration', '0.3', '--quiet',
+    assert main(['run', '--mode', 'pure', '--duration', '0.3', '--quiet', '--no-plots',
                  '--out', str(run)]) == 0
     return run
 
