@@ -160,7 +160,7 @@ def test_each_axis_nodes_get_their_axis_in_one_wildcard_section(tmp_path):
 def test_one_axis_commands_refuse_a_machine_file_or_bag_in_one_line(tmp_path, capsys):
     from axis_drive_ros.cli import main
     bag = str(tmp_path / 'run')
-    assert main(['run', '--machine', XYZ, '--mode', 'pure', '--out', bag, '--quiet',
+    assert main(['run', '--machine', XYZ, '--mode', 'pure', '--out', bag, '--quiet', '--no-plots',
                  '--set', *SHORT]) == 0
     csv = tmp_path / 'measured.csv'
     csv.write_text('time_s,position_m\n' + ''.join(f'{k / 1000},0.0\n' for k in range(20)))
