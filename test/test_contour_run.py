@@ -30,7 +30,8 @@ def run(tmp_path_factory):
     (root / 'corner.nc').write_text(PROGRAM, encoding='utf-8')
     out = root / 'run'
     assert main(['run', '--mode', 'pure', '--machine', str(ROOT / 'config' / 'xyz.yaml'),
-                 '--program', str(root / 'corner.nc'), '--out', str(out), '--quiet']) == 0
+                 '--program', str(root / 'corner.nc'), '--out', str(out), '--quiet',
+                 '--no-plots']) == 0
     return out, signals(str(out / 'bag'))
 
 
@@ -102,7 +103,7 @@ def test_a_machine_following_a_program_records_the_same_bag_in_process(run, tmp_
     bags = []
     for mode in ('pure', 'in-process'):
         assert main(['run', '--mode', mode, '--machine', str(ROOT / 'config' / 'xyz.yaml'),
-                     '--program', str(program), '--duration', '0.08', '--quiet',
+                     '--program', str(program), '--duration', '0.08', '--quiet', '--no-plots',
                      '--out', str(tmp_path / mode)]) == 0
         bags.append(next((tmp_path / mode / 'bag').glob('*.mcap')).read_bytes())
     assert bags[0] == bags[1]
@@ -144,10 +145,10 @@ def test_a_program_the_machine_file_names_runs_as_with_program(tmp_path):
     named = xy_machine(tmp_path, f'    program: {{file: {json.dumps(str(program))}}}\n')
     (tmp_path / 'plain').mkdir()
     plain = xy_machine(tmp_path / 'plain')
-    assert main(['run', '--mode', 'pure', '--machine', str(named), '--quiet',
+    assert main(['run', '--mode', 'pure', '--machine', str(named), '--quiet', '--no-plots',
                  '--out', str(tmp_path / 'named')]) == 0
     assert main(['run', '--mode', 'pure', '--machine', str(plain), '--program', str(program),
-                 '--quiet', '--out', str(tmp_path / 'given')]) == 0
+                 '--quiet', '--no-plots', '--out', str(tmp_path / 'given')]) == 0
     bags = [next((tmp_path / run / 'bag').glob('*.mcap')).read_bytes()
             for run in ('named', 'given')]
     assert bags[0] == bags[1]
