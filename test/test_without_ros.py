@@ -78,7 +78,9 @@ def test_rclpy_cannot_be_imported_there_and_the_package_is_the_source_tree(pytho
 
 
 def test_pure_run_writes_the_same_bag_and_analyze_reads_it_the_same(python, tmp_path, capsys):
-    args = ('run', '--mode', 'pure', '--duration', '0.3', '--quiet', '--config',
+    # The runs and the re-run without their response.png: analyze draws it below, there
+    # and here, and the two plot directories are compared.
+    args = ('run', '--mode', 'pure', '--duration', '0.3', '--quiet', '--no-plots', '--config',
             str(REPO / 'config' / 'axis.yaml'), '--ros-param', 'recorder.compression=lz4')
     r = axis_sim(python, *args, '--out', 'run', cwd=tmp_path)
     assert r.returncode == 0 and r.stderr == '', r.stderr
@@ -87,8 +89,9 @@ def test_pure_run_writes_the_same_bag_and_analyze_reads_it_the_same(python, tmp_
         assert (tmp_path / 'run' / 'bag' / name).read_bytes() == \
             (tmp_path / 'with_ros' / 'bag' / name).read_bytes(), name
     assert 'compression: lz4' in (tmp_path / 'run' / 'config.yaml').read_text()
+    # The recorded run's machine and recorder.
     r = axis_sim(python, 'replay', 'run', '--as', 'drive', '--mode', 'pure', '--quiet',
-                 '--out', 'again', cwd=tmp_path)   # the recorded run's machine and recorder
+                 '--no-plots', '--out', 'again', cwd=tmp_path)
     assert r.returncode == 0 and r.stderr == '', r.stderr
     assert (tmp_path / 'again' / 'bag' / 'bag_0.mcap').read_bytes() == \
         (tmp_path / 'run' / 'bag' / 'bag_0.mcap').read_bytes()
