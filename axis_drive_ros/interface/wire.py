@@ -35,8 +35,16 @@ STAMP = slice(4, 12)
 """Bytes of ``header.stamp`` (or ``clock``) in a serialized message: int32 sec, uint32 ns."""
 
 
+_NAN_BYTES = struct.pack('<d', NAN)
+"""A NaN slot of a JointState's array as encoded (what packing the NaN gives)."""
+
+
 class JointStateWire:
-    """Serialized JointState of one topic: ``encode`` values, ``decode`` bytes."""
+    """Serialized JointState of one topic: ``encode`` values, ``decode`` bytes.
+
+    ``encode(sec, nanosec, values)``: the serialized message stamped (sec, nanosec),
+    ``values`` in ``signals`` order (a compiled function, see :meth:`encoder`).
+    """
 
     def __init__(self, codec: TopicCodec):
         self.codec = codec
@@ -49,10 +57,8 @@ class JointStateWire:
         cuts = [(STAMP.start, STAMP.stop)] + arrays
         edges = [0] + [x for cut in cuts for x in cut] + [len(template)]
         chunks = [template[a:b] for a, b in zip(edges[::2], edges[1::2])]
-        self.struct = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
-            f'{len(c)}s{n}d' for c in chunks[1:-1]) + f'{len(chunks[-1])}s')
-        # The struct's arguments: chunk 0, sec, nanosec, then for each value array its
-        # leading chunk and its n values, then the last chunk.
+        # The message as struct arguments: chunk 0, sec, nanosec, then for each value array
+        # its leading chunk and its n values, then the last chunk.
         constants = [0] + [3 + j * (n + 1) for j in range(len(chunks) - 1)]
         slots = [constants[1] + 1 + FIELDS.index(f) * (n + 1) + i
                  for i, f in enumerate(codec.fields)]
@@ -60,19 +66,56 @@ class JointStateWire:
         # The same message with the values skipped: the stamp and the constant chunks alone.
         self.frame = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
             f'{len(c)}s{8 * n}x' for c in chunks[1:-1]) + f'{len(chunks[-1])}s')
-        self.constants_of = picker(constants)
-        self.values_of = picker(slots)
-        # encode() gathers them from [sec, nanosec, *values, *chunks, NaN] in one call; the
-        # NaN fills the other signals' slots of each array.
-        self.fixed = [*chunks, NAN]
-        where = ({1: 0, 2: 1} | {slot: 2 + j for j, slot in enumerate(slots)}
-                 | {c: 2 + n + j for j, c in enumerate(constants)})
-        nan = 2 + n + len(chunks)
-        self.gather = picker([where.get(i, nan) for i in range(constants[-1] + 1)])
+        # decode() reads the constant chunks, the stamp and each signal's own slot: the
+        # other slots (NaN as sent) are skipped, never made into floats.
+        own = {FIELDS.index(f) * n + i for i, f in enumerate(codec.fields)}
+        self.reader = struct.Struct(f'<{len(chunks[0])}siI' + ''.join(
+            f'{len(c)}s' + ''.join('d' if j * n + i in own else '8x' for i in range(n))
+            for j, c in enumerate(chunks[1:-1])) + f'{len(chunks[-1])}s')
+        read = [j * n + i for j in range(len(FIELDS)) for i in range(n) if j * n + i in own]
+        read_constants = [0] + [3 + j + sum(1 for r in read if r < j * n)
+                                for j in range(len(chunks) - 1)]
+        self.read_constants_of = picker(read_constants)
+        self.read_values_of = picker([
+            read_constants[1 + FIELDS.index(f)] + 1 + sum(
+                1 for r in read if FIELDS.index(f) * n <= r < FIELDS.index(f) * n + i)
+            for i, f in enumerate(codec.fields)])
+        # The message as pieces in order: constant bytes (the chunks, and the NaN of the
+        # other signals' slots of each array), 'sec', 'nanosec', or a signal's value (an
+        # int: its index in signals).  Adjacent constants make one piece.
+        pieces: list = [chunks[0], 'sec', 'nanosec']
+        slot_of = dict(zip(slots, range(n)))
+        for j, chunk in enumerate(chunks[1:-1]):
+            pieces.append(chunk)
+            pieces += [slot_of.get(constants[1 + j] + 1 + i, _NAN_BYTES) for i in range(n)]
+        pieces.append(chunks[-1])
+        self.pieces = []
+        for piece in pieces:
+            if isinstance(piece, bytes) and self.pieces and isinstance(self.pieces[-1], bytes):
+                self.pieces[-1] += piece
+            else:
+                self.pieces.append(piece)
+        self.writer = struct.Struct('<' + ''.join(
+            f'{len(p)}s' if isinstance(p, bytes) else {'sec': 'i', 'nanosec': 'I'}.get(p, 'd')
+            for p in self.pieces))
+        self.encode = self.encoder(range(n))
 
-    def encode(self, sec: int, nanosec: int, values) -> bytes:
-        """The serialized message stamped (sec, nanosec), ``values`` in ``signals`` order."""
-        return self.struct.pack(*self.gather([sec, nanosec, *values, *self.fixed]))
+    def encoder(self, indices):
+        """``encode`` of ``values[indices[i]]`` as signal i: (sec, nanosec, values) -> bytes.
+
+        Compiled once into one struct call on constant subscripts (no list of the
+        arguments, no gathering call): a host encodes each topic straight from all its
+        outputs.  :meth:`encode` is ``encoder(range(len(signals)))``.
+        """
+        indices = [int(i) for i in indices]
+        scope, terms = {'pack': self.writer.pack}, []
+        for j, piece in enumerate(self.pieces):
+            if isinstance(piece, bytes):
+                scope[f'constant{j}'] = piece
+                terms.append(f'constant{j}')
+            else:
+                terms.append(piece if isinstance(piece, str) else f'values[{indices[piece]}]')
+        return eval(f'lambda sec, nanosec, values: pack({", ".join(terms)})', scope)
 
     def stamp(self, data: bytes) -> tuple[int, int]:
         """(sec, nanosec) alone; ValueError if it is not this topic's message.
@@ -88,10 +131,10 @@ class JointStateWire:
 
     def decode(self, data: bytes) -> tuple[int, int, tuple[float, ...]]:
         """(sec, nanosec, values in ``signals`` order); ValueError if it is not this topic's."""
-        if len(data) == self.struct.size:
-            fields = self.struct.unpack(data)
-            if self.constants_of(fields) == self.expected:
-                return fields[1], fields[2], self.values_of(fields)
+        if len(data) == self.reader.size:
+            fields = self.reader.unpack(data)
+            if self.read_constants_of(fields) == self.expected:
+                return fields[1], fields[2], self.read_values_of(fields)
         (sec, nanosec), _, names, *arrays = deserialize(JOINT_STATE, data)
         return sec, nanosec, self.codec.values(names, dict(zip(FIELDS, arrays)))
 
@@ -111,6 +154,11 @@ class WrenchWire:
     def encode(self, sec: int, nanosec: int, values) -> bytes:
         (force,) = values
         return serialize(WRENCH_STAMPED, [(sec, nanosec), CUTTING_FRAME, force, *(0.0,) * 5])
+
+    def encoder(self, indices):
+        """``encode`` of ``values[indices[0]]``, as :meth:`JointStateWire.encoder`."""
+        pick = picker(indices)
+        return lambda sec, nanosec, values: self.encode(sec, nanosec, pick(values))
 
     def stamp(self, data: bytes) -> tuple[int, int]:
         return self.decode(data)[:2]
