@@ -43,8 +43,8 @@ from __future__ import annotations
 
 import functools
 import itertools
-import math
 import sys
+from math import isfinite
 
 from rclpy.node import Node
 from rclpy.task import Future
@@ -140,12 +140,19 @@ class Participant:
         self.sources = [signal_of(name) for name in inputs]
         self.width = len(outputs)
         self.input_topics = sorted({t for t, _ in self.sources})
-        outputs = [(wire_for(codec), pick,
+        outputs = [(wire_for(codec), indices,
                     node.create_publisher(message_class(message_type(codec.topic)), codec.topic,
                                           LOCKSTEP_QOS))
-                   for codec, pick in output_plan(node.get_name(), outputs, of_inputs)]
+                   for codec, indices in output_plan(node.get_name(), outputs, of_inputs)]
         self.outputs = [o for o in outputs if o[0].codec.topic not in of_inputs]
         self.outputs_of_inputs = [o for o in outputs if o[0].codec.topic in of_inputs]
+        # What a step calls to send each topic: its encoder from y, and rclpy's publish of
+        # serialized bytes (Publisher.publish checks the type and enters the handle for
+        # every message).
+        self.sends = [(wire.encoder(indices), pub.handle.publish_raw)
+                      for wire, indices, pub in self.outputs]
+        self.sends_of_inputs = [(wire.encoder(indices), pub.handle.publish_raw)
+                                for wire, indices, pub in self.outputs_of_inputs]
         self.last_update = self.final_step - (1 if not of_inputs else 0)
         self.updates_before_start = 1 if of_inputs else 0
         # A participant the clock does not know by its last topic reports each step.
@@ -153,6 +160,7 @@ class Participant:
             HeaderWire(node.get_name()), node.create_publisher(Header, DONE_TOPIC,
                                                                LOCKSTEP_QOS))
         self.wires = {t: wire_for(every_codec()[t]) for t in self.input_topics}
+        self.decoders = {t: wire.decode for t, wire in self.wires.items()}
         # u picked at once from the input topics' values joined in input_topics order.
         starts = dict(zip(self.input_topics, itertools.accumulate(
             (len(self.wires[t].codec.signals) for t in self.input_topics), initial=0)))
@@ -176,6 +184,7 @@ class Participant:
         self.error: str | None = None
         self.k = 0
         self.requested = 0
+        self.limit = self.allowed()
         self.x = law.initial_state()
         self.watch = ProgressWatch(0.5)
         on_clock_stop(node, self.stop)
@@ -229,14 +238,14 @@ class Participant:
                              f'{k} for the {self.width} outputs declared')
         if k <= self.final_step:
             sec, nanosec = stamp_of(k, self.dt_ns)
-            for wire, pick, pub in self.outputs:
-                pub.publish(wire.encode(sec, nanosec, pick(y)))
+            for encode, publish in self.sends:
+                publish(encode(sec, nanosec, y))
             if self.done is not None:
                 self.done[1].publish(self.done[0].encode(sec, nanosec))
-        if k and self.outputs_of_inputs:
+        if k and self.sends_of_inputs:
             sec, nanosec = stamp_of(k - 1, self.dt_ns)
-            for wire, pick, pub in self.outputs_of_inputs:
-                pub.publish(wire.encode(sec, nanosec, pick(y)))
+            for encode, publish in self.sends_of_inputs:
+                publish(encode(sec, nanosec, y))
         if k > self.last_update:
             self.finish(True)
 
@@ -251,21 +260,40 @@ class Participant:
                                f'{another_run(self.node)}')
         if step > self.requested:
             self.requested = step
+            self.limit = self.allowed()
             self.advance()
 
     def on_input(self, topic: str, data: bytes) -> None:
         if not self.running:
             return
-        wire = self.wires[topic]
         try:
-            sec, nanosec, values = wire.decode(data)
+            sec, nanosec, values = self.decoders[topic](data)
             step = step_of(sec, nanosec, self.dt_ns)
         except ValueError as err:
             return self.reject(f'{topic}: {err}')
-        if not all(map(math.isfinite, values)):
-            name, value = next((n, v) for n, v in zip(wire.codec.signals, values)
-                               if not math.isfinite(v))
+        # A sum is finite only if every term is (an infinity or a NaN stays in it), and a
+        # sum of floats costs a fraction of a test per value; a sum that overflows is
+        # checked value by value.
+        if not isfinite(sum(values)) and not all(map(isfinite, values)):
+            name, value = next((n, v) for n, v in zip(self.wires[topic].codec.signals, values)
+                               if not isfinite(v))
             return self.reject(f'{topic} step {step}: non-finite {name} = {value!r}')
+        k = self.k
+        if k <= step <= k + self.lead:
+            box = self.inbox.get(step)
+            if box is None:
+                self.inbox[step] = {topic: values}
+            elif topic not in box:
+                box[topic] = values
+            elif box[topic] == values:
+                return
+            else:
+                return self.reject(f'{topic}: two different messages for step {step} '
+                                   f'(probably {another_run(self.node)})')
+            # Only the step at hand can let this participant advance.
+            if step == k:
+                self.advance()
+            return
         if step < self.k:
             # A valid repeat of a recently applied step is ignored; anything else is not.
             applied = self.applied[step % self.HISTORY]
@@ -274,17 +302,8 @@ class Participant:
                 return
             return self.reject(f'{topic}: stale step {step} (at step {self.k}) that does not '
                                f'repeat what was applied (probably {another_run(self.node)})')
-        if step > self.k + self.lead:
-            return self.reject(f'{topic}: future step {step} while at step {self.k} '
-                               f'(probably {another_run(self.node)})')
-        box = self.inbox.setdefault(step, {})
-        if topic in box:
-            if box[topic] == values:
-                return
-            return self.reject(f'{topic}: two different messages for step {step} '
-                               f'(probably {another_run(self.node)})')
-        box[topic] = values
-        self.advance()
+        return self.reject(f'{topic}: future step {step} while at step {self.k} '
+                           f'(probably {another_run(self.node)})')
 
     def reject(self, problem: str) -> None:
         """A bad input message: report it, stop this participant."""
@@ -294,15 +313,21 @@ class Participant:
             self.on_reject(self.error)
         self.finish(False)
 
-    def advance(self) -> None:
-        # Nothing before the start barrier (the clock's grant of step 1) but what completes
-        # step 0, then up to window - 1 steps past the latest grant.
+    def allowed(self) -> int:
+        """The step this participant may advance to (its updates stop short of it).
+
+        Nothing before the start barrier (the clock's grant of step 1) but what completes
+        step 0, then up to window - 1 steps past the latest grant.
+        """
         limit = min(self.requested + self.window - 1 if self.requested
                     else self.updates_before_start, self.final_step)
         if limit == self.final_step:
             limit = self.last_update + 1   # with the update made for the last step's outputs
+        return limit
+
+    def advance(self) -> None:
         inputs = len(self.input_topics)
-        while self.k < limit:
+        while self.k < self.limit:
             box = self.inbox.get(self.k)
             if box is None:
                 if inputs:
@@ -347,7 +372,7 @@ def machine_of(node: Node, section: str) -> Machine:
 
 
 def output_plan(participant: str, outputs, of_inputs=()) -> list:
-    """(codec, picker of its values from ``y``) per topic, in publishing order.
+    """(codec, the indices in ``y`` of its signals' values) per topic, in publishing order.
 
     The topics go out in the order first named, the one that tells the clock the step is
     done (a module host's :data:`~axis_drive_ros.interface.topics.LAST_TOPIC`) last;
@@ -373,8 +398,7 @@ def output_plan(participant: str, outputs, of_inputs=()) -> list:
             raise ValueError(f'of_inputs {topic!r}: not an output topic, or the one that '
                              'ends the step')
     order = sorted(where, key=lambda t: t == last)
-    return [(codecs[t], picker([where[t][i] for i in range(len(codecs[t].signals))]))
-            for t in order]
+    return [(codecs[t], [where[t][i] for i in range(len(codecs[t].signals))]) for t in order]
 
 
 def main(name: str, build, args=None) -> int:
