@@ -25,6 +25,7 @@ from ..interface import qos as plain_qos
 from ..interface.qos import Qos
 from ..interface.stamps import stamp_of
 from ..interface.topics import ANOTHER_RUN, CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of
+from . import stop_with_parent
 from .entry import STOP_SIGNALS, STOPPED
 
 
@@ -408,6 +409,7 @@ def serve(node, name: str, state=None) -> int:
     import sys
     state = state or node
     use_batch_scheduling(node.get_parameter('run.batch_scheduling').value)
+    stop_with_parent()
     executor = spin_until_finished([node], [state.finished], states=[state])
     if not state.finished.done():
         return stopped(name)   # the signal's handler has armed the exit guard

@@ -63,7 +63,7 @@ from ..interface.urdf import JOINT_STATES_TOPIC, ROBOT_DESCRIPTION_TOPIC, machin
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from ..model.system import OPTIONAL_NODES
-from . import end_with_parent
+from . import end_with_parent, stop_with_parent
 from .declarations import RECORDER_PARAMETERS, START_ALLOWANCE
 from .lockstep import (
     CLOCK_QOS,
@@ -322,6 +322,7 @@ def main(args=None) -> int:
             use_batch_scheduling(node.get_parameter('run.batch_scheduling').value)
             executor = EventsExecutor()
             executor.add_node(node)
+            stop_with_parent()
             end = 'recorder failed'
             try:
                 while not node.finished.done() and _Stop.signum is None:

@@ -1,0 +1,84 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""A node ends with the process that started it, even stuck in a C call while it starts.
+
+Seen in a loaded test session: nodes stuck for ever inside rclpy's node creation (Fast DDS
+spinning on a shared-memory port whose creator had been killed half-way) outlived their
+SIGKILLed runner: the kernel's SIGTERM reached them, but Python runs a handler only once the
+C call returns.  So the parent's death is SIGKILL while a node starts and SIGTERM once it
+serves (its handlers then stop it cleanly: the recorder closes its bag).
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+CHILD = '''
+import ctypes, os, signal, sys, time
+signal.signal(signal.SIGTERM, lambda *_: os._exit(0))   # a node's stop handler
+from axis_drive_ros.nodes import end_with_parent, stop_with_parent
+end_with_parent('child')
+if sys.argv[1] == 'serving':
+    def stopped(*_):
+        with open(sys.argv[2], 'w') as f:
+            f.write('SIGTERM')
+        os._exit(0)
+    signal.signal(signal.SIGTERM, stopped)
+    stop_with_parent()
+    print('ready', flush=True)
+    time.sleep(60)
+else:   # a C call no signal ends, as Fast DDS's spin: join a thread that never ends
+    libc = ctypes.CDLL(None)
+    thread = ctypes.c_ulong()
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})   # the thread's, inherited
+    assert libc.pthread_create(ctypes.byref(thread), None, libc.pause, None) == 0
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})
+    print('ready', flush=True)
+    libc.pthread_join(thread, None)
+'''
+PARENT = '''
+import subprocess, sys, time
+child = subprocess.Popen([sys.executable, '-c', sys.argv[1], *sys.argv[2:]],
+                         stdout=subprocess.PIPE, text=True)
+print(child.pid, flush=True)
+print(child.stdout.readline().strip(), flush=True)
+time.sleep(120)
+'''
+
+
+def ended(pid: int) -> bool:
+    """Gone, or a zombie left to whoever reaps orphans here."""
+    try:
+        with open(f'/proc/{pid}/stat') as stat:
+            return stat.read().rpartition(')')[2].split()[0] in ('Z', 'X')
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='prctl(PR_SET_PDEATHSIG)')
+@pytest.mark.parametrize('phase', ['starting', 'serving'])
+def test_a_node_ends_within_2_s_of_its_parents_sigkill(tmp_path, phase):
+    flag = tmp_path / 'stopped'
+    parent = subprocess.Popen([sys.executable, '-c', PARENT, CHILD, phase, str(flag)],
+                              stdout=subprocess.PIPE, text=True)
+    child = None
+    try:
+        child = int(parent.stdout.readline())
+        assert parent.stdout.readline().strip() == 'ready'
+        parent.kill()
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 2.0
+        while not ended(child) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert ended(child), f'{phase}: pid {child} outlived its parent by 2 s'
+        # Serving, it was stopped by SIGTERM (its handler ran), not killed.
+        assert flag.exists() == (phase == 'serving')
+    finally:
+        parent.kill()
+        parent.wait(timeout=10)
+        if child is not None and not ended(child):
+            os.kill(child, signal.SIGKILL)
