@@ -66,7 +66,7 @@ class FaultyParticipant(PARTICIPANT):
         f.signal_at(self.k)
         if self.k == f.stall_at:
             self.node.get_logger().warning(f'test hook: not answering from step {self.k} on')
-            self.window = -10 ** 9  # never advance again
+            self.window = self.limit = -10 ** 9  # never advance again (limit: this grant's)
             return
         if f.max_delay:
             time.sleep(f.rng.uniform(0.0, f.max_delay))
