@@ -202,7 +202,23 @@ def silent_peer(topic: str, subscription, what: str) -> str:
     """
     state = ('stopped answering' if subscription.get_publisher_count() else
              'not running (no publisher matched)')
-    return f'{publisher_of(topic)} ({what}): {state}'
+    return f'{peer_of(topic)} ({what}): {state}'
+
+
+def peer_of(topic: str) -> str:
+    """The node publishing ``topic``: ``drive``, ``x_axis/drive`` for a machine's axis.
+
+    A topic of no node of the table (``/tf``) is named as such, never an error: this
+    names the culprit of a failure.
+    """
+    parts = topic.lstrip('/').split('/')
+    for i in range(len(parts)):
+        try:
+            node = publisher_of(topic if i == 0 else '/'.join(parts[i:]))
+        except StopIteration:
+            continue
+        return '/'.join([*parts[:i], node])
+    return f'the publisher of {topic}'
 
 
 def another_run(node) -> str:
