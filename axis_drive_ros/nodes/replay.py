@@ -32,6 +32,7 @@ from ..bag.reader import BagError, Records, inspect_run
 from ..bag.writer import PARTIAL
 from ..interface.topics import CLOCK_TOPIC
 from ..model.params import ParameterError, check_option
+from . import stop_with_parent
 from .lockstep import exit_guard, guard_interruption, message_class, ros_session, stopped
 
 REPLAY_DEPTH = 1000
@@ -299,6 +300,7 @@ def main(args=None, exit_guarded: bool = True) -> int:
         interrupted = guard_interruption() if exit_guarded else contextlib.nullcontext()
         with ros_session(args), interrupted:
             node = Replay(bag.mcap, opts.rate, opts.topics or bag.topics, opts.wait_subscribers)
+            stop_with_parent()
             n = node.play(bag)
             node.get_logger().info(f'replayed {n} messages from {node.mcap}')
             status = 1 if bag.problem else 0

@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -77,6 +78,55 @@ def test_a_node_ends_within_2_s_of_its_parents_sigkill(tmp_path, phase):
         assert ended(child), f'{phase}: pid {child} outlived its parent by 2 s'
         # Serving, it was stopped by SIGTERM (its handler ran), not killed.
         assert flag.exists() == (phase == 'serving')
+    finally:
+        parent.kill()
+        parent.wait(timeout=10)
+        if child is not None and not ended(child):
+            os.kill(child, signal.SIGKILL)
+
+
+REPLAY_PARENT = '''
+import subprocess, sys, time
+log = open(sys.argv[1], 'w')
+child = subprocess.Popen([sys.executable, '-m', 'axis_drive_ros.nodes.entry', 'replay',
+                          *sys.argv[2:]], stdout=log, stderr=subprocess.STDOUT)
+print(child.pid, flush=True)
+time.sleep(120)
+'''
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='prctl(PR_SET_PDEATHSIG)')
+def test_the_replay_node_playing_is_stopped_by_sigterm_when_its_parent_dies(tmp_path):
+    # Not killed: a node that serves stops as on any stop signal (and says so).
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (str(root), os.environ.get('PYTHONPATH')) if p))
+    run = tmp_path / 'run'
+    made = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
+                           '--duration', '0.2', '--out', str(run), '--quiet', '--no-plots'],
+                          env=env, cwd=root, capture_output=True, text=True, timeout=120)
+    assert made.returncode == 0, made.stderr
+    log = tmp_path / 'replay.log'
+    # Waiting for subscribers that never come, then playing at 1 % of real time: the
+    # warning that it replays anyway comes once it serves.
+    parent = subprocess.Popen([sys.executable, '-c', REPLAY_PARENT, str(log), str(run),
+                               '--rate', '0.01', '--wait-subscribers', '0.5'],
+                              stdout=subprocess.PIPE, text=True, env=env, cwd=root)
+    child = None
+    try:
+        child = int(parent.stdout.readline())
+        deadline = time.monotonic() + 60
+        while 'replaying anyway' not in log.read_text() and time.monotonic() < deadline:
+            assert not ended(child), log.read_text()
+            time.sleep(0.1)
+        assert 'replaying anyway' in log.read_text()
+        parent.kill()
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 2.0
+        while not ended(child) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert ended(child), f'pid {child} outlived its parent by 2 s'
+        assert log.read_text().splitlines()[-1] == 'replay: stopped by SIGTERM'
     finally:
         parent.kill()
         parent.wait(timeout=10)
