@@ -7,8 +7,10 @@ with these extra parameters:
 
 - ``inject_signal_at_step`` / ``inject_signal``: the node sends itself the signal (SIGKILL
   by default) at that step (hosts and clock before publishing it, recorder once written);
-- ``inject_max_delay`` (hosts): a random delay [s] before each step's publication, the
-  topics other hosts read published in a random order;
+- ``inject_max_delay`` (hosts): a random delay [s] before each step's publication (so the
+  hosts' messages arrive in another order at every step), a host's topics before its last
+  (which also says its step is done) published in a random order: the stock hosts have at
+  most one such topic;
 - ``inject_stall_at_step`` (hosts): the node stops answering at that step.
 
 The ``faulty_nodes`` fixture (conftest) makes the runner start these in every mode.
@@ -70,8 +72,8 @@ class FaultyParticipant(PARTICIPANT):
             return
         if f.max_delay:
             time.sleep(f.rng.uniform(0.0, f.max_delay))
-            *others, last = self.outputs
-            self.outputs = f.rng.sample(others, len(others)) + [last]
+            *others, last = self.sends
+            self.sends = f.rng.sample(others, len(others)) + [last]
         super().publish_outputs()
 
 
