@@ -84,3 +84,14 @@ def test_a_joint_state_of_no_joints_is_refused():
     with pytest.raises(ValueError) as refused:
         JointStatesWire([])
     assert refused.value.args == ('a JointState of no joints',)
+
+
+def test_joint_states_are_rosbags_serialization_of_the_named_joints():
+    ros = TYPESTORE.types
+    msg = ros[JOINT_STATE](header=ros['std_msgs/msg/Header'](
+        stamp=ros['builtin_interfaces/msg/Time'](sec=3, nanosec=4), frame_id=''),
+        name=['x_slide', 'y_slide'], position=np.array([1.0, 2.0]),
+        velocity=np.array([3.0, 4.0]), effort=np.array([5.0, 6.0]))
+    wire = JointStatesWire(['x_slide', 'y_slide'])
+    assert wire.encode(3, 4, [1.0, 2.0], [3.0, 4.0], [5.0, 6.0]) == bytes(
+        TYPESTORE.serialize_cdr(msg, JOINT_STATE))
