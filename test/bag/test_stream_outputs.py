@@ -1,0 +1,54 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""``stream_outputs`` (what the recorded module's node plays back) of one axis of a machine's
+bag, against the bag read with rosbags."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from axis_drive_ros import cli
+from axis_drive_ros.bag.reader import BagError, stream_outputs
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / 'test' / 'data'))
+from signals_of import signals  # noqa: E402
+
+MACHINE = """\
+/**:
+  ros__parameters:
+    run: {duration: 0.05}
+/x_axis/**:
+  ros__parameters: {}
+/y_axis/**:
+  ros__parameters:
+    slide: {mass: 200.0}
+"""
+
+
+@pytest.fixture(scope='module')
+def machine_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp('stream_outputs')
+    (root / 'xy.yaml').write_text(MACHINE, encoding='utf-8')
+    run = root / 'run'
+    assert cli.main(['run', '--mode', 'pure', '--machine', str(root / 'xy.yaml'),
+                     '--out', str(run), '--quiet', '--no-plots']) == 0
+    return run
+
+
+@pytest.mark.parametrize('axis', ['x_axis', 'y_axis'])
+def test_an_axis_outputs_stream_as_rosbags_reads_them(machine_run, axis):
+    dt, final_step, chunks = stream_outputs(str(machine_run), 'drive', axis)
+    assert (dt, final_step) == (0.001, 50)
+    chunks = list(chunks)
+    recorded = signals(str(machine_run / 'bag'))
+    for name in ('speed', 'current', 'encoder_count'):
+        got = np.concatenate([chunk[name] for chunk in chunks])
+        np.testing.assert_array_equal(got, recorded[f'/{axis}/velocity:{name}'][1])
+
+
+def test_a_machine_bag_streams_only_with_an_axis(machine_run):
+    with pytest.raises(BagError, match=r'several axes \(x_axis, y_axis\); choose one'):
+        stream_outputs(str(machine_run), 'drive')
