@@ -10,10 +10,13 @@ from axis_drive_ros.interface.topics import (
     check_table,
     external_inputs,
     host_last_topic,
+    host_readers,
+    input_sources,
     input_topics,
     optional_sources,
     ports,
     signal_of,
+    unfed_inputs,
 )
 
 
@@ -32,6 +35,37 @@ def test_host_last_topic_of_each_participant(participant, topic):
 ])
 def test_input_topics_without_the_optional_modules(module, expected):
     assert input_topics(module) == expected
+
+
+@pytest.mark.parametrize('module, present, expected', [
+    ('controller', (), [('velocity', 4), ('velocity', 5), ('reaction_torque', 4)]),
+    ('controller', ('interpolator',), [('velocity', 4), ('velocity', 5), ('reaction_torque', 4),
+                                        ('interpolator/demand', 0), ('interpolator/demand', 1),
+                                        ('interpolator/demand', 2)]),
+    ('load', ('cutting_force',), [('velocity', 0), ('velocity', 1), ('velocity', 2),
+                                  ('velocity', 15), ('velocity', 16), ('velocity', 17),
+                                  ('cutting_force', 0)]),
+])
+def test_input_sources_take_the_optional_modules_in_the_run(module, present, expected):
+    assert input_sources(module, present) == expected
+
+
+@pytest.mark.parametrize('module, present, expected', [
+    ('controller', (), ('demand_position', 'demand_velocity', 'demand_acceleration')),
+    ('controller', ('interpolator',), ()), ('load', (), ('cutting_force',)),
+    ('load', ('cutting_force',), ()), ('drive', (), ()),
+])
+def test_unfed_inputs_are_those_of_the_optional_modules_not_in_the_run(module, present,
+                                                                       expected):
+    assert unfed_inputs(module, present) == expected
+
+
+def test_host_readers_with_and_without_the_optional_modules():
+    core = {'velocity': {'controller', 'load'}, 'reaction_torque': {'controller', 'drive'},
+            'setpoint': {'drive'}}
+    assert host_readers() == core
+    assert host_readers(('cutting_force', 'interpolator')) == {
+        **core, 'cutting_force': {'load'}, 'interpolator/demand': {'controller'}}
 
 
 @pytest.mark.parametrize('module, expected', [
