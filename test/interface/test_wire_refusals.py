@@ -14,6 +14,7 @@ from axis_drive_ros.interface.topics import TopicCodec, codec_by_topic, every_co
 from axis_drive_ros.interface.wire import (
     JointStatesWire,
     JointStateWire,
+    TransformsWire,
     WrenchWire,
     clock_bytes,
     clock_stamp,
@@ -95,3 +96,10 @@ def test_joint_states_are_rosbags_serialization_of_the_named_joints():
     wire = JointStatesWire(['x_slide', 'y_slide'])
     assert wire.encode(3, 4, [1.0, 2.0], [3.0, 4.0], [5.0, 6.0]) == bytes(
         TYPESTORE.serialize_cdr(msg, JOINT_STATE))
+
+
+@pytest.mark.parametrize('translations', [[(1.0, 0.0, 0.0)], [(1.0, 0.0, 0.0)] * 3])
+def test_transforms_need_one_translation_per_frame(translations):
+    wire = TransformsWire([('world', 'x_slide'), ('x_slide', 'y_slide')])
+    with pytest.raises(ValueError, match='zip'):
+        wire.encode(0, 0, translations)
