@@ -141,3 +141,14 @@ def test_pythons_operators_on_a_tracer_compile_to_numpys_values():
     got = run_traced(x, expressions)
     for n, (g, e) in enumerate(zip(got, expected)):
         assert np.array_equal(g, e) and np.array_equal(np.signbit(g), np.signbit(e)), n
+
+
+@COMPILER
+def test_boolean_constants_and_a_where_of_truths_compile_to_numpys_values():
+    x = np.array([-2.5, -0.0, 0.0, 0.75, 3.0])
+
+    def expressions(v):
+        return [(v > 0.0) & True, np.where(v > 0.0, True, False) & (v < 1.0),
+                np.where(v < 0.0, v < -1.0, v > 1.0) | False]
+    got = run_traced(x, expressions)
+    assert got.tolist() == [[0, 0, 0, 1, 1], [0, 0, 0, 1, 0], [1, 0, 0, 0, 1]]
