@@ -201,3 +201,20 @@ def test_a_child_that_ended_with_status_0_is_reaped_at_once(forked, monkeypatch)
     assert time.monotonic() - start < 15.0   # not ENDING_S's wait for a running child
     with pytest.raises(ChildProcessError):
         os.waitpid(forked[0], os.WNOHANG)
+
+
+class _Unpicklable(Exception):
+    def __init__(self, text):
+        super().__init__(text)
+        self.held = lambda: text
+
+
+def _fails_unpicklably_in_a_child(part):
+    if part == 'child':
+        raise _Unpicklable('held a lambda')
+    return part
+
+
+def test_a_child_s_exception_that_does_not_pickle_comes_back_as_its_text(forked):
+    with pytest.raises(RuntimeError, match=r'^_Unpicklable: held a lambda$'):
+        in_processes(_fails_unpicklably_in_a_child, ['here', 'child'])
