@@ -152,3 +152,13 @@ def test_boolean_constants_and_a_where_of_truths_compile_to_numpys_values():
                 np.where(v < 0.0, v < -1.0, v > 1.0) | False]
     got = run_traced(x, expressions)
     assert got.tolist() == [[0, 0, 0, 1, 1], [0, 0, 0, 1, 0], [1, 0, 0, 0, 1]]
+
+
+@COMPILER
+def test_a_state_component_that_never_changes_is_a_number_of_the_step_not_its_input(machines):
+    scheduler = BatchScheduler(machines)
+    step = scheduler.compiled_step(scheduler._recorded(RECORD))
+    load = scheduler.names.index('load')
+    reflected_inertia = 0   # the rigid load's, each set's own, the same at every step
+    assert (load, reflected_inertia) in step.constant
+    assert (load, reflected_inertia) not in [(i, j) for i, j, _ in step.slots]
