@@ -219,3 +219,12 @@ def test_the_modules_are_built_once_from_the_stacked_parameters(monkeypatch):
                for m, d in zip(plain, (30.0, 40.0, 55.0))]
     _, per_set = built_per_set(powered, monkeypatch)
     assert per_set == {'controller': 0, 'drive': 0, 'load': 3}
+
+
+def test_a_name_with_a_further_dot_is_an_unknown_output_as_in_the_single_run(sets):
+    machines, singles = sets
+    chunks = []
+    batch.simulate_batch(machines, chunks.append, ['drive.current'])
+    for trace in (singles[0], chunks[0]):
+        with pytest.raises(KeyError):
+            trace['drive.current.x']
