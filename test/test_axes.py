@@ -175,3 +175,20 @@ def test_one_axis_commands_refuse_a_machine_file_or_bag_in_one_line(tmp_path, ca
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert says in err and err.count('\n') == 1, (argv, err)
+
+
+def test_an_axis_not_in_the_run_is_refused_naming_the_run_s_axes(xyz):
+    _, trace = xyz
+    with pytest.raises(KeyError, match=r"no axis 'w_axis' in the run "
+                                       r"\(its axes: x_axis, y_axis, z_axis\)"):
+        axis_trace(trace, 'w_axis')
+
+
+def test_a_section_not_naming_an_axis_says_how_an_axis_is_named(tmp_path):
+    path = tmp_path / 'm.yaml'
+    path.write_text('/X_axis/**:\n  ros__parameters: {}\n')
+    with pytest.raises(ConfigError) as err:
+        Axes.load(str(path))
+    assert str(err.value).endswith(': /X_axis/**: not an axis section: an axis is named by '
+                                   'lower-case letters, digits and _, starting with a letter '
+                                   '(/x_axis/**)')
