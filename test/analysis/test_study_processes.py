@@ -218,3 +218,14 @@ def _fails_unpicklably_in_a_child(part):
 def test_a_child_s_exception_that_does_not_pickle_comes_back_as_its_text(forked):
     with pytest.raises(RuntimeError, match=r'^_Unpicklable: held a lambda$'):
         in_processes(_fails_unpicklably_in_a_child, ['here', 'child'])
+
+
+def _exits_in_a_child(part):
+    if part == 'child':
+        os._exit(3)
+    return part
+
+
+def test_a_child_that_exits_without_a_result_is_named_by_its_exit_status(forked):
+    with pytest.raises(ProcessEnded, match=r'ended without a result \(exit status 3\)$'):
+        in_processes(_exits_in_a_child, ['here', 'child'])
