@@ -228,3 +228,13 @@ def test_a_name_with_a_further_dot_is_an_unknown_output_as_in_the_single_run(set
     for trace in (singles[0], chunks[0]):
         with pytest.raises(KeyError):
             trace['drive.current.x']
+
+
+@COMPILER
+def test_compiled_rows_in_chunks_that_divide_the_steps_end_with_the_last_step_alone(sets):
+    machines, singles = sets
+    chunks, rows = batch_rows(machines, 20)
+    assert [(c.first_step, len(c)) for c in chunks] == [(0, 20), (20, 20), (40, 20), (60, 1)]
+    for r, (single, row) in enumerate(zip(singles, rows)):
+        for key, values in every_signal(single).items():
+            assert np.array_equal(row[key], values), (r, key)
