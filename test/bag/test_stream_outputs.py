@@ -52,3 +52,13 @@ def test_an_axis_outputs_stream_as_rosbags_reads_them(machine_run, axis):
 def test_a_machine_bag_streams_only_with_an_axis(machine_run):
     with pytest.raises(BagError, match=r'several axes \(x_axis, y_axis\); choose one'):
         stream_outputs(str(machine_run), 'drive')
+
+
+def test_the_chosen_axis_missing_a_signal_is_refused_though_another_axis_has_it(
+        machine_run, tmp_path):
+    from test_replay_as import rewritten, without_signal
+    partial = rewritten(machine_run / 'bag', tmp_path / 'no_y_current',
+                        without_signal('/y_axis/velocity', 'current'))
+    assert '/x_axis/velocity:current' in signals(str(partial))
+    with pytest.raises(BagError, match=r'no signal drive\.current on \.\.\./velocity'):
+        stream_outputs(str(partial), 'drive', 'y_axis')
