@@ -238,3 +238,12 @@ def test_compiled_rows_in_chunks_that_divide_the_steps_end_with_the_last_step_al
     for r, (single, row) in enumerate(zip(singles, rows)):
         for key, values in every_signal(single).items():
             assert np.array_equal(row[key], values), (r, key)
+
+
+def test_sets_of_other_run_settings_are_refused_saying_to_batch_them_separately():
+    base = Machine.default()
+    with pytest.raises(batch.BatchError) as err:
+        BatchScheduler([base.with_overrides(['run.duration=0.06']),
+                        base.with_overrides(['run.duration=0.07'])])
+    assert str(err.value) == ('the sets differ in structure (the run settings): '
+                              'batch them separately (structure_key)')
