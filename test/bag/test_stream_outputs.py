@@ -54,11 +54,13 @@ def test_a_machine_bag_streams_only_with_an_axis(machine_run):
         stream_outputs(str(machine_run), 'drive')
 
 
+@pytest.mark.parametrize('module, topic, signal', [('drive', 'velocity', 'current'),
+                                                   ('load', 'load/torques', 'slide_speed')])
 def test_the_chosen_axis_missing_a_signal_is_refused_though_another_axis_has_it(
-        machine_run, tmp_path):
+        machine_run, tmp_path, module, topic, signal):
     from test_replay_as import rewritten, without_signal
-    partial = rewritten(machine_run / 'bag', tmp_path / 'no_y_current',
-                        without_signal('/y_axis/velocity', 'current'))
-    assert '/x_axis/velocity:current' in signals(str(partial))
-    with pytest.raises(BagError, match=r'no signal drive\.current on \.\.\./velocity'):
-        stream_outputs(str(partial), 'drive', 'y_axis')
+    partial = rewritten(machine_run / 'bag', tmp_path / 'partial',
+                        without_signal(f'/y_axis/{topic}', signal))
+    assert f'/x_axis/{topic}:{signal}' in signals(str(partial))
+    with pytest.raises(BagError, match=rf'no signal {module}\.{signal} on \.\.\./{topic} '):
+        stream_outputs(str(partial), module, 'y_axis')
