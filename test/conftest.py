@@ -86,6 +86,16 @@ def python_under_c_locale(code: str, *argv: str) -> tuple[int, str, str]:
     return done.returncode, done.stdout, done.stderr
 
 
+def pure_machine_run(root, machine_text: str):
+    """``root/run``: a pure run of the machine file ``machine_text`` (``root/xy.yaml``)."""
+    from axis_drive_ros import cli
+    (root / 'xy.yaml').write_text(machine_text, encoding='utf-8')
+    run = root / 'run'
+    assert cli.main(['run', '--mode', 'pure', '--machine', str(root / 'xy.yaml'),
+                     '--out', str(run), '--quiet', '--no-plots']) == 0
+    return run
+
+
 def recorded_steps(parent, out: str = 'run') -> int:
     """Steps the recorder of a CLI run ``--out parent/out`` has written so far (its stats file)."""
     for path in glob.glob(str(parent / f'{out}.partial-*' / 'recorder.stats.json')):

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import pure_machine_run
 from test_identify import TOLERANCE, truth
 
 from axis_drive_ros import cli
@@ -44,10 +45,7 @@ from signals_of import signals  # noqa: E402
 @pytest.fixture(scope='module')
 def machine_run(tmp_path_factory):
     root = tmp_path_factory.mktemp('machine_bag')
-    (root / 'xy.yaml').write_text(MACHINE, encoding='utf-8')
-    run = root / 'run'
-    assert cli.main(['run', '--mode', 'pure', '--machine', str(root / 'xy.yaml'),
-                     '--out', str(run), '--quiet', '--no-plots']) == 0
+    run = pure_machine_run(root, MACHINE)
     return Axes.load(str(root / 'xy.yaml')), run
 
 

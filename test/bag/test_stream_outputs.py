@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import pure_machine_run
 
-from axis_drive_ros import cli
 from axis_drive_ros.bag.reader import BagError, stream_outputs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,12 +30,7 @@ MACHINE = """\
 
 @pytest.fixture(scope='module')
 def machine_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp('stream_outputs')
-    (root / 'xy.yaml').write_text(MACHINE, encoding='utf-8')
-    run = root / 'run'
-    assert cli.main(['run', '--mode', 'pure', '--machine', str(root / 'xy.yaml'),
-                     '--out', str(run), '--quiet', '--no-plots']) == 0
-    return run
+    return pure_machine_run(tmp_path_factory.mktemp('stream_outputs'), MACHINE)
 
 
 @pytest.mark.parametrize('axis', ['x_axis', 'y_axis'])

@@ -60,6 +60,23 @@ def ended(pid: int) -> bool:
         return True
 
 
+def outlives(parent: subprocess.Popen, child: int) -> bool:
+    """Kill ``parent``: whether its ``child`` is still there 2 s later."""
+    parent.kill()
+    parent.wait(timeout=10)
+    deadline = time.monotonic() + 2.0
+    while not ended(child) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return not ended(child)
+
+
+def end_both(parent: subprocess.Popen, child: int | None) -> None:
+    parent.kill()
+    parent.wait(timeout=10)
+    if child is not None and not ended(child):
+        os.kill(child, signal.SIGKILL)
+
+
 @pytest.mark.skipif(not sys.platform.startswith('linux'), reason='prctl(PR_SET_PDEATHSIG)')
 @pytest.mark.parametrize('phase', ['starting', 'serving'])
 def test_a_node_ends_within_2_s_of_its_parents_sigkill(tmp_path, phase):
@@ -70,19 +87,11 @@ def test_a_node_ends_within_2_s_of_its_parents_sigkill(tmp_path, phase):
     try:
         child = int(parent.stdout.readline())
         assert parent.stdout.readline().strip() == 'ready'
-        parent.kill()
-        parent.wait(timeout=10)
-        deadline = time.monotonic() + 2.0
-        while not ended(child) and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert ended(child), f'{phase}: pid {child} outlived its parent by 2 s'
+        assert not outlives(parent, child), f'{phase}: pid {child} outlived its parent by 2 s'
         # Serving, it was stopped by SIGTERM (its handler ran), not killed.
         assert flag.exists() == (phase == 'serving')
     finally:
-        parent.kill()
-        parent.wait(timeout=10)
-        if child is not None and not ended(child):
-            os.kill(child, signal.SIGKILL)
+        end_both(parent, child)
 
 
 REPLAY_PARENT = '''
@@ -120,15 +129,7 @@ def test_the_replay_node_playing_is_stopped_by_sigterm_when_its_parent_dies(tmp_
             assert not ended(child), log.read_text()
             time.sleep(0.1)
         assert 'replaying anyway' in log.read_text()
-        parent.kill()
-        parent.wait(timeout=10)
-        deadline = time.monotonic() + 2.0
-        while not ended(child) and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert ended(child), f'pid {child} outlived its parent by 2 s'
+        assert not outlives(parent, child), f'pid {child} outlived its parent by 2 s'
         assert log.read_text().splitlines()[-1] == 'replay: stopped by SIGTERM'
     finally:
-        parent.kill()
-        parent.wait(timeout=10)
-        if child is not None and not ended(child):
-            os.kill(child, signal.SIGKILL)
+        end_both(parent, child)
