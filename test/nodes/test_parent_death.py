@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from axis_drive_ros import cli
+
 CHILD = '''
 import ctypes, os, signal, sys, time
 signal.signal(signal.SIGTERM, lambda *_: os._exit(0))   # a node's stop handler
@@ -111,10 +113,8 @@ def test_the_replay_node_playing_is_stopped_by_sigterm_when_its_parent_dies(tmp_
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         p for p in (str(root), os.environ.get('PYTHONPATH')) if p))
     run = tmp_path / 'run'
-    made = subprocess.run([sys.executable, '-m', 'axis_drive_ros.cli', 'run', '--mode', 'pure',
-                           '--duration', '0.2', '--out', str(run), '--quiet', '--no-plots'],
-                          env=env, cwd=root, capture_output=True, text=True, timeout=120)
-    assert made.returncode == 0, made.stderr
+    assert cli.main(['run', '--mode', 'pure', '--duration', '0.2', '--out', str(run),
+                     '--quiet', '--no-plots']) == 0
     log = tmp_path / 'replay.log'
     # Waiting for subscribers that never come, then playing at 1 % of real time: the
     # warning that it replays anyway comes once it serves.
