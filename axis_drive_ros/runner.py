@@ -510,8 +510,17 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params, sink, h
                       progress, sink)
 
 
+DELIVERIES_PER_TURN = 200
+"""Messages handed from node to node in-process between two turns of the executor, each
+of which handles every event ready (timers, services, DDS messages: ``spin_once`` would
+handle one): some ten steps of a 3-axis machine."""
+
+
 def host_nodes(args: list[str], factories: dict, progress, sink):
     """Host every node of ``factories`` here on one EventsExecutor; the recorded Trace.
+
+    The lockstep's messages go from node to node in this process (:mod:`.nodes.intra_process`),
+    and out on DDS for the ROS tools.
 
     ``factories``: key -> the function making the node, in the ROS session of the global
     ``args``, in order.  The keys name the nodes in errors; ``lockstep_clock`` and
@@ -519,18 +528,25 @@ def host_nodes(args: list[str], factories: dict, progress, sink):
     """
     from rclpy.experimental import EventsExecutor
 
+    from .nodes import intra_process
     from .nodes.lockstep import ros_session
-    with ros_session(args, signal_handlers=False):
+    with ros_session(args, signal_handlers=False), intra_process.delivery() as delivery:
         nodes = {key: create_node(key, factory) for key, factory in factories.items()}
+        delivery.start()
         clock, recorder = nodes[system.CLOCK], nodes['recorder']
         executor = EventsExecutor()
         for n in nodes.values():
             executor.add_node(n)
         try:
+            shown = time.monotonic()
             while not clock.finished.done():
-                executor.spin_until_future_complete(clock.finished, timeout_sec=0.1)
+                if delivery.deliver(DELIVERIES_PER_TURN):   # then every event ready
+                    executor.spin_until_future_complete(clock.finished, timeout_sec=0.0)
+                else:   # nothing to hand over: wait for an event (one is handled)
+                    executor.spin_once(timeout_sec=0.1)
                 StopRequest.check()
-                if progress is not None:
+                if progress is not None and time.monotonic() - shown >= 0.1:
+                    shown = time.monotonic()
                     progress(recorder.k)
             if not clock.finished.result():
                 raise RunFailed(f'node {"lockstep_clock"!r} failed: {clock.error}')

@@ -23,6 +23,7 @@ from axis_drive_ros.model.params import ParameterError
 from axis_drive_ros.model.scheduler import simulate
 
 sys.path.insert(0, str(Path(__file__).parent / 'data'))
+from conftest import SIDE_OBSERVER, waiting_for_side_node  # noqa: E402
 from signals_of import signals  # noqa: E402
 
 CRUISE = ['run.duration=0.9', 'controller.demand.cruise_time=0.85']
@@ -117,12 +118,23 @@ def test_a_bad_csv_profile_is_one_line_naming_it(tmp_path, text, problem):
 PUBLISHER = textwrap.dedent('''
     import rclpy
     from geometry_msgs.msg import WrenchStamped
+    from std_msgs.msg import Header
+    from axis_drive_ros.nodes.lockstep import LOCKSTEP_QOS
     rclpy.init()
     node = rclpy.create_node('cutter', namespace='/x_axis')
     pub = node.create_publisher(WrenchStamped, 'cutting_force', 10)
+    done = node.create_publisher(Header, 'lockstep/done', LOCKSTEP_QOS)
     msg = WrenchStamped()
     msg.wrench.force.x = {force!r}
-    node.create_timer(0.005, lambda: pub.publish(msg))
+    report = Header(frame_id={observer!r})
+    report.stamp.sec, report.stamp.nanosec = {last_stamp!r}
+
+    def tick():
+        pub.publish(msg)
+        if pub.get_subscription_count() and not report.frame_id.startswith('sent:'):
+            done.publish(report)   # matched the load: the run may start
+            report.frame_id = 'sent:' + report.frame_id
+    node.create_timer(0.005, tick)
     rclpy.spin(node)
 ''')
 
@@ -132,13 +144,16 @@ def test_a_ros_run_applies_the_latest_published_force(tmp_path):
     # message at each step boundary (not deterministic: from whenever it first arrives)
     # and records it.  In-process: the publisher is another process in every mode, the
     # load node's code the same; processes mode carries a force in the two tests below.
+    # The publisher holds the run's start (an observer of the clock's, reporting the last
+    # step) until it has matched the load's reader: the run steps faster than discovery.
     force = 800.0
-    # Long enough for the publisher's discovery (in-process steps at ~2x real time).
     machine = Machine.default().with_overrides(['run.duration=6.0',
                                                 'controller.demand.cruise_time=5.95'])
-    cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(force=force)])
+    last_stamp = divmod(machine.run.steps * 1_000_000, 10 ** 9)
+    cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(
+        force=force, observer=SIDE_OBSERVER, last_stamp=last_stamp)])
     try:
-        runner.run_in_process(machine, str(tmp_path))
+        runner.run_in_process(machine, str(tmp_path), extra_params=waiting_for_side_node())
     finally:
         cutter.terminate()
         cutter.wait(timeout=10)

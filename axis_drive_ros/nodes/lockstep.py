@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import os
 import signal
@@ -25,7 +26,7 @@ from ..interface import qos as plain_qos
 from ..interface.qos import Qos
 from ..interface.stamps import stamp_of
 from ..interface.topics import ANOTHER_RUN, CLOCK_STOPPED, DONE_TOPIC, STOP_TOPIC, publisher_of
-from . import stop_with_parent
+from . import intra_process, stop_with_parent
 from .entry import STOP_SIGNALS, STOPPED
 
 
@@ -52,12 +53,30 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
-def subscribe(node, msg_type, topic: str, callback, qos: QoSProfile):
+def subscribe(node, msg_type, topic: str, callback, qos: QoSProfile, shared=False):
     """A raw subscription whose node says once when a publisher cannot reach it.
 
     A publisher with an incompatible QoS (a plain ``ros2 topic pub`` is VOLATILE) is never
-    heard; the warning names the topic and the QoS a publisher needs.
+    heard; the warning names the topic and the QoS a publisher needs.  In-process
+    (:mod:`.intra_process`), a topic a node of this process publishes is taken from it,
+    and from DDS as well if ``shared`` (see :meth:`.intra_process.Delivery.subscribe`).
     """
+    delivery = intra_process.active()
+    if delivery is not None:
+        return delivery.subscribe(node, topic, callback, functools.partial(
+            dds_subscription, node, msg_type, topic, callback, qos), shared)
+    return dds_subscription(node, msg_type, topic, callback, qos)
+
+
+def sender(publisher, qos: QoSProfile):
+    """``send(data)``: publish serialized ``data``; in-process to this process's nodes too."""
+    delivery = intra_process.active()
+    if delivery is None:
+        return publisher.handle.publish_raw
+    return delivery.sender(publisher, qos.depth)
+
+
+def dds_subscription(node, msg_type, topic: str, callback, qos: QoSProfile):
     from rclpy.event_handler import SubscriptionEventCallbacks
     from rclpy.qos import qos_policy_name_from_kind
     reported = []
@@ -100,13 +119,14 @@ class DoneReporter:
     def __init__(self, node, dt_ns: int, final_step: int):
         from ..interface.wire import HeaderWire
         self.pub = node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS)
+        self.send = sender(self.pub, LOCKSTEP_QOS)
         self.wire = HeaderWire(node.get_name())
         self.dt_ns = dt_ns
         self.final_step = final_step
 
     def report(self, k: int) -> None:
         if k % OBSERVER_REPORT_EVERY == 0 or k >= self.final_step:
-            self.pub.publish(self.wire.encode(*stamp_of(k, self.dt_ns)))
+            self.send(self.wire.encode(*stamp_of(k, self.dt_ns)))
 
 
 def use_batch_scheduling(enabled: bool) -> None:

@@ -55,6 +55,7 @@ from .lockstep import (
     grant_interval,
     guard_interruption,
     ros_session,
+    sender,
     stop_publisher,
     stopped,
     subscribe,
@@ -88,11 +89,12 @@ class LockstepClock(Node):
             raise ParameterError('participant_timeout', self.timeout, 'must be > 0 s')
         # The step grant is namespaced, so two axes in one domain cannot drive each other;
         # /clock carries the same time for ROS tools.
-        self.pub = self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS)
-        self.ros_clock = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.grant = sender(self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS), CLOCK_QOS)
+        self.ros_clock = sender(self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS), CLOCK_QOS)
         self.stop = stop_publisher(self)
         self.failure_publishers = [self.stop]
-        self.sub = subscribe(self, Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS)
+        # Observers and participants of other processes report here: shared in-process.
+        self.sub = subscribe(self, Header, DONE_TOPIC, self.on_done, LOCKSTEP_QOS, shared=True)
         self.done_forms = tuple(HeaderWire(o) for o in self.observers)
         self.window = machine.run.lockstep_window
         self.grant_every = grant_interval(self.window)
@@ -108,7 +110,7 @@ class LockstepClock(Node):
         # axis's lockstep/done, naming itself without the axis.
         self.axis_done_subs = [subscribe(
             self, Header, f'/{axis}/{DONE_TOPIC}', lambda data, a=axis: self.on_done(data, a),
-            LOCKSTEP_QOS)
+            LOCKSTEP_QOS, shared=True)
             for axis in dict.fromkeys(p.rpartition('/')[0] for p in self.participants
                                       if '/' in p and p not in self.hosts)]
         self.finished = Future()
@@ -123,8 +125,8 @@ class LockstepClock(Node):
     def publish_step(self) -> None:
         data = clock_bytes(*divmod(self.k * self.dt_ns, 1_000_000_000))
         if self.k <= 1 or self.k % self.grant_every == 0 or self.k >= self.final_step:
-            self.pub.publish(data)
-        self.ros_clock.publish(data)
+            self.grant(data)
+        self.ros_clock(data)
 
     def on_done(self, data: bytes, axis: str = '') -> None:
         try:

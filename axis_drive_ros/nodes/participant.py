@@ -75,6 +75,7 @@ from .lockstep import (
     on_clock_stop,
     one_line,
     ros_session,
+    sender,
     serve,
     silent_peer,
     stopped,
@@ -149,16 +150,16 @@ class Participant:
         # What a step calls to send each topic: its encoder from y, and rclpy's publish of
         # serialized bytes (Publisher.publish checks the type and enters the handle for
         # every message).
-        self.sends = [(wire.encoder(indices), pub.handle.publish_raw)
+        self.sends = [(wire.encoder(indices), sender(pub, LOCKSTEP_QOS))
                       for wire, indices, pub in self.outputs]
-        self.sends_of_inputs = [(wire.encoder(indices), pub.handle.publish_raw)
+        self.sends_of_inputs = [(wire.encoder(indices), sender(pub, LOCKSTEP_QOS))
                                 for wire, indices, pub in self.outputs_of_inputs]
         self.last_update = self.final_step - (1 if not of_inputs else 0)
         self.updates_before_start = 1 if of_inputs else 0
         # A participant the clock does not know by its last topic reports each step.
         self.done = None if node.get_name() in LAST_TOPIC else (
-            HeaderWire(node.get_name()), node.create_publisher(Header, DONE_TOPIC,
-                                                               LOCKSTEP_QOS))
+            HeaderWire(node.get_name()),
+            sender(node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS), LOCKSTEP_QOS))
         self.wires = {t: wire_for(every_codec()[t]) for t in self.input_topics}
         self.decoders = {t: wire.decode for t, wire in self.wires.items()}
         # u picked at once from the input topics' values joined in input_topics order.
@@ -241,7 +242,7 @@ class Participant:
             for encode, publish in self.sends:
                 publish(encode(sec, nanosec, y))
             if self.done is not None:
-                self.done[1].publish(self.done[0].encode(sec, nanosec))
+                self.done[1](self.done[0].encode(sec, nanosec))
         if k and self.sends_of_inputs:
             sec, nanosec = stamp_of(k - 1, self.dt_ns)
             for encode, publish in self.sends_of_inputs:

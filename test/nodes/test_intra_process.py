@@ -1,0 +1,164 @@
+# Copyright 2026 axis_drive_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""In-process mode hands the lockstep's messages from node to node (nodes/intra_process.py).
+
+The delivery's rules against stand-ins (what DDS with the lockstep QoS does: reliable, in
+publishing order, transient local with a kept-last history), then a run seen from another
+DDS participant: every message still goes out on DDS for the ROS tools, while the run's
+own readers of its topics are not DDS readers.
+"""
+
+import threading
+
+import pytest
+from conftest import join_start_barrier, waiting_for_side_node
+from mcap.reader import make_reader
+from rclpy.qos import HistoryPolicy
+from sensor_msgs.msg import JointState
+
+from axis_drive_ros import runner
+from axis_drive_ros.interface import qos as plain_qos
+from axis_drive_ros.model.machine import Machine
+from axis_drive_ros.nodes.intra_process import Delivery, delivery
+from axis_drive_ros.nodes.lockstep import qos_profile
+
+
+class Publisher:
+    def __init__(self, name):
+        self.topic_name, self.wire = name, []
+        self.handle = self
+
+    def publish_raw(self, data):
+        self.wire.append(data)
+
+
+class Node:
+    def __init__(self, namespace):
+        self.namespace = namespace
+
+    def resolve_topic_name(self, topic):
+        return topic if topic.startswith('/') else f'{self.namespace}/{topic}'
+
+
+class DdsSubscription:
+    def __init__(self, count=3):
+        self.count = count
+
+    def get_publisher_count(self):
+        return self.count
+
+
+def test_a_subscription_made_before_its_sender_gets_the_kept_history_in_order():
+    d = Delivery()
+    got = []
+    made = []
+    sub = d.subscribe(Node('/x'), 'velocity', got.append, lambda: made.append(1))
+    pub = Publisher('/x/velocity')
+    send = d.sender(pub, depth=3)
+    for i in range(5):
+        send(bytes([i]))
+    assert got == [] and not d.deliver(100)   # nothing settled yet, nothing pending
+    d.start()
+    assert d.deliver(100) is False
+    assert got == [b'\x02', b'\x03', b'\x04']   # the last 3: keep last, depth 3
+    assert pub.wire == [bytes([i]) for i in range(5)]   # every message on DDS too
+    assert made == [] and sub.get_publisher_count() == 1
+    send(b'\x05')
+    d.deliver(100)
+    assert got[-1] == b'\x05' and len(got) == 4
+
+
+def test_a_topic_no_sender_publishes_is_subscribed_on_dds_at_start():
+    d = Delivery()
+    d.sender(Publisher('/x/velocity'), depth=20)
+    dds = DdsSubscription()
+    sub = d.subscribe(Node('/x'), '/y/velocity', lambda data: None, lambda: dds)
+    assert sub.dds is None
+    d.start()
+    assert sub.dds is dds and sub.get_publisher_count() == 3
+    late = d.subscribe(Node('/y'), 'velocity', lambda data: None, lambda: DdsSubscription(7))
+    assert late.get_publisher_count() == 7   # settled at once after the start
+
+
+def test_a_shared_topic_is_heard_from_this_process_and_on_dds():
+    d = Delivery()
+    send = d.sender(Publisher('/lockstep/done'), depth=20)
+    got, dds = [], DdsSubscription(2)
+    sub = d.subscribe(Node(''), '/lockstep/done', got.append, lambda: dds, shared=True)
+    d.start()
+    send(b'r')
+    d.deliver(10)
+    assert got == [b'r'] and sub.dds is dds
+
+
+def test_deliveries_keep_publishing_order_across_topics_and_stop_at_the_bound():
+    d = Delivery()
+    a, b = d.sender(Publisher('/a'), 20), d.sender(Publisher('/b'), 20)
+    got = []
+
+    def reader(name):
+        def on(data):
+            got.append((name, data))
+            if name == 'a' and data < b'\x03':   # a reader that publishes in its callback
+                b(data)
+                a(bytes([data[0] + 1]))
+        return on
+    d.subscribe(Node(''), '/a', reader('a'), None)
+    d.subscribe(Node(''), '/b', reader('b'), None)
+    d.start()
+    a(b'\x00')
+    assert d.deliver(3) is True and len(got) == 3
+    while d.deliver(1):
+        pass
+    assert got == [('a', b'\x00'), ('b', b'\x00'), ('a', b'\x01'), ('b', b'\x01'),
+                   ('a', b'\x02'), ('b', b'\x02'), ('a', b'\x03')]
+
+
+def test_one_delivery_at_a_time_and_none_after_it():
+    from axis_drive_ros.nodes import intra_process
+    with delivery() as d:
+        assert intra_process.active() is d
+        with pytest.raises(RuntimeError, match='already active'):
+            with delivery():
+                pass
+    assert intra_process.active() is None
+
+
+def test_an_in_process_run_is_on_dds_for_ros_tools_its_readers_are_not(tmp_path, side_node):
+    """A reader in another participant gets every step of /x_axis/velocity, the bag's bytes;
+    the graph shows no reader of it but that one (before, each of its 4 readers in the run's
+    process was a DDS reader), while the lockstep/stop topic, still on DDS, shows them."""
+    machine = Machine.default().with_overrides(['run.duration=0.3'])
+    heard, counts, stop = [], {}, threading.Event()
+
+    def listen():
+        with side_node('listener', clock=False) as (node, executor, _):
+            qos = qos_profile(plain_qos.LOCKSTEP)
+            qos.history, qos.depth = HistoryPolicy.KEEP_LAST, machine.run.steps + 1
+            node.create_subscription(JointState, '/x_axis/velocity', heard.append, qos,
+                                     raw=True)
+            # The hosts and the recorder each read /x_axis/lockstep/stop on DDS: once all 4
+            # are seen, the process's readers of velocity would be seen too, were they on DDS.
+            join_start_barrier(node, executor, lambda: heard and node.count_subscribers(
+                '/x_axis/lockstep/stop') >= 4, machine, stop)
+            counts['velocity'] = node.count_subscribers('/x_axis/velocity')
+            counts['publishers'] = node.count_publishers('/x_axis/velocity')
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+            for _ in range(10):
+                executor.spin_once(timeout_sec=0.05)
+
+    thread = threading.Thread(target=listen)
+    thread.start()
+    try:
+        runner.run_in_process(machine, str(tmp_path), extra_params=waiting_for_side_node())
+    finally:
+        stop.set()
+        thread.join(timeout=30)
+    assert counts == {'velocity': 1, 'publishers': 1}
+    with open(tmp_path / runner.BAG / 'bag_0.mcap', 'rb') as f:
+        recorded = [bytes(m.data) for _, c, m in make_reader(f).iter_messages()
+                    if c.topic == '/x_axis/velocity']
+    assert len(recorded) == machine.run.steps + 1
+    assert [h[:len(r)] for h, r in zip(heard, recorded)] == recorded
+    assert len(heard) == len(recorded)
