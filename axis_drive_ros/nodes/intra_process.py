@@ -8,9 +8,11 @@ history, the executor's wake-up and a take.  In-process mode hosts every node of
 one process, one thread, so that path is most of a step's cost.  While a
 :class:`Delivery` is active (:func:`delivery`, the runner's in-process hosting):
 
-- a publisher made a sender (:func:`sender`) still publishes every message on DDS, so
-  ``ros2 topic echo`` and ``ros2 bag record`` see the run, and hands it to this process's
-  subscriptions of its topic as well;
+- a publisher made a sender (:func:`sender`) hands every message to this process's
+  subscriptions of its topic, and publishes it on DDS too while a reader is matched there
+  (``ros2 topic echo``, ``ros2 bag record``, a node of another process), as rclcpp's
+  intra-process publisher does: such a reader gets the messages from its match on (the
+  recorder's bag has them all);
 - a subscription (:func:`subscribe`) to a topic that a sender of this process publishes
   takes it from them only and is not made on DDS; any other is a DDS subscription as
   usual (an external input, a participant in another process), and so is one to a topic
@@ -58,19 +60,28 @@ class Delivery:
         self.readers: dict[str, list] = {}
         self.unsettled: list[tuple[LocalSubscription, object]] = []
         self.pending: deque = deque()   # (callback, message), in publishing order
+        self.outside: list[tuple] = []   # per sender: its DDS readers' count, whether any
         self.started = False
 
     def sender(self, publisher, depth: int):
-        """``send(data)``: publish serialized ``data`` on DDS and to this process."""
+        """``send(data)``: publish serialized ``data`` here, and on DDS while matched there.
+
+        As rclcpp's intra-process publisher does: the DDS write is a sixth of a 3-axis
+        step's cost, for no one when no tool listens.
+        """
         name = publisher.topic_name
         publish = publisher.handle.publish_raw
         history = self.history.setdefault(name, deque(maxlen=depth))
         readers = self.readers.setdefault(name, [])
         self.senders[name] = self.senders.get(name, 0) + 1
         queue = self.pending.append
+        count = publisher.handle.get_subscription_count
+        outside = [count() > 0]   # checked again at every turn (deliver): a C call each
+        self.outside.append((count, outside))
 
         def send(data: bytes) -> None:
-            publish(data)
+            if outside[0]:
+                publish(data)
             history.append(data)
             for callback in readers:
                 queue((callback, data))
@@ -106,7 +117,12 @@ class Delivery:
         self.unsettled.clear()
 
     def deliver(self, most: int) -> bool:
-        """Hand over up to ``most`` pending messages; whether any is still pending."""
+        """Hand over up to ``most`` pending messages; whether any is still pending.
+
+        First each sender learns whether a DDS reader is matched now.
+        """
+        for count, outside in self.outside:
+            outside[0] = count() > 0
         pending = self.pending
         for _ in range(most):
             if not pending:

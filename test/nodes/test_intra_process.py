@@ -4,11 +4,12 @@
 
 The delivery's rules against stand-ins (what DDS with the lockstep QoS does: reliable, in
 publishing order, transient local with a kept-last history), then a run seen from another
-DDS participant: every message still goes out on DDS for the ROS tools, while the run's
-own readers of its topics are not DDS readers.
+DDS participant: the messages go out on DDS once a reader is matched there, while the
+run's own readers of its topics are not DDS readers.
 """
 
 import threading
+import time
 
 import pytest
 from conftest import join_start_barrier, waiting_for_side_node
@@ -18,18 +19,22 @@ from sensor_msgs.msg import JointState
 
 from axis_drive_ros import runner
 from axis_drive_ros.interface import qos as plain_qos
+from axis_drive_ros.interface.cdr import stamp_nanoseconds
 from axis_drive_ros.model.machine import Machine
 from axis_drive_ros.nodes.intra_process import Delivery, delivery
 from axis_drive_ros.nodes.lockstep import qos_profile
 
 
 class Publisher:
-    def __init__(self, name):
-        self.topic_name, self.wire = name, []
+    def __init__(self, name, readers=1):
+        self.topic_name, self.wire, self.readers = name, [], readers   # readers on DDS
         self.handle = self
 
     def publish_raw(self, data):
         self.wire.append(data)
+
+    def get_subscription_count(self):
+        return self.readers
 
 
 class Node:
@@ -66,6 +71,25 @@ def test_a_subscription_made_before_its_sender_gets_the_kept_history_in_order():
     send(b'\x05')
     d.deliver(100)
     assert got[-1] == b'\x05' and len(got) == 4
+
+
+def test_a_message_goes_out_on_dds_while_a_reader_is_matched_there():
+    d = Delivery()
+    pub = Publisher('/x/velocity', readers=0)
+    send = d.sender(pub, depth=20)
+    got = []
+    d.subscribe(Node('/x'), 'velocity', got.append, None)
+    d.start()
+    send(b'a')
+    d.deliver(10)
+    pub.readers = 1   # ros2 topic echo matched: from the next turn on
+    send(b'b')
+    d.deliver(10)
+    send(b'c')
+    pub.readers = 0
+    d.deliver(10)
+    send(b'd')
+    assert pub.wire == [b'c'] and got == [b'a', b'b', b'c']
 
 
 def test_a_topic_no_sender_publishes_is_subscribed_on_dds_at_start():
@@ -125,10 +149,11 @@ def test_one_delivery_at_a_time_and_none_after_it():
 
 
 def test_an_in_process_run_is_on_dds_for_ros_tools_its_readers_are_not(tmp_path, side_node):
-    """A reader in another participant gets every step of /x_axis/velocity, the bag's bytes;
-    the graph shows no reader of it but that one (before, each of its 4 readers in the run's
-    process was a DDS reader), while the lockstep/stop topic, still on DDS, shows them."""
-    machine = Machine.default().with_overrides(['run.duration=0.3'])
+    """A reader in another participant gets /x_axis/velocity from its match on to the last
+    step, the bag's bytes; the graph shows no reader of it but that one (before, each of its
+    4 readers in the run's process was a DDS reader), while the lockstep/stop topic, still
+    on DDS, shows them."""
+    machine = Machine.default().with_overrides(['run.duration=2.0'])
     heard, counts, stop = [], {}, threading.Event()
 
     def listen():
@@ -138,9 +163,16 @@ def test_an_in_process_run_is_on_dds_for_ros_tools_its_readers_are_not(tmp_path,
             node.create_subscription(JointState, '/x_axis/velocity', heard.append, qos,
                                      raw=True)
             # The hosts and the recorder each read /x_axis/lockstep/stop on DDS: once all 4
-            # are seen, the process's readers of velocity would be seen too, were they on DDS.
-            join_start_barrier(node, executor, lambda: heard and node.count_subscribers(
-                '/x_axis/lockstep/stop') >= 4, machine, stop)
+            # are seen, the process's readers of velocity would be seen too, were they on
+            # DDS.  Then half a second for the run's side of the match.
+            seen = []
+
+            def ready():
+                if not seen and node.count_publishers('/x_axis/velocity') and \
+                        node.count_subscribers('/x_axis/lockstep/stop') >= 4:
+                    seen.append(time.monotonic())
+                return seen and time.monotonic() - seen[0] > 0.5
+            join_start_barrier(node, executor, ready, machine, stop)
             counts['velocity'] = node.count_subscribers('/x_axis/velocity')
             counts['publishers'] = node.count_publishers('/x_axis/velocity')
             while not stop.is_set():
@@ -160,5 +192,8 @@ def test_an_in_process_run_is_on_dds_for_ros_tools_its_readers_are_not(tmp_path,
         recorded = [bytes(m.data) for _, c, m in make_reader(f).iter_messages()
                     if c.topic == '/x_axis/velocity']
     assert len(recorded) == machine.run.steps + 1
-    assert [h[:len(r)] for h, r in zip(heard, recorded)] == recorded
-    assert len(heard) == len(recorded)
+    # From the step published when the reader was matched, every one to the last.
+    first = stamp_nanoseconds(heard[0]) // 1_000_000
+    assert first < machine.run.steps // 2
+    assert [h[:len(r)] for h, r in zip(heard, recorded[first:])] == recorded[first:]
+    assert len(heard) == len(recorded) - first
