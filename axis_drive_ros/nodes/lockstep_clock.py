@@ -89,7 +89,8 @@ class LockstepClock(Node):
             raise ParameterError('participant_timeout', self.timeout, 'must be > 0 s')
         # The step grant is namespaced, so two axes in one domain cannot drive each other;
         # /clock carries the same time for ROS tools.
-        self.grant = sender(self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS), CLOCK_QOS)
+        self.grant_publisher = self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS)
+        self.grant = sender(self.grant_publisher, CLOCK_QOS)
         self.ros_clock = sender(self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS), CLOCK_QOS)
         self.stop = stop_publisher(self)
         self.failure_publishers = [self.stop]
@@ -120,6 +121,7 @@ class LockstepClock(Node):
         self.count_behind()
         self.watch = ProgressWatch(0.05)
         self.watchdog = self.create_timer(0.05, self.check_timeout)
+        self.rival_watch = self.create_timer(0.5, self.check_rival_clock)
         self.publish_step()
 
     def publish_step(self) -> None:
@@ -201,6 +203,16 @@ class LockstepClock(Node):
                 f'did not complete step {min(self.latest[m] for m in missing) + 1}')
         self.give_up(f"participant {', '.join(repr(m) for m in missing)} {what} "
                      f'within {limit:g} s of wall time')
+
+    def check_rival_clock(self) -> None:
+        """Give up when another clock publishes this run's grants (another run).
+
+        In processes mode the hosts refuse its grants at once; in-process they never hear
+        them (nodes/intra_process.py), so the graph tells.
+        """
+        count = self.count_publishers(self.grant_publisher.topic_name)
+        if count > 1 and not self.finished.done():
+            self.give_up(f'{STEP_TOPIC}: {count} clocks grant steps: {another_run(self)}')
 
     def give_up(self, error: str) -> None:
         """End the run as failed: log ``error`` and tell every node on lockstep/stop."""

@@ -197,3 +197,22 @@ def test_an_in_process_run_is_on_dds_for_ros_tools_its_readers_are_not(tmp_path,
     assert first < machine.run.steps // 2
     assert [h[:len(r)] for h, r in zip(heard, recorded[first:])] == recorded[first:]
     assert len(heard) == len(recorded) - first
+
+
+def test_another_clock_on_the_grant_topic_stops_an_in_process_run(tmp_path, side_node,
+                                                                  isolated_dds):
+    """Its grants are not heard in-process: the clock sees it in the graph and gives up,
+    naming the clash, while the start barrier waits (the side node never reports)."""
+    from rosgraph_msgs.msg import Clock
+
+    from axis_drive_ros.nodes.lockstep import CLOCK_QOS
+    machine = Machine.default().with_overrides(['run.duration=0.3'])
+    with side_node('rival', clock=False) as (node, executor, _):
+        node.create_publisher(Clock, '/x_axis/lockstep/clock', CLOCK_QOS)
+        executor.spin_once(timeout_sec=0.05)
+        with pytest.raises(runner.RunFailed) as err:
+            runner.run_in_process(machine, str(tmp_path), extra_params=waiting_for_side_node())
+    assert str(err.value) == (
+        "node 'lockstep_clock' failed: lockstep/clock: 2 clocks grant steps: another run is "
+        f'publishing on /x_axis in ROS domain {isolated_dds}; give it another --namespace or '
+        'ROS_DOMAIN_ID')
