@@ -26,8 +26,9 @@ history: transient local, keep last), as a DDS reader matched late would.  Messa
 handed over in the order they were published, from the runner's spin loop
 (:meth:`Delivery.deliver`), a bounded number between two turns of the executor so that
 timers, parameter services and DDS messages keep being served.  A publisher on another
-process's participant on a topic of this process is not heard here: in-process, a run
-cannot be disturbed by another one in its domain (but on ``lockstep/done``).
+process's participant on a topic of this process is not heard here (but on
+``lockstep/done``): another run in the domain and namespace is told by the graph instead
+(:meth:`~.lockstep_clock.LockstepClock.check_rival_clock`).
 """
 
 from __future__ import annotations

@@ -147,9 +147,10 @@ class Participant:
                    for codec, indices in output_plan(node.get_name(), outputs, of_inputs)]
         self.outputs = [o for o in outputs if o[0].codec.topic not in of_inputs]
         self.outputs_of_inputs = [o for o in outputs if o[0].codec.topic in of_inputs]
-        # What a step calls to send each topic: its encoder from y, and rclpy's publish of
-        # serialized bytes (Publisher.publish checks the type and enters the handle for
-        # every message).
+        # What a step calls to send each topic: its encoder from y, and the send of the
+        # serialized bytes (lockstep.sender: rclpy's publish_raw, as Publisher.publish
+        # checks the type and enters the handle for every message; in-process, the
+        # intra-process delivery).
         self.sends = [(wire.encoder(indices), sender(pub, LOCKSTEP_QOS))
                       for wire, indices, pub in self.outputs]
         self.sends_of_inputs = [(wire.encoder(indices), sender(pub, LOCKSTEP_QOS))
