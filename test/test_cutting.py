@@ -126,12 +126,15 @@ PUBLISHER = textwrap.dedent('''
     done = node.create_publisher(Header, 'lockstep/done', LOCKSTEP_QOS)
     msg = WrenchStamped()
     msg.wrench.force.x = {force!r}
-    report = Header(frame_id={observer!r})
-    report.stamp.sec, report.stamp.nanosec = {last_stamp!r}
+    hold = {hold!r}   # (observer, stamp of the last step): report it once matched
+    report = Header(frame_id=hold[0]) if hold else None
+    if hold:
+        report.stamp.sec, report.stamp.nanosec = hold[1]
 
     def tick():
         pub.publish(msg)
-        if pub.get_subscription_count() and not report.frame_id.startswith('sent:'):
+        if report is not None and pub.get_subscription_count() and \
+                not report.frame_id.startswith('sent:'):
             done.publish(report)   # matched the load: the run may start
             report.frame_id = 'sent:' + report.frame_id
     node.create_timer(0.005, tick)
@@ -151,7 +154,7 @@ def test_a_ros_run_applies_the_latest_published_force(tmp_path):
                                                 'controller.demand.cruise_time=5.95'])
     last_stamp = divmod(machine.run.steps * 1_000_000, 10 ** 9)
     cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(
-        force=force, observer=SIDE_OBSERVER, last_stamp=last_stamp)])
+        force=force, hold=(SIDE_OBSERVER, last_stamp))])
     try:
         runner.run_in_process(machine, str(tmp_path), extra_params=waiting_for_side_node())
     finally:
@@ -193,7 +196,8 @@ def test_another_publisher_beside_the_cutting_force_node_stops_the_run(tmp_path)
     # naming the topic (a VOLATILE publisher, ros2 topic pub's default, cannot even reach
     # the lockstep subscription: it is counted all the same).
     machine = with_step(Machine.default().with_overrides(['run.duration=4.0']), 300.0)
-    cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(force=800.0)])
+    cutter = subprocess.Popen([sys.executable, '-c', PUBLISHER.format(force=800.0,
+                                                                      hold=None)])
     try:
         with pytest.raises(runner.RunFailed) as err:
             runner.run_processes(machine, str(tmp_path))
