@@ -510,10 +510,11 @@ def _run_in_process(machine, workdir, namespace, progress, extra_params, sink, h
                       progress, sink)
 
 
-DELIVERIES_PER_TURN = 200
+DELIVERIES_PER_TURN = 1000
 """Messages handed from node to node in-process between two turns of the executor, each
 of which handles every event ready (timers, services, DDS messages: ``spin_once`` would
-handle one): some ten steps of a 3-axis machine."""
+handle one): some 50 steps of a 3-axis machine, ~20-50 ms of wall time.  A turn costs
+~0.1 ms even with no event; at 200 messages a turn that was 1.4 % of a 3-axis step."""
 
 
 def host_nodes(args: list[str], factories: dict, progress, sink):

@@ -136,6 +136,8 @@ class Recorder(Node):
                              self.final_step, compression, chunk_steps)
         self.joint_states = self.create_publisher(
             JointState, JOINT_STATES_TOPIC, qos_profile(qos.MACHINE_STATE))
+        # Asked every step: the handle's own call (the Publisher's enters the handle).
+        self.joint_states_readers = self.joint_states.handle.get_subscription_count
         self.description = self.create_publisher(
             String, ROBOT_DESCRIPTION_TOPIC, qos_profile(qos.ROBOT_DESCRIPTION))
         self.k = 0
@@ -235,7 +237,7 @@ class Recorder(Node):
             self.bag.write_step(self.k, box)
             joint_states, description = box[-3], box[-1]
             # Volatile: a reader matched later would not get it anyway (~20 us a step saved).
-            if self.joint_states.get_subscription_count():
+            if self.joint_states_readers():
                 self.joint_states.publish(joint_states)
             if description is not None:
                 self.description.publish(description)
