@@ -527,11 +527,13 @@ def host_nodes(args: list[str], factories: dict, progress, sink):
     ``args``, in order.  The keys name the nodes in errors; ``lockstep_clock`` and
     ``recorder`` are among them.
     """
+    import rclpy
     from rclpy.experimental import EventsExecutor
 
     from .nodes import intra_process
     from .nodes.lockstep import ros_session
-    with ros_session(args, signal_handlers=False), intra_process.delivery() as delivery:
+    with ros_session(args, signal_handlers=False), \
+            intra_process.delivery(rclpy.get_default_context()) as delivery:
         nodes = {key: create_node(key, factory) for key, factory in factories.items()}
         delivery.start()
         clock, recorder = nodes[system.CLOCK], nodes['recorder']

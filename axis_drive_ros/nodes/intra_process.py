@@ -11,13 +11,13 @@ one process, one thread, so that path is most of a step's cost.  While a
 - a publisher made a sender (:func:`sender`) hands every message to this process's
   subscriptions of its topic, and publishes it on DDS too while a reader is matched there
   (``ros2 topic echo``, ``ros2 bag record``, a node of another process), as rclcpp's
-  intra-process publisher does: such a reader gets the messages from its match on (the
-  recorder's bag has them all);
+  intra-process publisher does: such a reader first gets what the sender kept, as from a
+  transient-local writer, then every message;
 - a subscription (:func:`subscribe`) to a topic that a sender of this process publishes
   takes it from them only and is not made on DDS; any other is a DDS subscription as
   usual (an external input, a participant in another process), and so is one to a topic
   other processes publish on too (``shared``: ``lockstep/done``, where an observer node of
-  the user's reports).
+  the user's reports, and the clock's grants, where another run's would come).
 
 The subscriptions of the nodes being made are settled by :meth:`Delivery.start`, once
 every node exists, so the order in which the nodes are made does not matter; a
@@ -26,9 +26,9 @@ history: transient local, keep last), as a DDS reader matched late would.  Messa
 handed over in the order they were published, from the runner's spin loop
 (:meth:`Delivery.deliver`), a bounded number between two turns of the executor so that
 timers, parameter services and DDS messages keep being served.  A publisher on another
-process's participant on a topic of this process is not heard here (but on
-``lockstep/done``): another run in the domain and namespace is told by the graph instead
-(:meth:`~.lockstep_clock.LockstepClock.check_rival_clock`).
+process's participant on a topic of this process is not heard here (but on the shared
+ones): another run in the domain and namespace is told by its grants, which the clock
+takes from DDS too (:meth:`~.lockstep_clock.LockstepClock.on_grant`).
 """
 
 from __future__ import annotations
@@ -49,51 +49,73 @@ class LocalSubscription:
     def get_publisher_count(self) -> int:
         if self.dds is not None:
             return self.dds.get_publisher_count()
-        return self.delivery.senders.get(self.name, 0)
+        return len(self.delivery.kept.get(self.name, ()))
 
 
 class Delivery:
     """The senders and local subscriptions of one process, by resolved topic name."""
 
-    def __init__(self):
-        self.history: dict[str, deque] = {}   # topic -> the messages its senders keep
-        self.senders: dict[str, int] = {}
+    def __init__(self, context=None):
+        self.context = context   # the rclpy Context whose nodes it serves (None: any)
+        self.kept: dict[str, list[deque]] = {}   # topic -> each sender's kept messages
         self.readers: dict[str, list] = {}
+        self.own_dds_readers: dict[str, int] = {}   # the shared subscriptions made on DDS
         self.unsettled: list[tuple[LocalSubscription, object]] = []
         self.pending: deque = deque()   # (callback, message), in publishing order
-        self.outside: list[tuple] = []   # per sender: its DDS readers' count, whether any
+        self.outbound: list[tuple] = []   # per sender: what check_outside needs
         self.started = False
+
+    def serves(self, node) -> bool:
+        return self.context is None or node.context is self.context
 
     def sender(self, publisher, depth: int):
         """``send(data)``: publish serialized ``data`` here, and on DDS while matched there.
 
         As rclcpp's intra-process publisher does: the DDS write is a sixth of a 3-axis
-        step's cost, for no one when no tool listens.
+        step's cost, for no one when no tool listens.  A sender keeps its last ``depth``
+        messages (its QoS history) for the subscriptions settled later and for the first
+        reader matched on DDS, as a transient-local writer would.
         """
         name = publisher.topic_name
         publish = publisher.handle.publish_raw
-        history = self.history.setdefault(name, deque(maxlen=depth))
+        kept = deque(maxlen=depth)
+        self.kept.setdefault(name, []).append(kept)
         readers = self.readers.setdefault(name, [])
-        self.senders[name] = self.senders.get(name, 0) + 1
         queue = self.pending.append
-        count = publisher.handle.get_subscription_count
-        outside = [count() > 0]   # checked again at every turn (deliver): a C call each
-        self.outside.append((count, outside))
+        outside = [False]
+        self.outbound.append((name, publisher.handle.get_subscription_count, publish, kept,
+                              outside))
+        self.check_outside(self.outbound[-1:])
 
         def send(data: bytes) -> None:
             if outside[0]:
                 publish(data)
-            history.append(data)
+            kept.append(data)
             for callback in readers:
                 queue((callback, data))
         return send
+
+    def check_outside(self, outbound=None) -> None:
+        """Learn whether each sender has a DDS reader other than this process's own.
+
+        This process's own are its shared subscriptions.  A reader matched anew first
+        gets the messages kept.
+        """
+        for name, count, publish, kept, outside in self.outbound if outbound is None \
+                else outbound:
+            now = count() > self.own_dds_readers.get(name, 0)
+            if now and not outside[0]:
+                for data in kept:
+                    publish(data)
+            outside[0] = now
 
     def subscribe(self, node, topic: str, callback, make, shared=False) -> LocalSubscription:
         """``callback(data)`` for every message on ``topic``; ``make()``: its DDS one.
 
         ``shared``: a topic other processes publish on as well (``lockstep/done``, an
-        observer's reports): its DDS subscription is made anyway, and ``callback`` gets
-        this process's messages twice (from DDS too), so it must take a repeat as such.
+        observer's reports): its DDS subscription is made anyway (this process's senders
+        do not write on DDS for it), and ``callback`` may get a message of another
+        process's more than once, so it must take a repeat as such.
         """
         subscription = LocalSubscription(self, node.resolve_topic_name(topic), make, shared)
         self.unsettled.append((subscription, callback))
@@ -109,12 +131,15 @@ class Delivery:
     def settle(self) -> None:
         for subscription, callback in self.unsettled:
             name = subscription.name
-            local = name in self.senders
+            local = name in self.kept
             if local:
                 self.readers[name].append(callback)
-                self.pending.extend((callback, data) for data in self.history[name])
+                for kept in self.kept[name]:
+                    self.pending.extend((callback, data) for data in kept)
             if subscription.shared or not local:
                 subscription.dds = subscription.make()
+                if subscription.shared:
+                    self.own_dds_readers[name] = self.own_dds_readers.get(name, 0) + 1
         self.unsettled.clear()
 
     def deliver(self, most: int) -> bool:
@@ -122,8 +147,7 @@ class Delivery:
 
         First each sender learns whether a DDS reader is matched now.
         """
-        for count, outside in self.outside:
-            outside[0] = count() > 0
+        self.check_outside()
         pending = self.pending
         for _ in range(most):
             if not pending:
@@ -134,17 +158,18 @@ class Delivery:
 
 
 @contextlib.contextmanager
-def delivery():
-    """Make this process's senders and lockstep subscriptions deliver in-process."""
+def delivery(context=None):
+    """Make the senders and lockstep subscriptions of ``context``'s nodes deliver here."""
     global _active
     if _active is not None:
         raise RuntimeError('intra-process delivery is already active in this process')
-    _active = Delivery()
+    _active = Delivery(context)
     try:
         yield _active
     finally:
         _active = None
 
 
-def active() -> Delivery | None:
-    return _active
+def active(node) -> Delivery | None:
+    """The delivery serving ``node`` (its rclpy Context's), if any."""
+    return _active if _active is not None and _active.serves(node) else None

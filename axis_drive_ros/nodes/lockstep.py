@@ -61,16 +61,16 @@ def subscribe(node, msg_type, topic: str, callback, qos: QoSProfile, shared=Fals
     (:mod:`.intra_process`), a topic a node of this process publishes is taken from it,
     and from DDS as well if ``shared`` (see :meth:`.intra_process.Delivery.subscribe`).
     """
-    delivery = intra_process.active()
+    delivery = intra_process.active(node)
     if delivery is not None:
         return delivery.subscribe(node, topic, callback, functools.partial(
             dds_subscription, node, msg_type, topic, callback, qos), shared)
     return dds_subscription(node, msg_type, topic, callback, qos)
 
 
-def sender(publisher, qos: QoSProfile):
+def sender(node, publisher, qos: QoSProfile):
     """``send(data)``: publish serialized ``data``; in-process to this process's nodes too."""
-    delivery = intra_process.active()
+    delivery = intra_process.active(node)
     if delivery is None:
         return publisher.handle.publish_raw
     return delivery.sender(publisher, qos.depth)
@@ -119,7 +119,7 @@ class DoneReporter:
     def __init__(self, node, dt_ns: int, final_step: int):
         from ..interface.wire import HeaderWire
         self.pub = node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS)
-        self.send = sender(self.pub, LOCKSTEP_QOS)
+        self.send = sender(node, self.pub, LOCKSTEP_QOS)
         self.wire = HeaderWire(node.get_name())
         self.dt_ns = dt_ns
         self.final_step = final_step

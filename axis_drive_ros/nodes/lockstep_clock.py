@@ -32,7 +32,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
 
-from ..interface.stamps import step_nanoseconds
+from ..interface.stamps import step_nanoseconds, step_of
 from ..interface.topics import (
     CLOCK_TOPIC,
     DONE_TOPIC,
@@ -41,11 +41,11 @@ from ..interface.topics import (
     codec_by_topic,
     host_last_topic,
 )
-from ..interface.wire import HeaderWire, JointStateWire, clock_bytes, header_fields
+from ..interface.wire import HeaderWire, JointStateWire, clock_bytes, clock_stamp, header_fields
 from ..model.machine import Machine
 from ..model.params import ParameterError
 from ..model.system import OPTIONAL_NODES
-from . import end_with_parent
+from . import end_with_parent, intra_process
 from .declarations import CLOCK_PARAMETERS, RECORDER_LAG
 from .lockstep import (
     CLOCK_QOS,
@@ -89,9 +89,13 @@ class LockstepClock(Node):
             raise ParameterError('participant_timeout', self.timeout, 'must be > 0 s')
         # The step grant is namespaced, so two axes in one domain cannot drive each other;
         # /clock carries the same time for ROS tools.
-        self.grant_publisher = self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS)
-        self.grant = sender(self.grant_publisher, CLOCK_QOS)
-        self.ros_clock = sender(self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS), CLOCK_QOS)
+        self.grant = sender(self, self.create_publisher(Clock, STEP_TOPIC, CLOCK_QOS), CLOCK_QOS)
+        self.ros_clock = sender(self, self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS),
+                                CLOCK_QOS)
+        # In-process the hosts do not hear another run's grants (nodes/intra_process.py):
+        # the clock listens for them on DDS, as a host refuses them in processes mode.
+        self.rival_sub = subscribe(self, Clock, STEP_TOPIC, self.on_grant, CLOCK_QOS,
+                                   shared=True) if intra_process.active(self) else None
         self.stop = stop_publisher(self)
         self.failure_publishers = [self.stop]
         # Observers and participants of other processes report here: shared in-process.
@@ -121,7 +125,6 @@ class LockstepClock(Node):
         self.count_behind()
         self.watch = ProgressWatch(0.05)
         self.watchdog = self.create_timer(0.05, self.check_timeout)
-        self.rival_watch = self.create_timer(0.5, self.check_rival_clock)
         self.publish_step()
 
     def publish_step(self) -> None:
@@ -204,15 +207,15 @@ class LockstepClock(Node):
         self.give_up(f"participant {', '.join(repr(m) for m in missing)} {what} "
                      f'within {limit:g} s of wall time')
 
-    def check_rival_clock(self) -> None:
-        """Give up when another clock publishes this run's grants (another run).
-
-        In processes mode the hosts refuse its grants at once; in-process they never hear
-        them (nodes/intra_process.py), so the graph tells.
-        """
-        count = self.count_publishers(self.grant_publisher.topic_name)
-        if count > 1 and not self.finished.done():
-            self.give_up(f'{STEP_TOPIC}: {count} clocks grant steps: {another_run(self)}')
+    def on_grant(self, data: bytes) -> None:
+        """A grant heard on DDS as well (in-process): one beyond this clock's is another run's."""
+        try:
+            step = step_of(*clock_stamp(data), self.dt_ns)
+        except ValueError:
+            return
+        if step > self.k and not self.finished.done():
+            self.give_up(f'{STEP_TOPIC}: grant of step {step} while at step {self.k}: '
+                         f'{another_run(self)}')
 
     def give_up(self, error: str) -> None:
         """End the run as failed: log ``error`` and tell every node on lockstep/stop."""

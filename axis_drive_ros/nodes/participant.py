@@ -151,16 +151,16 @@ class Participant:
         # serialized bytes (lockstep.sender: rclpy's publish_raw, as Publisher.publish
         # checks the type and enters the handle for every message; in-process, the
         # intra-process delivery).
-        self.sends = [(wire.encoder(indices), sender(pub, LOCKSTEP_QOS))
+        self.sends = [(wire.encoder(indices), sender(node, pub, LOCKSTEP_QOS))
                       for wire, indices, pub in self.outputs]
-        self.sends_of_inputs = [(wire.encoder(indices), sender(pub, LOCKSTEP_QOS))
+        self.sends_of_inputs = [(wire.encoder(indices), sender(node, pub, LOCKSTEP_QOS))
                                 for wire, indices, pub in self.outputs_of_inputs]
         self.last_update = self.final_step - (1 if not of_inputs else 0)
         self.updates_before_start = 1 if of_inputs else 0
         # A participant the clock does not know by its last topic reports each step.
         self.done = None if node.get_name() in LAST_TOPIC else (
             HeaderWire(node.get_name()),
-            sender(node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS), LOCKSTEP_QOS))
+            sender(node, node.create_publisher(Header, DONE_TOPIC, LOCKSTEP_QOS), LOCKSTEP_QOS))
         self.wires = {t: wire_for(every_codec()[t]) for t in self.input_topics}
         self.decoders = {t: wire.decode for t, wire in self.wires.items()}
         # u picked at once from the input topics' values joined in input_topics order.

@@ -82,14 +82,16 @@ def test_a_message_goes_out_on_dds_while_a_reader_is_matched_there():
     d.start()
     send(b'a')
     d.deliver(10)
-    pub.readers = 1   # ros2 topic echo matched: from the next turn on
+    pub.readers = 1   # ros2 topic echo matched: at the next turn it gets what is kept
     send(b'b')
+    assert pub.wire == []
     d.deliver(10)
+    assert pub.wire == [b'a', b'b']   # as a transient-local writer's history
     send(b'c')
     pub.readers = 0
     d.deliver(10)
     send(b'd')
-    assert pub.wire == [b'c'] and got == [b'a', b'b', b'c']
+    assert pub.wire == [b'a', b'b', b'c'] and got == [b'a', b'b', b'c']
 
 
 def test_a_topic_no_sender_publishes_is_subscribed_on_dds_at_start():
@@ -106,13 +108,27 @@ def test_a_topic_no_sender_publishes_is_subscribed_on_dds_at_start():
 
 def test_a_shared_topic_is_heard_from_this_process_and_on_dds():
     d = Delivery()
-    send = d.sender(Publisher('/lockstep/done'), depth=20)
+    pub = Publisher('/lockstep/done', readers=1)   # its one DDS reader: the shared one
+    send = d.sender(pub, depth=20)
     got, dds = [], DdsSubscription(2)
     sub = d.subscribe(Node(''), '/lockstep/done', got.append, lambda: dds, shared=True)
     d.start()
     send(b'r')
     d.deliver(10)
+    send(b's')
     assert got == [b'r'] and sub.dds is dds
+    assert pub.wire == [b'r']   # written before the shared reader was made, not after
+    pub.readers = 2   # an observer of another process
+    d.deliver(10)
+    assert pub.wire == [b'r', b'r', b's']
+
+
+def test_a_delivery_serves_the_nodes_of_its_context_only():
+    from axis_drive_ros.nodes import intra_process
+    ours, theirs = Node(''), Node('')
+    ours.context, theirs.context = object(), object()
+    with delivery(ours.context) as d:
+        assert intra_process.active(ours) is d and intra_process.active(theirs) is None
 
 
 def test_deliveries_keep_publishing_order_across_topics_and_stop_at_the_bound():
@@ -141,43 +157,37 @@ def test_deliveries_keep_publishing_order_across_topics_and_stop_at_the_bound():
 def test_one_delivery_at_a_time_and_none_after_it():
     from axis_drive_ros.nodes import intra_process
     with delivery() as d:
-        assert intra_process.active() is d
+        assert intra_process.active(Node('')) is d
         with pytest.raises(RuntimeError, match='already active'):
             with delivery():
                 pass
-    assert intra_process.active() is None
+    assert intra_process.active(Node('')) is None
 
 
 def test_an_in_process_run_is_on_dds_for_ros_tools_its_readers_are_not(tmp_path, side_node):
-    """A reader in another participant gets /x_axis/velocity from its match on to the last
-    step, the bag's bytes; the graph shows no reader of it but that one (before, each of its
-    4 readers in the run's process was a DDS reader), while the lockstep/stop topic, still
-    on DDS, shows them."""
-    machine = Machine.default().with_overrides(['run.duration=2.0'])
+    """A reader of another participant, made once the run's nodes wait at the start barrier,
+    gets every step of /x_axis/velocity, the first from what its writer kept (as a
+    transient-local writer's history), each the bag's bytes; its report lets the run start.
+    The graph shows no reader of the topic but that one (before, each of its 4 readers in
+    the run's process was a DDS reader), while lockstep/stop, still on DDS, shows them."""
+    machine = Machine.default().with_overrides(['run.duration=0.5'])
+    steps = machine.run.steps
     heard, counts, stop = [], {}, threading.Event()
 
     def listen():
         with side_node('listener', clock=False) as (node, executor, _):
+            # Late: once the run's hosts and recorder read /x_axis/lockstep/stop.
+            while node.count_subscribers('/x_axis/lockstep/stop') < 4 and not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
             qos = qos_profile(plain_qos.LOCKSTEP)
-            qos.history, qos.depth = HistoryPolicy.KEEP_LAST, machine.run.steps + 1
+            qos.history, qos.depth = HistoryPolicy.KEEP_LAST, steps + 1
             node.create_subscription(JointState, '/x_axis/velocity', heard.append, qos,
                                      raw=True)
-            # The hosts and the recorder each read /x_axis/lockstep/stop on DDS: once all 4
-            # are seen, the process's readers of velocity would be seen too, were they on
-            # DDS.  Then half a second for the run's side of the match.
-            seen = []
-
-            def ready():
-                if not seen and node.count_publishers('/x_axis/velocity') and \
-                        node.count_subscribers('/x_axis/lockstep/stop') >= 4:
-                    seen.append(time.monotonic())
-                return seen and time.monotonic() - seen[0] > 0.5
-            join_start_barrier(node, executor, ready, machine, stop)
+            join_start_barrier(node, executor, lambda: heard, machine, stop)
             counts['velocity'] = node.count_subscribers('/x_axis/velocity')
             counts['publishers'] = node.count_publishers('/x_axis/velocity')
-            while not stop.is_set():
-                executor.spin_once(timeout_sec=0.05)
-            for _ in range(10):
+            deadline = time.monotonic() + 20
+            while len(heard) < steps + 1 and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.05)
 
     thread = threading.Thread(target=listen)
@@ -191,28 +201,27 @@ def test_an_in_process_run_is_on_dds_for_ros_tools_its_readers_are_not(tmp_path,
     with open(tmp_path / runner.BAG / 'bag_0.mcap', 'rb') as f:
         recorded = [bytes(m.data) for _, c, m in make_reader(f).iter_messages()
                     if c.topic == '/x_axis/velocity']
-    assert len(recorded) == machine.run.steps + 1
-    # From the step published when the reader was matched, every one to the last.
-    first = stamp_nanoseconds(heard[0]) // 1_000_000
-    assert first < machine.run.steps // 2
-    assert [h[:len(r)] for h, r in zip(heard, recorded[first:])] == recorded[first:]
-    assert len(heard) == len(recorded) - first
+    assert len(recorded) == steps + 1
+    assert [stamp_nanoseconds(h) // 1_000_000 for h in heard] == list(range(steps + 1))
+    assert [h[:len(r)] for h, r in zip(heard, recorded)] == recorded
 
 
-def test_another_clock_on_the_grant_topic_stops_an_in_process_run(tmp_path, side_node,
-                                                                  isolated_dds):
-    """Its grants are not heard in-process: the clock sees it in the graph and gives up,
-    naming the clash, while the start barrier waits (the side node never reports)."""
+def test_another_runs_grant_stops_an_in_process_run(tmp_path, side_node, isolated_dds):
+    """Its grants are not heard by the hosts in-process: the clock hears them on DDS and
+    gives up, naming the clash, while the start barrier waits (the side node never
+    reports)."""
     from rosgraph_msgs.msg import Clock
 
     from axis_drive_ros.nodes.lockstep import CLOCK_QOS
     machine = Machine.default().with_overrides(['run.duration=0.3'])
     with side_node('rival', clock=False) as (node, executor, _):
-        node.create_publisher(Clock, '/x_axis/lockstep/clock', CLOCK_QOS)
+        grant = Clock()
+        grant.clock.sec = 5   # step 5000
+        node.create_publisher(Clock, '/x_axis/lockstep/clock', CLOCK_QOS).publish(grant)
         executor.spin_once(timeout_sec=0.05)
         with pytest.raises(runner.RunFailed) as err:
             runner.run_in_process(machine, str(tmp_path), extra_params=waiting_for_side_node())
     assert str(err.value) == (
-        "node 'lockstep_clock' failed: lockstep/clock: 2 clocks grant steps: another run is "
-        f'publishing on /x_axis in ROS domain {isolated_dds}; give it another --namespace or '
-        'ROS_DOMAIN_ID')
+        "node 'lockstep_clock' failed: lockstep/clock: grant of step 5000 while at step 0: "
+        f'another run is publishing on /x_axis in ROS domain {isolated_dds}; give it another '
+        '--namespace or ROS_DOMAIN_ID')
