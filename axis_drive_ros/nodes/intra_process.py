@@ -101,8 +101,8 @@ class Delivery:
         This process's own are its shared subscriptions.  A reader matched anew first
         gets the messages kept.
         """
-        for name, count, publish, kept, outside in self.outbound if outbound is None \
-                else outbound:
+        for name, count, publish, kept, outside in (
+                self.outbound if outbound is None else outbound):
             now = count() > self.own_dds_readers.get(name, 0)
             if now and not outside[0]:
                 for data in kept:
